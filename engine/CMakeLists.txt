@@ -1,0 +1,40 @@
+# grancyl_analysis: observables only (no physics state); the client links just this.
+add_library(grancyl_analysis
+  src/observables.cpp)
+add_library(grancyl::analysis ALIAS grancyl_analysis)
+target_include_directories(grancyl_analysis PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+
+# grancyl_engine: the model and its integrator.
+add_library(grancyl_engine
+  src/scene.cpp
+  src/fill.cpp
+  src/particles.cpp
+  src/initial_state.cpp
+  src/neighbour_list.cpp
+  src/simulation.cpp)
+add_library(grancyl::engine ALIAS grancyl_engine)
+target_include_directories(grancyl_engine PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(grancyl_engine PUBLIC grancyl_analysis PRIVATE OpenMP::OpenMP_CXX)
+
+set(GRANCYL_ENGINE_TARGETS grancyl_analysis grancyl_engine)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/scene_file.cpp)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+  add_library(grancyl_scene_file src/scene_file.cpp)
+  add_library(grancyl::scene_file ALIAS grancyl_scene_file)
+  target_link_libraries(grancyl_scene_file PUBLIC grancyl_engine PRIVATE PkgConfig::TOMLPP)
+  list(APPEND GRANCYL_ENGINE_TARGETS grancyl_scene_file)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/io/CMakeLists.txt)
+  add_subdirectory(io)
+endif()
+
+install(TARGETS ${GRANCYL_ENGINE_TARGETS} EXPORT grancylTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/grancyl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

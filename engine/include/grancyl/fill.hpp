@@ -1,0 +1,52 @@
+// How a scene's fill settings become particle counts, and the derived quantities a
+// researcher checks before a run (collision time, Froude number, physical units).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+
+#include "grancyl/scene.hpp"
+
+namespace grancyl {
+
+// Number fraction of big particles: the configured value, else equal volumes 1/(1+b^3).
+double big_number_fraction(const FillParams& fill);
+
+// Mean nominal particle volume (pi/6)(d_s^3) weighted by species, big sizes scaled by b:
+// the volume the rho <-> N mapping uses (docs/model.md).
+double nominal_mean_volume(const FillParams& fill);
+
+// Effective drum volume pi (D-1)^2 (L-1) / 4 (soft walls shrink D and L by about one unit).
+double effective_drum_volume(const DrumParams& drum);
+
+// N from fill.n, or from rho: N = round(rho * V_eff / v_nominal). Explicit particle lists
+// give their own size.
+std::int64_t resolved_particle_count(const Scene& scene);
+// rho implied by N (the inverse of the mapping above).
+double fill_density(const Scene& scene, std::int64_t n);
+
+struct DerivedQuantities {
+  std::int64_t n = 0, n_big = 0, n_small = 0;
+  double big_fraction = 0;
+  double mass_small = 0, mass_big = 0;       // nominal (d = d_s and b d_s)
+  double collision_time = 0;                  // linear spring-dashpot, small-small pair
+  double restitution = 0;                     // normal coefficient of restitution, small pair
+  double dt_over_collision_time = 0;
+  double froude = 0;                          // Fr = Omega^2 D / 2g
+  double steps_per_revolution = 0;
+  double total_steps = 0;
+  // Physical units when a particle size in mm is given (paper, Parameters section).
+  std::optional<double> time_unit_s;          // T_MD = 1e-2 sqrt(5 L_MD) s
+  std::optional<double> rpm;                  // Omega / (2 pi T_MD) * 60
+};
+DerivedQuantities derive(const Scene& scene, std::optional<double> particle_mm = {});
+
+// Closed forms for a head-on linear spring-dashpot collision of reduced mass m_eff.
+struct SpringDashpot {
+  double omega0 = 0, beta = 0, omega = 0;  // sqrt(k/m), gamma/(2m), damped frequency
+  double duration = 0;                     // pi / omega
+  double restitution = 0;                  // exp(-beta * duration)
+};
+SpringDashpot spring_dashpot(double k_n, double gamma_n, double m_eff);
+
+}  // namespace grancyl

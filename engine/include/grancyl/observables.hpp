@@ -1,0 +1,64 @@
+// The paper's segregation measures and profiles, computed from a particle configuration.
+// Pure functions of (positions, species, diameters, drum geometry): the same code serves the
+// running engine, `grancyl analyze` on snapshot files, and the client's plots.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace grancyl {
+
+// A read-only view of one configuration; any container with contiguous storage will do.
+struct ConfigView {
+  std::span<const double> x, y, z;
+  std::span<const double> diameter;
+  std::span<const std::uint8_t> species;  // 0 small, 1 big
+  double drum_diameter = 30.0;            // D
+  double drum_length = 120.0;             // L
+  double b = 1.8;                         // size ratio (weights b^3 in S_a)
+};
+
+// Axial slices used by S_a and the axial profile: n = max(1, round(L / width)) equal slices.
+int axial_slice_count(double length, double width);
+
+// Eq. (6): S_a = <|b^3 n_b(q) - n_s(q)|>_q / <b^3 n_b(q) + n_s(q)>_q; 0 even mix, 1 separated.
+double axial_segregation(const ConfigView& c, double slice_width = 2.5);
+
+// Eq. (7): per species, mean-square distance in the x-y plane from that species' own centre
+// of mass; (big - small) / (all). Positive: small particles in the core.
+double radial_segregation(const ConfigView& c);
+
+// Volume fraction of big particles per axial slice (one column of the axial space-time plot).
+// Slices without particles get -1.
+std::vector<double> axial_profile(const ConfigView& c, double slice_width = 2.5);
+
+// Free surface of the bed seen along the axis: y = intercept + slope * x, fitted over the inner
+// 2/3 of the surface's x extent (column tops, column width `column`).
+struct SurfaceFit {
+  double slope = 0, intercept = 0;
+  double x_min = 0, x_max = 0;   // extent of the surface
+  bool valid = false;
+};
+SurfaceFit fit_free_surface(const ConfigView& c, double column = 1.0);
+
+// Radial space-time column: big volume fraction in slices parallel to the fitted surface,
+// by depth below it (bin width `depth_bin`, from the surface down), counting only particles in
+// a slab normal to the surface whose width equals the bed depth. Empty bins get -1.
+std::vector<double> radial_profile(const ConfigView& c, double depth_bin = 1.0);
+
+// Axially averaged surface height per species: height of the topmost particle centre of that
+// species in each x column and axial slice, averaged over slices. Columns with no particle
+// get NaN. x of column k is -D/2 + (k + 0.5) * column.
+struct SurfaceProfile {
+  std::vector<double> x, small, big;
+};
+SurfaceProfile surface_profile(const ConfigView& c, double column = 1.0,
+                               double slice_width = 2.5);
+
+// Number of axial bands in an axial profile: maximal runs of slices on the same side of the
+// mean big fraction, after merging runs shorter than `min_slices` into their neighbours.
+// Counts both big-rich and small-rich bands (the paper's "band count"); 1 means no banding.
+int count_bands(const std::vector<double>& axial_profile, int min_slices = 2);
+
+}  // namespace grancyl

@@ -1,0 +1,100 @@
+// Drives one Simulation through a planned run: samples observables at the sample interval,
+// writes checkpoints, time series and snapshots into the run directory, and obeys control
+// requests (pause, checkpoint now, cancel) at step boundaries. Used by `grancyl run` and by
+// grancyld's worker threads; it knows nothing of gRPC. Thread-safe where marked.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "grancyl/scene.hpp"
+
+namespace grancyl {
+
+class Simulation;
+
+// One sample of the observables (one row of the time series, one column of the space-time plots).
+struct Sample {
+  std::int64_t step = 0;
+  double time = 0, revolutions = 0;
+  double s_a = 0, s_r = 0;             // Eqs. (6), (7)
+  double kinetic_energy = 0;           // per particle
+  int bands = 0;                       // count_bands on the axial profile
+  double particle_steps_per_second = 0;
+  std::vector<double> axial_profile;   // big volume fraction per axial slice
+  std::vector<double> radial_profile;  // big volume fraction by depth below the free surface
+};
+
+// A copy of the particle state taken at a sample time, for snapshot streams (cheap to share).
+struct Frame {
+  std::int64_t step = 0;
+  double time = 0, revolutions = 0;
+  std::vector<std::uint32_t> id;
+  std::vector<float> x, y, z, vx, vy, vz;
+  std::vector<float> diameter;
+  std::vector<std::uint8_t> species;
+};
+
+enum class EventKind { kStarted, kResumed, kPaused, kCheckpoint, kSnapshot, kMilestone, kWarning,
+                       kError, kFinished, kCancelled };
+struct RunEvent {
+  EventKind kind;
+  std::int64_t step = 0;
+  double revolutions = 0;
+  std::string message;   // human-readable; for kCheckpoint / kSnapshot the file path
+};
+
+// Callbacks run on the driver's thread; keep them short (queue work elsewhere).
+struct RunObserver {
+  std::function<void(const Sample&)> on_sample;
+  std::function<void(const RunEvent&)> on_event;
+};
+
+enum class RunOutcome { kFinished, kPaused, kCancelled, kFailed };
+
+class RunDriver {
+ public:
+  // Starts fresh, or resumes from the newest valid checkpoint in run_dir if there is one.
+  RunDriver(const Scene& scene, std::filesystem::path run_dir, RunObserver observer = {});
+  ~RunDriver();
+  RunDriver(const RunDriver&) = delete;
+  RunDriver& operator=(const RunDriver&) = delete;
+
+  // Steps until the planned revolutions are done or a pause/cancel request arrives. On pause,
+  // the state stays in memory (and a checkpoint is written if checkpoint_on_pause); call
+  // run() again to resume. Throws nothing: errors become kFailed plus an error event.
+  RunOutcome run();
+
+  // Thread-safe requests, honoured at the next step boundary.
+  void request_pause();
+  void request_cancel();
+  void request_checkpoint();
+  void request_omega(double omega);     // steer the drum speed (logged as an event)
+
+  // Thread-safe progress readings.
+  std::int64_t step() const;
+  double revolutions_done() const;
+  double revolutions_planned() const;
+  double particle_steps_per_second() const;   // over the last sample interval
+  std::shared_ptr<const Frame> latest_frame() const;  // state at the last sample time
+  std::vector<Sample> samples_since(std::int64_t step) const;  // kept in memory for the run
+  std::string last_error() const;
+  std::filesystem::path run_dir() const;
+  std::filesystem::path latest_checkpoint() const;  // empty if none
+  std::size_t particle_count() const;
+
+  void set_checkpoint_on_pause(bool v);
+  void set_threads(int threads);   // before the first run()
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace grancyl
