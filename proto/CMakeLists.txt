@@ -1,0 +1,44 @@
+# grancyl_proto: C++ messages and gRPC stubs for grancyl.v1 and grpc.health.v1.
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG QUIET)
+if(gRPC_FOUND)
+  set(GRANCYL_GRPCPP gRPC::grpc++)
+else()
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(GRPCPP REQUIRED IMPORTED_TARGET grpc++)
+  set(GRANCYL_GRPCPP PkgConfig::GRPCPP)
+endif()
+find_program(GRANCYL_GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)
+
+set(_src ${CMAKE_CURRENT_SOURCE_DIR})
+set(_gen ${CMAKE_CURRENT_BINARY_DIR}/gen)
+file(MAKE_DIRECTORY ${_gen})
+
+set(GRANCYL_PROTO_FILES grancyl/v1/grancyl.proto grpc/health/v1/health.proto)
+set(_generated)
+foreach(p ${GRANCYL_PROTO_FILES})
+  string(REGEX REPLACE "\\.proto$" "" stem ${p})
+  set(_out ${_gen}/${stem}.pb.cc ${_gen}/${stem}.pb.h
+           ${_gen}/${stem}.grpc.pb.cc ${_gen}/${stem}.grpc.pb.h)
+  add_custom_command(
+    OUTPUT ${_out}
+    COMMAND protobuf::protoc
+      --proto_path=${_src}
+      --cpp_out=${_gen}
+      --grpc_out=${_gen}
+      --plugin=protoc-gen-grpc=${GRANCYL_GRPC_CPP_PLUGIN}
+      ${_src}/${p}
+    DEPENDS ${_src}/${p} protobuf::protoc
+    COMMENT "protoc ${p}"
+    VERBATIM)
+  list(APPEND _generated ${_out})
+endforeach()
+
+add_library(grancyl_proto STATIC ${_generated})
+add_library(grancyl::proto ALIAS grancyl_proto)
+target_include_directories(grancyl_proto SYSTEM PUBLIC $<BUILD_INTERFACE:${_gen}>)
+target_link_libraries(grancyl_proto PUBLIC protobuf::libprotobuf ${GRANCYL_GRPCPP})
+# Generated code is not ours to fix.
+target_compile_options(grancyl_proto PRIVATE -w)
+
+install(FILES ${_src}/grancyl/v1/grancyl.proto DESTINATION ${CMAKE_INSTALL_DATADIR}/grancyl/proto/grancyl/v1)
