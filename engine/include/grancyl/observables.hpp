@@ -56,9 +56,13 @@ struct SurfaceProfile {
 SurfaceProfile surface_profile(const ConfigView& c, double column = 1.0,
                                double slice_width = 2.5);
 
-// Number of axial bands in an axial profile: maximal runs of slices on the same side of the
-// mean big fraction, after merging runs shorter than `min_slices` into their neighbours.
-// Counts both big-rich and small-rich bands (the paper's "band count"); 1 means no banding.
-int count_bands(const std::vector<double>& axial_profile, int min_slices = 2);
+// Number of axial bands in an axial profile (docs/observables.md): a slice is big-rich if its
+// big fraction exceeds the profile mean by more than `threshold`, small-rich if it falls
+// below by more than that, neutral otherwise (neutral slices join the nearest classified
+// neighbour). Runs shorter than `min_slices` are absorbed into their neighbours; the count of
+// the remaining runs, big-rich and small-rich alike, is the paper's band count (Table I, "Ax").
+// 0 means no banding (no slice departs from the mean by more than the threshold).
+int count_bands(const std::vector<double>& axial_profile, int min_slices = 2,
+                double threshold = 0.15);
 
 }  // namespace grancyl

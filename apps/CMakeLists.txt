@@ -1,0 +1,1 @@
+# Placeholder filled in by the runner (grancyl run / validate / analyze).

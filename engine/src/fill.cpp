@@ -1,0 +1,73 @@
+#include "grancyl/fill.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace grancyl {
+
+double big_number_fraction(const FillParams& fill) {
+  if (fill.big_fraction) return *fill.big_fraction;
+  return 1.0 / (1.0 + fill.b * fill.b * fill.b);  // equal volumes of big and small
+}
+
+double nominal_mean_volume(const FillParams& fill) {
+  const double v_small = std::numbers::pi / 6.0 * std::pow(kSmallDiameter, 3);
+  const double f = big_number_fraction(fill);
+  return v_small * ((1.0 - f) + f * fill.b * fill.b * fill.b);
+}
+
+double effective_drum_volume(const DrumParams& drum) {
+  const double d = drum.diameter - 1.0;
+  const double l = drum.periodic ? drum.length : drum.length - 1.0;
+  return std::numbers::pi / 4.0 * d * d * l;
+}
+
+std::int64_t resolved_particle_count(const Scene& scene) {
+  const auto& f = scene.fill;
+  if (f.initial == InitialState::kParticleList) return static_cast<std::int64_t>(f.particles.size());
+  if (f.n) return *f.n;
+  if (f.rho)
+    return std::llround(*f.rho * effective_drum_volume(scene.drum) / nominal_mean_volume(f));
+  return 0;
+}
+
+double fill_density(const Scene& scene, std::int64_t n) {
+  return static_cast<double>(n) * nominal_mean_volume(scene.fill) /
+         effective_drum_volume(scene.drum);
+}
+
+SpringDashpot spring_dashpot(double k_n, double gamma_n, double m_eff) {
+  SpringDashpot s;
+  s.omega0 = std::sqrt(k_n / m_eff);
+  s.beta = gamma_n / (2.0 * m_eff);
+  s.omega = std::sqrt(std::max(0.0, s.omega0 * s.omega0 - s.beta * s.beta));
+  s.duration = s.omega > 0 ? std::numbers::pi / s.omega : INFINITY;
+  s.restitution = std::exp(-s.beta * s.duration);
+  return s;
+}
+
+DerivedQuantities derive(const Scene& scene, std::optional<double> particle_mm) {
+  DerivedQuantities q;
+  q.n = resolved_particle_count(scene);
+  q.big_fraction = big_number_fraction(scene.fill);
+  q.n_big = std::llround(q.big_fraction * static_cast<double>(q.n));
+  q.n_small = q.n - q.n_big;
+  q.mass_small = std::pow(kSmallDiameter, 3);
+  q.mass_big = std::pow(scene.fill.b * kSmallDiameter, 3);
+  const double gamma_n = scene.force.normal_damping ? scene.force.gamma_n : 0.0;
+  const auto sd = spring_dashpot(scene.force.k_n, gamma_n, 0.5 * q.mass_small);
+  q.collision_time = sd.duration;
+  q.restitution = sd.restitution;
+  q.dt_over_collision_time = scene.dt / q.collision_time;
+  q.froude = scene.drum.omega * scene.drum.omega * scene.drum.diameter / (2.0 * scene.gravity);
+  q.steps_per_revolution =
+      scene.drum.omega != 0 ? 2.0 * std::numbers::pi / (std::abs(scene.drum.omega) * scene.dt) : 0;
+  q.total_steps = q.steps_per_revolution * scene.revolutions;
+  if (particle_mm) {
+    q.time_unit_s = 1e-2 * std::sqrt(5.0 * *particle_mm);
+    q.rpm = scene.drum.omega / (2.0 * std::numbers::pi * *q.time_unit_s) * 60.0;
+  }
+  return q;
+}
+
+}  // namespace grancyl

@@ -1,0 +1,211 @@
+#include "initial_state.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+#include "grancyl/fill.hpp"
+#include "rng.hpp"
+
+namespace grancyl::detail {
+
+namespace {
+
+constexpr double kGap = 0.05;  // clearance between grains and walls at t = 0
+
+// FCC lattice as the even-parity subset of a simple cubic grid of spacing h = a / sqrt(2),
+// so nearest neighbours (distance a) are the 12 offsets (+-1, +-1, 0) and permutations.
+struct Lattice {
+  double h = 0;
+  int i0 = 0, j0 = 0, k0 = 0, ni = 0, nj = 0, nk = 0;
+  std::vector<std::array<double, 3>> pos;
+  std::vector<std::array<int, 3>> cell;
+  std::vector<int> index;  // dense (i, j, k) -> site, -1 if none
+
+  int at(int i, int j, int k) const {
+    if (i < 0 || j < 0 || k < 0 || i >= ni || j >= nj || k >= nk) return -1;
+    return index[(static_cast<std::size_t>(k) * nj + j) * ni + i];
+  }
+};
+
+// Sites where a grain of diameter `d_max` fits (the wall contact starts at distance d_i).
+Lattice build_lattice(const DrumParams& drum, double a, double d_max) {
+  Lattice lat;
+  lat.h = a / std::sqrt(2.0);
+  const double R = 0.5 * drum.diameter;
+  const double rmax = R - d_max - kGap;
+  const double zlo = drum.periodic ? 0.0 : d_max + kGap;
+  const double zhi = drum.periodic ? drum.length - a : drum.length - d_max - kGap;
+  lat.i0 = static_cast<int>(std::floor(-R / lat.h));
+  lat.j0 = lat.i0;
+  lat.k0 = 0;
+  lat.ni = lat.nj = static_cast<int>(std::ceil(2 * R / lat.h)) + 2;
+  lat.nk = static_cast<int>(std::ceil(drum.length / lat.h)) + 2;
+  lat.index.assign(static_cast<std::size_t>(lat.ni) * lat.nj * lat.nk, -1);
+  for (int k = 0; k < lat.nk; ++k)
+    for (int j = 0; j < lat.nj; ++j)
+      for (int i = 0; i < lat.ni; ++i) {
+        if (((i + lat.i0) + (j + lat.j0) + k) % 2 != 0) continue;
+        const double x = (i + lat.i0) * lat.h, y = (j + lat.j0) * lat.h, z = k * lat.h;
+        if (x * x + y * y >= rmax * rmax || z < zlo || z > zhi) continue;
+        lat.index[(static_cast<std::size_t>(k) * lat.nj + j) * lat.ni + i] =
+            static_cast<int>(lat.pos.size());
+        lat.pos.push_back({x, y, z});
+        lat.cell.push_back({i, j, k});
+      }
+  return lat;
+}
+
+bool has_big_neighbour(const Lattice& lat, int s, const std::vector<char>& big) {
+  static constexpr int kOff[12][3] = {{1, 1, 0},  {1, -1, 0},  {-1, 1, 0}, {-1, -1, 0},
+                                      {1, 0, 1},  {1, 0, -1},  {-1, 0, 1}, {-1, 0, -1},
+                                      {0, 1, 1},  {0, 1, -1},  {0, -1, 1}, {0, -1, -1}};
+  const auto& c = lat.cell[s];
+  for (const auto& o : kOff) {
+    const int t = lat.at(c[0] + o[0], c[1] + o[1], c[2] + o[2]);
+    if (t >= 0 && big[t]) return true;
+  }
+  return false;
+}
+
+bool big_fits(const DrumParams& drum, const std::array<double, 3>& p, double d_big, double a) {
+  const double R = 0.5 * drum.diameter;
+  const double rmax = R - d_big - kGap;
+  if (p[0] * p[0] + p[1] * p[1] >= rmax * rmax) return false;
+  if (drum.periodic) return true;
+  return p[2] >= d_big + kGap && p[2] <= drum.length - d_big - kGap && a > 0;
+}
+
+// Site order from the bottom up, ties broken randomly so layers are not filled in x order.
+std::vector<int> bottom_up_order(const Lattice& lat, Rng& rng) {
+  std::vector<double> key(lat.pos.size());
+  for (std::size_t s = 0; s < key.size(); ++s) key[s] = lat.pos[s][1] + 1e-3 * lat.h * rng.uniform();
+  std::vector<int> order(lat.pos.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key[a] < key[b]; });
+  return order;
+}
+
+template <class T>
+void shuffle(std::vector<T>& v, Rng& rng) {
+  for (std::size_t k = v.size(); k > 1; --k) std::swap(v[k - 1], v[rng.below(k)]);
+}
+
+// Chooses big and small sites; returns false if this lattice is too small.
+bool assign_sites(const Scene& scene, const Lattice& lat, double d_big, double a, std::int64_t n_big,
+                  std::int64_t n_small, Rng& rng, std::vector<char>& big, std::vector<char>& used) {
+  const auto order = bottom_up_order(lat, rng);
+  const std::size_t n_sites = order.size();
+  const std::size_t n = static_cast<std::size_t>(n_big + n_small);
+  if (n_sites < n) return false;
+  big.assign(n_sites, 0);
+  used.assign(n_sites, 0);
+  const bool preseg = scene.fill.initial == grancyl::InitialState::kPresegregated;
+  const double block_len = scene.drum.length / std::max(1, scene.fill.blocks);
+  auto block_is_big = [&](int s) {
+    return (static_cast<int>(lat.pos[s][2] / block_len) % 2) == 1;
+  };
+  if (preseg) {
+    std::int64_t placed_big = 0, placed_small = 0;
+    for (int s : order) {
+      if (block_is_big(s)) {
+        if (placed_big < n_big && big_fits(scene.drum, lat.pos[s], d_big, a) &&
+            !has_big_neighbour(lat, s, big)) {
+          big[s] = used[s] = 1;
+          ++placed_big;
+        }
+      } else if (placed_small < n_small) {
+        used[s] = 1;
+        ++placed_small;
+      }
+    }
+    return placed_big == n_big && placed_small == n_small;
+  }
+  // Mixed: bigs at random among the lowest M sites, smalls in the lowest remaining sites; M
+  // grows until both species fit, so the bigs are spread through the whole bed.
+  std::size_t m = n;
+  for (int attempt = 0; attempt < 64 && m <= n_sites; ++attempt) {
+    std::fill(big.begin(), big.end(), 0);
+    std::vector<int> cand(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(m));
+    shuffle(cand, rng);
+    std::int64_t placed_big = 0;
+    for (int s : cand) {
+      if (placed_big == n_big) break;
+      if (big_fits(scene.drum, lat.pos[s], d_big, a) && !has_big_neighbour(lat, s, big)) {
+        big[s] = 1;
+        ++placed_big;
+      }
+    }
+    std::int64_t free_small = 0;
+    for (std::size_t q = 0; q < m; ++q) free_small += !big[order[q]];
+    if (placed_big == n_big && free_small >= n_small) {
+      std::int64_t placed_small = 0;
+      for (std::size_t q = 0; q < m; ++q) {
+        const int s = order[q];
+        used[s] = big[s];
+        if (!big[s] && placed_small < n_small) {
+          used[s] = 1;
+          ++placed_small;
+        }
+      }
+      return true;
+    }
+    const std::size_t deficit =
+        static_cast<std::size_t>(std::max<std::int64_t>(n_small - free_small, 0)) +
+        static_cast<std::size_t>(n_big - placed_big) * 4 + n / 100 + 1;
+    m = std::min(n_sites, m + deficit);
+    if (m == n_sites && attempt > 32) break;
+  }
+  return false;
+}
+
+}  // namespace
+
+LatticeState make_lattice_state(const Scene& scene) {
+  const std::int64_t n = resolved_particle_count(scene);
+  if (n <= 0) throw std::invalid_argument("fill: no particles to place (set fill.n or fill.rho)");
+  const double f_big = big_number_fraction(scene.fill);
+  const std::int64_t n_big = std::llround(f_big * static_cast<double>(n));
+  const std::int64_t n_small = n - n_big;
+  const double b = scene.fill.b;
+  const double ds = kSmallDiameter;
+  // Lattice spacing at which no two grains overlap: small-small, big-small neighbours,
+  // and big-big second neighbours (bigs are never nearest neighbours).
+  double a_req = ds;
+  if (n_big > 0) a_req = std::max({ds, 0.5 * (1.0 + b) * ds, b * ds / std::sqrt(2.0)});
+  a_req += kGap;
+
+  Rng rng(scene.fill.seed);
+  std::vector<char> big, used;
+  for (double grow = 1.0; grow > 0.35; grow *= 0.97) {
+    const double a = a_req * grow;
+    const double d_big = (n_big > 0 ? b : 1.0) * ds * grow;
+    const Lattice lat = build_lattice(scene.drum, a, ds * grow);
+    if (!assign_sites(scene, lat, d_big, a, n_big, n_small, rng, big, used)) continue;
+    LatticeState out;
+    out.grow = grow;
+    out.particles.reserve(static_cast<std::size_t>(n));
+    for (std::size_t s = 0; s < lat.pos.size(); ++s) {
+      if (!used[s]) continue;
+      ParticleSpec p;
+      p.r = lat.pos[s];
+      p.species = big[s] ? kBig : kSmall;
+      const double scale = big[s] ? b : 1.0;
+      p.diameter = scale * rng.uniform(ds - kDiameterSpread, ds);
+      // Small random velocity of fixed magnitude in a random direction.
+      double vx = rng.normal(), vy = rng.normal(), vz = rng.normal();
+      const double norm = std::sqrt(vx * vx + vy * vy + vz * vz);
+      const double s_v = norm > 0 ? scene.fill.initial_speed / norm : 0.0;
+      p.v = {vx * s_v, vy * s_v, vz * s_v};
+      out.particles.push_back(p);
+    }
+    return out;
+  }
+  throw std::invalid_argument("fill: " + std::to_string(n) +
+                              " particles do not fit on a lattice in this drum; lower fill.n "
+                              "or fill.rho");
+}
+
+}  // namespace grancyl::detail

@@ -1,0 +1,144 @@
+#include "neighbour_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace grancyl::detail {
+
+int CellGrid::cell_of(double x, double y, double z) const {
+  int cx = static_cast<int>((x - x0) * inv_cell);
+  int cy = static_cast<int>((y - y0) * inv_cell);
+  const double zz = periodic_z ? z - length * std::floor(z / length) : z - z0;
+  int cz = static_cast<int>(zz * inv_cell_z);
+  cx = std::clamp(cx, 0, nx - 1);
+  cy = std::clamp(cy, 0, ny - 1);
+  cz = std::clamp(cz, 0, nz - 1);
+  return (cz * ny + cy) * nx + cx;
+}
+
+void NeighbourList::configure(double drum_diameter, double drum_length, bool periodic,
+                              double cutoff_max, double skin_in) {
+  skin = skin_in;
+  const double R = 0.5 * drum_diameter;
+  grid.periodic_z = periodic;
+  grid.length = drum_length;
+  grid.x0 = grid.y0 = -R;
+  grid.z0 = 0;
+  grid.inv_cell = 1.0 / cutoff_max;
+  grid.nx = grid.ny = std::max(1, static_cast<int>(std::ceil(2 * R / cutoff_max)));
+  if (periodic) {
+    // Whole cells must tile the period, each at least one cutoff long, and three or more of
+    // them so the half stencil never meets the same pair from both sides.
+    grid.nz = static_cast<int>(std::floor(drum_length / cutoff_max));
+    if (grid.nz < 3)
+      throw std::invalid_argument("drum.length: a periodic drum must be at least 3 neighbour "
+                                  "cutoffs long (" + std::to_string(3 * cutoff_max) + ")");
+    grid.inv_cell_z = grid.nz / drum_length;
+  } else {
+    grid.nz = std::max(1, static_cast<int>(std::ceil(drum_length / cutoff_max)));
+    grid.inv_cell_z = grid.inv_cell;
+  }
+}
+
+void NeighbourList::sort_order(const Particles& p, std::vector<std::uint32_t>& perm) {
+  const std::size_t n = p.size();
+  const std::size_t ncell = static_cast<std::size_t>(grid.nx) * grid.ny * grid.nz;
+  cell_of_particle_.resize(n);
+  counts_.assign(ncell + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto c = static_cast<std::uint32_t>(grid.cell_of(p.x[i], p.y[i], p.z[i]));
+    cell_of_particle_[i] = c;
+    ++counts_[c + 1];
+  }
+  for (std::size_t c = 0; c < ncell; ++c) counts_[c + 1] += counts_[c];
+  cell_start_ = counts_;
+  perm.resize(n);
+  for (std::size_t i = 0; i < n; ++i) perm[counts_[cell_of_particle_[i]]++] = static_cast<std::uint32_t>(i);
+}
+
+void NeighbourList::build(const double* px, const double* py, const double* pz, const double* pd,
+                          std::size_t n, double grow, int threads) {
+  const std::size_t ncell = static_cast<std::size_t>(grid.nx) * grid.ny * grid.nz;
+  // Bin the (sorted) particles: cell_start_[c] .. cell_start_[c+1].
+  cell_start_.assign(ncell + 1, 0);
+  cell_of_particle_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto c = static_cast<std::uint32_t>(grid.cell_of(px[i], py[i], pz[i]));
+    cell_of_particle_[i] = c;
+    ++cell_start_[c + 1];
+  }
+  for (std::size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
+
+  const int nx = grid.nx, ny = grid.ny, nz = grid.nz;
+  const bool periodic = grid.periodic_z;
+  const double L = grid.length;
+  const double half_grow = 0.5 * grow;
+  const double sk = skin;
+  // Half stencil: the cell itself (partners j > i) and 13 of its 26 neighbours.
+  static constexpr int kHalf[13][3] = {{1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},  {-1, -1, 1},
+                                       {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},  {1, 0, 1},
+                                       {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
+  auto visit = [&](std::size_t i, auto&& emit) {
+    const std::uint32_t c = cell_of_particle_[i];
+    const int cx = static_cast<int>(c % nx), cy = static_cast<int>((c / nx) % ny),
+              cz = static_cast<int>(c / (static_cast<std::size_t>(nx) * ny));
+    const double xi = px[i], yi = py[i], zi = pz[i], di = pd[i];
+    auto test = [&](std::uint32_t j) {
+      const double dx = xi - px[j], dy = yi - py[j];
+      double dz = zi - pz[j];
+      if (periodic) dz -= L * std::nearbyint(dz / L);
+      const double rc = half_grow * (di + pd[j]) + sk;
+      if (dx * dx + dy * dy + dz * dz < rc * rc) emit(j);
+    };
+    for (std::uint32_t j = cell_start_[c]; j < cell_start_[c + 1]; ++j)
+      if (j > i) test(j);
+    for (const auto& o : kHalf) {
+      const int ox = cx + o[0], oy = cy + o[1];
+      int oz = cz + o[2];
+      if (ox < 0 || oy < 0 || ox >= nx || oy >= ny) continue;
+      if (oz >= nz) {
+        if (!periodic) continue;
+        oz -= nz;
+      }
+      const std::size_t oc = (static_cast<std::size_t>(oz) * ny + oy) * nx + ox;
+      for (std::uint32_t j = cell_start_[oc]; j < cell_start_[oc + 1]; ++j) test(j);
+    }
+  };
+
+  start.resize(n + 1);
+  start[0] = 0;
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t count = 0;
+    visit(i, [&](std::uint32_t) { ++count; });
+    start[i + 1] = count;
+  }
+  for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
+  const std::size_t npairs = start[n];
+  if (partner.capacity() < npairs) partner.reserve(npairs + npairs / 4);
+  partner.resize(npairs);
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t k = start[i];
+    visit(i, [&](std::uint32_t j) { partner[k++] = j; });
+  }
+
+  // Reverse index, filled in pair order (deterministic).
+  rev_start.assign(n + 1, 0);
+  for (std::size_t q = 0; q < npairs; ++q) ++rev_start[partner[q] + 1];
+  for (std::size_t i = 0; i < n; ++i) rev_start[i + 1] += rev_start[i];
+  if (rev_pair.capacity() < npairs) rev_pair.reserve(npairs + npairs / 4);
+  rev_pair.resize(npairs);
+  counts_.assign(rev_start.begin(), rev_start.end() - 1);
+  for (std::size_t q = 0; q < npairs; ++q) rev_pair[counts_[partner[q]]++] = static_cast<std::uint32_t>(q);
+}
+
+std::size_t NeighbourList::bytes() const {
+  auto cap = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
+  return cap(start) + cap(partner) + cap(rev_start) + cap(rev_pair) + cap(cell_start_) +
+         cap(counts_) + cap(cell_of_particle_);
+}
+
+}  // namespace grancyl::detail

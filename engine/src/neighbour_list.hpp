@@ -1,0 +1,55 @@
+// Cell list plus Verlet half list with a skin. At every rebuild the particles are re-sorted by
+// cell (the single largest speed factor for this scene: neighbours become near in memory).
+// Each pair is stored once, under its "owner" i; a reverse index lets every particle gather
+// the pairs it is partner in, so force sums have a fixed order whatever the thread schedule.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "grancyl/particles.hpp"
+
+namespace grancyl::detail {
+
+struct CellGrid {
+  double x0 = 0, y0 = 0, z0 = 0;   // lower corner
+  double inv_cell = 1;             // 1 / cell edge in x and y
+  double inv_cell_z = 1;           // 1 / cell edge along the axis
+  int nx = 1, ny = 1, nz = 1;
+  bool periodic_z = false;
+  double length = 0;               // L, the period when periodic_z
+
+  int cell_of(double x, double y, double z) const;
+};
+
+class NeighbourList {
+ public:
+  // cutoff_max: the largest d_ij + skin of any pair (sets the cell edge).
+  void configure(double drum_diameter, double drum_length, bool periodic, double cutoff_max,
+                 double skin);
+
+  // Counting sort by cell: perm[new] = old. Stable, so an already sorted set maps to itself.
+  void sort_order(const Particles& p, std::vector<std::uint32_t>& perm);
+
+  // Builds the half list for the given (cell-sorted) positions, pair cutoff
+  // grow * (d_i + d_j) / 2 + skin.
+  void build(const double* x, const double* y, const double* z, const double* d, std::size_t n,
+             double grow, int threads);
+
+  std::size_t pairs() const { return partner.size(); }
+  std::size_t bytes() const;
+
+  std::vector<std::uint32_t> start;      // owner i's pairs: [start[i], start[i+1])
+  std::vector<std::uint32_t> partner;    // j of each pair
+  std::vector<std::uint32_t> rev_start;  // pairs in which j is partner: [rev_start[j], ...)
+  std::vector<std::uint32_t> rev_pair;   // pair index
+
+  CellGrid grid;
+  double skin = 0.4;
+
+ private:
+  std::vector<std::uint32_t> cell_start_, counts_;
+  std::vector<std::uint32_t> cell_of_particle_;
+};
+
+}  // namespace grancyl::detail

@@ -1,0 +1,236 @@
+#include "grancyl/observables.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace grancyl {
+
+namespace {
+
+int slice_of(double z, double length, int n) {
+  const double zz = z - length * std::floor(z / length);  // periodic drums may wander past L
+  return std::clamp(static_cast<int>(zz / length * n), 0, n - 1);
+}
+
+double volume(double d) { return d * d * d; }  // common factor pi/6 cancels in fractions
+
+double median(std::vector<double>& v) {
+  const std::size_t m = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m), v.end());
+  return v[m];
+}
+
+}  // namespace
+
+int axial_slice_count(double length, double width) {
+  return std::max(1, static_cast<int>(std::lround(length / width)));
+}
+
+double axial_segregation(const ConfigView& c, double slice_width) {
+  const int n = axial_slice_count(c.drum_length, slice_width);
+  std::vector<double> nb(n, 0.0), ns(n, 0.0);
+  for (std::size_t i = 0; i < c.z.size(); ++i) {
+    const int q = slice_of(c.z[i], c.drum_length, n);
+    (c.species[i] ? nb[q] : ns[q]) += 1.0;
+  }
+  const double b3 = c.b * c.b * c.b;
+  double num = 0, den = 0;
+  for (int q = 0; q < n; ++q) {
+    num += std::abs(b3 * nb[q] - ns[q]);  // Eq. (6) numerator, summed over slices
+    den += b3 * nb[q] + ns[q];
+  }
+  return den > 0 ? num / den : 0.0;  // the 1/n of both slice averages cancels
+}
+
+double radial_segregation(const ConfigView& c) {
+  // Per species: <|rho - rho_cm|^2> in the x-y plane = <x^2 + y^2> - |<(x, y)>|^2.
+  double sx[3] = {}, sy[3] = {}, s2[3] = {}, cnt[3] = {};
+  for (std::size_t i = 0; i < c.x.size(); ++i) {
+    for (int k : {static_cast<int>(c.species[i] ? 1 : 0), 2}) {
+      sx[k] += c.x[i];
+      sy[k] += c.y[i];
+      s2[k] += c.x[i] * c.x[i] + c.y[i] * c.y[i];
+      cnt[k] += 1;
+    }
+  }
+  double msd[3];
+  for (int k = 0; k < 3; ++k) {
+    if (cnt[k] == 0) return 0.0;
+    const double mx = sx[k] / cnt[k], my = sy[k] / cnt[k];
+    msd[k] = s2[k] / cnt[k] - (mx * mx + my * my);
+  }
+  return msd[2] > 0 ? (msd[1] - msd[0]) / msd[2] : 0.0;  // Eq. (7)
+}
+
+std::vector<double> axial_profile(const ConfigView& c, double slice_width) {
+  const int n = axial_slice_count(c.drum_length, slice_width);
+  std::vector<double> vb(n, 0.0), vall(n, 0.0);
+  for (std::size_t i = 0; i < c.z.size(); ++i) {
+    const int q = slice_of(c.z[i], c.drum_length, n);
+    const double v = volume(c.diameter[i]);
+    vall[q] += v;
+    if (c.species[i]) vb[q] += v;
+  }
+  std::vector<double> out(n);
+  for (int q = 0; q < n; ++q) out[q] = vall[q] > 0 ? vb[q] / vall[q] : -1.0;
+  return out;
+}
+
+SurfaceFit fit_free_surface(const ConfigView& c, double column) {
+  // Column tops per axial slice; the median over slices ignores the odd grain in flight.
+  const double R = 0.5 * c.drum_diameter;
+  const int ncol = std::max(1, static_cast<int>(std::ceil(2 * R / column)));
+  const int nsl = axial_slice_count(c.drum_length, 2.5);
+  std::vector<double> top(static_cast<std::size_t>(ncol) * nsl, -INFINITY);
+  for (std::size_t i = 0; i < c.x.size(); ++i) {
+    const int k = std::clamp(static_cast<int>((c.x[i] + R) / column), 0, ncol - 1);
+    const int q = slice_of(c.z[i], c.drum_length, nsl);
+    auto& t = top[static_cast<std::size_t>(q) * ncol + k];
+    t = std::max(t, c.y[i]);
+  }
+  std::vector<double> col_x, col_y, buf;
+  for (int k = 0; k < ncol; ++k) {
+    buf.clear();
+    for (int q = 0; q < nsl; ++q) {
+      const double t = top[static_cast<std::size_t>(q) * ncol + k];
+      if (std::isfinite(t)) buf.push_back(t);
+    }
+    // A column counts as surface if most slices have grains in it.
+    if (2 * buf.size() < static_cast<std::size_t>(nsl) || buf.empty()) continue;
+    col_x.push_back(-R + (k + 0.5) * column);
+    col_y.push_back(median(buf));
+  }
+  SurfaceFit fit;
+  if (col_x.size() < 3) return fit;
+  fit.x_min = col_x.front();
+  fit.x_max = col_x.back();
+  const double w = fit.x_max - fit.x_min;
+  const double lo = fit.x_min + w / 6.0, hi = fit.x_max - w / 6.0;  // inner 2/3
+  double sx = 0, sy = 0, sxx = 0, sxy = 0, m = 0;
+  for (std::size_t k = 0; k < col_x.size(); ++k) {
+    if (col_x[k] < lo || col_x[k] > hi) continue;
+    sx += col_x[k]; sy += col_y[k]; sxx += col_x[k] * col_x[k]; sxy += col_x[k] * col_y[k];
+    m += 1;
+  }
+  const double det = m * sxx - sx * sx;
+  if (m < 2 || det <= 0) return fit;
+  fit.slope = (m * sxy - sx * sy) / det;
+  fit.intercept = (sy - fit.slope * sx) / m;
+  fit.valid = true;
+  return fit;
+}
+
+std::vector<double> radial_profile(const ConfigView& c, double depth_bin) {
+  const int nbins = std::max(1, static_cast<int>(std::ceil(c.drum_diameter / depth_bin)));
+  std::vector<double> vb(nbins, 0.0), vall(nbins, 0.0), out(nbins, -1.0);
+  const SurfaceFit fit = fit_free_surface(c);
+  if (!fit.valid) return out;
+  const double norm = 1.0 / std::sqrt(1.0 + fit.slope * fit.slope);
+  const double tx = norm, ty = fit.slope * norm;    // along the surface
+  const double nx = -fit.slope * norm, ny = norm;   // surface normal, pointing up
+  const double cx = 0.5 * (fit.x_min + fit.x_max), cy = fit.intercept + fit.slope * cx;
+  double depth_max = 0;
+  for (std::size_t i = 0; i < c.x.size(); ++i)
+    depth_max = std::max(depth_max, -((c.x[i] - cx) * nx + (c.y[i] - cy) * ny));
+  const double half_slab = 0.5 * depth_max;  // slab as wide as the bed is deep
+  for (std::size_t i = 0; i < c.x.size(); ++i) {
+    const double dx = c.x[i] - cx, dy = c.y[i] - cy;
+    if (std::abs(dx * tx + dy * ty) > half_slab) continue;
+    const double depth = -(dx * nx + dy * ny);
+    if (depth < 0) continue;  // above the fitted surface line
+    const int k = std::min(nbins - 1, static_cast<int>(depth / depth_bin));
+    const double v = volume(c.diameter[i]);
+    vall[k] += v;
+    if (c.species[i]) vb[k] += v;
+  }
+  for (int k = 0; k < nbins; ++k)
+    if (vall[k] > 0) out[k] = vb[k] / vall[k];
+  return out;
+}
+
+SurfaceProfile surface_profile(const ConfigView& c, double column, double slice_width) {
+  const double R = 0.5 * c.drum_diameter;
+  const int ncol = std::max(1, static_cast<int>(std::ceil(2 * R / column)));
+  const int nsl = axial_slice_count(c.drum_length, slice_width);
+  std::vector<double> top[2];
+  for (auto& t : top) t.assign(static_cast<std::size_t>(ncol) * nsl, -INFINITY);
+  for (std::size_t i = 0; i < c.x.size(); ++i) {
+    const int k = std::clamp(static_cast<int>((c.x[i] + R) / column), 0, ncol - 1);
+    const int q = slice_of(c.z[i], c.drum_length, nsl);
+    auto& t = top[c.species[i] ? 1 : 0][static_cast<std::size_t>(q) * ncol + k];
+    t = std::max(t, c.y[i]);
+  }
+  SurfaceProfile prof;
+  prof.x.resize(ncol);
+  prof.small.assign(ncol, NAN);
+  prof.big.assign(ncol, NAN);
+  for (int k = 0; k < ncol; ++k) {
+    prof.x[k] = -R + (k + 0.5) * column;
+    for (int s = 0; s < 2; ++s) {
+      double sum = 0;
+      int m = 0;
+      for (int q = 0; q < nsl; ++q) {
+        const double t = top[s][static_cast<std::size_t>(q) * ncol + k];
+        if (std::isfinite(t)) { sum += t; ++m; }
+      }
+      if (m > 0) (s ? prof.big : prof.small)[k] = sum / m;
+    }
+  }
+  return prof;
+}
+
+int count_bands(const std::vector<double>& profile, int min_slices, double threshold) {
+  double mean = 0;
+  int valid = 0;
+  for (double v : profile)
+    if (v >= 0) { mean += v; ++valid; }
+  if (valid == 0) return 0;
+  mean /= valid;
+  const int n = static_cast<int>(profile.size());
+  std::vector<int> cls(n, 0);
+  bool any = false;
+  for (int q = 0; q < n; ++q) {
+    if (profile[q] < 0) continue;
+    if (profile[q] > mean + threshold) cls[q] = 1;
+    else if (profile[q] < mean - threshold) cls[q] = -1;
+    any = any || cls[q] != 0;
+  }
+  if (!any) return 0;
+  // Neutral slices take the class of the nearest classified slice (left wins ties).
+  std::vector<int> filled(cls);
+  for (int q = 0; q < n; ++q) {
+    if (cls[q] != 0) continue;
+    for (int d = 1; d < n; ++d) {
+      if (q - d >= 0 && cls[q - d] != 0) { filled[q] = cls[q - d]; break; }
+      if (q + d < n && cls[q + d] != 0) { filled[q] = cls[q + d]; break; }
+    }
+  }
+  // Runs as (class, length); absorb the shortest too-short run until none remain.
+  std::vector<std::pair<int, int>> runs;
+  for (int q = 0; q < n; ++q) {
+    if (!runs.empty() && runs.back().first == filled[q]) ++runs.back().second;
+    else runs.push_back({filled[q], 1});
+  }
+  while (runs.size() > 1) {
+    std::size_t shortest = 0;
+    for (std::size_t k = 1; k < runs.size(); ++k)
+      if (runs[k].second < runs[shortest].second) shortest = k;
+    if (runs[shortest].second >= min_slices) break;
+    // Give its slices to a neighbour, then merge equal neighbours.
+    const std::size_t into = shortest == 0 ? 1
+                             : shortest + 1 == runs.size() ? shortest - 1
+                             : (runs[shortest - 1].second >= runs[shortest + 1].second ? shortest - 1
+                                                                                       : shortest + 1);
+    runs[into].second += runs[shortest].second;
+    runs.erase(runs.begin() + static_cast<std::ptrdiff_t>(shortest));
+    std::vector<std::pair<int, int>> merged;
+    for (const auto& r : runs) {
+      if (!merged.empty() && merged.back().first == r.first) merged.back().second += r.second;
+      else merged.push_back(r);
+    }
+    runs.swap(merged);
+  }
+  return static_cast<int>(runs.size());
+}
+
+}  // namespace grancyl

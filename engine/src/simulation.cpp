@@ -1,0 +1,673 @@
+#include "grancyl/simulation.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <unordered_map>
+
+#include "contact_law.hpp"
+#include "initial_state.hpp"
+#include "neighbour_list.hpp"
+
+namespace grancyl {
+
+using detail::ContactCoefficients;
+using detail::Vec3;
+
+namespace {
+
+// A pair overlapping by more than this fraction of d_ij has passed through its partner:
+// the integration is no longer meaningful (dt too large for k_n, or an explosion).
+constexpr double kBlowUpOverlap = 0.5;
+// Steps over which grains placed at reduced size grow to full size (initial stage only).
+constexpr double kGrowTime = 5.0;  // MD time units
+
+// Which optional parts the force kernel evaluates; fixed for a run.
+struct KernelFeatures {
+  bool friction;   // f_s (Eq. 3) at pairs or wall
+  bool history;    // f_g: per-pair accumulated slip
+  bool table;      // species-dependent gamma_s / mu
+  bool periodic;   // minimum image along the axis, no end caps
+};
+
+}  // namespace
+
+struct Simulation::Impl {
+  Scene scene;
+  Particles p;
+  detail::NeighbourList nl;
+  int threads = 1;
+
+  // Per-pair storage, indexed like nl.partner.
+  std::vector<double> hux, huy, huz;        // u_ij (oriented owner - partner)
+  std::vector<double> pfx, pfy, pfz;        // force on the owner
+  std::vector<double> pwx, pwy, pwz;        // r_ij x f_t / (d_i + d_j); torques -d_i w, -d_j w
+  // Previous list, kept to carry the history across a rebuild.
+  std::vector<std::uint32_t> old_start, old_partner;
+  std::vector<double> old_hux, old_huy, old_huz;
+
+  std::vector<double> ref_x, ref_y, ref_z;  // positions at the last rebuild
+  std::vector<std::uint32_t> wall_list, cap_list;  // boundary candidates
+  std::vector<std::uint32_t> perm, inv_perm, scratch_u32;
+  std::vector<double> scratch;
+
+  std::int64_t step = 0;
+  double time = 0, omega = 0, phase = 0;
+  double grow = 1.0, grow0 = 1.0;
+  std::int64_t grow_steps = 0;
+  std::int64_t rebuilds = 0;
+  bool need_rebuild = true;
+
+  KernelFeatures features{};
+  ContactCoefficients pair_coef[2][2];
+  ContactCoefficients wall_coef[2];
+  double cap_k_n = 0, cap_gamma_n = 0;
+  double R = 0, L = 0, dt = 0, g = 0;
+
+  void configure(const Scene& s);
+  void set_particles(std::vector<ParticleSpec> specs);
+  void rebuild();
+  void build_lists_from(const std::vector<double>& rx, const std::vector<double>& ry,
+                        const std::vector<double>& rz);
+  void transfer_history();
+  void resize_pair_buffers();
+  void kick_drift();
+  void kick();
+  void compute_forces();
+  template <bool kF, bool kH, bool kT, bool kP>
+  void pair_forces();
+  template <bool kF, bool kH>
+  void wall_forces();
+  void cap_forces();
+  void gather_partner_forces();
+  [[noreturn]] void report_blow_up();
+  void check_contained();
+  void do_step();
+};
+
+void Simulation::Impl::configure(const Scene& s) {
+  scene = s;
+  R = 0.5 * s.drum.diameter;
+  L = s.drum.length;
+  dt = s.dt;
+  g = s.gravity;
+  omega = s.drum.omega;
+  threads = s.threads > 0 ? s.threads : omp_get_max_threads();
+  const auto& f = s.force;
+  const double gamma_n = f.normal_damping ? f.gamma_n : 0.0;
+  const bool spring = f.tangential_spring && f.k_g > 0.0;
+  for (int a = 0; a < 2; ++a) {
+    for (int c = 0; c < 2; ++c) {
+      auto& k = pair_coef[a][c];
+      k.k_n = f.k_n;
+      k.gamma_n = gamma_n;
+      k.gamma_s = f.sliding_friction ? f.gamma_s[a][c] : 0.0;
+      k.mu = f.mu[a][c];
+      k.k_g = spring ? f.k_g : 0.0;
+      k.u_reset = f.u_reset;
+    }
+    auto& w = wall_coef[a];
+    w.k_n = f.k_n;
+    w.gamma_n = gamma_n;
+    w.gamma_s = (f.sliding_friction && f.wall_friction) ? f.gamma_s_wall[a] : 0.0;
+    w.mu = f.wall_friction ? f.mu_wall[a] : 0.0;
+    w.k_g = (spring && f.wall_friction && f.k_g_wall > 0) ? f.k_g_wall : 0.0;
+    w.u_reset = f.u_reset;
+  }
+  cap_k_n = f.k_n;
+  cap_gamma_n = gamma_n;
+  features.friction = f.sliding_friction;
+  features.history = spring;
+  const auto& gs = f.gamma_s;
+  const auto& mu = f.mu;
+  features.table = !(gs[0][0] == gs[0][1] && gs[0][0] == gs[1][1] && mu[0][0] == mu[0][1] &&
+                     mu[0][0] == mu[1][1]);
+  features.periodic = s.drum.periodic;
+}
+
+void Simulation::Impl::set_particles(std::vector<ParticleSpec> specs) {
+  p = Particles{};
+  for (std::size_t k = 0; k < specs.size(); ++k) p.push_back(specs[k], static_cast<std::uint32_t>(k));
+}
+
+void Simulation::Impl::resize_pair_buffers() {
+  const std::size_t np = nl.pairs();
+  for (auto* v : {&pfx, &pfy, &pfz, &pwx, &pwy, &pwz}) {
+    if (v->capacity() < np) v->reserve(np + np / 4);
+    v->resize(np);
+  }
+  if (features.history)
+    for (auto* v : {&hux, &huy, &huz}) {
+      if (v->capacity() < np) v->reserve(np + np / 4);
+      v->resize(np);
+    }
+}
+
+void Simulation::Impl::build_lists_from(const std::vector<double>& rx, const std::vector<double>& ry,
+                                        const std::vector<double>& rz) {
+  // The list uses full-size cutoffs even while grains grow, so no contact can be missed.
+  nl.build(rx.data(), ry.data(), rz.data(), p.diameter.data(), p.size(), 1.0, threads);
+  // Boundary candidates: a grain can move skin/2 before the next rebuild.
+  const std::size_t n = p.size();
+  const double margin = 0.5 * nl.skin;
+  wall_list.clear();
+  cap_list.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double reach = p.diameter[i] + margin;
+    const double rho = std::sqrt(rx[i] * rx[i] + ry[i] * ry[i]);
+    if (R - rho < reach) {
+      wall_list.push_back(static_cast<std::uint32_t>(i));
+    } else {
+      p.uwx[i] = p.uwy[i] = p.uwz[i] = 0.0;
+    }
+    if (!features.periodic && (rz[i] < reach || rz[i] > L - reach))
+      cap_list.push_back(static_cast<std::uint32_t>(i));
+  }
+}
+
+void Simulation::Impl::check_contained() {
+  const std::size_t n = p.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double rho2 = p.x[i] * p.x[i] + p.y[i] * p.y[i];
+    const bool bad_z = !features.periodic && !(p.z[i] >= 0.0 && p.z[i] <= L);
+    if (!(rho2 <= R * R) || bad_z || !std::isfinite(p.z[i])) {
+      std::ostringstream msg;
+      msg << "particle " << p.id[i] << " left the drum at step " << step << " (r = ("
+          << p.x[i] << ", " << p.y[i] << ", " << p.z[i] << ")); dt = " << dt
+          << " is probably too large for k_n = " << scene.force.k_n;
+      throw SimulationError(msg.str(), step, p.id[i], NAN);
+    }
+  }
+}
+
+void Simulation::Impl::rebuild() {
+  check_contained();
+  const std::size_t n = p.size();
+  if (features.periodic)
+    for (std::size_t i = 0; i < n; ++i) p.z[i] -= L * std::floor(p.z[i] / L);
+  nl.sort_order(p, perm);
+  p.permute(perm, scratch, scratch_u32);
+  if (features.history) {
+    old_start.swap(nl.start);
+    old_partner.swap(nl.partner);
+    old_hux.swap(hux);
+    old_huy.swap(huy);
+    old_huz.swap(huz);
+  }
+  ref_x = p.x;
+  ref_y = p.y;
+  ref_z = p.z;
+  build_lists_from(ref_x, ref_y, ref_z);
+  resize_pair_buffers();
+  if (features.history) transfer_history();
+  ++rebuilds;
+  need_rebuild = false;
+}
+
+void Simulation::Impl::transfer_history() {
+  // New pair (i, j) had old indices (perm[i], perm[j]); find it in either old owner's list.
+  const std::size_t n = p.size();
+  const bool have_old = old_start.size() == n + 1;
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t io = perm[i];
+    for (std::uint32_t q = nl.start[i]; q < nl.start[i + 1]; ++q) {
+      double ux = 0, uy = 0, uz = 0;
+      if (have_old) {
+        const std::uint32_t jo = perm[nl.partner[q]];
+        bool found = false;
+        for (std::uint32_t k = old_start[io]; k < old_start[io + 1]; ++k)
+          if (old_partner[k] == jo) {
+            ux = old_hux[k]; uy = old_huy[k]; uz = old_huz[k];
+            found = true;
+            break;
+          }
+        if (!found)
+          for (std::uint32_t k = old_start[jo]; k < old_start[jo + 1]; ++k)
+            if (old_partner[k] == io) {
+              ux = -old_hux[k]; uy = -old_huy[k]; uz = -old_huz[k];
+              break;
+            }
+      }
+      hux[q] = ux; huy[q] = uy; huz[q] = uz;
+    }
+  }
+}
+
+void Simulation::Impl::kick_drift() {
+  const std::size_t n = p.size();
+  const double h = 0.5 * dt;
+  double max_d2 = 0.0;
+#pragma omp parallel for schedule(static) num_threads(threads) reduction(max : max_d2)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double im = p.inv_mass[i], ii = p.inv_inertia[i];
+    p.vx[i] += h * p.fx[i] * im;
+    p.vy[i] += h * (p.fy[i] * im - g);
+    p.vz[i] += h * p.fz[i] * im;
+    p.wx[i] += h * p.tx[i] * ii;
+    p.wy[i] += h * p.ty[i] * ii;
+    p.wz[i] += h * p.tz[i] * ii;
+    p.x[i] += dt * p.vx[i];
+    p.y[i] += dt * p.vy[i];
+    p.z[i] += dt * p.vz[i];
+    const double dx = p.x[i] - ref_x[i], dy = p.y[i] - ref_y[i], dz = p.z[i] - ref_z[i];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    // NaN compares false: count it as an infinite displacement.
+    max_d2 = std::max(max_d2, d2 == d2 ? d2 : INFINITY);
+  }
+  const double half_skin = 0.5 * nl.skin;
+  if (max_d2 > half_skin * half_skin) need_rebuild = true;
+}
+
+void Simulation::Impl::kick() {
+  const std::size_t n = p.size();
+  const double h = 0.5 * dt;
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double im = p.inv_mass[i], ii = p.inv_inertia[i];
+    p.vx[i] += h * p.fx[i] * im;
+    p.vy[i] += h * (p.fy[i] * im - g);
+    p.vz[i] += h * p.fz[i] * im;
+    p.wx[i] += h * p.tx[i] * ii;
+    p.wy[i] += h * p.ty[i] * ii;
+    p.wz[i] += h * p.tz[i] * ii;
+  }
+}
+
+template <bool kF, bool kH, bool kT, bool kP>
+void Simulation::Impl::pair_forces() {
+  const std::size_t n = p.size();
+  const double* x = p.x.data(); const double* y = p.y.data(); const double* z = p.z.data();
+  const double* vx = p.vx.data(); const double* vy = p.vy.data(); const double* vz = p.vz.data();
+  const double* wx = p.wx.data(); const double* wy = p.wy.data(); const double* wz = p.wz.data();
+  const double* d = p.diameter.data();
+  const std::uint8_t* sp = p.species.data();
+  const std::uint32_t* start = nl.start.data();
+  const std::uint32_t* partner = nl.partner.data();
+  const double half_grow = 0.5 * grow;
+  const double period = L, inv_period = 1.0 / L;
+  const ContactCoefficients single = pair_coef[0][0];
+  double worst = 0.0;
+#pragma omp parallel for schedule(static) num_threads(threads) reduction(max : worst)
+  for (std::size_t i = 0; i < n; ++i) {
+    double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
+    const double xi = x[i], yi = y[i], zi = z[i], di = d[i];
+    for (std::uint32_t q = start[i]; q < start[i + 1]; ++q) {
+      const std::uint32_t j = partner[q];
+      double dz = zi - z[j];
+      if constexpr (kP) dz -= period * std::nearbyint(dz * inv_period);
+      const Vec3 rij{xi - x[j], yi - y[j], dz};
+      const double r2 = detail::dot(rij, rij);
+      const double dj = d[j];
+      const double dij = half_grow * (di + dj);
+      if (r2 >= dij * dij) {
+        pfx[q] = pfy[q] = pfz[q] = 0.0;
+        if constexpr (kF || kH) pwx[q] = pwy[q] = pwz[q] = 0.0;
+        if constexpr (kH) hux[q] = huy[q] = huz[q] = 0.0;  // separated: history dropped
+        continue;
+      }
+      const double dist = std::sqrt(r2);
+      worst = std::max(worst, (dij - dist) / dij);
+      const ContactCoefficients& c = kT ? pair_coef[sp[i]][sp[j]] : single;
+      const Vec3 vij{vx[i] - vx[j], vy[i] - vy[j], vz[i] - vz[j]};
+      const double inv_dsum = 1.0 / (di + dj);
+      const Vec3 wbar{(di * wx[i] + dj * wx[j]) * inv_dsum, (di * wy[i] + dj * wy[j]) * inv_dsum,
+                      (di * wz[i] + dj * wz[j]) * inv_dsum};
+      Vec3 u{0, 0, 0};
+      if constexpr (kH) u = {hux[q], huy[q], huz[q]};
+      const auto res = detail::evaluate_contact<true, kF, kH>(rij, dist, dij, vij, wbar, c, dt, u);
+      if constexpr (kH) { hux[q] = u.x; huy[q] = u.y; huz[q] = u.z; }
+      fxi += res.f.x; fyi += res.f.y; fzi += res.f.z;
+      pfx[q] = res.f.x; pfy[q] = res.f.y; pfz[q] = res.f.z;
+      if constexpr (kF || kH) {
+        const Vec3 w = inv_dsum * detail::cross(rij, res.ft);
+        txi -= di * w.x; tyi -= di * w.y; tzi -= di * w.z;
+        pwx[q] = w.x; pwy[q] = w.y; pwz[q] = w.z;
+      }
+    }
+    p.fx[i] = fxi; p.fy[i] = fyi; p.fz[i] = fzi;
+    p.tx[i] = txi; p.ty[i] = tyi; p.tz[i] = tzi;
+  }
+  if (worst > kBlowUpOverlap) report_blow_up();
+}
+
+void Simulation::Impl::gather_partner_forces() {
+  const std::size_t n = p.size();
+  const bool tangential = features.friction || features.history;
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::size_t j = 0; j < n; ++j) {
+    double fx = 0, fy = 0, fz = 0, tx = 0, ty = 0, tz = 0;
+    for (std::uint32_t k = nl.rev_start[j]; k < nl.rev_start[j + 1]; ++k) {
+      const std::uint32_t q = nl.rev_pair[k];
+      fx += pfx[q]; fy += pfy[q]; fz += pfz[q];
+      if (tangential) { tx += pwx[q]; ty += pwy[q]; tz += pwz[q]; }
+    }
+    const double dj = p.diameter[j];
+    p.fx[j] -= fx; p.fy[j] -= fy; p.fz[j] -= fz;
+    p.tx[j] -= dj * tx; p.ty[j] -= dj * ty; p.tz[j] -= dj * tz;
+  }
+}
+
+template <bool kF, bool kH>
+void Simulation::Impl::wall_forces() {
+  // The curved wall acts like a contact with an image grain of the same diameter centred on
+  // the wall surface and moving rigidly with it (v = Omega z x r, spin Omega z): Eq. (4) then
+  // gives the wall's surface velocity at the contact point. Contact while R - rho < d_i, so
+  // grain centres stay about d_i from the wall and the effective bore is about D - 1.
+  const std::size_t m = wall_list.size();
+  double worst = 0.0;
+  const double W = omega;
+#pragma omp parallel for schedule(static) num_threads(threads) reduction(max : worst)
+  for (std::size_t k = 0; k < m; ++k) {
+    const std::uint32_t i = wall_list[k];
+    const double xi = p.x[i], yi = p.y[i];
+    const double rho = std::sqrt(xi * xi + yi * yi);
+    const double gap = R - rho;
+    const double dd = grow * p.diameter[i];
+    if (gap >= dd) {
+      if constexpr (kH) p.uwx[i] = p.uwy[i] = p.uwz[i] = 0.0;
+      continue;
+    }
+    worst = std::max(worst, (dd - gap) / dd);
+    const double nx = xi / rho, ny = yi / rho;
+    const Vec3 rij{-gap * nx, -gap * ny, 0.0};
+    const Vec3 vwall{-W * R * ny, W * R * nx, 0.0};
+    const Vec3 vij{p.vx[i] - vwall.x, p.vy[i] - vwall.y, p.vz[i]};
+    const Vec3 wbar{0.5 * p.wx[i], 0.5 * p.wy[i], 0.5 * (p.wz[i] + W)};
+    Vec3 u{0, 0, 0};
+    if constexpr (kH) u = {p.uwx[i], p.uwy[i], p.uwz[i]};
+    const auto res = detail::evaluate_contact<true, kF, kH>(rij, gap, dd, vij, wbar,
+                                                            wall_coef[p.species[i]], dt, u);
+    if constexpr (kH) { p.uwx[i] = u.x; p.uwy[i] = u.y; p.uwz[i] = u.z; }
+    p.fx[i] += res.f.x; p.fy[i] += res.f.y; p.fz[i] += res.f.z;
+    if constexpr (kF || kH) {
+      const Vec3 t = detail::cross(rij, res.ft);  // torque -(1/2) r_ij x f_t
+      p.tx[i] -= 0.5 * t.x; p.ty[i] -= 0.5 * t.y; p.tz[i] -= 0.5 * t.z;
+    }
+  }
+  if (worst > kBlowUpOverlap) report_blow_up();
+}
+
+void Simulation::Impl::cap_forces() {
+  // Smooth flat end caps: only f_v and f_d, contact while the distance to the cap is < d_i.
+  const std::size_t m = cap_list.size();
+  double worst = 0.0;
+#pragma omp parallel for schedule(static) num_threads(threads) reduction(max : worst)
+  for (std::size_t k = 0; k < m; ++k) {
+    const std::uint32_t i = cap_list[k];
+    const double dd = grow * p.diameter[i];
+    const double zi = p.z[i];
+    if (zi < dd) {
+      worst = std::max(worst, (dd - zi) / dd);
+      p.fz[i] += cap_k_n * (dd - zi) - cap_gamma_n * p.vz[i];
+    }
+    const double top = L - zi;
+    if (top < dd) {
+      worst = std::max(worst, (dd - top) / dd);
+      p.fz[i] -= cap_k_n * (dd - top) + cap_gamma_n * p.vz[i];
+    }
+  }
+  if (worst > kBlowUpOverlap) report_blow_up();
+}
+
+void Simulation::Impl::report_blow_up() {
+  // Find the deepest overlap (serially: this only runs once, on the way out).
+  const std::size_t n = p.size();
+  double worst = -1, overlap = 0;
+  std::uint32_t who = 0, other = 0;
+  std::string what = "particle";
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::uint32_t q = nl.start[i]; q < nl.start[i + 1]; ++q) {
+      const std::uint32_t j = nl.partner[q];
+      double dz = p.z[i] - p.z[j];
+      if (features.periodic) dz -= L * std::nearbyint(dz / L);
+      const double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j];
+      const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
+      const double dij = 0.5 * grow * (p.diameter[i] + p.diameter[j]);
+      if ((dij - dist) / dij > worst) {
+        worst = (dij - dist) / dij; overlap = dij - dist;
+        who = p.id[i]; other = p.id[j]; what = "particle";
+      }
+    }
+    const double dd = grow * p.diameter[i];
+    const double gap = R - std::sqrt(p.x[i] * p.x[i] + p.y[i] * p.y[i]);
+    if ((dd - gap) / dd > worst) { worst = (dd - gap) / dd; overlap = dd - gap; who = p.id[i]; what = "wall"; }
+  }
+  std::ostringstream msg;
+  msg << "blow-up at step " << step << ": particle " << who << " overlaps ";
+  if (what == "wall") msg << "the curved wall";
+  else msg << "particle " << other;
+  msg << " by " << overlap << " (" << 100.0 * worst << "% of the contact diameter); dt = " << dt
+      << " is too large for k_n = " << scene.force.k_n << " (see `grancyl validate`)";
+  throw SimulationError(msg.str(), step, who, overlap);
+}
+
+void Simulation::Impl::compute_forces() {
+  const auto& f = features;
+  // One instantiation per feature set, chosen here once per step (a predictable branch).
+  const int key = (f.friction ? 8 : 0) | (f.history ? 4 : 0) | (f.table ? 2 : 0) | (f.periodic ? 1 : 0);
+  switch (key) {
+#define GRANCYL_CASE(K) \
+  case K: pair_forces<(K & 8) != 0, (K & 4) != 0, (K & 2) != 0, (K & 1) != 0>(); break;
+    GRANCYL_CASE(0) GRANCYL_CASE(1) GRANCYL_CASE(2) GRANCYL_CASE(3) GRANCYL_CASE(4)
+    GRANCYL_CASE(5) GRANCYL_CASE(6) GRANCYL_CASE(7) GRANCYL_CASE(8) GRANCYL_CASE(9)
+    GRANCYL_CASE(10) GRANCYL_CASE(11) GRANCYL_CASE(12) GRANCYL_CASE(13) GRANCYL_CASE(14)
+    GRANCYL_CASE(15)
+#undef GRANCYL_CASE
+  }
+  gather_partner_forces();
+  const bool wall_tangential = scene.force.wall_friction;
+  if (f.history && wall_tangential) wall_forces<true, true>();
+  else if (wall_tangential && f.friction) wall_forces<true, false>();
+  else wall_forces<false, false>();
+  if (!f.periodic) cap_forces();
+}
+
+void Simulation::Impl::do_step() {
+  kick_drift();
+  if (need_rebuild) rebuild();
+  if (grow < 1.0) {
+    grow = std::min(1.0, grow0 + (1.0 - grow0) * static_cast<double>(step + 1) /
+                                     static_cast<double>(std::max<std::int64_t>(grow_steps, 1)));
+  }
+  compute_forces();
+  kick();
+  ++step;
+  time += dt;
+  phase += omega * dt;
+}
+
+// ---- Simulation ----
+
+Simulation::Simulation(const Scene& scene) : impl_(std::make_unique<Impl>()) {
+  auto& m = *impl_;
+  m.configure(scene);
+  std::vector<ParticleSpec> specs;
+  if (scene.fill.initial == InitialState::kParticleList) {
+    specs = scene.fill.particles;
+  } else if (scene.fill.initial == InitialState::kFromFile) {
+    throw std::invalid_argument(
+        "fill.from_file: load the file with grancyl::io (RunDriver does) and pass its particles "
+        "as fill.particles");
+  } else {
+    auto init = detail::make_lattice_state(scene);
+    specs = std::move(init.particles);
+    m.grow = m.grow0 = init.grow;
+    m.grow_steps = m.grow < 1.0 ? std::llround(kGrowTime / scene.dt) : 0;
+  }
+  m.set_particles(std::move(specs));
+  double d_max = 0;
+  for (double d : m.p.diameter) d_max = std::max(d_max, d);
+  m.nl.configure(scene.drum.diameter, scene.drum.length, scene.drum.periodic, d_max + scene.neighbour.skin,
+                 scene.neighbour.skin);
+  m.rebuild();
+  m.compute_forces();  // forces at t = 0 for the first half-kick
+}
+
+Simulation::Simulation(const Scene& scene, SimulationState state) : impl_(std::make_unique<Impl>()) {
+  auto& m = *impl_;
+  m.configure(scene);
+  m.p = std::move(state.particles);
+  m.step = state.step;
+  m.time = state.time;
+  m.omega = state.omega;
+  m.phase = state.phase;
+  m.grow = state.grow;
+  m.grow0 = state.grow;  // growth, if unfinished, continues linearly from here
+  if (m.grow < 1.0) {
+    // Remaining steps of the original schedule are not stored; finish over kGrowTime.
+    m.grow_steps = std::llround(kGrowTime / scene.dt);
+  }
+  double d_max = 0;
+  for (double d : m.p.diameter) d_max = std::max(d_max, d);
+  m.nl.configure(scene.drum.diameter, scene.drum.length, scene.drum.periodic, d_max + scene.neighbour.skin,
+                 scene.neighbour.skin);
+  m.ref_x = std::move(state.ref_x);
+  m.ref_y = std::move(state.ref_y);
+  m.ref_z = std::move(state.ref_z);
+  if (m.ref_x.size() != m.p.size()) {
+    m.rebuild();  // no reference positions: start a fresh list (history restored below)
+  } else {
+    m.build_lists_from(m.ref_x, m.ref_y, m.ref_z);
+    m.resize_pair_buffers();
+    m.need_rebuild = false;
+  }
+  if (m.features.history) {
+    std::unordered_map<std::uint64_t, const ContactRecord*> by_pair;
+    by_pair.reserve(state.contacts.size() * 2);
+    for (const auto& c : state.contacts)
+      by_pair[(static_cast<std::uint64_t>(c.id_i) << 32) | c.id_j] = &c;
+    const std::size_t n = m.p.size();
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::uint32_t q = m.nl.start[i]; q < m.nl.start[i + 1]; ++q) {
+        const std::uint64_t a = m.p.id[i], b = m.p.id[m.nl.partner[q]];
+        double sgn = 1.0;
+        auto it = by_pair.find((a << 32) | b);
+        if (it == by_pair.end()) { it = by_pair.find((b << 32) | a); sgn = -1.0; }
+        if (it == by_pair.end()) { m.hux[q] = m.huy[q] = m.huz[q] = 0.0; continue; }
+        m.hux[q] = sgn * it->second->ux; m.huy[q] = sgn * it->second->uy; m.huz[q] = sgn * it->second->uz;
+      }
+  }
+}
+
+Simulation::~Simulation() = default;
+Simulation::Simulation(Simulation&&) noexcept = default;
+Simulation& Simulation::operator=(Simulation&&) noexcept = default;
+
+void Simulation::step() { impl_->do_step(); }
+void Simulation::run(std::int64_t steps) {
+  for (std::int64_t k = 0; k < steps; ++k) impl_->do_step();
+}
+std::int64_t Simulation::step_count() const { return impl_->step; }
+double Simulation::time() const { return impl_->time; }
+double Simulation::revolutions() const { return impl_->phase / (2.0 * std::numbers::pi); }
+double Simulation::omega() const { return impl_->omega; }
+void Simulation::set_omega(double w) { impl_->omega = w; }
+const Scene& Simulation::scene() const { return impl_->scene; }
+const Particles& Simulation::particles() const { return impl_->p; }
+int Simulation::threads() const { return impl_->threads; }
+
+std::vector<ContactRecord> Simulation::contact_history() const {
+  const auto& m = *impl_;
+  std::vector<ContactRecord> out;
+  if (!m.features.history) return out;
+  const std::size_t n = m.p.size();
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t q = m.nl.start[i]; q < m.nl.start[i + 1]; ++q)
+      if (m.hux[q] != 0.0 || m.huy[q] != 0.0 || m.huz[q] != 0.0)
+        out.push_back({m.p.id[i], m.p.id[m.nl.partner[q]], m.hux[q], m.huy[q], m.huz[q]});
+  return out;
+}
+
+SimulationState Simulation::save_state() const {
+  const auto& m = *impl_;
+  SimulationState s;
+  s.particles = m.p;
+  s.ref_x = m.ref_x;
+  s.ref_y = m.ref_y;
+  s.ref_z = m.ref_z;
+  s.contacts = contact_history();
+  s.step = m.step;
+  s.time = m.time;
+  s.omega = m.omega;
+  s.phase = m.phase;
+  s.grow = m.grow;
+  return s;
+}
+
+NeighbourStats Simulation::neighbour_stats() const {
+  const auto& m = *impl_;
+  NeighbourStats st;
+  const std::size_t n = m.p.size();
+  if (n == 0) return st;
+  std::size_t contacts = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t q = m.nl.start[i]; q < m.nl.start[i + 1]; ++q) {
+      const std::uint32_t j = m.nl.partner[q];
+      double dz = m.p.z[i] - m.p.z[j];
+      if (m.features.periodic) dz -= m.L * std::nearbyint(dz / m.L);
+      const double dx = m.p.x[i] - m.p.x[j], dy = m.p.y[i] - m.p.y[j];
+      const double dij = 0.5 * m.grow * (m.p.diameter[i] + m.p.diameter[j]);
+      if (dx * dx + dy * dy + dz * dz < dij * dij) ++contacts;
+    }
+  st.neighbours_per_particle = static_cast<double>(m.nl.pairs()) / static_cast<double>(n);
+  st.contacts_per_particle = 2.0 * static_cast<double>(contacts) / static_cast<double>(n);
+  st.wall_candidates = static_cast<double>(m.wall_list.size()) / static_cast<double>(n);
+  st.rebuilds = m.rebuilds;
+  auto cap = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
+  const auto& p = m.p;
+  std::size_t bytes = 0;
+  for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy,
+                        &p.fz, &p.tx, &p.ty, &p.tz, &p.diameter, &p.inv_mass, &p.inv_inertia,
+                        &p.uwx, &p.uwy, &p.uwz, &m.hux, &m.huy, &m.huz, &m.pfx, &m.pfy, &m.pfz,
+                        &m.pwx, &m.pwy, &m.pwz, &m.old_hux, &m.old_huy, &m.old_huz, &m.ref_x,
+                        &m.ref_y, &m.ref_z, &m.scratch})
+    bytes += cap(*v);
+  bytes += cap(p.species) + cap(p.id) + cap(m.old_start) + cap(m.old_partner) + cap(m.wall_list) +
+           cap(m.cap_list) + cap(m.perm) + cap(m.inv_perm) + cap(m.scratch_u32) + m.nl.bytes();
+  st.bytes = bytes;
+  return st;
+}
+
+double Simulation::kinetic_energy() const {
+  const auto& p = impl_->p;
+  double e = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double m = 1.0 / p.inv_mass[i], I = 1.0 / p.inv_inertia[i];
+    e += 0.5 * m * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+    e += 0.5 * I * (p.wx[i] * p.wx[i] + p.wy[i] * p.wy[i] + p.wz[i] * p.wz[i]);
+  }
+  return e;
+}
+
+double Simulation::potential_energy() const {
+  const auto& m = *impl_;
+  const auto& p = m.p;
+  double e = 0;
+  const std::size_t n = p.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    e += m.g * (1.0 / p.inv_mass[i]) * p.y[i];
+    for (std::uint32_t q = m.nl.start[i]; q < m.nl.start[i + 1]; ++q) {
+      const std::uint32_t j = m.nl.partner[q];
+      double dz = p.z[i] - p.z[j];
+      if (m.features.periodic) dz -= m.L * std::nearbyint(dz / m.L);
+      const double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j];
+      const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
+      const double dij = 0.5 * m.grow * (p.diameter[i] + p.diameter[j]);
+      if (dist < dij) e += 0.5 * m.scene.force.k_n * (dij - dist) * (dij - dist);
+    }
+    const double dd = m.grow * p.diameter[i];
+    const double gap = m.R - std::sqrt(p.x[i] * p.x[i] + p.y[i] * p.y[i]);
+    if (gap < dd) e += 0.5 * m.scene.force.k_n * (dd - gap) * (dd - gap);
+    if (!m.features.periodic) {
+      if (p.z[i] < dd) e += 0.5 * m.scene.force.k_n * (dd - p.z[i]) * (dd - p.z[i]);
+      if (m.L - p.z[i] < dd) e += 0.5 * m.scene.force.k_n * (dd - m.L + p.z[i]) * (dd - m.L + p.z[i]);
+    }
+  }
+  return e;
+}
+
+}  // namespace grancyl
