@@ -7,3 +7,12 @@ foreach(t test_contact_law test_observables test_simulation)
     gtest_discover_tests(${t} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
   endif()
 endforeach()
+
+# Scene files (TOML): parsing, validation, round trip and the example scenes.
+if(TARGET grancyl_scene_file)
+  add_executable(test_scene_file test_scene_file.cpp)
+  target_link_libraries(test_scene_file PRIVATE grancyl_scene_file GTest::gtest_main)
+  target_compile_definitions(test_scene_file PRIVATE
+    GRANCYL_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+  gtest_discover_tests(test_scene_file PROPERTIES LABELS unit)
+endif()

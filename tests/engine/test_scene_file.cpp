@@ -1,0 +1,700 @@
+// Scene files: the examples parse and match the paper's Table I, scenes survive a TOML
+// round trip bit for bit, and every class of bad input is rejected with a SceneError that
+// names the key and the allowed range.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <initializer_list>
+#include <limits>
+#include <random>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "grancyl/fill.hpp"
+#include "grancyl/scene.hpp"
+#include "grancyl/scene_file.hpp"
+
+namespace grancyl {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kExamples = GRANCYL_EXAMPLES_DIR;
+
+// ------------------------------------------------------------------ helpers
+
+// Bit-for-bit equality: the round trip must not lose even the last ulp.
+bool same_bits(double a, double b) {
+  return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+}
+
+#define EXPECT_SAME_DOUBLE(a, b) \
+  EXPECT_TRUE(same_bits((a), (b))) << #a " = " << (a) << " vs " << (b)
+
+void expect_same_vec3(const std::array<double, 3>& a, const std::array<double, 3>& b) {
+  for (int i = 0; i < 3; ++i) EXPECT_SAME_DOUBLE(a[i], b[i]);
+}
+
+void expect_same_optional(const std::optional<double>& a, const std::optional<double>& b) {
+  ASSERT_EQ(a.has_value(), b.has_value());
+  if (a) {
+    EXPECT_SAME_DOUBLE(*a, *b);
+  }
+}
+
+void expect_same_forces(const ForceParams& a, const ForceParams& b) {
+  EXPECT_SAME_DOUBLE(a.k_n, b.k_n);
+  EXPECT_SAME_DOUBLE(a.gamma_n, b.gamma_n);
+  EXPECT_SAME_DOUBLE(a.k_g, b.k_g);
+  EXPECT_SAME_DOUBLE(a.u_reset, b.u_reset);
+  EXPECT_SAME_DOUBLE(a.k_g_wall, b.k_g_wall);
+  for (int i = 0; i < 2; ++i) {
+    for (int j = 0; j < 2; ++j) {
+      EXPECT_SAME_DOUBLE(a.gamma_s[i][j], b.gamma_s[i][j]);
+      EXPECT_SAME_DOUBLE(a.mu[i][j], b.mu[i][j]);
+    }
+    EXPECT_SAME_DOUBLE(a.gamma_s_wall[i], b.gamma_s_wall[i]);
+    EXPECT_SAME_DOUBLE(a.mu_wall[i], b.mu_wall[i]);
+  }
+  EXPECT_EQ(a.normal_damping, b.normal_damping);
+  EXPECT_EQ(a.sliding_friction, b.sliding_friction);
+  EXPECT_EQ(a.tangential_spring, b.tangential_spring);
+  EXPECT_EQ(a.wall_friction, b.wall_friction);
+}
+
+void expect_same_fill(const FillParams& a, const FillParams& b) {
+  EXPECT_EQ(a.n, b.n);
+  expect_same_optional(a.rho, b.rho);
+  EXPECT_SAME_DOUBLE(a.b, b.b);
+  expect_same_optional(a.big_fraction, b.big_fraction);
+  EXPECT_EQ(a.initial, b.initial);
+  EXPECT_EQ(a.blocks, b.blocks);
+  EXPECT_SAME_DOUBLE(a.initial_speed, b.initial_speed);
+  EXPECT_EQ(a.seed, b.seed);
+  EXPECT_EQ(a.from_file, b.from_file);
+  ASSERT_EQ(a.particles.size(), b.particles.size());
+  for (std::size_t i = 0; i < a.particles.size(); ++i) {
+    SCOPED_TRACE("particle " + std::to_string(i));
+    expect_same_vec3(a.particles[i].r, b.particles[i].r);
+    expect_same_vec3(a.particles[i].v, b.particles[i].v);
+    expect_same_vec3(a.particles[i].w, b.particles[i].w);
+    EXPECT_SAME_DOUBLE(a.particles[i].diameter, b.particles[i].diameter);
+    EXPECT_EQ(a.particles[i].species, b.particles[i].species);
+  }
+}
+
+void expect_same_scene(const Scene& a, const Scene& b) {
+  EXPECT_EQ(a.name, b.name);
+  EXPECT_SAME_DOUBLE(a.drum.diameter, b.drum.diameter);
+  EXPECT_SAME_DOUBLE(a.drum.length, b.drum.length);
+  EXPECT_SAME_DOUBLE(a.drum.omega, b.drum.omega);
+  EXPECT_EQ(a.drum.periodic, b.drum.periodic);
+  expect_same_forces(a.force, b.force);
+  expect_same_fill(a.fill, b.fill);
+  EXPECT_SAME_DOUBLE(a.neighbour.skin, b.neighbour.skin);
+  EXPECT_SAME_DOUBLE(a.output.sample_interval, b.output.sample_interval);
+  EXPECT_SAME_DOUBLE(a.output.axial_bin, b.output.axial_bin);
+  EXPECT_SAME_DOUBLE(a.output.radial_bin, b.output.radial_bin);
+  EXPECT_SAME_DOUBLE(a.output.checkpoint_interval, b.output.checkpoint_interval);
+  EXPECT_EQ(a.output.checkpoints_kept, b.output.checkpoints_kept);
+  EXPECT_EQ(a.output.snapshot_every, b.output.snapshot_every);
+  EXPECT_SAME_DOUBLE(a.gravity, b.gravity);
+  EXPECT_SAME_DOUBLE(a.dt, b.dt);
+  EXPECT_SAME_DOUBLE(a.revolutions, b.revolutions);
+  EXPECT_EQ(a.threads, b.threads);
+}
+
+void expect_round_trip(const Scene& s) {
+  const std::string text = scene_to_toml(s);
+  SCOPED_TRACE(text);
+  Scene back;
+  ASSERT_NO_THROW(back = parse_scene(text, "round-trip.toml"));
+  expect_same_scene(s, back);
+  EXPECT_EQ(scene_to_toml(back), text);  // and the text is a fixed point
+}
+
+// Parses `toml`, expecting rejection naming `key`; every string in `parts` must appear in
+// the message.
+void expect_rejected(std::string_view toml, std::string_view key,
+                     std::initializer_list<std::string_view> parts = {}) {
+  SCOPED_TRACE(std::string(toml));
+  try {
+    parse_scene(toml, "scene.toml");
+    ADD_FAILURE() << "accepted, expected an error about " << key;
+  } catch (const SceneError& e) {
+    EXPECT_EQ(e.key(), key) << e.what();
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind("scene.toml: ", 0), 0u) << what;
+    EXPECT_NE(what.find(key), std::string::npos) << what;
+    for (const auto part : parts) EXPECT_NE(what.find(part), std::string::npos) << what;
+  }
+}
+
+// validate_scene on a programmatic scene: same checks, no source prefix.
+void expect_invalid(const Scene& s, std::string_view key,
+                    std::initializer_list<std::string_view> parts = {}) {
+  try {
+    validate_scene(s);
+    ADD_FAILURE() << "accepted, expected an error about " << key;
+  } catch (const SceneError& e) {
+    EXPECT_EQ(e.key(), key) << e.what();
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind(std::string(key), 0), 0u) << what;
+    for (const auto part : parts) EXPECT_NE(what.find(part), std::string::npos) << what;
+  }
+}
+
+// A minimal valid lattice scene followed by extra text.
+std::string with_n(std::string_view extra) {
+  return "fill.n = 1000\n" + std::string(extra);
+}
+
+fs::path fresh_temp_dir(std::string_view name) {
+  const fs::path dir = fs::temp_directory_path() / ("grancyl-test-scene-file-" + std::string(name) +
+                                                    "-" + std::to_string(std::random_device{}()));
+  fs::create_directories(dir);
+  return dir;
+}
+
+void write_file(const fs::path& p, std::string_view text) {
+  std::ofstream out(p, std::ios::binary);
+  out << text;
+}
+
+// ------------------------------------------------------------------ examples
+
+// Table I of the paper (shared/paper/table1.csv), the columns the scene files encode.
+struct Table1Row {
+  char id;
+  double length, diameter;
+  std::int64_t n;
+  double b, omega;
+  InitialState initial;
+  double k_n, k_g, gamma_s_ss, revolutions;
+  std::uint64_t seed;
+};
+constexpr InitialState kMix = InitialState::kMixed;
+constexpr InitialState kPre = InitialState::kPresegregated;
+const Table1Row kTable1[] = {
+    {'A', 240, 40, 71600, 1.8, 0.2, kMix, 1000, 500, 2, 1620, 1},
+    {'B', 360, 30, 57600, 1.8, 0.1, kMix, 1000, 500, 2, 2630, 1},
+    {'C', 160, 40, 47300, 1.8, 0.1, kMix, 1000, 500, 2, 1800, 1},
+    {'D', 120, 30, 35900, 1.8, 0.2, kMix, 1000, 500, 2, 470, 1},
+    {'E', 120, 30, 18800, 1.8, 0.2, kMix, 1000, 500, 2, 2940, 1},
+    {'F', 120, 30, 18800, 1.8, 0.2, kMix, 1000, 500, 2, 1310, 2},
+    {'G', 120, 30, 18800, 1.8, 0.2, kMix, 1000, 500, 2, 1310, 3},
+    {'H', 120, 30, 24200, 1.8, 0.2, kMix, 1000, 500, 2, 730, 1},
+    {'I', 120, 30, 29300, 1.8, 0.2, kMix, 1000, 500, 2, 590, 1},
+    {'J', 120, 30, 18800, 1.8, 0.1, kMix, 1000, 500, 2, 4290, 1},
+    {'K', 360, 30, 57600, 1.8, 0.2, kMix, 1000, 500, 2, 2960, 1},
+    {'L', 160, 40, 47300, 1.8, 0.2, kMix, 1000, 500, 2, 3320, 1},
+    {'M', 120, 30, 18800, 1.8, 0.2, kMix, 1000, 0, 2, 2040, 1},
+    {'N', 120, 30, 18800, 1.8, 0.2, kMix, 1000, 0, 2, 1030, 2},
+    {'O', 120, 30, 29300, 1.8, 0.2, kMix, 1000, 0, 2, 830, 1},
+    {'P', 120, 30, 19200, 1.5, 0.2, kMix, 1000, 500, 2, 6350, 1},
+    {'Q', 120, 30, 19200, 1.3, 0.2, kMix, 1000, 500, 2, 2760, 1},
+    {'R', 120, 30, 18800, 1.8, 0.2, kMix, 2000, 500, 2, 2610, 1},
+    {'S', 120, 30, 18800, 1.8, 0.2, kMix, 1000, 500, 10, 6350, 1},
+    {'T', 180, 30, 16800, 1.8, 0.2, kPre, 1000, 500, 2, 2840, 1},
+    {'U', 180, 30, 16800, 1.8, 0.2, kPre, 1000, 500, 10, 2440, 1},
+    {'V', 160, 40, 27900, 1.8, 0.2, kPre, 1000, 500, 2, 6110, 1},
+};
+
+TEST(SceneFileExamples, Table1FilesMatchThePaper) {
+  for (const Table1Row& row : kTable1) {
+    const std::string id(1, row.id);
+    SCOPED_TRACE("run " + id);
+    Scene s;
+    ASSERT_NO_THROW(s = load_scene_file(kExamples / "table1" / (id + ".toml")));
+    EXPECT_NO_THROW(validate_scene(s));
+    EXPECT_EQ(s.name, "table1-" + id);
+    EXPECT_EQ(s.drum.length, row.length);
+    EXPECT_EQ(s.drum.diameter, row.diameter);
+    EXPECT_EQ(s.drum.omega, row.omega);
+    EXPECT_FALSE(s.drum.periodic);
+    EXPECT_EQ(s.fill.n, row.n);
+    EXPECT_FALSE(s.fill.rho.has_value());
+    EXPECT_EQ(s.fill.b, row.b);
+    EXPECT_FALSE(s.fill.big_fraction.has_value());  // equal volumes, as in the paper
+    EXPECT_EQ(s.fill.initial, row.initial);
+    if (row.initial == kPre) {
+      EXPECT_EQ(s.fill.blocks, 2);  // "two axial bands"
+    }
+    EXPECT_EQ(s.fill.seed, row.seed);
+    EXPECT_EQ(s.revolutions, row.revolutions);
+    EXPECT_EQ(s.force.k_n, row.k_n);
+    EXPECT_EQ(s.force.k_g, row.k_g);
+    EXPECT_EQ(s.force.k_g_wall, row.k_g);
+    // gamma_s^ss = 10 marks the runs where all gamma_s are 10; otherwise 2, 2, 10.
+    const bool all_ten = row.gamma_s_ss == 10;
+    EXPECT_EQ(s.force.gamma_s[kSmall][kSmall], row.gamma_s_ss);
+    EXPECT_EQ(s.force.gamma_s[kSmall][kBig], all_ten ? 10 : 2);
+    EXPECT_EQ(s.force.gamma_s[kBig][kBig], 10);
+    EXPECT_DOUBLE_EQ(s.force.mu[kSmall][kSmall], all_ten ? 0.5 : 0.1);
+    EXPECT_DOUBLE_EQ(s.force.mu[kSmall][kBig], all_ten ? 0.5 : 0.1);
+    EXPECT_DOUBLE_EQ(s.force.mu[kBig][kBig], 0.5);
+    EXPECT_EQ(s.force.gamma_s_wall[kSmall], s.force.gamma_s[kSmall][kSmall]);
+    EXPECT_EQ(s.force.gamma_s_wall[kBig], s.force.gamma_s[kBig][kBig]);
+    EXPECT_EQ(s.force.mu_wall[kSmall], s.force.mu[kSmall][kSmall]);
+    EXPECT_EQ(s.force.mu_wall[kBig], s.force.mu[kBig][kBig]);
+    // The rest is the paper's default row.
+    EXPECT_EQ(s.dt, 0.005);
+    EXPECT_EQ(s.gravity, 5.0);
+    EXPECT_EQ(s.force.gamma_n, 5.0);
+    expect_round_trip(s);
+  }
+}
+
+TEST(SceneFileExamples, EveryExampleFileParsesAndValidates) {
+  int count = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(kExamples)) {
+    if (entry.path().extension() != ".toml") continue;
+    SCOPED_TRACE(entry.path().string());
+    Scene s;
+    ASSERT_NO_THROW(s = load_scene_file(entry.path()));
+    EXPECT_NO_THROW(validate_scene(s));
+    expect_round_trip(s);
+    ++count;
+  }
+  EXPECT_GE(count, 23);  // A..V and quick.toml
+}
+
+TEST(SceneFileExamples, QuickIsSmall) {
+  const Scene s = load_scene_file(kExamples / "quick.toml");
+  EXPECT_EQ(s.drum.diameter, 20);
+  EXPECT_EQ(s.drum.length, 24);
+  const std::int64_t n = resolved_particle_count(s);
+  EXPECT_GE(n, 2500);
+  EXPECT_LE(n, 3000);
+  EXPECT_EQ(s.revolutions, 20);
+  EXPECT_EQ(s.output.sample_interval, 0.25);
+}
+
+// ------------------------------------------------------------------ defaults
+
+TEST(SceneFileDefaults, OmittedKeysTakeDefaultScene) {
+  Scene expected = default_scene();
+  expected.fill.n = 1000;
+  expected.fill.rho.reset();
+  expect_same_scene(parse_scene("fill.n = 1000"), expected);
+}
+
+TEST(SceneFileDefaults, DefaultSceneIsValidAndRoundTrips) {
+  EXPECT_NO_THROW(validate_scene(default_scene()));
+  expect_round_trip(default_scene());
+}
+
+TEST(SceneFileDefaults, IntegersAreAcceptedForFloats) {
+  const Scene s = parse_scene(with_n("[drum]\ndiameter = 32\nomega = 0"));
+  EXPECT_EQ(s.drum.diameter, 32.0);
+  EXPECT_EQ(s.drum.omega, 0.0);
+}
+
+TEST(SceneFileDefaults, MuFollowsGammaUnlessGiven) {
+  // Largest gamma_s is bb = 10, so mu = 0.5 gamma_s / 10.
+  Scene s = parse_scene(with_n("[forces]\ngamma_s_ss = 4.0"));
+  EXPECT_DOUBLE_EQ(s.force.mu[kSmall][kSmall], 0.2);
+  EXPECT_DOUBLE_EQ(s.force.mu[kSmall][kBig], 0.1);
+  EXPECT_DOUBLE_EQ(s.force.mu[kBig][kBig], 0.5);
+  EXPECT_EQ(s.force.gamma_s_wall[kSmall], 4.0);  // the wall follows the species' own value
+  EXPECT_DOUBLE_EQ(s.force.mu_wall[kSmall], 0.2);
+
+  // A given mu overrides only itself; the others still follow gamma_s.
+  s = parse_scene(with_n("[forces]\ngamma_s_ss = 4.0\nmu_sb = 0.3"));
+  EXPECT_DOUBLE_EQ(s.force.mu[kSmall][kSmall], 0.2);
+  EXPECT_EQ(s.force.mu[kSmall][kBig], 0.3);
+  EXPECT_EQ(s.force.mu[kBig][kSmall], 0.3);
+  EXPECT_DOUBLE_EQ(s.force.mu[kBig][kBig], 0.5);
+}
+
+TEST(SceneFileDefaults, WallValuesFollowResolvedParticleValues) {
+  Scene s = parse_scene(with_n("[forces]\nmu_bb = 0.7\nk_g = 250.0"));
+  EXPECT_EQ(s.force.mu_wall[kBig], 0.7);
+  EXPECT_DOUBLE_EQ(s.force.mu_wall[kSmall], 0.1);
+  EXPECT_EQ(s.force.k_g_wall, 250.0);
+
+  s = parse_scene(
+      with_n("[forces]\nk_g_wall = 100.0\ngamma_s_wall_small = 3.0\ngamma_s_wall_big = 4.0\n"
+             "mu_wall_small = 0.25\nmu_wall_big = 0.35"));
+  EXPECT_EQ(s.force.k_g, 500.0);
+  EXPECT_EQ(s.force.k_g_wall, 100.0);
+  EXPECT_EQ(s.force.gamma_s_wall[kSmall], 3.0);
+  EXPECT_EQ(s.force.gamma_s_wall[kBig], 4.0);
+  EXPECT_EQ(s.force.mu_wall[kSmall], 0.25);
+  EXPECT_EQ(s.force.mu_wall[kBig], 0.35);
+  EXPECT_EQ(s.force.gamma_s[kBig][kBig], 10.0);  // particle values untouched
+}
+
+TEST(SceneFileDefaults, InitialStateInferredFromParticlesOrFile) {
+  const Scene list = parse_scene("[[particles]]\nr = [0.0, 0.0, 5.0]");
+  EXPECT_EQ(list.fill.initial, InitialState::kParticleList);
+  ASSERT_EQ(list.fill.particles.size(), 1u);
+  EXPECT_EQ(list.fill.particles[0].species, kSmall);
+  EXPECT_EQ(resolved_particle_count(list), 1);
+
+  const Scene file = parse_scene("fill.from_file = \"state.ckpt\"");
+  EXPECT_EQ(file.fill.initial, InitialState::kFromFile);
+  EXPECT_EQ(file.fill.from_file, "state.ckpt");
+}
+
+TEST(SceneFileDefaults, SwitchesAndGravity) {
+  const Scene s =
+      parse_scene(with_n("gravity = 0\n[forces]\nnormal_damping = false\nsliding_friction = false\n"
+                         "tangential_spring = false\nwall_friction = false"));
+  EXPECT_EQ(s.gravity, 0.0);
+  EXPECT_FALSE(s.force.normal_damping);
+  EXPECT_FALSE(s.force.sliding_friction);
+  EXPECT_FALSE(s.force.tangential_spring);
+  EXPECT_FALSE(s.force.wall_friction);
+}
+
+// ------------------------------------------------------------------ round trip
+
+Scene unusual_scene() {
+  Scene s = default_scene();
+  s.name = "odd \"name\" with \\ and ünïcode";
+  s.dt = 0.1 / 3;
+  s.gravity = 0.1 + 0.2;
+  s.revolutions = 1e-3 + 1e-17;
+  s.threads = 7;
+  s.drum = {31.000000000000004, 123.45678901234567, -0.19999999999999998, true};
+  s.fill.n.reset();
+  s.fill.rho = 0.3000000000000001;
+  s.fill.b = 1.7999999999999998;
+  s.fill.big_fraction = 1.0 / 7;
+  s.fill.initial = InitialState::kPresegregated;
+  s.fill.blocks = 5;
+  s.fill.initial_speed = 5e-324;  // the smallest denormal
+  s.fill.seed = std::numeric_limits<std::uint64_t>::max();
+  s.force.k_n = 1234.5678;
+  s.force.gamma_n = 0;
+  s.force.k_g = 1e-300;
+  s.force.k_g_wall = 499.99999999999994;
+  s.force.u_reset = 0.1 + 1e-16;
+  s.force.gamma_s = {{{2.5, 3.25}, {3.25, 9.75}}};
+  s.force.mu = {{{0.11, 0.22}, {0.22, 0.33}}};  // not the gamma rule: must survive as given
+  s.force.gamma_s_wall = {1.0 / 3, 2.0 / 3};
+  s.force.mu_wall = {0.0, 10.0};
+  s.force.normal_damping = false;
+  s.force.wall_friction = false;
+  s.neighbour.skin = 0.30000000000000004;
+  s.output = {1.0 / 9, 2.4999999999999996, 0.7, 12.5, 1, 3};
+  return s;
+}
+
+TEST(SceneFileRoundTrip, UnusualValuesSurviveBitForBit) {
+  const Scene s = unusual_scene();
+  ASSERT_NO_THROW(validate_scene(s));
+  expect_round_trip(s);
+}
+
+TEST(SceneFileRoundTrip, ParticleList) {
+  Scene s = default_scene();
+  s.fill.n.reset();
+  s.fill.initial = InitialState::kParticleList;
+  std::mt19937_64 rng(42);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int i = 0; i < 200; ++i) {
+    ParticleSpec p;
+    p.r = {8 * u(rng), 8 * u(rng), 60 + 50 * u(rng)};
+    p.v = {u(rng), u(rng), u(rng)};
+    p.w = {u(rng), u(rng), 1e-20 * u(rng)};
+    p.diameter = 1.0 + 0.1 * u(rng);
+    p.species = i % 3 == 0 ? kBig : kSmall;
+    s.fill.particles.push_back(p);
+  }
+  ASSERT_NO_THROW(validate_scene(s));
+  expect_round_trip(s);
+}
+
+TEST(SceneFileRoundTrip, FromFile) {
+  Scene s = default_scene();
+  s.fill.n.reset();
+  s.fill.initial = InitialState::kFromFile;
+  s.fill.from_file = "runs/a b/checkpoint-000123.gcp";
+  expect_round_trip(s);
+}
+
+TEST(SceneFileRoundTrip, RandomDoubles) {
+  // Random full-precision values in the valid ranges: any formatting shortcut shows up here.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int i = 0; i < 300; ++i) {
+    Scene s = default_scene();
+    s.dt = 0.001 + 0.099 * u(rng);
+    s.drum.omega = (u(rng) - 0.5) * std::pow(10.0, -6 + 8 * u(rng));
+    s.drum.diameter = 30 + 20 * u(rng);
+    s.force.k_n = std::pow(10.0, 8 * u(rng));
+    s.force.gamma_s[kSmall][kBig] = s.force.gamma_s[kBig][kSmall] = 20 * u(rng);
+    s.force.mu[kBig][kBig] = 10 * u(rng);
+    s.output.sample_interval = std::pow(10.0, -10 + 20 * u(rng));
+    s.fill.seed = rng();
+    ASSERT_NO_THROW(validate_scene(s));
+    expect_round_trip(s);
+    if (HasFailure()) return;
+  }
+}
+
+// ------------------------------------------------------------------ rejected input
+
+TEST(SceneFileErrors, UnknownKeys) {
+  expect_rejected(with_n("omgea = 1"), "omgea",
+                  {"unknown key", "allowed keys at the top level", "drum", "neighbour"});
+  expect_rejected(with_n("[neighbor]\nskin = 0.3"), "neighbor", {"did you mean \"neighbour\"?"});
+  expect_rejected(with_n("[drum]\nomgea = 0.2"), "drum.omgea",
+                  {"did you mean \"omega\"?",
+                   "allowed keys in [drum]: diameter, length, omega, "
+                   "periodic"});
+  expect_rejected(with_n("[forces]\nmu = 0.5"), "forces.mu", {"mu_ss", "wall_friction"});
+  expect_rejected("[[particles]]\nr = [0.0, 0.0, 5.0]\ncolour = \"red\"", "particles[0].colour",
+                  {"allowed keys in [[particles]]: r, v, w, diameter, species"});
+  expect_rejected(with_n("[output]\nsample_every = 1"), "output.sample_every", {"sample_interval"});
+}
+
+TEST(SceneFileErrors, WrongTypes) {
+  expect_rejected(with_n("drum.omega = \"fast\""), "drum.omega",
+                  {"drum.omega = \"fast\": must be a number, not a string"});
+  expect_rejected("fill.n = 1000.0", "fill.n", {"must be an integer, not a float"});
+  expect_rejected(with_n("threads = 2.5"), "threads", {"must be an integer"});
+  expect_rejected(with_n("drum.periodic = 1"), "drum.periodic", {"must be true or false"});
+  expect_rejected(with_n("name = 3"), "name", {"must be a string"});
+  expect_rejected(with_n("drum = 3"), "drum", {"must be a table"});
+  expect_rejected("particles = 3", "particles", {"must be an array of tables"});
+  expect_rejected("particles = [1, 2]", "particles[0]", {"must be a table"});
+  expect_rejected("[[particles]]\nr = [0.0, 0.0]", "particles[0].r",
+                  {"an array of 3 numbers [x, y, z]"});
+  expect_rejected("[[particles]]\nr = [0.0, \"a\", 1.0]", "particles[0].r", {"array of 3 numbers"});
+  expect_rejected(with_n("fill.initial = 1"), "fill.initial", {"must be a string"});
+  expect_rejected(with_n("fill.seed = 1.5"), "fill.seed", {"must be a non-negative integer"});
+  expect_rejected(with_n("fill.seed = \"12x\""), "fill.seed", {"decimal integer"});
+  expect_rejected(with_n("fill.initial = \"random\""), "fill.initial",
+                  {"\"mixed\", \"presegregated\", \"particles\", \"file\""});
+  expect_rejected("[[particles]]\nr = [0.0, 0.0, 5.0]\nspecies = \"medium\"",
+                  "particles[0].species", {"must be \"small\" or \"big\""});
+}
+
+TEST(SceneFileErrors, NotFinite) {
+  try {
+    parse_scene("fill.n = 100\ndrum.omega = nan", "scene.toml");
+    FAIL();
+  } catch (const SceneError& e) {
+    EXPECT_EQ(e.key(), "drum.omega");
+    EXPECT_EQ(std::string(e.what()),
+              "scene.toml: drum.omega = nan: must be a finite number (line 2)");
+  }
+  expect_rejected(with_n("dt = inf"), "dt", {"dt = inf: must be a finite number"});
+  expect_rejected(with_n("[forces]\nk_n = -inf"), "forces.k_n", {"must be a finite number"});
+  expect_rejected("[[particles]]\nr = [0.0, nan, 5.0]", "particles[0].r", {"finite"});
+  expect_rejected("[[particles]]\nr = [0.0, 0.0, 5.0]\nv = [inf, 0, 0]", "particles[0].v",
+                  {"finite"});
+}
+
+TEST(SceneFileErrors, Negative) {
+  expect_rejected("fill.n = -5", "fill.n", {"fill.n = -5: allowed range [1, 50000000]"});
+  expect_rejected(with_n("[forces]\ngamma_n = -1.0"), "forces.gamma_n", {"allowed range [0, inf)"});
+  expect_rejected(with_n("[forces]\nk_g = -1"), "forces.k_g", {"allowed range [0, inf)"});
+  expect_rejected(with_n("[forces]\ngamma_s_bb = -2"), "forces.gamma_s_bb", {"[0, inf)"});
+  expect_rejected(with_n("threads = -1"), "threads", {"allowed range [0, 4096]"});
+  expect_rejected(with_n("fill.seed = -1"), "fill.seed", {"[0, 18446744073709551615]"});
+  expect_rejected(with_n("gravity = -5"), "gravity", {"[0, inf)"});
+  expect_rejected(with_n("fill.initial_speed = -0.1"), "fill.initial_speed", {"[0, inf)"});
+}
+
+TEST(SceneFileErrors, OutOfRange) {
+  expect_rejected("fill.rho = 0.9", "fill.rho",
+                  {"scene.toml: fill.rho = 0.9: allowed range (0, 0.7]"});
+  expect_rejected("fill.rho = 0", "fill.rho", {"(0, 0.7]"});
+  expect_rejected(with_n("dt = 0.2"), "dt", {"dt = 0.2: allowed range (0, 0.1]"});
+  expect_rejected(with_n("dt = 0"), "dt", {"(0, 0.1]"});
+  expect_rejected(with_n("[forces]\nk_n = 0"), "forces.k_n", {"(0, inf)"});
+  expect_rejected(with_n("[forces]\nmu_ss = 10.5"), "forces.mu_ss", {"[0, 10]"});
+  expect_rejected(with_n("[forces]\nmu_wall_big = 11"), "forces.mu_wall_big", {"[0, 10]"});
+  expect_rejected(with_n("[forces]\nu_reset = 0"), "forces.u_reset", {"(0, inf)"});
+  expect_rejected(with_n("fill.b = 4.5"), "fill.b", {"(0, 4]"});
+  expect_rejected(with_n("fill.b = 0"), "fill.b", {"(0, 4]"});
+  expect_rejected(with_n("fill.big_fraction = 1.5"), "fill.big_fraction", {"[0, 1]"});
+  expect_rejected(with_n("fill.blocks = 0"), "fill.blocks", {"allowed range [1, "});
+  expect_rejected(with_n("revolutions = 0"), "revolutions", {"(0, inf)"});
+  expect_rejected(with_n("neighbour.skin = 0.05"), "neighbour.skin", {"(0.05, 2]"});
+  expect_rejected(with_n("neighbour.skin = 2.5"), "neighbour.skin", {"(0.05, 2]"});
+  expect_rejected("fill.n = 60000000", "fill.n", {"[1, 50000000]"});
+  expect_rejected(with_n("output.sample_interval = 0"), "output.sample_interval", {"(0, inf)"});
+  expect_rejected(with_n("output.axial_bin = 200"), "output.axial_bin", {"at most L"});
+  expect_rejected(with_n("output.radial_bin = 0"), "output.radial_bin", {"at most D/2"});
+  expect_rejected(with_n("output.checkpoint_interval = -1"), "output.checkpoint_interval");
+  expect_rejected(with_n("output.checkpoints_kept = 0"), "output.checkpoints_kept", {"[1, 1000]"});
+  expect_rejected(with_n("output.snapshot_every = -1"), "output.snapshot_every", {"[0, "});
+  expect_rejected(with_n("output.snapshot_every = 3000000000"), "output.snapshot_every");
+  expect_rejected(with_n("name = \"\""), "name", {"must not be empty"});
+}
+
+TEST(SceneFileErrors, DrumTooSmall) {
+  // 2 b d_s + 1 = 5.04 for b = 1.8.
+  expect_rejected(with_n("drum.diameter = 5"), "drum.diameter",
+                  {"allowed range (5.04", "2 b d_s + 1"});
+  expect_rejected(with_n("drum.length = 0"), "drum.length", {"b d_s + 1"});
+  expect_rejected(with_n("drum.length = -10"), "drum.length");
+  expect_rejected(with_n("drum.periodic = true\ndrum.length = 4"), "drum.length",
+                  {"periodic", "skin"});
+}
+
+TEST(SceneFileErrors, ParticlesThatCannotFit) {
+  Scene probe = default_scene();
+  const double capacity =
+      0.62 * effective_drum_volume(probe.drum) / nominal_mean_volume(probe.fill);
+  const auto too_many = static_cast<std::int64_t>(capacity) + 10;
+  expect_rejected(
+      "fill.n = " + std::to_string(too_many), "fill.n",
+      {"cannot fit", "at most N = " + std::to_string(static_cast<std::int64_t>(capacity))});
+  EXPECT_NO_THROW(
+      parse_scene("fill.n = " + std::to_string(static_cast<std::int64_t>(capacity) - 10)));
+  // rho in range (<= 0.7) but beyond what a lattice fill can place.
+  expect_rejected("fill.rho = 0.65", "fill.rho", {"fill.rho = 0.65: the particles cannot fit"});
+  expect_rejected("fill.rho = 1e-9", "fill.rho", {"gives N = 0 particles"});
+  // A small drum cannot take the default count.
+  expect_rejected("fill.n = 18800\ndrum.diameter = 10\ndrum.length = 20", "fill.n", {"cannot fit"});
+}
+
+TEST(SceneFileErrors, CountSource) {
+  expect_rejected("fill.n = 100\nfill.rho = 0.3", "fill.rho", {"only one of fill.n and fill.rho"});
+  expect_rejected("name = \"x\"", "fill.n", {"one of fill.n or fill.rho is required"});
+  expect_rejected("fill.initial = \"presegregated\"", "fill.n", {"required"});
+  expect_rejected("fill.initial = \"file\"", "fill.from_file", {"required"});
+  expect_rejected("fill.n = 5\nfill.from_file = \"x.ckpt\"\nfill.initial = \"mixed\"",
+                  "fill.from_file", {"use initial = \"file\""});
+  expect_rejected("fill.rho = 0.3\nfill.from_file = \"x.ckpt\"", "fill.rho", {"not used"});
+}
+
+TEST(SceneFileErrors, BadParticleList) {
+  const std::string ok = "[[particles]]\nr = [0.0, 0.0, 5.0]\n";
+  expect_rejected(ok + "[[particles]]\nr = [14.5, 0.0, 5.0]\ndiameter = 1.2", "particles[1].r",
+                  {"outside the drum", "D/2 - d/2 = 14.4"});
+  expect_rejected(ok + "[[particles]]\nr = [10.5, 10.5, 5.0]", "particles[1].r",
+                  {"distance from the axis 14.8492"});
+  expect_rejected(ok + ok + "[[particles]]\nr = [0.0, 0.0, 120.0]", "particles[2].r",
+                  {"z must lie in (0, L) = (0, 120)"});
+  expect_rejected("[[particles]]\nr = [0.0, 0.0, -1.0]", "particles[0].r", {"(0, L)"});
+  EXPECT_NO_THROW(parse_scene("drum.periodic = true\n[[particles]]\nr = [0.0, 0.0, -1.0]"));
+  expect_rejected("[[particles]]\nr = [0.0, 0.0, 5.0]\ndiameter = 0", "particles[0].diameter",
+                  {"(0, inf)"});
+  expect_rejected("[[particles]]\nr = [0.0, 0.0, 5.0]\ndiameter = 40", "particles[0].r",
+                  {"outside the drum"});
+  expect_rejected("[[particles]]\nv = [0.0, 0.0, 5.0]", "particles[0].r", {"required"});
+  expect_rejected("fill.n = 5\n" + ok, "fill.n", {"not used with fill.initial = \"particles\""});
+  expect_rejected("fill.initial = \"mixed\"\nfill.n = 5\n" + ok, "particles",
+                  {"use initial = \"particles\""});
+  expect_rejected("fill.initial = \"particles\"", "particles", {"at least one"});
+}
+
+TEST(SceneFileErrors, TooManyListedParticlesForTheDrum) {
+  // 40 grains of diameter 2 in a drum of D = 6, L = 4 overfill it.
+  std::string text = "drum.diameter = 6\ndrum.length = 4\n";
+  for (int i = 0; i < 40; ++i) text += "[[particles]]\nr = [0.0, 0.0, 1.5]\ndiameter = 2.0\n";
+  expect_rejected(text, "particles", {"cannot fit"});
+}
+
+TEST(SceneFileErrors, SyntaxErrorHasLocation) {
+  try {
+    parse_scene("fill.n = 10\ndt = = 3", "bad.toml");
+    FAIL();
+  } catch (const SceneError& e) {
+    EXPECT_EQ(e.key(), "");
+    EXPECT_EQ(std::string(e.what()).rfind("bad.toml:2:", 0), 0u) << e.what();
+  }
+  // Duplicate keys are a TOML error too.
+  EXPECT_THROW(parse_scene("fill.n = 10\nfill.n = 20"), SceneError);
+}
+
+TEST(SceneFileErrors, MessagesCarryTheLine) {
+  expect_rejected("fill.n = 10\n\n[forces]\nk_n = -1", "forces.k_n", {"(line 4)"});
+  expect_rejected("[[particles]]\nr = [0.0, 0.0, 5.0]\n[[particles]]\nr = [0.0, 0.0, 500.0]",
+                  "particles[1].r", {"(line 4)"});
+}
+
+// ------------------------------------------------------------------ validate_scene directly
+
+TEST(SceneFileValidate, ProgrammaticScenes) {
+  Scene s = default_scene();
+  s.fill.rho = 0.9;
+  s.fill.n.reset();
+  expect_invalid(s, "fill.rho", {"fill.rho = 0.9: allowed range (0, 0.7]"});
+
+  s = default_scene();
+  s.force.gamma_s[kBig][kSmall] = 3.0;  // not symmetric: no file could say this
+  expect_invalid(s, "forces.gamma_s_sb", {"symmetric"});
+
+  s = default_scene();
+  s.force.mu[kSmall][kBig] = 0.2;
+  expect_invalid(s, "forces.mu_sb", {"symmetric"});
+
+  s = default_scene();
+  s.drum.omega = std::nan("");
+  expect_invalid(s, "drum.omega", {"drum.omega = nan: must be a finite number"});
+
+  s = default_scene();
+  s.fill.n.reset();
+  s.fill.initial = InitialState::kParticleList;
+  ParticleSpec p;
+  p.r = {0, 0, 5};
+  p.species = static_cast<Species>(7);
+  s.fill.particles = {p};
+  expect_invalid(s, "particles[0].species", {"\"small\" or \"big\""});
+
+  s = default_scene();
+  s.name = "a\nb";
+  expect_invalid(s, "name", {"control characters"});
+}
+
+TEST(SceneFileValidate, FroudeIsNotRestricted) {
+  Scene s = default_scene();
+  s.drum.omega = 5.0;  // Fr = 7.5: unphysical, but a warning elsewhere, not an error
+  EXPECT_NO_THROW(validate_scene(s));
+  s.drum.omega = -0.2;
+  EXPECT_NO_THROW(validate_scene(s));
+}
+
+// ------------------------------------------------------------------ files
+
+TEST(SceneFileLoad, MissingFile) {
+  try {
+    load_scene_file("/nonexistent/dir/scene.toml");
+    FAIL();
+  } catch (const SceneError& e) {
+    EXPECT_EQ(e.key(), "");
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/dir/scene.toml"), std::string::npos);
+  }
+}
+
+TEST(SceneFileLoad, ErrorsNameTheFile) {
+  const fs::path dir = fresh_temp_dir("errors");
+  write_file(dir / "scene.toml", "fill.rho = 0.9\n");
+  try {
+    load_scene_file(dir / "scene.toml");
+    FAIL();
+  } catch (const SceneError& e) {
+    EXPECT_EQ(e.key(), "fill.rho");
+    EXPECT_EQ(std::string(e.what()),
+              (dir / "scene.toml").string() + ": fill.rho = 0.9: allowed range (0, 0.7] (line 1)");
+  }
+  fs::remove_all(dir);
+}
+
+TEST(SceneFileLoad, RelativeFromFileIsRelativeToTheSceneFile) {
+  const fs::path dir = fresh_temp_dir("from-file");
+  write_file(dir / "restart.toml", "[fill]\ninitial = \"file\"\nfrom_file = \"run/ckpt.gcp\"\n");
+  write_file(dir / "absolute.toml", "[fill]\nfrom_file = \"/data/ckpt.gcp\"\n");
+  EXPECT_EQ(fs::path(load_scene_file(dir / "restart.toml").fill.from_file),
+            (dir / "run/ckpt.gcp").lexically_normal());
+  EXPECT_EQ(load_scene_file(dir / "absolute.toml").fill.from_file, "/data/ckpt.gcp");
+  // parse_scene has no file to be relative to and leaves the path alone.
+  EXPECT_EQ(parse_scene("fill.from_file = \"run/ckpt.gcp\"").fill.from_file, "run/ckpt.gcp");
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace grancyl
