@@ -1,0 +1,157 @@
+// S_a, S_r, profiles and band counting on configurations whose values follow from the
+// definitions (docs/observables.md).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "grancyl/observables.hpp"
+
+using namespace grancyl;
+
+namespace {
+
+struct Config {
+  std::vector<double> x, y, z, d;
+  std::vector<std::uint8_t> s;
+  double D = 30, L = 120, b = 1.8;
+  void add(double xx, double yy, double zz, bool big) {
+    x.push_back(xx); y.push_back(yy); z.push_back(zz);
+    d.push_back(big ? b : 1.0);
+    s.push_back(big ? 1 : 0);
+  }
+  ConfigView view() const { return {x, y, z, d, s, D, L, b}; }
+};
+
+// In every axial slice: nb bigs and ns smalls spread over the lower half disc.
+Config layered(int slices, const std::vector<std::pair<int, int>>& per_slice) {
+  Config c;
+  c.L = 2.5 * slices;
+  for (int q = 0; q < slices; ++q) {
+    const auto [nb, ns] = per_slice[q % per_slice.size()];
+    for (int k = 0; k < nb + ns; ++k) {
+      const double a = std::numbers::pi * (k + 0.5) / (nb + ns);
+      const double r = 5 + 8 * ((k * 7) % 11) / 11.0;
+      c.add(r * std::cos(a + std::numbers::pi), r * std::sin(a + std::numbers::pi),
+            2.5 * q + 1.25, k < nb);
+    }
+  }
+  return c;
+}
+
+}  // namespace
+
+TEST(AxialSegregation, EvenMixIsZero) {
+  // Mass balance b^3 n_b = n_s in every slice: S_a = 0 exactly. b = 2 gives b^3 = 8.
+  Config c = layered(20, {{2, 16}});
+  c.b = 2.0;
+  EXPECT_NEAR(axial_segregation(c.view()), 0.0, 1e-12);
+}
+
+TEST(AxialSegregation, PerfectBandsIsOne) {
+  // Alternating pure slices: |b^3 n_b - n_s| = b^3 n_b + n_s in every slice.
+  Config c = layered(20, {{3, 0}, {0, 17}});
+  EXPECT_NEAR(axial_segregation(c.view()), 1.0, 1e-12);
+}
+
+TEST(AxialSegregation, PartialValueFollowsDefinition) {
+  // Slices alternate (1 big, 10 small) and (0 big, 10 small), b = 1.8.
+  Config c = layered(10, {{1, 10}, {0, 10}});
+  const double b3 = 1.8 * 1.8 * 1.8;
+  const double num = 5 * std::abs(b3 - 10) + 5 * 10;
+  const double den = 5 * (b3 + 10) + 5 * 10;
+  EXPECT_NEAR(axial_segregation(c.view()), num / den, 1e-12);
+}
+
+TEST(RadialSegregation, PerfectCoreIsPositiveAndMixedIsZero) {
+  Config core;
+  // Smalls on a ring of radius 2, bigs on a ring of radius 8 (same centre).
+  for (int k = 0; k < 100; ++k) {
+    const double a = 2 * std::numbers::pi * k / 100;
+    core.add(2 * std::cos(a), 2 * std::sin(a), 10, false);
+    core.add(8 * std::cos(a), 8 * std::sin(a), 10, true);
+  }
+  // msd_s = 4, msd_b = 64, msd_all = (4 + 64) / 2 = 34: S_r = 60 / 34.
+  EXPECT_NEAR(radial_segregation(core.view()), 60.0 / 34.0, 1e-12);
+  Config inverted;
+  for (int k = 0; k < 100; ++k) {
+    const double a = 2 * std::numbers::pi * k / 100;
+    inverted.add(8 * std::cos(a), 8 * std::sin(a), 10, false);
+    inverted.add(2 * std::cos(a), 2 * std::sin(a), 10, true);
+  }
+  EXPECT_NEAR(radial_segregation(inverted.view()), -60.0 / 34.0, 1e-12);
+  Config mixed;
+  for (int k = 0; k < 100; ++k) {
+    const double a = 2 * std::numbers::pi * k / 100;
+    for (double r : {2.0, 8.0}) {
+      mixed.add(r * std::cos(a), r * std::sin(a), 10, false);
+      mixed.add(r * std::cos(a), r * std::sin(a), 12, true);
+    }
+  }
+  EXPECT_NEAR(radial_segregation(mixed.view()), 0.0, 1e-12);
+}
+
+TEST(RadialSegregation, MeasuredFromEachSpeciesOwnCentre) {
+  // Both species in identical clouds, but the big cloud shifted: no radial segregation.
+  Config c;
+  for (int k = 0; k < 60; ++k) {
+    const double a = 2 * std::numbers::pi * k / 60;
+    c.add(3 * std::cos(a), -8 + 3 * std::sin(a), 5, false);
+    c.add(4 + 3 * std::cos(a), -6 + 3 * std::sin(a), 5, true);
+  }
+  // Each msd = 9 (radius-3 rings); all particles: 9 + 5 (centres 2.24 from their mean) = 14.
+  // (9 - 9) / 14 = 0: a displaced species is not a radial core.
+  EXPECT_NEAR(radial_segregation(c.view()), 0.0, 1e-12);
+}
+
+TEST(AxialProfile, VolumeFractionPerSlice) {
+  Config c = layered(4, {{1, 0}, {1, 2}, {0, 3}, {2, 2}});
+  const auto prof = axial_profile(c.view());
+  ASSERT_EQ(prof.size(), 4u);
+  const double vb = 1.8 * 1.8 * 1.8;
+  EXPECT_NEAR(prof[0], 1.0, 1e-12);
+  EXPECT_NEAR(prof[1], vb / (vb + 2), 1e-12);
+  EXPECT_NEAR(prof[2], 0.0, 1e-12);
+  EXPECT_NEAR(prof[3], 2 * vb / (2 * vb + 2), 1e-12);
+}
+
+TEST(BandCount, FindsConstructedBands) {
+  auto bands = [](int nbands, int slices) {
+    std::vector<double> p(slices);
+    for (int q = 0; q < slices; ++q) p[q] = (q * nbands / slices) % 2 ? 0.9 : 0.1;
+    return p;
+  };
+  EXPECT_EQ(count_bands(bands(2, 48)), 2);
+  EXPECT_EQ(count_bands(bands(6, 48)), 6);
+  EXPECT_EQ(count_bands(bands(12, 96)), 12);
+  // A well-mixed profile with small noise: no bands.
+  std::vector<double> mixed(48);
+  for (int q = 0; q < 48; ++q) mixed[q] = 0.5 + 0.05 * std::sin(1.7 * q);
+  EXPECT_EQ(count_bands(mixed), 0);
+  // A single-slice spike is too narrow to be a band and is absorbed.
+  auto spiky = bands(2, 48);
+  spiky[5] = 0.95;
+  EXPECT_EQ(count_bands(spiky), 2);
+}
+
+TEST(SurfaceFit, RecoversTiltedSurface) {
+  // A tilted bed: fill the disc below y = 0.5 x - 2 with a dense grid of grains.
+  Config c;
+  for (double z = 0.5; z < 20; z += 1.0)
+    for (double x = -14.5; x <= 14.5; x += 0.5)
+      for (double y = -14.5; y <= 14.5; y += 0.5)
+        if (x * x + y * y < 14 * 14 && y <= 0.5 * x - 2) c.add(x, y, z, false);
+  c.L = 20;
+  const auto fit = fit_free_surface(c.view(), 1.0);
+  ASSERT_TRUE(fit.valid);
+  EXPECT_NEAR(fit.slope, 0.5, 0.03);
+  EXPECT_NEAR(fit.intercept, -2.0, 0.4);
+  // Radial profile: a big layer on top of small ones shows big fraction 1 near the surface.
+  for (auto& s : c.s) s = 0;
+  for (std::size_t i = 0; i < c.x.size(); ++i)
+    if (c.y[i] > 0.5 * c.x[i] - 4) c.s[i] = 1;
+  const auto prof = radial_profile(c.view(), 1.0);
+  EXPECT_NEAR(prof[0], 1.0, 1e-12);
+  EXPECT_NEAR(prof[5], 0.0, 1e-12);
+}

@@ -1,0 +1,523 @@
+// Whole-engine physics: closed forms, conservation laws, an independent all-pairs reference,
+// contact history across rebuilds, determinism and restart.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <numbers>
+
+#include "grancyl/fill.hpp"
+#include "grancyl/observables.hpp"
+#include "grancyl/simulation.hpp"
+#include "sim_helpers.hpp"
+
+using namespace grancyl;
+using grancyl::testing::grain;
+using grancyl::testing::index_of;
+using grancyl::testing::particle_scene;
+
+namespace {
+
+struct Collision {
+  double restitution, duration;
+};
+
+// Two equal grains meet head on at relative speed 2; returns what the engine measured.
+Collision head_on(double dt, double d = 1.0) {
+  auto a = grain(-0.55 * d, 0, 15, d), b = grain(0.55 * d, 0, 15, d);
+  a.v = {1, 0, 0};
+  b.v = {-1, 0, 0};
+  Scene s = particle_scene({a, b});
+  s.dt = dt;
+  Simulation sim(s);
+  int contact_steps = 0;
+  for (int k = 0; k < static_cast<int>(1.0 / dt); ++k) {
+    sim.step();
+    const auto& p = sim.particles();
+    const double gap = std::abs(p.x[0] - p.x[1]);
+    if (gap < d) ++contact_steps;
+  }
+  const auto& p = sim.particles();
+  const std::size_t ia = index_of(p, 0), ib = index_of(p, 1);
+  return {(p.vx[ib] - p.vx[ia]) / 2.0, contact_steps * dt};
+}
+
+}  // namespace
+
+TEST(HeadOnCollision, RestitutionAndDurationMatchSpringDashpot) {
+  // Linear spring-dashpot, m_eff = m/2 = 0.5: e = exp(-beta pi / omega), t_c = pi / omega.
+  const auto exact = spring_dashpot(1000, 5, 0.5);
+  EXPECT_NEAR(exact.restitution, 0.702, 1e-3);
+  for (double dt : {0.005, 0.0025, 0.001}) {
+    const auto got = head_on(dt);
+    // Contact duration is counted in whole steps: start and end each quantised to one step.
+    EXPECT_NEAR(got.duration, exact.duration, 2.0 * dt) << "dt = " << dt;
+    // Leapfrog with velocity-dependent damping: the damping impulse is sampled at half steps
+    // and the contact starts/ends between steps, so e carries an O(dt / t_c) error; 1.5 dt/t_c
+    // bounds it (0.106 at dt = 0.005, 0.021 at dt = 0.001).
+    EXPECT_NEAR(got.restitution, exact.restitution, 1.5 * dt / exact.duration) << "dt = " << dt;
+  }
+  // Convergence: the error at dt = 0.001 is well below that at 0.005.
+  const double e1 = std::abs(head_on(0.005).restitution - exact.restitution);
+  const double e2 = std::abs(head_on(0.0005).restitution - exact.restitution);
+  EXPECT_LT(e2, 0.5 * e1 + 1e-3);
+}
+
+TEST(HeadOnCollision, DifferentMassesUseReducedMass) {
+  // A big grain (d = 1.8, m = 5.832) against a small one: m_eff = m1 m2 / (m1 + m2).
+  auto a = grain(-1.0, 0, 15, 1.0), b = grain(0.5, 0, 15, 1.8, kBig);
+  a.v = {1, 0, 0};
+  b.v = {-1, 0, 0};
+  Scene s = particle_scene({a, b});
+  s.dt = 0.0005;
+  Simulation sim(s);
+  sim.run(4000);
+  const auto& p = sim.particles();
+  const std::size_t ia = index_of(p, 0), ib = index_of(p, 1);
+  const double m1 = 1.0, m2 = std::pow(1.8, 3);
+  const auto exact = spring_dashpot(1000, 5, m1 * m2 / (m1 + m2));
+  EXPECT_NEAR((p.vx[ib] - p.vx[ia]) / 2.0, exact.restitution, 0.02);
+  // Momentum is conserved exactly by the pair force (Newton's third law).
+  EXPECT_NEAR(m1 * p.vx[ia] + m2 * p.vx[ib], m1 * 1 - m2 * 1, 1e-10);
+}
+
+namespace {
+
+// Many isolated elastic collisions (head-on and oblique, big and small, random impact phases
+// relative to the step grid) plus elastic wall bounces: no dissipation anywhere, so the total
+// energy must be conserved up to the integrator's error. Isolated pairs keep the comparison
+// between step sizes free of chaos.
+Scene elastic_gas(double dt) {
+  std::vector<ParticleSpec> ps;
+  std::uint64_t h = 12345;
+  auto rnd = [&h] {
+    h = h * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(h >> 11) * 0x1.0p-53;
+  };
+  for (int k = 0; k < 40; ++k) {
+    const double z = 2 + 3.0 * k;
+    const bool big = k % 3 == 0;
+    const double d = (big ? 1.8 : 1.0) * (0.9 + 0.2 * rnd());
+    const double y = -6 + 12 * rnd();
+    auto a = grain(-1.0 - rnd(), y, z, d, big ? kBig : kSmall);
+    auto b = grain(1.0 + rnd(), y + 0.6 * (rnd() - 0.5), z, 1.0);
+    a.v = {1.0 + rnd(), 0, 0};
+    b.v = {-1.0 - rnd(), 0, 0};
+    ps.push_back(a);
+    ps.push_back(b);
+    auto c = grain(9 + 2 * rnd(), 0, z + 1.0, 1.0);  // one bounces off the curved wall
+    c.v = {3.0, 0.2, 0};
+    ps.push_back(c);
+  }
+  Scene s = particle_scene(ps, 30, 124);
+  s.dt = dt;
+  s.force.normal_damping = false;
+  s.force.sliding_friction = false;
+  s.force.tangential_spring = false;
+  s.force.wall_friction = false;
+  return s;
+}
+
+double energy_error(double dt, double t_end) {
+  Simulation sim(elastic_gas(dt));
+  const double e0 = sim.kinetic_energy() + sim.potential_energy();
+  double worst = 0;
+  const int steps = static_cast<int>(std::lround(t_end / dt));
+  for (int k = 0; k < steps; ++k) {
+    sim.step();
+    const double e = sim.kinetic_energy() + sim.potential_energy();
+    worst = std::max(worst, std::abs(e - e0));
+  }
+  return worst / std::abs(e0);
+}
+
+}  // namespace
+
+TEST(ElasticLimit, EnergyConservedWithErrorScalingAsDtSquared) {
+  const double err1 = energy_error(0.004, 3.0);
+  const double err2 = energy_error(0.002, 3.0);
+  EXPECT_LT(err1, 5e-3);
+  // Velocity Verlet is second order: halving dt divides the energy error by about 4. The
+  // contact onset (a kink in the force) falls at a different phase of the step for each dt,
+  // so allow 2.5 to 6.5.
+  const double ratio = err1 / err2;
+  EXPECT_GT(ratio, 2.5) << err1 << " " << err2;
+  EXPECT_LT(ratio, 6.5) << err1 << " " << err2;
+}
+
+TEST(RotatingWall, RollingGrainReachesNoSlip) {
+  // One grain on the bottom of a turning drum: friction spins it up until its surface moves
+  // with the wall at the contact point (v_s = 0, Eq. 4 with the wall moving at Omega x r).
+  // Rolling without slip dissipates nothing in this model, so the grain then rocks about the
+  // bottom like a pendulum, always rolling: check the slip, not the position. The rocking
+  // needs a tangential force; f_g (static-friction-like) supplies it with almost no slip.
+  Scene s = particle_scene({grain(0, -14.0, 15, 1.0)});
+  s.gravity = 5;
+  s.drum.omega = 0.2;
+  Simulation sim(s);
+  const double R = 15.0, W = 0.2;
+  double worst_late = 0;
+  for (int k = 0; k < 20000; ++k) {
+    sim.step();
+    if (k < 15000) continue;
+    const auto& p = sim.particles();
+    const double rho = std::hypot(p.x[0], p.y[0]);
+    const double gap = R - rho, nx = p.x[0] / rho, ny = p.y[0] / rho;
+    // Contact point at gap/2 from the centre, radius R - gap/2 from the axis.
+    const double rc = R - 0.5 * gap;
+    const double wall_vx = -W * rc * ny, wall_vy = W * rc * nx;
+    const double surf_vx = p.vx[0] - p.wz[0] * (0.5 * gap) * ny;   // v + w x (a rho_hat)
+    const double surf_vy = p.vy[0] + p.wz[0] * (0.5 * gap) * nx;
+    const double slip_t = (surf_vx - wall_vx) * (-ny) + (surf_vy - wall_vy) * nx;
+    worst_late = std::max(worst_late, std::abs(slip_t));
+  }
+  EXPECT_LT(worst_late, 1e-3 * W * R);
+}
+
+TEST(RotatingWall, NonRollingGrainIsCarriedAtWallSpeed) {
+  // Gravity off, grain pressed outward by its own circular motion at the wall speed: with the
+  // wall's friction the grain co-rotates rigidly (no slip), i.e. it is carried by the wall.
+  auto a = grain(0, -14.0, 15, 1.0);
+  const double R = 15.0, W = 0.5;
+  a.v = {W * 14.0, 0, 0};  // rigid co-rotation velocity Omega z x r at its centre
+  a.w = {0, 0, W};
+  Scene s = particle_scene({a});
+  s.drum.omega = W;
+  s.gravity = 0;
+  Simulation sim(s);
+  sim.run(20000);  // radial ringing from the initial zero overlap is damped by gamma_n
+  const auto& p = sim.particles();
+  const double rho = std::hypot(p.x[0], p.y[0]);
+  const double speed = std::hypot(p.vx[0], p.vy[0]);
+  // Centripetal force m Omega^2 rho comes from the wall spring. The initial radial ringing
+  // excites the one undamped mode left, rolling along the wall without slip, so the grain may
+  // creep relative to the wall by a little; it is carried round at the wall's speed.
+  EXPECT_NEAR(speed, W * rho, 5e-3 * W * rho);
+  EXPECT_NEAR(p.wz[0], W, 2e-2 * W);
+  EXPECT_GT(rho, R - 1.0);
+  const double angle = std::atan2(p.y[0], p.x[0]) - std::atan2(-14.0, 0.0);
+  const double turned = std::remainder(angle - W * sim.time(), 2 * std::numbers::pi);
+  EXPECT_NEAR(turned, 0.0, 0.02 * W * sim.time());
+}
+
+TEST(RotatingWall, BedIsCarriedUpTheRisingSide) {
+  // Omega about +z moves the wall bottom towards +x: the bed must climb the +x side and its
+  // free surface tilt up towards +x (a positive dynamic angle of repose).
+  Scene s = default_scene();
+  s.drum.diameter = 14;
+  s.drum.length = 8;
+  s.fill.n = 280;  // rho about 0.3
+  s.threads = 2;
+  Simulation sim(s);
+  sim.run(6000);  // settle and spin up: about one revolution
+  const auto& p = sim.particles();
+  double cx = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) cx += p.x[i];
+  cx /= static_cast<double>(p.size());
+  ConfigView c{p.x, p.y, p.z, p.diameter, p.species, 14, 8, 1.8};
+  const auto fit = fit_free_surface(c);
+  EXPECT_GT(cx, 0.5);
+  ASSERT_TRUE(fit.valid);
+  EXPECT_GT(fit.slope, 0.2);  // tan of the dynamic angle of repose
+}
+
+TEST(ObliqueImpact, TransverseForceCappedAndTorqueFromContactPoint) {
+  // A spinning grain grazes the resting wall: the slip is fast, so f_s sits at its Coulomb cap
+  // mu |f_n| (f_g off so that f_t is exactly transverse), and the torque is -(1/2) r_ij x f_t.
+  auto a = grain(0, -13.9, 15, 1.0);
+  a.v = {3.0, -1.0, 0};
+  a.w = {0, 0, 20};
+  Scene s = particle_scene({a});
+  s.force.tangential_spring = false;
+  Simulation sim(s);
+  int capped = 0, touching = 0;
+  for (int k = 0; k < 400; ++k) {
+    sim.step();
+    const auto& p = sim.particles();
+    const double rho = std::hypot(p.x[0], p.y[0]);
+    const double gap = 15.0 - rho;
+    if (gap >= 1.0) continue;
+    ++touching;
+    const double nx = -p.x[0] / rho, ny = -p.y[0] / rho;  // wall normal, into the drum
+    const double fn = p.fx[0] * nx + p.fy[0] * ny;
+    const double ftx = p.fx[0] - fn * nx, fty = p.fy[0] - fn * ny, ftz = p.fz[0];
+    const double ft = std::sqrt(ftx * ftx + fty * fty + ftz * ftz);
+    const double mu = s.force.mu_wall[kSmall];
+    EXPECT_LE(ft, mu * std::abs(fn) * (1 + 1e-12) + 1e-12);
+    if (std::abs(ft - mu * std::abs(fn)) < 1e-9 * std::abs(fn)) ++capped;
+    // r_ij = -gap * rho_hat = gap * n: torque z = -(1/2) gap (n x f_t)_z.
+    EXPECT_NEAR(p.tz[0], -0.5 * gap * (nx * fty - ny * ftx), 1e-9 * (1 + std::abs(p.tz[0])));
+  }
+  EXPECT_GT(touching, 5);
+  EXPECT_GT(capped, 3);
+}
+
+TEST(ContactHistory, SurvivesNeighbourRebuildsAndIsDroppedOnSeparation) {
+  // Two grains in sliding contact (pressed together by opposite y velocities is not needed:
+  // they start overlapping and slide past each other slowly).
+  auto make = [](double skin) {
+    auto a = grain(0, 0, 15, 1.0), b = grain(0.97, 0, 15, 1.0);
+    a.v = {0, 0.05, 0};
+    b.v = {0, -0.05, 0};
+    Scene s = particle_scene({a, b});
+    s.neighbour.skin = skin;
+    s.force.gamma_n = 0;  // keep them together longer
+    return s;
+  };
+  Simulation frequent(make(0.06)), rare(make(1.5));
+  double max_u = 0;
+  for (int k = 0; k < 200; ++k) {
+    frequent.step();
+    rare.step();
+    const auto h1 = frequent.contact_history(), h2 = rare.contact_history();
+    ASSERT_EQ(h1.size(), h2.size());
+    for (std::size_t c = 0; c < h1.size(); ++c) {
+      const double sgn = h1[c].id_i == h2[c].id_i ? 1.0 : -1.0;
+      EXPECT_DOUBLE_EQ(h1[c].uy, sgn * h2[c].uy);
+      max_u = std::max(max_u, std::abs(h1[c].uy));
+    }
+  }
+  EXPECT_GT(frequent.neighbour_stats().rebuilds, rare.neighbour_stats().rebuilds + 5);
+  EXPECT_GT(max_u, 1e-3);  // the history was really exercised
+  // Push them apart: once separated there is no history left.
+  Simulation sep(make(0.3));
+  sep.run(4000);
+  EXPECT_TRUE(sep.contact_history().empty());
+}
+
+// ---- independent reference: all pairs, written from the paper's equations ----
+namespace {
+
+using V = std::array<double, 3>;
+V sub(V a, V b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+V add(V a, V b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+V mul(double s, V a) { return {s * a[0], s * a[1], s * a[2]}; }
+double dt3(V a, V b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+V crs(V a, V b) { return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]}; }
+
+struct RefContact {
+  V f_i, ft;
+};
+// One contact at t = 0 (u starts at zero, so after the first update u = v_s dt).
+RefContact ref_contact(V rij, double dij, V vij, V wbar, double gs, double mu, double kg, double dt) {
+  const double r = std::sqrt(dt3(rij, rij));
+  const V n = mul(1 / r, rij);
+  const V fn = mul(1000 * (dij - r) - 5 * dt3(n, vij), n);
+  const V vs = sub(sub(vij, mul(dt3(n, vij), n)), crs(wbar, rij));
+  const double vsm = std::sqrt(dt3(vs, vs)), fnm = std::sqrt(dt3(fn, fn));
+  V fs{0, 0, 0};
+  if (vsm > 0) fs = mul(-std::min(gs * vsm, mu * fnm) / vsm, vs);
+  V u = mul(dt, vs);
+  V fg = mul(-kg, u);
+  const double fgm = std::sqrt(dt3(fg, fg));
+  if (fgm > mu * fnm) fg = mul(mu * fnm / fgm, fg);
+  const V ft = add(fs, fg);
+  return {add(fn, ft), ft};
+}
+
+}  // namespace
+
+TEST(ReferenceKernel, CellListForcesMatchAllPairs) {
+  // A dense, randomly perturbed, spinning pack touching wall and caps of a turning drum.
+  Scene s = default_scene();
+  s.drum.diameter = 12;
+  s.drum.length = 10;
+  s.drum.omega = 0.3;
+  s.fill.n = 500;
+  s.fill.initial_speed = 0.5;
+  Simulation lattice(s);
+  std::vector<ParticleSpec> ps;
+  std::uint64_t h = 99;
+  auto rnd = [&h] {
+    h = h * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(h >> 11) * 0x1.0p-53 - 0.5;
+  };
+  const auto& lp = lattice.particles();
+  for (std::size_t k = 0; k < lp.size(); ++k) {
+    ParticleSpec q;
+    q.r = {lp.x[k] + 0.3 * rnd(), lp.y[k] + 0.3 * rnd() - 0.3, lp.z[k] + 0.3 * rnd()};
+    q.v = {rnd(), rnd(), rnd()};
+    q.w = {3 * rnd(), 3 * rnd(), 3 * rnd()};
+    q.diameter = lp.diameter[k];
+    q.species = static_cast<Species>(lp.species[k]);
+    ps.push_back(q);
+  }
+  Scene sp = particle_scene(ps, 12, 10);
+  sp.drum.omega = 0.3;
+  sp.gravity = 5;
+  Simulation sim(sp);  // forces at t = 0 are evaluated on construction
+  const auto& f = sp.force;
+  const std::size_t n = ps.size();
+  std::vector<V> F(n, V{0, 0, 0}), T(n, V{0, 0, 0});
+  int contacts = 0, wall_contacts = 0, cap_contacts = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j) {
+      const V rij = sub(ps[i].r, ps[j].r);
+      const double dij = 0.5 * (ps[i].diameter + ps[j].diameter);
+      if (dt3(rij, rij) >= dij * dij) continue;
+      ++contacts;
+      const double di = ps[i].diameter, dj = ps[j].diameter;
+      const V wbar = mul(1 / (di + dj), add(mul(di, ps[i].w), mul(dj, ps[j].w)));
+      const int a = ps[i].species, b = ps[j].species;
+      const auto c = ref_contact(rij, dij, sub(ps[i].v, ps[j].v), wbar, f.gamma_s[a][b], f.mu[a][b],
+                                 f.k_g, sp.dt);
+      F[i] = add(F[i], c.f_i);
+      F[j] = sub(F[j], c.f_i);
+      // Contact point divides r_ij in the ratio d_i : d_j.
+      T[i] = add(T[i], crs(mul(-di / (di + dj), rij), c.ft));
+      T[j] = add(T[j], crs(mul(dj / (di + dj), rij), mul(-1, c.ft)));
+    }
+  const double R = 6, L = 10, W = 0.3;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double di = ps[i].diameter;
+    const double rho = std::hypot(ps[i].r[0], ps[i].r[1]);
+    if (R - rho < di) {
+      ++wall_contacts;
+      const V rhat{ps[i].r[0] / rho, ps[i].r[1] / rho, 0};
+      const V image{R * rhat[0], R * rhat[1], ps[i].r[2]};
+      const V vwall = crs(V{0, 0, W}, image);
+      const V wbar = mul(0.5, add(ps[i].w, V{0, 0, W}));
+      const int a = ps[i].species;
+      const auto c = ref_contact(sub(ps[i].r, image), di, sub(ps[i].v, vwall), wbar,
+                                 f.gamma_s_wall[a], f.mu_wall[a], f.k_g_wall, sp.dt);
+      F[i] = add(F[i], c.f_i);
+      T[i] = add(T[i], crs(mul(-0.5, sub(ps[i].r, image)), c.ft));
+    }
+    const double z = ps[i].r[2];
+    if (z < di) { ++cap_contacts; F[i][2] += 1000 * (di - z) - 5 * ps[i].v[2]; }
+    if (L - z < di) { ++cap_contacts; F[i][2] -= 1000 * (di - (L - z)) + 5 * ps[i].v[2]; }
+  }
+  ASSERT_GT(contacts, 500);
+  ASSERT_GT(wall_contacts, 20);
+  ASSERT_GT(cap_contacts, 10);
+  const auto& p = sim.particles();
+  double scale = 0;
+  for (std::size_t i = 0; i < n; ++i) scale = std::max(scale, std::sqrt(dt3(F[i], F[i])));
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::uint32_t i = p.id[k];
+    for (int c = 0; c < 3; ++c) {
+      const double fe[3] = {p.fx[k], p.fy[k], p.fz[k]};
+      const double te[3] = {p.tx[k], p.ty[k], p.tz[k]};
+      ASSERT_NEAR(fe[c], F[i][c], 1e-11 * scale) << "particle " << i << " force " << c;
+      ASSERT_NEAR(te[c], T[i][c], 1e-11 * scale) << "particle " << i << " torque " << c;
+    }
+  }
+}
+
+namespace {
+
+Scene small_drum(int threads) {
+  Scene s = default_scene();
+  s.drum.diameter = 14;
+  s.drum.length = 12;
+  s.fill.n = 900;
+  s.threads = threads;
+  return s;
+}
+
+bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+bool same_state(const Simulation& a, const Simulation& b) {
+  const auto& p = a.particles();
+  const auto& q = b.particles();
+  return p.id == q.id && same_bits(p.x, q.x) && same_bits(p.y, q.y) && same_bits(p.z, q.z) &&
+         same_bits(p.vx, q.vx) && same_bits(p.vy, q.vy) && same_bits(p.vz, q.vz) &&
+         same_bits(p.wx, q.wx) && same_bits(p.wy, q.wy) && same_bits(p.wz, q.wz) &&
+         same_bits(p.uwx, q.uwx);
+}
+
+}  // namespace
+
+TEST(Determinism, SameSeedSameBitsAndIndependentOfThreadCount) {
+  Simulation a(small_drum(1)), b(small_drum(1)), c(small_drum(2));
+  a.run(1500);
+  b.run(1500);
+  c.run(1500);
+  EXPECT_TRUE(same_state(a, b));
+  // Each particle sums its pair forces in list order, whatever the thread schedule.
+  EXPECT_TRUE(same_state(a, c));
+  Scene other = small_drum(1);
+  other.fill.seed = 2;
+  Simulation d(other);
+  d.run(10);
+  EXPECT_FALSE(same_state(a, d));
+}
+
+TEST(Determinism, RestartFromSavedStateIsBitwiseIdentical) {
+  Simulation straight(small_drum(2));
+  straight.run(2000);
+  Simulation first(small_drum(2));
+  first.run(1000);
+  SimulationState saved = first.save_state();
+  ASSERT_FALSE(saved.contacts.empty());
+  Simulation resumed(small_drum(2), std::move(saved));
+  resumed.run(1000);
+  EXPECT_EQ(resumed.step_count(), straight.step_count());
+  EXPECT_TRUE(same_state(straight, resumed));
+  EXPECT_EQ(resumed.contact_history().size(), straight.contact_history().size());
+}
+
+TEST(Stability, BlowUpIsDetectedAndNamesStepParticleAndOverlap) {
+  Scene s = small_drum(1);
+  s.force.k_n = 1e5;
+  s.dt = 0.02;  // far past the collision-time limit
+  s.fill.initial_speed = 2.0;
+  Simulation sim(s);
+  try {
+    sim.run(20000);
+    FAIL() << "no blow-up detected";
+  } catch (const SimulationError& e) {
+    EXPECT_GT(e.step(), 0);
+    EXPECT_NE(std::string(e.what()).find("step"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("particle"), std::string::npos);
+  }
+}
+
+TEST(Stability, BedSettlesWithBoundedEnergyAndNoEscape) {
+  Simulation sim(small_drum(2));
+  sim.run(6000);
+  const auto& p = sim.particles();
+  double ke_max = 0;
+  for (int k = 0; k < 10; ++k) {
+    sim.run(500);
+    ke_max = std::max(ke_max, sim.kinetic_energy() / p.size());
+  }
+  // Rigid rotation of the bed at Omega = 0.2 in a drum of radius 7 has KE/N below 1.
+  EXPECT_LT(ke_max, 2.0);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    ASSERT_LT(std::hypot(p.x[i], p.y[i]), 7.0);
+    ASSERT_GT(p.z[i], 0.0);
+    ASSERT_LT(p.z[i], 12.0);
+  }
+}
+
+TEST(Fill, RhoMapsToTableIParticleCounts) {
+  // Table I run E: rho = 0.30, D = 30, L = 120 -> N = 18,800 (rounded to 100 in the paper).
+  Scene s = default_scene();
+  s.fill.n.reset();
+  s.fill.rho = 0.30;
+  const double n = static_cast<double>(resolved_particle_count(s));
+  EXPECT_NEAR(n, 18800, 0.02 * 18800);
+  EXPECT_NEAR(fill_density(s, 18800), 0.30, 0.006);
+}
+
+TEST(InitialState, LatticeHasNoOverlapsAndRequestedComposition) {
+  for (auto init : {InitialState::kMixed, InitialState::kPresegregated}) {
+    Scene s = small_drum(1);
+    s.fill.initial = init;
+    Simulation sim(s);
+    const auto& p = sim.particles();
+    ASSERT_EQ(p.size(), 900u);
+    int nbig = 0;
+    for (auto c : p.species) nbig += c;
+    EXPECT_EQ(nbig, static_cast<int>(std::lround(900 * big_number_fraction(s.fill))));
+    EXPECT_LT(sim.neighbour_stats().contacts_per_particle, 1e-9);  // nothing touches at t = 0
+    if (init == InitialState::kPresegregated) {
+      for (std::size_t i = 0; i < p.size(); ++i)
+        EXPECT_EQ(p.species[i] == kBig, p.z[i] >= 6.0) << p.z[i];
+    }
+  }
+}
