@@ -1,0 +1,135 @@
+#include "config.hpp"
+
+#include <CLI/CLI.hpp>
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <iostream>
+#include <thread>
+
+namespace grancyl::server {
+namespace {
+
+constexpr const char* kKeys[] = {"listen",          "data_dir",      "max_concurrent_runs",
+                                 "threads_per_run", "max_queued_runs", "max_particles",
+                                 "max_streams",     "log_level",     "port_file",
+                                 "shutdown_timeout"};
+
+template <class T>
+T get(const toml::node& n, const std::string& key, const char* want) {
+  if (auto v = n.value_exact<T>()) return *v;
+  throw ConfigError("config: " + key + " must be " + want);
+}
+
+}  // namespace
+
+void apply_config_file(const std::filesystem::path& file, const std::set<std::string>& keep,
+                       ServerConfig& cfg) {
+  toml::table root;
+  try {
+    root = toml::parse_file(file.string());
+  } catch (const toml::parse_error& e) {
+    throw ConfigError(file.string() + ":" + std::to_string(e.source().begin.line) + ": " +
+                      std::string(e.description()));
+  }
+  for (const auto& [k, node] : root) {
+    const std::string key(k.str());
+    if (std::find(std::begin(kKeys), std::end(kKeys), key) == std::end(kKeys))
+      throw ConfigError(file.string() + ": unknown key '" + key + "'");
+    if (keep.count(key)) continue;
+    auto int_of = [&](const char* want) {
+      const auto v = get<std::int64_t>(node, key, want);
+      if (v < INT32_MIN || v > INT32_MAX) throw ConfigError("config: " + key + " is out of range");
+      return static_cast<int>(v);
+    };
+    if (key == "listen") cfg.listen = get<std::string>(node, key, "a string");
+    else if (key == "data_dir") cfg.data_dir = get<std::string>(node, key, "a string");
+    else if (key == "port_file") cfg.port_file = get<std::string>(node, key, "a string");
+    else if (key == "log_level") cfg.log_level = get<std::string>(node, key, "a string");
+    else if (key == "max_concurrent_runs") cfg.max_concurrent_runs = int_of("an integer");
+    else if (key == "threads_per_run") cfg.threads_per_run = int_of("an integer");
+    else if (key == "max_queued_runs") cfg.max_queued_runs = int_of("an integer");
+    else if (key == "max_streams") cfg.max_streams = int_of("an integer");
+    else if (key == "max_particles") cfg.max_particles = get<std::int64_t>(node, key, "an integer");
+    else if (key == "shutdown_timeout") {
+      if (auto v = node.value<double>()) cfg.shutdown_timeout = *v;
+      else throw ConfigError("config: shutdown_timeout must be a number");
+    }
+  }
+}
+
+void finalize_config(ServerConfig& cfg) {
+  auto check = [](bool ok, const std::string& what) {
+    if (!ok) throw ConfigError(what);
+  };
+  check(!cfg.listen.empty() && cfg.listen.find(':') != std::string::npos,
+        "listen must be host:port, e.g. 127.0.0.1:50051");
+  check(!cfg.data_dir.empty(), "data_dir must not be empty");
+  check(cfg.max_concurrent_runs >= 1 && cfg.max_concurrent_runs <= 1024,
+        "max_concurrent_runs: allowed range [1, 1024]");
+  check(cfg.threads_per_run >= 0 && cfg.threads_per_run <= 4096, "threads_per_run: allowed range [0, 4096]");
+  check(cfg.max_queued_runs >= 0, "max_queued_runs must be >= 0");
+  check(cfg.max_particles >= 0, "max_particles must be >= 0 (0: no limit)");
+  check(cfg.max_streams >= 1, "max_streams must be >= 1");
+  check(cfg.shutdown_timeout > 0, "shutdown_timeout must be > 0");
+  static constexpr const char* kLevels[] = {"trace", "debug", "info", "warn", "error", "critical", "off"};
+  check(std::find(std::begin(kLevels), std::end(kLevels), cfg.log_level) != std::end(kLevels),
+        "log_level must be one of trace, debug, info, warn, error, critical, off");
+  if (cfg.threads_per_run == 0) {
+    const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    cfg.threads_per_run = std::max(1, cores / cfg.max_concurrent_runs);
+  }
+}
+
+CommandLine parse_command_line(int argc, char** argv) {
+  ServerConfig cfg;
+  std::string config_file;
+  std::string data_dir = cfg.data_dir.string(), port_file;
+  CLI::App app{"grancyld: granular rotating-drum simulation service (gRPC API grancyl.v1)",
+               "grancyld"};
+  app.add_option("--config", config_file, "TOML config file (keys as the long flags, with '_')")
+      ->check(CLI::ExistingFile);
+  app.add_option("--listen", cfg.listen, "address to serve on, host:port (port 0: any free one)")
+      ->capture_default_str();
+  app.add_option("--data-dir", data_dir, "registry and run directories (<data-dir>/runs/<run-id>/)")
+      ->capture_default_str();
+  app.add_option("--max-concurrent-runs", cfg.max_concurrent_runs, "runs stepping at once; more wait in the queue")
+      ->capture_default_str();
+  app.add_option("--threads-per-run", cfg.threads_per_run, "engine threads per run (0: cores / concurrent runs)")
+      ->capture_default_str();
+  app.add_option("--max-queued-runs", cfg.max_queued_runs, "queued runs before RESOURCE_EXHAUSTED")
+      ->capture_default_str();
+  app.add_option("--max-particles", cfg.max_particles, "largest scene accepted, particles (0: no limit)")
+      ->capture_default_str();
+  app.add_option("--max-streams", cfg.max_streams, "concurrent server streams")->capture_default_str();
+  app.add_option("--log-level", cfg.log_level, "trace, debug, info, warn, error, off")->capture_default_str();
+  app.add_option("--port-file", port_file, "write the bound port to this file once serving");
+  app.add_option("--shutdown-timeout", cfg.shutdown_timeout, "seconds to wait for runs to checkpoint on SIGTERM")
+      ->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return {std::nullopt, app.exit(e)};
+  }
+  cfg.data_dir = data_dir;
+  cfg.port_file = port_file;
+  try {
+    if (!config_file.empty()) {
+      // Flags given on the command line win over the file.
+      std::set<std::string> keep;
+      for (const char* key : kKeys) {
+        std::string flag = std::string("--") + key;
+        std::replace(flag.begin(), flag.end(), '_', '-');
+        if (app.count(flag) > 0) keep.insert(key);
+      }
+      apply_config_file(config_file, keep, cfg);
+    }
+    finalize_config(cfg);
+  } catch (const ConfigError& e) {
+    std::cerr << "grancyld: " << e.what() << "\n";
+    return {std::nullopt, 2};
+  }
+  return {cfg, 0};
+}
+
+}  // namespace grancyl::server

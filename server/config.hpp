@@ -1,0 +1,45 @@
+// grancyld settings: defaults < TOML config file (--config) < command-line flags.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <set>
+#include <stdexcept>
+#include <string>
+
+namespace grancyl::server {
+
+struct ServerConfig {
+  std::string listen = "127.0.0.1:50051";     // host:port; port 0 picks a free one
+  std::filesystem::path data_dir = "grancyl-data";
+  int max_concurrent_runs = 1;                // worker threads, one run each
+  int threads_per_run = 0;                    // engine threads per run; 0: cores / runs
+  int max_queued_runs = 64;
+  std::int64_t max_particles = 0;             // per run; 0: no limit
+  int max_streams = 64;                       // concurrent server streams
+  std::string log_level = "info";             // trace, debug, info, warn, error, off
+  std::filesystem::path port_file;            // if set, the bound port is written here
+  double shutdown_timeout = 120;              // seconds to wait for runs to checkpoint [s]
+};
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Applies the keys of a TOML config file that are not in `keep` (options given as flags).
+// Throws ConfigError on syntax errors, unknown keys and wrong types.
+void apply_config_file(const std::filesystem::path& file, const std::set<std::string>& keep,
+                       ServerConfig& cfg);
+
+// Range checks and derived defaults (threads_per_run 0 -> cores / max_concurrent_runs).
+void finalize_config(ServerConfig& cfg);
+
+struct CommandLine {
+  std::optional<ServerConfig> config;  // empty: exit with exit_code (after --help or an error)
+  int exit_code = 0;
+};
+CommandLine parse_command_line(int argc, char** argv);
+
+}  // namespace grancyl::server

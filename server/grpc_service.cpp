@@ -1,0 +1,354 @@
+#include "grpc_service.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <thread>
+
+#include "artifacts.hpp"
+#include "errors.hpp"
+#include "frame_filter.hpp"
+#include "grancyl/scene_file.hpp"
+#include "proto_convert.hpp"
+#include "scene_convert.hpp"
+
+namespace grancyl::server {
+namespace v1 = grancyl::v1;
+using grpc::ServerContext;
+using grpc::Status;
+
+namespace {
+
+// Runs a handler body, mapping domain errors to gRPC status codes.
+template <class F>
+Status guarded(const char* method, F&& body) {
+  try {
+    return body();
+  } catch (const ServiceError& e) {
+    if (e.code() == ErrorCode::kInternal) spdlog::error("{}: {}", method, e.what());
+    return to_status(e);
+  } catch (const std::exception& e) {
+    spdlog::error("{}: {}", method, e.what());
+    return {grpc::StatusCode::INTERNAL, e.what()};
+  }
+}
+
+Deadline deadline_of(const ServerContext* ctx) { return ctx->deadline(); }
+
+// Why a server stream ends early, or OK to go on.
+std::optional<Status> stream_should_end(const ServerContext* ctx, const RunManager& m) {
+  if (ctx->IsCancelled()) return Status::CANCELLED;
+  if (m.stopping()) return Status(grpc::StatusCode::UNAVAILABLE, "server is shutting down");
+  return std::nullopt;
+}
+
+bool stream_done(RunState s, bool stop_when_idle) {
+  return is_terminal(s) || (stop_when_idle && is_idle(s));
+}
+
+}  // namespace
+
+// Counts one open server stream for the duration of a handler.
+class GrancylService::StreamSlot {
+ public:
+  explicit StreamSlot(GrancylService& s) : s_(s) {
+    if (s_.streams_.fetch_add(1) >= s_.options_.max_streams) {
+      s_.streams_.fetch_sub(1);
+      throw ServiceError(ErrorCode::kResourceExhausted,
+                         "too many open streams (" + std::to_string(s_.options_.max_streams) +
+                             "; see --max-streams)");
+    }
+  }
+  ~StreamSlot() { s_.streams_.fetch_sub(1); }
+  StreamSlot(const StreamSlot&) = delete;
+  StreamSlot& operator=(const StreamSlot&) = delete;
+
+ private:
+  GrancylService& s_;
+};
+
+GrancylService::GrancylService(RunManager& manager, ServiceOptions options)
+    : manager_(manager), options_(std::move(options)) {}
+
+Status GrancylService::SubmitRun(ServerContext*, const v1::SubmitRunRequest* req,
+                                 v1::SubmitRunResponse* resp) {
+  return guarded("SubmitRun", [&] {
+    if (req->scene_toml().empty() && !req->has_scene())
+      throw ServiceError(ErrorCode::kInvalidArgument,
+                         "scene_toml / scene: give the scene as TOML text, a SceneConfig, or both");
+    const Scene scene = scene_from_request(*req, options_.runs_dir);
+    resp->set_scene_toml(scene_to_toml(scene));
+    if (req->validate_only()) return Status::OK;
+    to_proto(manager_.submit(req->run_id(), scene, req->start()), false, resp->mutable_run());
+    return Status::OK;
+  });
+}
+
+Status GrancylService::StartRun(ServerContext*, const v1::StartRunRequest* req, v1::RunInfo* resp) {
+  return guarded("StartRun", [&] {
+    require_run_id(req->run_id());
+    to_proto(manager_.start(req->run_id()), false, resp);
+    return Status::OK;
+  });
+}
+
+Status GrancylService::PauseRun(ServerContext* ctx, const v1::PauseRunRequest* req, v1::RunInfo* resp) {
+  return guarded("PauseRun", [&] {
+    require_run_id(req->run_id());
+    to_proto(manager_.pause(req->run_id(), req->wait(), deadline_of(ctx)), false, resp);
+    return Status::OK;
+  });
+}
+
+Status GrancylService::ResumeRun(ServerContext*, const v1::ResumeRunRequest* req, v1::RunInfo* resp) {
+  return guarded("ResumeRun", [&] {
+    require_run_id(req->run_id());
+    to_proto(manager_.resume(req->run_id()), false, resp);
+    return Status::OK;
+  });
+}
+
+Status GrancylService::CheckpointRun(ServerContext* ctx, const v1::CheckpointRunRequest* req,
+                                     v1::RunInfo* resp) {
+  return guarded("CheckpointRun", [&] {
+    require_run_id(req->run_id());
+    to_proto(manager_.checkpoint(req->run_id(), req->wait(), deadline_of(ctx)), false, resp);
+    return Status::OK;
+  });
+}
+
+Status GrancylService::CancelRun(ServerContext* ctx, const v1::CancelRunRequest* req, v1::RunInfo* resp) {
+  return guarded("CancelRun", [&] {
+    require_run_id(req->run_id());
+    to_proto(manager_.cancel(req->run_id(), deadline_of(ctx)), false, resp);
+    return Status::OK;
+  });
+}
+
+Status GrancylService::SetOmega(ServerContext*, const v1::SetOmegaRequest* req, v1::RunInfo* resp) {
+  return guarded("SetOmega", [&] {
+    require_run_id(req->run_id());
+    to_proto(manager_.set_omega(req->run_id(), req->omega()), false, resp);
+    return Status::OK;
+  });
+}
+
+Status GrancylService::GetRun(ServerContext*, const v1::GetRunRequest* req, v1::RunInfo* resp) {
+  return guarded("GetRun", [&] {
+    require_run_id(req->run_id());
+    to_proto(manager_.get(req->run_id()), req->include_scene(), resp);
+    return Status::OK;
+  });
+}
+
+Status GrancylService::ListRuns(ServerContext*, const v1::ListRunsRequest* req,
+                                v1::ListRunsResponse* resp) {
+  return guarded("ListRuns", [&] {
+    std::vector<RunState> states;
+    for (int s : req->states()) states.push_back(from_proto(static_cast<v1::RunState>(s)));
+    if (req->page_size() < 0) throw ServiceError(ErrorCode::kInvalidArgument, "page_size: must be >= 0");
+    std::size_t first = 0;
+    if (!req->page_token().empty()) {
+      try {
+        first = std::stoul(req->page_token());
+      } catch (const std::exception&) {
+        throw ServiceError(ErrorCode::kInvalidArgument, "page_token: not a token from ListRuns");
+      }
+    }
+    const std::size_t page = req->page_size() > 0 ? static_cast<std::size_t>(req->page_size())
+                                                  : static_cast<std::size_t>(options_.default_page_size);
+    std::vector<RunView> runs = manager_.list();
+    if (!states.empty())
+      std::erase_if(runs, [&](const RunView& v) {
+        return std::find(states.begin(), states.end(), v.record.state) == states.end();
+      });
+    for (std::size_t i = first; i < runs.size() && i < first + page; ++i)
+      to_proto(runs[i], false, resp->add_runs());
+    if (first + page < runs.size()) resp->set_next_page_token(std::to_string(first + page));
+    return Status::OK;
+  });
+}
+
+Status GrancylService::GetSamples(ServerContext*, const v1::GetSamplesRequest* req,
+                                  v1::GetSamplesResponse* resp) {
+  return guarded("GetSamples", [&] {
+    require_run_id(req->run_id());
+    if (req->max_samples() < 0) throw ServiceError(ErrorCode::kInvalidArgument, "max_samples: must be >= 0");
+    SampleQuery q;
+    q.since_step = req->since_step();
+    q.limit = req->max_samples();
+    q.latest_only = req->latest_only();
+    q.with_profiles = !req->omit_profiles();
+    const RunCursor c = manager_.cursor(req->run_id());
+    for (const Sample& s : manager_.samples(req->run_id(), q))
+      to_proto(s, q.with_profiles, resp->add_samples());
+    resp->set_state(to_proto(c.state));
+    return Status::OK;
+  });
+}
+
+Status GrancylService::WatchSamples(ServerContext* ctx, const v1::WatchSamplesRequest* req,
+                                    grpc::ServerWriter<v1::Sample>* writer) {
+  return guarded("WatchSamples", [&]() -> Status {
+    require_run_id(req->run_id());
+    StreamSlot slot(*this);
+    SampleQuery q;
+    q.since_step = req->since_step();
+    q.limit = 256;
+    q.with_profiles = !req->omit_profiles();
+    RunCursor seen = manager_.cursor(req->run_id());
+    for (;;) {
+      if (auto end = stream_should_end(ctx, manager_)) return *end;
+      // State first, then samples: a run's last sample is stored before it turns terminal.
+      seen = manager_.cursor(req->run_id());
+      const std::vector<Sample> batch = manager_.samples(req->run_id(), q);
+      for (const Sample& s : batch) {
+        v1::Sample msg;
+        to_proto(s, q.with_profiles, &msg);
+        if (!writer->Write(msg)) return Status::CANCELLED;
+        q.since_step = s.step;
+      }
+      if (static_cast<std::int64_t>(batch.size()) == q.limit) continue;
+      if (stream_done(seen.state, req->stop_when_idle())) return Status::OK;
+      manager_.wait_for_change(req->run_id(), seen, options_.poll);
+    }
+  });
+}
+
+Status GrancylService::StreamSnapshots(ServerContext* ctx, const v1::StreamSnapshotsRequest* req,
+                                       grpc::ServerWriter<v1::Frame>* writer) {
+  return guarded("StreamSnapshots", [&]() -> Status {
+    require_run_id(req->run_id());
+    const FrameSelection sel = selection_from(*req);
+    StreamSlot slot(*this);
+    double fps = req->max_frames_per_second() > 0 ? req->max_frames_per_second()
+                                                   : options_.default_frames_per_second;
+    fps = std::min(fps, options_.max_frames_per_second);
+    const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(1.0 / fps));
+    std::uint64_t sent_version = 0;
+    std::int64_t sent_step = -1;
+    int sent = 0;
+    auto next_send = std::chrono::steady_clock::now();
+    for (;;) {
+      if (auto end = stream_should_end(ctx, manager_)) return *end;
+      const FrameView fv = manager_.latest_frame(req->run_id());
+      const bool fresh = fv.frame && fv.frame->step != sent_step;
+      if (fresh) {
+        // Only the newest frame is ever sent; the ones in between are dropped and counted.
+        const std::vector<std::uint32_t> idx = select_particles(*fv.frame, sel, {fv.periodic});
+        v1::Frame msg;
+        encode_frame(*fv.frame, idx, req->encoding(), req->include_velocities(), &msg);
+        msg.set_drum_diameter(fv.drum_diameter);
+        msg.set_drum_length(fv.drum_length);
+        if (sent > 0 && fv.version > sent_version + 1) msg.set_frames_dropped(fv.version - sent_version - 1);
+        if (!writer->Write(msg)) return Status::CANCELLED;
+        sent_version = fv.version;
+        sent_step = fv.frame->step;
+        ++sent;
+        if (req->max_frames() > 0 && sent >= req->max_frames()) return Status::OK;
+        next_send = std::max(next_send + period, std::chrono::steady_clock::now());
+      }
+      if (!fresh && stream_done(fv.state, req->stop_when_idle())) return Status::OK;
+      // Rate cap: sleep until the next slot, in short pieces so cancellation is noticed.
+      while (std::chrono::steady_clock::now() < next_send) {
+        if (ctx->IsCancelled()) return Status::CANCELLED;
+        std::this_thread::sleep_for(
+            std::min<std::chrono::steady_clock::duration>(next_send - std::chrono::steady_clock::now(), options_.poll));
+      }
+      if (!fresh) {
+        const RunCursor c = manager_.cursor(req->run_id());
+        if (c.sample_version == fv.version) manager_.wait_for_change(req->run_id(), c, options_.poll);
+      }
+    }
+  });
+}
+
+Status GrancylService::GetEvents(ServerContext*, const v1::GetEventsRequest* req,
+                                 v1::GetEventsResponse* resp) {
+  return guarded("GetEvents", [&] {
+    require_run_id(req->run_id());
+    if (req->max_events() < 0) throw ServiceError(ErrorCode::kInvalidArgument, "max_events: must be >= 0");
+    for (const EventRecord& e : manager_.events(req->run_id(), req->after_seq(), req->max_events()))
+      to_proto(e, resp->add_events());
+    return Status::OK;
+  });
+}
+
+Status GrancylService::WatchEvents(ServerContext* ctx, const v1::WatchEventsRequest* req,
+                                   grpc::ServerWriter<v1::Event>* writer) {
+  return guarded("WatchEvents", [&]() -> Status {
+    require_run_id(req->run_id());
+    StreamSlot slot(*this);
+    std::int64_t after = req->after_seq();
+    constexpr std::int64_t kBatch = 256;
+    for (;;) {
+      if (auto end = stream_should_end(ctx, manager_)) return *end;
+      const RunCursor seen = manager_.cursor(req->run_id());
+      const std::vector<EventRecord> batch = manager_.events(req->run_id(), after, kBatch);
+      for (const EventRecord& e : batch) {
+        v1::Event msg;
+        to_proto(e, &msg);
+        if (!writer->Write(msg)) return Status::CANCELLED;
+        after = e.seq;
+      }
+      if (static_cast<std::int64_t>(batch.size()) == kBatch) continue;
+      if (after >= seen.last_event_seq && stream_done(seen.state, req->stop_when_idle()))
+        return Status::OK;
+      manager_.wait_for_change(req->run_id(), seen, options_.poll);
+    }
+  });
+}
+
+Status GrancylService::ListArtifacts(ServerContext*, const v1::ListArtifactsRequest* req,
+                                     v1::ListArtifactsResponse* resp) {
+  return guarded("ListArtifacts", [&] {
+    require_run_id(req->run_id());
+    for (const ArtifactInfo& a : list_artifacts(manager_.run_dir(req->run_id())))
+      to_proto(a, resp->add_artifacts());
+    return Status::OK;
+  });
+}
+
+Status GrancylService::FetchArtifact(ServerContext* ctx, const v1::FetchArtifactRequest* req,
+                                     grpc::ServerWriter<v1::ArtifactChunk>* writer) {
+  return guarded("FetchArtifact", [&]() -> Status {
+    require_run_id(req->run_id());
+    const std::filesystem::path dir = manager_.run_dir(req->run_id());
+    const ArtifactInfo info = stat_artifact(dir, req->name());
+    if (!req->if_match().empty() && req->if_match() != info.etag)
+      throw ServiceError(ErrorCode::kFailedPrecondition,
+                         "artifact '" + info.name + "' changed since etag " + req->if_match() +
+                             " (now " + info.etag + "); restart the download from offset 0");
+    if (req->offset() < 0 || req->length() < 0 || req->chunk_size() < 0)
+      throw ServiceError(ErrorCode::kInvalidArgument, "offset, length and chunk_size must be >= 0");
+    if (req->offset() > info.size)
+      throw ServiceError(ErrorCode::kOutOfRange, "offset " + std::to_string(req->offset()) +
+                                                     " is past the end of '" + info.name + "' (" +
+                                                     std::to_string(info.size) + " bytes)");
+    StreamSlot slot(*this);
+    const std::int64_t chunk = req->chunk_size() > 0
+                                   ? std::min(req->chunk_size(), options_.max_chunk_bytes)
+                                   : options_.default_chunk_bytes;
+    const std::int64_t end =
+        req->length() > 0 ? std::min(info.size, req->offset() + req->length()) : info.size;
+    std::int64_t pos = req->offset();
+    do {
+      if (ctx->IsCancelled()) return Status::CANCELLED;
+      std::string data = read_artifact_chunk(dir, info.name, pos, std::min(chunk, end - pos));
+      v1::ArtifactChunk msg;
+      msg.set_offset(pos);
+      msg.set_total_size(info.size);
+      msg.set_etag(info.etag);
+      pos += static_cast<std::int64_t>(data.size());
+      const bool last = data.empty() || pos >= end;
+      msg.set_data(std::move(data));
+      msg.set_last(last);
+      if (!writer->Write(msg)) return Status::CANCELLED;
+      if (last) break;
+    } while (true);
+    return Status::OK;
+  });
+}
+
+}  // namespace grancyl::server

@@ -1,0 +1,71 @@
+// grancyl.v1.Grancyl on top of RunManager. Handlers only translate: request -> domain call ->
+// response, ServiceError -> grpc::Status (proto_convert.hpp). Streams poll the manager's change
+// notifications and stop when the client goes away or the daemon shuts down; they never block
+// a simulation (frames are read from RunDriver::latest_frame(), older ones are dropped).
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+
+#include "grancyl/v1/grancyl.grpc.pb.h"
+#include "run_manager.hpp"
+
+namespace grancyl::server {
+
+struct ServiceOptions {
+  std::filesystem::path runs_dir;        // for fill.from_file references
+  int max_streams = 64;                  // concurrent server streams; RESOURCE_EXHAUSTED beyond
+  double default_frames_per_second = 10; // StreamSnapshots without max_frames_per_second
+  double max_frames_per_second = 60;     // cap on a client's request
+  int default_chunk_bytes = 1 << 20;
+  int max_chunk_bytes = 4 << 20;
+  int default_page_size = 100;
+  std::chrono::milliseconds poll{250};   // stream wake-up period (cancellation checks)
+};
+
+class GrancylService final : public grancyl::v1::Grancyl::Service {
+ public:
+  GrancylService(RunManager& manager, ServiceOptions options);
+
+  grpc::Status SubmitRun(grpc::ServerContext*, const grancyl::v1::SubmitRunRequest*,
+                         grancyl::v1::SubmitRunResponse*) override;
+  grpc::Status StartRun(grpc::ServerContext*, const grancyl::v1::StartRunRequest*,
+                        grancyl::v1::RunInfo*) override;
+  grpc::Status PauseRun(grpc::ServerContext*, const grancyl::v1::PauseRunRequest*,
+                        grancyl::v1::RunInfo*) override;
+  grpc::Status ResumeRun(grpc::ServerContext*, const grancyl::v1::ResumeRunRequest*,
+                         grancyl::v1::RunInfo*) override;
+  grpc::Status CheckpointRun(grpc::ServerContext*, const grancyl::v1::CheckpointRunRequest*,
+                             grancyl::v1::RunInfo*) override;
+  grpc::Status CancelRun(grpc::ServerContext*, const grancyl::v1::CancelRunRequest*,
+                         grancyl::v1::RunInfo*) override;
+  grpc::Status SetOmega(grpc::ServerContext*, const grancyl::v1::SetOmegaRequest*,
+                        grancyl::v1::RunInfo*) override;
+  grpc::Status GetRun(grpc::ServerContext*, const grancyl::v1::GetRunRequest*,
+                      grancyl::v1::RunInfo*) override;
+  grpc::Status ListRuns(grpc::ServerContext*, const grancyl::v1::ListRunsRequest*,
+                        grancyl::v1::ListRunsResponse*) override;
+  grpc::Status GetSamples(grpc::ServerContext*, const grancyl::v1::GetSamplesRequest*,
+                          grancyl::v1::GetSamplesResponse*) override;
+  grpc::Status WatchSamples(grpc::ServerContext*, const grancyl::v1::WatchSamplesRequest*,
+                            grpc::ServerWriter<grancyl::v1::Sample>*) override;
+  grpc::Status StreamSnapshots(grpc::ServerContext*, const grancyl::v1::StreamSnapshotsRequest*,
+                               grpc::ServerWriter<grancyl::v1::Frame>*) override;
+  grpc::Status GetEvents(grpc::ServerContext*, const grancyl::v1::GetEventsRequest*,
+                         grancyl::v1::GetEventsResponse*) override;
+  grpc::Status WatchEvents(grpc::ServerContext*, const grancyl::v1::WatchEventsRequest*,
+                           grpc::ServerWriter<grancyl::v1::Event>*) override;
+  grpc::Status ListArtifacts(grpc::ServerContext*, const grancyl::v1::ListArtifactsRequest*,
+                             grancyl::v1::ListArtifactsResponse*) override;
+  grpc::Status FetchArtifact(grpc::ServerContext*, const grancyl::v1::FetchArtifactRequest*,
+                             grpc::ServerWriter<grancyl::v1::ArtifactChunk>*) override;
+
+ private:
+  class StreamSlot;
+  RunManager& manager_;
+  ServiceOptions options_;
+  std::atomic<int> streams_{0};
+};
+
+}  // namespace grancyl::server

@@ -1,0 +1,145 @@
+// grancyld: serves grancyl.v1.Grancyl (plus grpc.health.v1 and server reflection) and runs the
+// simulations it is given on worker threads. SIGTERM / SIGINT: every running run pauses with a
+// checkpoint and is marked interrupted, then the daemon exits 0; the next start resumes them.
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <condition_variable>
+#include <csignal>
+#include <fstream>
+#include <mutex>
+#include <thread>
+
+#include "config.hpp"
+#include "grpc_service.hpp"
+#include "run_manager.hpp"
+#include "run_registry.hpp"
+
+namespace {
+
+using grancyl::server::ServerConfig;
+
+// Holds an exclusive lock on <data-dir>/grancyld.lock for the life of the process, so two
+// daemons never share a registry. The kernel drops it when the process dies, kill -9 included.
+class DataDirLock {
+ public:
+  explicit DataDirLock(const std::filesystem::path& dir) {
+    const std::string path = (dir / "grancyld.lock").string();
+    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw std::runtime_error("cannot open " + path);
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0)
+      throw std::runtime_error("another grancyld is using " + dir.string());
+  }
+  ~DataDirLock() { ::close(fd_); }
+  DataDirLock(const DataDirLock&) = delete;
+  DataDirLock& operator=(const DataDirLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+void write_port_file(const std::filesystem::path& file, int port) {
+  const std::filesystem::path tmp = file.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << port << "\n";
+    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+  }
+  std::filesystem::rename(tmp, file);
+}
+
+int serve(const ServerConfig& cfg, sigset_t& signals) {
+  namespace gs = grancyl::server;
+  std::filesystem::create_directories(cfg.data_dir / "runs");
+  DataDirLock lock(cfg.data_dir);
+  gs::RunRegistry registry(cfg.data_dir / "registry.sqlite3");
+
+  gs::ManagerOptions mo;
+  mo.data_dir = cfg.data_dir;
+  mo.max_concurrent_runs = cfg.max_concurrent_runs;
+  mo.threads_per_run = cfg.threads_per_run;
+  mo.max_queued_runs = cfg.max_queued_runs;
+  mo.max_particles = cfg.max_particles;
+  gs::RunManager manager(registry, mo);
+  manager.recover();
+
+  gs::ServiceOptions so;
+  so.runs_dir = cfg.data_dir / "runs";
+  so.max_streams = cfg.max_streams;
+  gs::GrancylService service(manager, so);
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort(cfg.listen, grpc::InsecureServerCredentials(), &port);
+  builder.RegisterService(&service);
+  builder.SetMaxReceiveMessageSize(64 << 20);  // scenes with explicit particle lists
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (!server || port == 0) {
+    spdlog::critical("cannot listen on {}", cfg.listen);
+    return 1;
+  }
+  server->GetHealthCheckService()->SetServingStatus(grancyl::v1::Grancyl::service_full_name(), true);
+  if (!cfg.port_file.empty()) write_port_file(cfg.port_file, port);
+  spdlog::info("grancyld listening on {} (port {}), data in {}, {} concurrent run(s) x {} thread(s)",
+               cfg.listen, port, cfg.data_dir.string(), cfg.max_concurrent_runs, cfg.threads_per_run);
+
+  int sig = 0;
+  sigwait(&signals, &sig);
+  spdlog::info("received {}: checkpointing and pausing running runs", strsignal(sig));
+  server->GetHealthCheckService()->SetServingStatus(false);
+
+  // Watchdog: a run that does not reach a step boundary in time must not keep the daemon
+  // alive forever; its newest periodic checkpoint still resumes it.
+  std::mutex mu;
+  std::condition_variable cv;
+  bool done = false;
+  std::thread watchdog([&] {
+    std::unique_lock lk(mu);
+    if (!cv.wait_for(lk, std::chrono::duration<double>(cfg.shutdown_timeout), [&] { return done; })) {
+      spdlog::critical("runs did not pause within {} s; exiting without waiting", cfg.shutdown_timeout);
+      std::_Exit(1);
+    }
+  });
+  manager.shutdown();
+  {
+    std::lock_guard lk(mu);
+    done = true;
+  }
+  cv.notify_all();
+  watchdog.join();
+  server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  spdlog::info("grancyld stopped");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Block the shutdown signals before any thread exists, so that only sigwait() receives them.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  grancyl::server::CommandLine cl = grancyl::server::parse_command_line(argc, argv);
+  if (!cl.config) return cl.exit_code;
+  const ServerConfig& cfg = *cl.config;
+  spdlog::set_default_logger(spdlog::stderr_color_mt("grancyld"));
+  spdlog::set_level(spdlog::level::from_str(cfg.log_level));
+  try {
+    return serve(cfg, signals);
+  } catch (const std::exception& e) {
+    spdlog::critical("{}", e.what());
+    return 1;
+  }
+}

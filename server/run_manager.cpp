@@ -1,0 +1,710 @@
+#include "run_manager.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <numbers>
+
+#include "artifacts.hpp"
+#include "errors.hpp"
+#include "frame_filter.hpp"
+#include "grancyl/fill.hpp"
+#include "grancyl/scene_file.hpp"
+#include "ids.hpp"
+
+namespace grancyl::server {
+namespace fs = std::filesystem;
+
+// Mutable state of one run; guarded by RunManager::mu_.
+struct RunManager::Entry {
+  RunRecord rec;
+  Scene scene;
+  std::shared_ptr<RunDriver> driver;  // live (running or paused in memory); null otherwise
+  bool constructing = false;          // a worker is building the driver
+  bool pause_requested = false;       // a client asked for the pause in progress
+  bool cancel_requested = false;
+  bool checkpoint_requested = false;  // asked while the driver was being built
+  std::optional<double> pending_omega;
+  std::shared_ptr<const Frame> final_frame;
+  std::uint64_t sample_version = 0;
+  std::int64_t last_seq = 0;
+  std::int64_t checkpoints = 0;       // checkpoint events seen by this process
+  double psps = 0;
+};
+
+namespace {
+
+// Progress of a driver that is not stepping any more, read outside the manager lock.
+struct Readout {
+  std::int64_t step = 0;
+  double revolutions = 0;
+  std::size_t particles = 0;
+  std::shared_ptr<const Frame> frame;
+  std::string error;
+  fs::path checkpoint;
+};
+
+Readout read_driver(const RunDriver& d) {
+  Readout r;
+  r.step = d.step();
+  r.revolutions = d.revolutions_done();
+  r.particles = d.particle_count();
+  r.frame = d.latest_frame();
+  r.error = d.last_error();
+  r.checkpoint = d.latest_checkpoint();
+  return r;
+}
+
+std::string format_double(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+}  // namespace
+
+RunManager::RunManager(RunRegistry& registry, ManagerOptions options)
+    : registry_(registry), options_(std::move(options)), runs_dir_(options_.data_dir / "runs") {
+  options_.max_concurrent_runs = std::max(1, options_.max_concurrent_runs);
+  options_.threads_per_run = std::max(1, options_.threads_per_run);
+  fs::create_directories(runs_dir_);
+}
+
+RunManager::~RunManager() { shutdown(); }
+
+RunManager::Entry& RunManager::find(const std::string& id) {
+  auto it = runs_.find(id);
+  if (it == runs_.end()) throw ServiceError(ErrorCode::kNotFound, "no run '" + id + "'");
+  return *it->second;
+}
+
+const RunManager::Entry& RunManager::find(const std::string& id) const {
+  auto it = runs_.find(id);
+  if (it == runs_.end()) throw ServiceError(ErrorCode::kNotFound, "no run '" + id + "'");
+  return *it->second;
+}
+
+void RunManager::set_state(Entry& e, RunState s) {
+  e.rec.state = s;
+  if (is_terminal(s) && e.rec.finished_ms == 0) e.rec.finished_ms = now_ms();
+  try {
+    registry_.update_run(e.rec);
+  } catch (const std::exception& err) {
+    spdlog::error("run {}: cannot record state {}: {}", e.rec.run_id, to_string(s), err.what());
+  }
+  change_cv_.notify_all();
+}
+
+void RunManager::log_event(Entry& e, EventType type, std::string message) {
+  EventRecord ev;
+  ev.type = type;
+  ev.step = e.rec.step;
+  ev.revolutions = e.rec.revolutions_done;
+  ev.message = std::move(message);
+  ev.state = e.rec.state;
+  try {
+    e.last_seq = registry_.append_event(e.rec.run_id, ev).seq;
+  } catch (const std::exception& err) {
+    spdlog::error("run {}: cannot record event: {}", e.rec.run_id, err.what());
+  }
+  change_cv_.notify_all();
+}
+
+void RunManager::enqueue(Entry& e) {
+  if (static_cast<int>(queue_.size()) >= options_.max_queued_runs)
+    throw ServiceError(ErrorCode::kResourceExhausted,
+                       "run queue is full (" + std::to_string(options_.max_queued_runs) +
+                           " runs waiting; see --max-queued-runs)");
+  queue_.push_back(e.rec.run_id);
+  e.rec.queue_order = ++queue_counter_;
+  set_state(e, RunState::kQueued);
+  log_event(e, EventType::kQueued, "waiting for a worker");
+  work_cv_.notify_one();
+}
+
+void RunManager::remove_from_queue(const std::string& id) {
+  queue_.erase(std::remove(queue_.begin(), queue_.end(), id), queue_.end());
+}
+
+// ---------------------------------------------------------------- recovery and workers
+
+void RunManager::recover() {
+  std::unique_lock lk(mu_);
+  if (recovered_) return;
+  recovered_ = true;
+  queue_counter_ = registry_.max_queue_order();
+  std::vector<Entry*> requeue;
+  for (RunRecord& rec : registry_.list_runs()) {
+    auto e = std::make_unique<Entry>();
+    e->rec = std::move(rec);
+    e->last_seq = registry_.last_event_seq(e->rec.run_id);
+    const RunState before = e->rec.state;
+    try {
+      e->scene = parse_scene(e->rec.scene_toml, "registry");
+    } catch (const SceneError& err) {
+      if (!is_terminal(before)) {
+        e->rec.last_error = std::string("stored scene no longer valid: ") + err.what();
+        set_state(*e, RunState::kFailed);
+        log_event(*e, EventType::kError, e->rec.last_error);
+      }
+      runs_.emplace(e->rec.run_id, std::move(e));
+      continue;
+    }
+    const RunState after = state_after_restart(before);
+    if (is_active(before) || before == RunState::kInterrupted) {
+      log_event(*e, EventType::kRecovered,
+                std::string("daemon restarted while the run was ") + std::string(to_string(before)) +
+                    "; continuing from the newest checkpoint");
+      spdlog::info("run {}: recovering ({} when the daemon stopped)", e->rec.run_id,
+                   to_string(before));
+    }
+    if (after == RunState::kQueued)
+      requeue.push_back(e.get());
+    else if (after != before)
+      set_state(*e, after);
+    runs_.emplace(e->rec.run_id, std::move(e));
+  }
+  std::sort(requeue.begin(), requeue.end(),
+            [](const Entry* a, const Entry* b) { return a->rec.queue_order < b->rec.queue_order; });
+  for (Entry* e : requeue) {
+    queue_.push_back(e->rec.run_id);
+    e->rec.queue_order = ++queue_counter_;
+    set_state(*e, RunState::kQueued);
+    log_event(*e, EventType::kQueued, "waiting for a worker");
+  }
+  lk.unlock();
+  for (int i = 0; i < options_.max_concurrent_runs; ++i)
+    workers_.emplace_back([this] { worker_loop(); });
+}
+
+RunObserver RunManager::make_observer(const std::string& id) {
+  RunObserver o;
+  o.on_sample = [this, id](const Sample& s) { on_sample(id, s); };
+  o.on_event = [this, id](const RunEvent& ev) { on_event(id, ev); };
+  return o;
+}
+
+void RunManager::on_sample(const std::string& id, const Sample& s) {
+  std::lock_guard lk(mu_);
+  Entry& e = find(id);
+  try {
+    registry_.put_sample(id, s);
+    e.rec.step = s.step;
+    e.rec.revolutions_done = s.revolutions;
+    e.psps = s.particle_steps_per_second;
+    ++e.sample_version;
+    registry_.update_run(e.rec);
+  } catch (const std::exception& err) {
+    spdlog::error("run {}: cannot record sample at step {}: {}", id, s.step, err.what());
+  }
+  change_cv_.notify_all();
+}
+
+void RunManager::on_event(const std::string& id, const RunEvent& ev) {
+  std::lock_guard lk(mu_);
+  Entry& e = find(id);
+  EventRecord r;
+  r.type = event_type_of(ev.kind);
+  r.step = ev.step;
+  r.revolutions = ev.revolutions;
+  r.message = ev.message;
+  r.state = e.rec.state;
+  const fs::path dir = runs_dir_ / id;
+  switch (ev.kind) {
+    case EventKind::kCheckpoint:
+    case EventKind::kSnapshot: {
+      // The engine reports a path; clients see the artifact name.
+      const std::string name = artifact_name_of(dir, ev.message);
+      if (!name.empty()) r.message = name;
+      if (ev.kind == EventKind::kCheckpoint) {
+        if (!name.empty()) e.rec.latest_checkpoint = name;
+        ++e.checkpoints;
+      }
+      break;
+    }
+    case EventKind::kPaused:
+      r.state = (stopping_ && !e.pause_requested) ? RunState::kInterrupted : RunState::kPaused;
+      break;
+    case EventKind::kFinished: r.state = RunState::kFinished; break;
+    case EventKind::kCancelled: r.state = RunState::kCancelled; break;
+    default: break;
+  }
+  try {
+    if (ev.step > e.rec.step) {
+      e.rec.step = ev.step;
+      e.rec.revolutions_done = ev.revolutions;
+    }
+    registry_.update_run(e.rec);
+    e.last_seq = registry_.append_event(id, r).seq;
+  } catch (const std::exception& err) {
+    spdlog::error("run {}: cannot record event: {}", id, err.what());
+  }
+  if (ev.kind == EventKind::kError || ev.kind == EventKind::kWarning)
+    spdlog::warn("run {}: {}", id, ev.message);
+  change_cv_.notify_all();
+}
+
+void RunManager::worker_loop() {
+  std::unique_lock lk(mu_);
+  for (;;) {
+    work_cv_.wait(lk, [&] { return stopping_ || !queue_.empty(); });
+    if (stopping_) return;
+    const std::string id = queue_.front();
+    queue_.pop_front();
+    Entry& e = find(id);
+    if (e.rec.started_ms == 0) e.rec.started_ms = now_ms();
+    set_state(e, RunState::kRunning);
+    std::shared_ptr<RunDriver> d = e.driver;
+    if (!d) {
+      e.constructing = true;
+      const Scene scene = e.scene;
+      const int threads = e.rec.threads;
+      lk.unlock();
+      std::string error;
+      try {
+        // Resumes from the newest valid checkpoint in the run directory, if there is one.
+        d = std::make_shared<RunDriver>(scene, runs_dir_ / id, make_observer(id));
+        d->set_checkpoint_on_pause(true);
+        d->set_threads(threads);
+      } catch (const std::exception& err) {
+        error = err.what();
+        d.reset();
+      }
+      lk.lock();
+      e.constructing = false;
+      if (!d) {
+        e.rec.last_error = error;
+        log_event(e, EventType::kError, "cannot start: " + error);
+        set_state(e, RunState::kFailed);
+        spdlog::error("run {}: cannot start: {}", id, error);
+        continue;
+      }
+      e.driver = d;
+      e.rec.particle_count = static_cast<std::int64_t>(d->particle_count());
+      // A steer recorded in the registry outlives a restart.
+      if (!e.pending_omega && e.rec.omega != e.scene.drum.omega) e.pending_omega = e.rec.omega;
+    }
+    const bool cancel = e.cancel_requested;
+    const bool pause = e.pause_requested || stopping_;
+    const bool checkpoint = std::exchange(e.checkpoint_requested, false);
+    const std::optional<double> omega = std::exchange(e.pending_omega, std::nullopt);
+    lk.unlock();
+
+    if (omega) d->request_omega(*omega);
+    if (checkpoint) d->request_checkpoint();
+    if (cancel)
+      d->request_cancel();
+    else if (pause)
+      d->request_pause();
+    spdlog::info("run {}: stepping ({} particles)", id, d->particle_count());
+    const RunOutcome outcome = d->run();
+    const Readout r = read_driver(*d);
+    std::string digest;
+    if (outcome == RunOutcome::kFinished && r.frame) digest = frame_digest(*r.frame);
+
+    lk.lock();
+    e.rec.step = r.step;
+    e.rec.revolutions_done = r.revolutions;
+    e.rec.particle_count = static_cast<std::int64_t>(r.particles);
+    if (!r.checkpoint.empty()) {
+      const std::string name = artifact_name_of(runs_dir_ / id, r.checkpoint);
+      if (!name.empty()) e.rec.latest_checkpoint = name;
+    }
+    std::shared_ptr<RunDriver> release;  // destroyed after the lock is dropped
+    RunOutcome effective = outcome;
+    if (outcome == RunOutcome::kPaused && e.cancel_requested) effective = RunOutcome::kCancelled;
+    switch (effective) {
+      case RunOutcome::kFinished:
+        e.final_frame = r.frame;
+        e.rec.final_digest = digest;
+        release = std::move(e.driver);
+        set_state(e, RunState::kFinished);
+        spdlog::info("run {}: finished at step {} ({:.3f} revolutions)", id, r.step, r.revolutions);
+        break;
+      case RunOutcome::kPaused:
+        if (e.pause_requested || !stopping_) {
+          e.pause_requested = false;
+          set_state(e, RunState::kPaused);
+          spdlog::info("run {}: paused at step {}", id, r.step);
+        } else {
+          // Daemon shutdown: resumes on the next start. The driver goes with the daemon.
+          release = std::move(e.driver);
+          set_state(e, RunState::kInterrupted);
+          log_event(e, EventType::kInterrupted, "daemon shutting down; resumes on restart");
+          spdlog::info("run {}: interrupted at step {}", id, r.step);
+        }
+        break;
+      case RunOutcome::kCancelled:
+        e.final_frame = r.frame;
+        release = std::move(e.driver);
+        set_state(e, RunState::kCancelled);
+        spdlog::info("run {}: cancelled at step {}", id, r.step);
+        break;
+      case RunOutcome::kFailed:
+        e.final_frame = r.frame;
+        e.rec.last_error = r.error.empty() ? "engine failure" : r.error;
+        release = std::move(e.driver);
+        set_state(e, RunState::kFailed);
+        spdlog::error("run {}: failed at step {}: {}", id, r.step, e.rec.last_error);
+        break;
+    }
+    e.cancel_requested = false;
+    d.reset();
+    lk.unlock();
+    release.reset();
+    lk.lock();
+  }
+}
+
+void RunManager::shutdown() {
+  std::vector<std::shared_ptr<RunDriver>> active;
+  {
+    std::lock_guard lk(mu_);
+    if (!stopping_) {
+      stopping_ = true;
+      for (auto& [id, e] : runs_)
+        if (is_active(e->rec.state) && e->driver) active.push_back(e->driver);
+    }
+  }
+  work_cv_.notify_all();
+  change_cv_.notify_all();
+  // Drivers being built see stopping_ under the lock and pause before their first step.
+  for (auto& d : active) d->request_pause();
+  for (std::thread& t : workers_)
+    if (t.joinable()) t.join();
+  workers_.clear();
+}
+
+bool RunManager::stopping() const {
+  std::lock_guard lk(mu_);
+  return stopping_;
+}
+
+// ---------------------------------------------------------------- commands
+
+RunView RunManager::submit(std::string run_id, const Scene& scene, bool start) {
+  if (!run_id.empty())
+    if (auto why = check_run_id(run_id)) throw ServiceError(ErrorCode::kInvalidArgument, "run_id: " + *why);
+  const std::int64_t n = resolved_particle_count(scene);
+  if (options_.max_particles > 0 && n > options_.max_particles)
+    throw ServiceError(ErrorCode::kResourceExhausted,
+                       "scene has " + std::to_string(n) + " particles; this server allows at most " +
+                           std::to_string(options_.max_particles) + " (--max-particles)");
+  const std::string toml = scene_to_toml(scene);
+
+  std::unique_lock lk(mu_);
+  if (stopping_) throw ServiceError(ErrorCode::kUnavailable, "server is shutting down");
+  if (run_id.empty()) {
+    do run_id = make_run_id(scene.name);
+    while (runs_.count(run_id) > 0);
+  } else if (runs_.count(run_id) > 0) {
+    throw ServiceError(ErrorCode::kAlreadyExists, "run '" + run_id + "' already exists");
+  }
+  if (start && static_cast<int>(queue_.size()) >= options_.max_queued_runs)
+    throw ServiceError(ErrorCode::kResourceExhausted,
+                       "run queue is full (" + std::to_string(options_.max_queued_runs) +
+                           " runs waiting; see --max-queued-runs)");
+
+  // A directory without a registry entry is left over from elsewhere: keep it, out of the way,
+  // so the new run's driver does not resume from someone else's checkpoints.
+  const fs::path dir = runs_dir_ / run_id;
+  std::error_code ec;
+  if (fs::exists(dir, ec)) {
+    const fs::path aside = runs_dir_ / (".orphan-" + run_id + "-" + std::to_string(now_ms()));
+    fs::rename(dir, aside, ec);
+    if (ec) throw ServiceError(ErrorCode::kInternal, "cannot move stale " + dir.string() + " aside: " + ec.message());
+    spdlog::warn("moved stale directory {} to {}", dir.string(), aside.string());
+  }
+  fs::create_directories(dir, ec);
+  if (ec) throw ServiceError(ErrorCode::kInternal, "cannot create " + dir.string() + ": " + ec.message());
+  {
+    std::ofstream out(dir / "scene.toml", std::ios::binary);
+    out << toml;
+    if (!out) throw ServiceError(ErrorCode::kInternal, "cannot write " + (dir / "scene.toml").string());
+  }
+
+  auto e = std::make_unique<Entry>();
+  e->scene = scene;
+  RunRecord& r = e->rec;
+  r.run_id = run_id;
+  r.name = scene.name;
+  r.state = RunState::kSubmitted;
+  r.scene_toml = toml;
+  r.created_ms = now_ms();
+  r.revolutions_planned = scene.revolutions;
+  r.particle_count = n;
+  r.omega = scene.drum.omega;
+  r.threads = scene.threads > 0 ? std::min(scene.threads, options_.threads_per_run)
+                                : options_.threads_per_run;
+  if (!registry_.insert_run(r))
+    throw ServiceError(ErrorCode::kAlreadyExists, "run '" + run_id + "' already exists");
+  Entry& ref = *e;
+  runs_.emplace(run_id, std::move(e));
+  log_event(ref, EventType::kSubmitted,
+            "scene '" + scene.name + "', " + std::to_string(n) + " particles, " +
+                format_double(scene.revolutions) + " revolutions");
+  if (start) enqueue(ref);
+  spdlog::info("run {}: submitted ({} particles){}", run_id, n, start ? ", queued" : "");
+  return view_locked(ref);
+}
+
+RunView RunManager::start(const std::string& id) {
+  {
+    std::lock_guard lk(mu_);
+    Entry& e = find(id);
+    if (auto why = check_command(e.rec.state, Command::kStart))
+      throw ServiceError(ErrorCode::kFailedPrecondition, *why);
+    if (stopping_) throw ServiceError(ErrorCode::kUnavailable, "server is shutting down");
+    enqueue(e);
+  }
+  return view(id);
+}
+
+void RunManager::wait_until(std::unique_lock<std::mutex>& lk, Deadline deadline,
+                            const std::function<bool()>& done) {
+  // Never longer than a minute, whatever the client's deadline.
+  const Deadline cap = std::chrono::system_clock::now() + std::chrono::minutes(1);
+  change_cv_.wait_until(lk, std::min(deadline, cap), [&] { return stopping_ || done(); });
+}
+
+RunView RunManager::pause(const std::string& id, bool wait, Deadline deadline) {
+  std::shared_ptr<RunDriver> d;
+  {
+    std::unique_lock lk(mu_);
+    Entry& e = find(id);
+    if (auto why = check_command(e.rec.state, Command::kPause))
+      throw ServiceError(ErrorCode::kFailedPrecondition, *why);
+    if (e.rec.state == RunState::kQueued) {
+      remove_from_queue(id);
+      set_state(e, RunState::kPaused);
+      log_event(e, EventType::kPaused, "paused while queued");
+      return view_locked(e);
+    }
+    e.pause_requested = true;
+    set_state(e, RunState::kPausing);
+    if (!e.constructing) d = e.driver;
+  }
+  if (d) d->request_pause();
+  if (wait) {
+    std::unique_lock lk(mu_);
+    Entry& e = find(id);
+    wait_until(lk, deadline, [&] { return e.rec.state != RunState::kPausing; });
+  }
+  return view(id);
+}
+
+RunView RunManager::resume(const std::string& id) {
+  {
+    std::lock_guard lk(mu_);
+    Entry& e = find(id);
+    if (auto why = check_command(e.rec.state, Command::kResume))
+      throw ServiceError(ErrorCode::kFailedPrecondition, *why);
+    if (stopping_) throw ServiceError(ErrorCode::kUnavailable, "server is shutting down");
+    e.pause_requested = false;
+    enqueue(e);
+  }
+  return view(id);
+}
+
+RunView RunManager::checkpoint(const std::string& id, bool wait, Deadline deadline) {
+  std::shared_ptr<RunDriver> d;
+  std::int64_t before = 0;
+  {
+    std::lock_guard lk(mu_);
+    Entry& e = find(id);
+    if (auto why = check_command(e.rec.state, Command::kCheckpoint))
+      throw ServiceError(ErrorCode::kFailedPrecondition, *why);
+    before = e.checkpoints;
+    if (e.constructing || !e.driver)
+      e.checkpoint_requested = true;
+    else
+      d = e.driver;
+  }
+  if (d) d->request_checkpoint();
+  if (wait) {
+    std::unique_lock lk(mu_);
+    Entry& e = find(id);
+    wait_until(lk, deadline, [&] { return e.checkpoints > before || !is_active(e.rec.state); });
+  }
+  return view(id);
+}
+
+RunView RunManager::cancel(const std::string& id, Deadline deadline) {
+  std::shared_ptr<RunDriver> d, release;
+  bool active = false;
+  {
+    std::unique_lock lk(mu_);
+    Entry& e = find(id);
+    if (auto why = check_command(e.rec.state, Command::kCancel))
+      throw ServiceError(ErrorCode::kFailedPrecondition, *why);
+    if (!is_active(e.rec.state)) {
+      remove_from_queue(id);
+      release = std::move(e.driver);
+      set_state(e, RunState::kCancelled);
+      log_event(e, EventType::kCancelled, "cancelled before running");
+    } else {
+      e.cancel_requested = true;
+      active = true;
+      if (!e.constructing) d = e.driver;
+    }
+  }
+  release.reset();
+  if (d) d->request_cancel();
+  if (active) {
+    std::unique_lock lk(mu_);
+    Entry& e = find(id);
+    wait_until(lk, deadline, [&] { return is_terminal(e.rec.state); });
+  }
+  return view(id);
+}
+
+RunView RunManager::set_omega(const std::string& id, double omega) {
+  if (!std::isfinite(omega))
+    throw ServiceError(ErrorCode::kInvalidArgument, "omega = " + format_double(omega) + ": must be a finite number");
+  std::shared_ptr<RunDriver> d;
+  {
+    std::lock_guard lk(mu_);
+    Entry& e = find(id);
+    if (auto why = check_command(e.rec.state, Command::kSteer))
+      throw ServiceError(ErrorCode::kFailedPrecondition, *why);
+    e.rec.omega = omega;
+    registry_.update_run(e.rec);
+    log_event(e, EventType::kSteered, "omega = " + format_double(omega));
+    if (e.driver && !e.constructing)
+      d = e.driver;
+    else
+      e.pending_omega = omega;
+  }
+  if (d) d->request_omega(omega);
+  return view(id);
+}
+
+// ---------------------------------------------------------------- queries
+
+RunView RunManager::view_locked(const Entry& e) const {
+  RunView v;
+  v.record = e.rec;
+  v.particle_steps_per_second = is_active(e.rec.state) ? e.psps : 0;
+  v.last_event_seq = e.last_seq;
+  if (e.rec.state == RunState::kQueued) {
+    auto it = std::find(queue_.begin(), queue_.end(), e.rec.run_id);
+    if (it != queue_.end()) v.queue_position = static_cast<int>(it - queue_.begin()) + 1;
+  }
+  return v;
+}
+
+RunView RunManager::view(const std::string& id) const {
+  RunView v;
+  std::shared_ptr<RunDriver> d;
+  {
+    std::lock_guard lk(mu_);
+    const Entry& e = find(id);
+    v = view_locked(e);
+    if (is_active(e.rec.state) && !e.constructing) d = e.driver;
+  }
+  if (d) {
+    // Thread-safe readings of the stepping driver; never taken under mu_ (the driver's
+    // callbacks take mu_).
+    v.record.step = d->step();
+    v.record.revolutions_done = d->revolutions_done();
+    v.record.particle_count = static_cast<std::int64_t>(d->particle_count());
+    v.particle_steps_per_second = d->particle_steps_per_second();
+  }
+  v.samples = registry_.sample_count(id);
+  const RunRecord& r = v.record;
+  if (is_terminal(r.state)) {
+    v.eta_seconds = 0;
+  } else if (v.particle_steps_per_second > 0 && r.particle_count > 0) {
+    // revolutions per second = steps/s * dt * Omega / 2 pi
+    const double steps_per_s = v.particle_steps_per_second / static_cast<double>(r.particle_count);
+    double dt = 0;
+    {
+      std::lock_guard lk(mu_);
+      dt = find(id).scene.dt;
+    }
+    const double rev_per_s = steps_per_s * dt * std::abs(r.omega) / (2 * std::numbers::pi);
+    if (rev_per_s > 0)
+      v.eta_seconds = std::max(0.0, r.revolutions_planned - r.revolutions_done) / rev_per_s;
+  }
+  return v;
+}
+
+RunView RunManager::get(const std::string& id) const { return view(id); }
+
+std::vector<RunView> RunManager::list() const {
+  std::vector<std::string> ids;
+  {
+    std::lock_guard lk(mu_);
+    std::vector<const Entry*> all;
+    for (const auto& [id, e] : runs_) all.push_back(e.get());
+    std::sort(all.begin(), all.end(), [](const Entry* a, const Entry* b) {
+      if (a->rec.created_ms != b->rec.created_ms) return a->rec.created_ms > b->rec.created_ms;
+      return a->rec.run_id > b->rec.run_id;
+    });
+    for (const Entry* e : all) ids.push_back(e->rec.run_id);
+  }
+  std::vector<RunView> out;
+  out.reserve(ids.size());
+  for (const std::string& id : ids) out.push_back(view(id));
+  return out;
+}
+
+std::vector<Sample> RunManager::samples(const std::string& id, const SampleQuery& q) const {
+  {
+    std::lock_guard lk(mu_);
+    find(id);
+  }
+  return registry_.samples(id, q);
+}
+
+std::vector<EventRecord> RunManager::events(const std::string& id, std::int64_t after_seq,
+                                            std::int64_t limit) const {
+  {
+    std::lock_guard lk(mu_);
+    find(id);
+  }
+  return registry_.events(id, after_seq, limit);
+}
+
+fs::path RunManager::run_dir(const std::string& id) const {
+  std::lock_guard lk(mu_);
+  find(id);
+  return runs_dir_ / id;
+}
+
+RunCursor RunManager::cursor(const std::string& id) const {
+  std::lock_guard lk(mu_);
+  const Entry& e = find(id);
+  return {e.rec.state, e.sample_version, e.last_seq};
+}
+
+RunCursor RunManager::wait_for_change(const std::string& id, const RunCursor& seen,
+                                      std::chrono::milliseconds timeout) const {
+  std::unique_lock lk(mu_);
+  const Entry& e = find(id);
+  auto now = [&] { return RunCursor{e.rec.state, e.sample_version, e.last_seq}; };
+  change_cv_.wait_for(lk, timeout, [&] { return stopping_ || !(now() == seen); });
+  return now();
+}
+
+FrameView RunManager::latest_frame(const std::string& id) const {
+  FrameView v;
+  std::shared_ptr<RunDriver> d;
+  {
+    std::lock_guard lk(mu_);
+    const Entry& e = find(id);
+    v.version = e.sample_version;
+    v.state = e.rec.state;
+    v.periodic = e.scene.drum.periodic;
+    v.drum_diameter = e.scene.drum.diameter;
+    v.drum_length = e.scene.drum.length;
+    v.frame = e.final_frame;
+    if (!e.constructing) d = e.driver;
+  }
+  if (d) v.frame = d->latest_frame();
+  return v;
+}
+
+}  // namespace grancyl::server
