@@ -1,2 +1,52 @@
 # grancyl-client: command-line client for grancyld, and the PNG plotting library it uses.
 add_subdirectory(plot)
+
+if(NOT TARGET grancyl_proto)
+  message(STATUS "grancyl-client: no grancyl_proto target, building the plot library only")
+  return()
+endif()
+
+find_package(CLI11 CONFIG REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(GRANCYL_CLIENT_TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+
+# Everything but main(), so that tests can use the pieces.
+add_library(grancyl_client_core STATIC
+  src/status_mapping.cpp
+  src/connection.cpp
+  src/run_format.cpp
+  src/progress.cpp
+  src/interrupt.cpp
+  src/sample_follow.cpp
+  src/run_commands.cpp
+  src/events_command.cpp
+  src/json_text.cpp
+  src/fetch_plan.cpp
+  src/fetch_command.cpp
+  src/scene_geometry.cpp
+  src/frame_decode.cpp
+  src/plot_data.cpp
+  src/plot_command.cpp
+  src/snapshot_request.cpp)
+target_include_directories(grancyl_client_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(grancyl_client_core
+  PUBLIC grancyl_proto grancyl_analysis grancyl_plot Threads::Threads
+  PRIVATE PkgConfig::GRANCYL_CLIENT_TOMLPP)
+
+# Snapshots (H5MD) and `plot --file` need grancyl_io; without it those commands say so.
+if(TARGET grancyl_io AND TARGET grancyl_scene_file)
+  target_sources(grancyl_client_core PRIVATE src/snapshot_command.cpp)
+  target_link_libraries(grancyl_client_core PRIVATE grancyl_io grancyl_scene_file)
+else()
+  target_sources(grancyl_client_core PRIVATE src/snapshot_command_unavailable.cpp)
+endif()
+if(TARGET grancyl_io AND EXISTS ${PROJECT_SOURCE_DIR}/engine/include/grancyl/io/timeseries.hpp)
+  target_sources(grancyl_client_core PRIVATE src/plot_file_source.cpp)
+  target_link_libraries(grancyl_client_core PRIVATE grancyl_io)
+else()
+  target_sources(grancyl_client_core PRIVATE src/plot_file_source_unavailable.cpp)
+endif()
+
+add_executable(grancyl-client src/main.cpp)
+target_link_libraries(grancyl-client PRIVATE grancyl_client_core CLI11::CLI11)
+install(TARGETS grancyl-client RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

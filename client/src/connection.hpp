@@ -1,0 +1,42 @@
+// The channel to grancyld, with the global options applied to every call: bearer token,
+// TLS roots and deadline.
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+
+#include <memory>
+#include <string_view>
+
+#include "global_options.hpp"
+#include "grancyl/v1/grancyl.grpc.pb.h"
+
+namespace grancyl::client {
+
+class Connection {
+ public:
+  // Throws ClientError(kUsage) if the TLS roots cannot be read.
+  explicit Connection(const GlobalOptions& options);
+
+  grancyl::v1::Grancyl::Stub& stub() { return *stub_; }
+  const GlobalOptions& options() const { return options_; }
+
+  // For a unary call: deadline --timeout from now, plus the token.
+  std::unique_ptr<grpc::ClientContext> call_context() const;
+  // For a stream that may last as long as the run: no deadline, plus the token. Waits up to
+  // --timeout for the connection first and throws ClientError(kUnreachable) without one.
+  std::unique_ptr<grpc::ClientContext> stream_context();
+  // A stream bounded by --timeout as a whole.
+  std::unique_ptr<grpc::ClientContext> bounded_stream_context() const;
+
+  // Nothing for OK; otherwise throws the ClientError for `status` (see status_mapping.hpp).
+  void check(const grpc::Status& status, std::string_view action) const;
+
+  bool connected() const;
+
+ private:
+  GlobalOptions options_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<grancyl::v1::Grancyl::Stub> stub_;
+};
+
+}  // namespace grancyl::client

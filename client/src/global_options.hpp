@@ -1,0 +1,16 @@
+// Options shared by every grancyl-client command.
+#pragma once
+
+#include <string>
+
+namespace grancyl::client {
+
+struct GlobalOptions {
+  std::string server = "127.0.0.1:50051";  // host:port of grancyld
+  std::string tls_ca;                      // PEM roots; empty: plaintext
+  std::string token;                       // sent as `authorization: Bearer TOKEN`
+  bool json = false;                       // machine-readable output
+  double timeout = 10;                     // seconds per call (and to connect for streams)
+};
+
+}  // namespace grancyl::client

@@ -1,0 +1,181 @@
+// submit, list, status and the run-control commands.
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "commands.hpp"
+#include "exit_codes.hpp"
+#include "run_format.hpp"
+#include "sample_follow.hpp"
+
+namespace grancyl::client {
+
+namespace v1 = grancyl::v1;
+
+namespace {
+
+std::string read_scene_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ClientError(ExitCode::kUsage, "cannot read scene file " + path +
+                                                   ": give the path of a run's TOML scene");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+void print_lines(const std::vector<std::string>& lines) {
+  for (const auto& l : lines) std::printf("%s\n", l.c_str());
+}
+
+// After following a run to its end: 0 if it finished, 3 if it failed or was cancelled.
+int final_status(const FollowResult& f, bool json) {
+  if (f.interrupted) {
+    std::fprintf(stderr, "stopped watching; run %s is left %s\n", f.run.run_id().c_str(),
+                 state_name(f.run.state()).c_str());
+    return 0;
+  }
+  if (json)
+    std::printf("%s\n", to_json(f.run).c_str());
+  else
+    std::fprintf(stderr, "%s\n", run_summary(f.run).c_str());
+  return f.run.state() == v1::RUN_STATE_FAILED || f.run.state() == v1::RUN_STATE_CANCELLED
+             ? static_cast<int>(ExitCode::kServer)
+             : 0;
+}
+
+}  // namespace
+
+int submit_command(Connection& c, const SubmitArgs& a) {
+  v1::SubmitRunRequest req;
+  req.set_scene_toml(read_scene_file(a.scene_file));
+  req.set_run_id(a.run_id);
+  req.set_start(a.start || a.wait);
+  req.set_validate_only(a.validate_only);
+  v1::SubmitRunResponse resp;
+  auto ctx = c.call_context();
+  c.check(c.stub().SubmitRun(ctx.get(), req, &resp), "submit " + a.scene_file);
+
+  if (a.validate_only) {
+    if (c.options().json)
+      std::printf("%s\n", to_json(resp).c_str());
+    else
+      std::printf("%s", resp.scene_toml().c_str());
+    return 0;
+  }
+  const std::string& id = resp.run().run_id();
+  if (c.options().json && !a.wait)
+    std::printf("%s\n", to_json(resp.run()).c_str());
+  else if (!c.options().json)
+    std::printf("%s\n", id.c_str());
+  std::fflush(stdout);
+  if (!a.wait) return 0;
+  // Progress goes to stderr so that stdout holds only the id (or the final JSON).
+  return final_status(follow_samples(c, id, c.options().json ? stdout : stderr), c.options().json);
+}
+
+int list_command(Connection& c, const ListArgs& a) {
+  v1::ListRunsRequest req;
+  for (const auto& s : a.states) {
+    const auto state = parse_state(s);
+    if (!state)
+      throw ClientError(ExitCode::kUsage,
+                        "unknown state '" + s +
+                            "': use submitted, queued, running, pausing, paused, interrupted, "
+                            "finished, cancelled or failed");
+    req.add_states(*state);
+  }
+  v1::ListRunsResponse all;
+  for (;;) {
+    v1::ListRunsResponse page;
+    auto ctx = c.call_context();
+    c.check(c.stub().ListRuns(ctx.get(), req, &page), "list runs");
+    for (auto& r : *page.mutable_runs()) *all.add_runs() = std::move(r);
+    if (page.next_page_token().empty()) break;
+    req.set_page_token(page.next_page_token());
+  }
+  if (c.options().json) {
+    std::printf("%s\n", to_json(all).c_str());
+    return 0;
+  }
+  if (all.runs().empty()) {
+    std::printf("no runs%s; submit one with `grancyl-client submit SCENE.toml`\n",
+                a.states.empty() ? "" : " in those states");
+    return 0;
+  }
+  print_lines(run_table({all.runs().begin(), all.runs().end()}));
+  return 0;
+}
+
+int status_command(Connection& c, const StatusArgs& a) {
+  v1::GetRunRequest req;
+  req.set_run_id(a.run_id);
+  req.set_include_scene(a.scene);
+  v1::RunInfo info;
+  auto ctx = c.call_context();
+  c.check(c.stub().GetRun(ctx.get(), req, &info), "status of run " + a.run_id);
+  if (c.options().json) {
+    std::printf("%s\n", to_json(info).c_str());
+    return 0;
+  }
+  print_lines(run_details(info));
+  if (a.scene) std::printf("\n%s", info.scene_toml().c_str());
+  return 0;
+}
+
+int control_command(Connection& c, Control what, const ControlArgs& a) {
+  v1::RunInfo info;
+  auto ctx = c.call_context();
+  grpc::Status status;
+  std::string action;
+  switch (what) {
+    case Control::kStart: {
+      v1::StartRunRequest req;
+      req.set_run_id(a.run_id);
+      status = c.stub().StartRun(ctx.get(), req, &info);
+      action = "start run ";
+      break;
+    }
+    case Control::kPause: {
+      v1::PauseRunRequest req;
+      req.set_run_id(a.run_id);
+      req.set_wait(a.wait);
+      status = c.stub().PauseRun(ctx.get(), req, &info);
+      action = "pause run ";
+      break;
+    }
+    case Control::kResume: {
+      v1::ResumeRunRequest req;
+      req.set_run_id(a.run_id);
+      status = c.stub().ResumeRun(ctx.get(), req, &info);
+      action = "resume run ";
+      break;
+    }
+    case Control::kCheckpoint: {
+      v1::CheckpointRunRequest req;
+      req.set_run_id(a.run_id);
+      req.set_wait(a.wait);
+      status = c.stub().CheckpointRun(ctx.get(), req, &info);
+      action = "checkpoint run ";
+      break;
+    }
+    case Control::kCancel: {
+      v1::CancelRunRequest req;
+      req.set_run_id(a.run_id);
+      status = c.stub().CancelRun(ctx.get(), req, &info);
+      action = "cancel run ";
+      break;
+    }
+  }
+  c.check(status, action + a.run_id);
+  if (c.options().json)
+    std::printf("%s\n", to_json(info).c_str());
+  else
+    std::printf("%s\n", run_summary(info).c_str());
+  return 0;
+}
+
+int watch_command(Connection& c, const std::string& run_id) {
+  return final_status(follow_samples(c, run_id, stdout), c.options().json);
+}
+
+}  // namespace grancyl::client

@@ -1,0 +1,94 @@
+// snapshot ID --out FILE: the run's newest particle frame as an H5MD file.
+#include <cstdio>
+
+#include "commands.hpp"
+#include "exit_codes.hpp"
+#include "frame_decode.hpp"
+#include "grancyl/io/h5md.hpp"
+#include "grancyl/scene_file.hpp"
+#include "interrupt.hpp"
+#include "json_text.hpp"
+#include "run_format.hpp"
+#include "snapshot_request.hpp"
+
+namespace grancyl::client {
+
+namespace v1 = grancyl::v1;
+
+namespace {
+
+// What the file says it holds. The server already filtered the frame; a single species or
+// slab filter is named as such, anything else as the list of ids received.
+io::Selection selection_for(const SnapshotArgs& a, const Frame& f) {
+  const int filters = (a.fraction != 0) + !a.species.empty() + !a.slab.empty();
+  if (filters == 0) return io::Selection::all();
+  if (filters == 1 && !a.species.empty()) return io::Selection::of_species(a.species == "big");
+  if (filters == 1 && !a.slab.empty()) {
+    const auto [z0, z1] = parse_slab(a.slab);
+    return io::Selection::axial_slab(z0, z1);
+  }
+  return io::Selection::id_list(f.id);
+}
+
+}  // namespace
+
+int snapshot_command(Connection& c, const SnapshotArgs& a) {
+  const v1::StreamSnapshotsRequest req = snapshot_request(a);
+  v1::RunInfo info;
+  {
+    v1::GetRunRequest get;
+    get.set_run_id(a.run_id);
+    get.set_include_scene(true);
+    auto ctx = c.call_context();
+    c.check(c.stub().GetRun(ctx.get(), get, &info), "get run " + a.run_id);
+  }
+  Scene scene;
+  try {
+    scene = parse_scene(info.scene_toml(), "scene of run " + a.run_id);
+  } catch (const std::exception& e) {
+    throw ClientError(ExitCode::kServer, std::string("cannot use the run's scene: ") + e.what());
+  }
+
+  auto ctx = c.stream_context();
+  grpc::ClientContext* raw = ctx.get();
+  InterruptScope scope([raw] { raw->TryCancel(); });
+  auto reader = c.stub().StreamSnapshots(ctx.get(), req);
+  v1::Frame wire;
+  const bool got = reader->Read(&wire);
+  if (got) ctx->TryCancel();
+  const grpc::Status status = reader->Finish();
+  if (scope.interrupted() && !got) return 130;
+  if (!got) {
+    c.check(status, "snapshot of run " + a.run_id);
+    throw ClientError(ExitCode::kServer, "run " + a.run_id + " (" + state_name(info.state()) +
+                                             ") sent no frame; resume it or fetch its snapshot "
+                                             "files with `grancyl-client fetch`");
+  }
+  const DecodedFrame d = decode_frame(wire);
+  if (d.frame.id.empty())
+    throw ClientError(ExitCode::kServer, "no particles match the selection; widen it");
+  try {
+    io::H5mdOptions o;
+    o.selection = selection_for(a, d.frame);
+    o.velocities = !d.frame.vx.empty();
+    o.author = "grancyl-client";
+    io::H5mdWriter writer(a.out_file, scene, o, info.scene_toml());
+    writer.write(d.frame);
+    writer.close();
+  } catch (const std::exception& e) {
+    throw ClientError(ExitCode::kUsage, std::string("cannot write the snapshot: ") + e.what());
+  }
+  if (c.options().json) {
+    std::printf("{\"file\":%s,\"particles\":%zu,\"total_particles\":%u,\"step\":%lld,"
+                "\"revolutions\":%.17g}\n",
+                json_string(a.out_file).c_str(), d.frame.id.size(), d.total_particles,
+                static_cast<long long>(d.frame.step), d.frame.revolutions);
+  } else {
+    std::printf("wrote %s: %zu of %u particles at revolution %.2f (step %lld)\n",
+                a.out_file.c_str(), d.frame.id.size(), d.total_particles, d.frame.revolutions,
+                static_cast<long long>(d.frame.step));
+  }
+  return 0;
+}
+
+}  // namespace grancyl::client
