@@ -1,0 +1,51 @@
+// `grancyl analyze FILE`: recompute the segregation measures and space-time profiles from a
+// snapshot file (H5MD, this project's or another program's) or a checkpoint, with the same
+// functions the running engine uses (observables.hpp).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "grancyl/io/errors.hpp"
+
+namespace grancyl::io {
+
+struct AnalysisOptions {
+  double slice_width = 2.5;  // S_a slice width and axial profile bin (paper: about 2.5)
+  double depth_bin = 1.0;    // radial profile bin
+  int min_band_slices = 2;   // count_bands merging threshold
+};
+
+struct AnalysisRow {
+  std::int64_t step = 0;
+  double time = 0, revolutions = 0;  // revolutions NaN when the file does not say
+  double s_a = 0, s_r = 0;
+  int bands = 0;
+  std::vector<double> axial_profile;   // big volume fraction per axial slice (-1: empty)
+  std::vector<double> radial_profile;  // by depth below the free surface (-1: empty)
+};
+
+struct AnalysisResult {
+  std::filesystem::path file;
+  std::string kind;                // "h5md" or "checkpoint"
+  std::size_t particles = 0;
+  double drum_diameter = 0, drum_length = 0, b = 0;
+  std::string selection;           // which particles the file holds
+  std::vector<AnalysisRow> rows;   // one per frame
+  std::vector<std::string> warnings;  // e.g. a partial selection, a guessed size ratio
+};
+
+// Throws FileFormatError for an unreadable or foreign file.
+AnalysisResult analyze_snapshot_file(const std::filesystem::path& file,
+                                     const AnalysisOptions& options = {});
+
+// Tab-separated: '#' header lines (file, geometry, warnings), then one row per frame with
+// step, time, revolutions, s_a, s_r, bands.
+void write_analysis_table(std::ostream& out, const AnalysisResult& result);
+// One row per frame: step, then the axial (radial = false) or radial profile entries.
+void write_profiles_table(std::ostream& out, const AnalysisResult& result, bool radial);
+
+}  // namespace grancyl::io

@@ -1,0 +1,52 @@
+// Exceptions of the HDF5 output layer. Every failure reading or writing a grancyl file ends in
+// one of these (never a crash, never HDF5's own error printout), and each names the file and,
+// where one is to blame, the object inside it.
+#pragma once
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+
+namespace grancyl::io {
+
+// A file that is not what it claims to be: not HDF5, truncated, a missing group, a dataset of
+// the wrong shape or type, values out of range.
+class FileFormatError : public std::runtime_error {
+ public:
+  FileFormatError(const std::filesystem::path& file, const std::string& object,
+                  const std::string& problem);
+  const std::filesystem::path& file() const { return file_; }
+  const std::string& object() const { return object_; }  // HDF5 path; empty: the file itself
+
+ private:
+  std::filesystem::path file_;
+  std::string object_;
+};
+
+// Writing failed (disk full, permissions, I/O error). Whatever the file replaced is untouched.
+class WriteError : public std::runtime_error {
+ public:
+  WriteError(const std::filesystem::path& file, const std::string& problem);
+  const std::filesystem::path& file() const { return file_; }
+
+ private:
+  std::filesystem::path file_;
+};
+
+// A readable checkpoint that must not be used for this run: another format version, or a
+// physics setting that differs from the scene being resumed.
+class CheckpointMismatch : public std::runtime_error {
+ public:
+  CheckpointMismatch(const std::filesystem::path& file, const std::string& key,
+                     const std::string& stored, const std::string& expected);
+  const std::filesystem::path& file() const { return file_; }
+  const std::string& key() const { return key_; }            // e.g. "force.k_n"
+  const std::string& stored() const { return stored_; }      // value in the checkpoint
+  const std::string& expected() const { return expected_; }  // value in the scene
+
+ private:
+  std::filesystem::path file_;
+  std::string key_, stored_, expected_;
+};
+
+}  // namespace grancyl::io

@@ -1,0 +1,162 @@
+#include "grancyl/io/analyze.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <ostream>
+
+#include "grancyl/io/checkpoint.hpp"
+#include "grancyl/io/h5md.hpp"
+#include "grancyl/observables.hpp"
+#include "grancyl/scene.hpp"
+#include "h5_file.hpp"
+
+namespace grancyl::io {
+
+namespace {
+
+struct Config {
+  std::vector<double> x, y, z, diameter;
+  std::vector<std::uint8_t> species;
+};
+
+AnalysisRow analyze(const Config& c, const AnalysisResult& r, const AnalysisOptions& o) {
+  ConfigView v;
+  v.x = c.x;
+  v.y = c.y;
+  v.z = c.z;
+  v.diameter = c.diameter;
+  v.species = c.species;
+  v.drum_diameter = r.drum_diameter;
+  v.drum_length = r.drum_length;
+  v.b = r.b;
+  AnalysisRow row;
+  row.s_a = axial_segregation(v, o.slice_width);
+  row.s_r = radial_segregation(v);
+  row.axial_profile = axial_profile(v, o.slice_width);
+  row.radial_profile = radial_profile(v, o.depth_bin);
+  row.bands = count_bands(row.axial_profile, o.min_band_slices);
+  return row;
+}
+
+double field_number(const std::vector<SceneField>& fields, const std::string& key,
+                    const std::filesystem::path& file) {
+  for (const auto& f : fields) {
+    if (f.key == key) return std::stod(f.value);
+  }
+  throw FileFormatError(file, "/scene/physics", "no " + key);
+}
+
+AnalysisResult analyze_checkpoint(const std::filesystem::path& file, const AnalysisOptions& o) {
+  const CheckpointInfo info = read_checkpoint_info(file);
+  const SimulationState s = read_checkpoint_unchecked(file);
+  AnalysisResult r;
+  r.file = file;
+  r.kind = "checkpoint";
+  r.selection = "all";
+  r.particles = s.particles.size();
+  r.drum_diameter = field_number(info.physics, "drum.diameter", file);
+  r.drum_length = field_number(info.physics, "drum.length", file);
+  r.b = field_number(info.physics, "fill.b", file);
+  const Particles& p = s.particles;
+  AnalysisRow row = analyze({p.x, p.y, p.z, p.diameter, p.species}, r, o);
+  row.step = s.step;
+  row.time = s.time;
+  row.revolutions = s.phase / (2 * std::numbers::pi);
+  r.rows.push_back(std::move(row));
+  return r;
+}
+
+AnalysisResult analyze_h5md(const std::filesystem::path& file, const AnalysisOptions& o) {
+  const H5mdReader reader(file);
+  const SnapshotInfo& info = reader.info();
+  AnalysisResult r;
+  r.file = file;
+  r.kind = "h5md";
+  r.selection = info.selection;
+  r.particles = info.particles;
+  r.drum_diameter = info.drum_diameter;
+  r.drum_length = info.drum_length;
+  if (info.selection != "all") {
+    r.warnings.push_back("the file holds a subset (" + info.selection +
+                         "): the measures describe that subset only");
+  }
+  for (std::size_t k = 0; k < info.frames; ++k) {
+    SnapshotFrame f = reader.frame(k);
+    if (f.species.empty()) {
+      if (k == 0) r.warnings.push_back("no species in the file: all particles taken as small");
+      f.species.assign(f.x.size(), kSmall);
+    }
+    if (k == 0) {
+      if (info.b) {
+        r.b = *info.b;
+      } else {
+        // Both size distributions have the same shape, scaled by b: the ratio of mean diameters.
+        double sum[2] = {0, 0};
+        std::size_t count[2] = {0, 0};
+        for (std::size_t i = 0; i < f.diameter.size(); ++i) {
+          sum[f.species[i] ? 1 : 0] += f.diameter[i];
+          ++count[f.species[i] ? 1 : 0];
+        }
+        r.b = count[0] && count[1] ? (sum[1] / count[1]) / (sum[0] / count[0]) : 1.8;
+        r.warnings.push_back("no size ratio in /parameters: b = " + std::to_string(r.b) +
+                             (count[0] && count[1] ? " from mean diameters" : " assumed"));
+      }
+      if (r.drum_diameter <= 0 || r.drum_length <= 0) {
+        throw FileFormatError(file, "/particles/" + info.group + "/box",
+                              "no drum size (box edges or /parameters@drum_diameter, drum_length)");
+      }
+    }
+    if (f.diameter.empty()) {
+      if (k == 0) r.warnings.push_back("no diameters in the file: nominal sizes used");
+      f.diameter.resize(f.x.size());
+      for (std::size_t i = 0; i < f.x.size(); ++i) {
+        f.diameter[i] = f.species[i] ? r.b * kSmallDiameter : kSmallDiameter;
+      }
+    }
+    AnalysisRow row = analyze({f.x, f.y, f.z, f.diameter, f.species}, r, o);
+    row.step = f.step;
+    row.time = f.time;
+    row.revolutions = f.revolutions;
+    r.rows.push_back(std::move(row));
+  }
+  return r;
+}
+
+}  // namespace
+
+AnalysisResult analyze_snapshot_file(const std::filesystem::path& file,
+                                     const AnalysisOptions& options) {
+  bool checkpoint = false;
+  {
+    detail::QuietErrors quiet;
+    const auto f = detail::H5File::open(file, detail::Open::kRead);
+    checkpoint = f.has_attribute("/", "format") &&
+                 f.read_string_attribute("/", "format").at(0) == "grancyl-checkpoint";
+    if (!checkpoint && !f.has("/h5md")) {
+      f.fail_format("/", "neither an H5MD snapshot file nor a grancyl checkpoint");
+    }
+  }
+  return checkpoint ? analyze_checkpoint(file, options) : analyze_h5md(file, options);
+}
+
+void write_analysis_table(std::ostream& out, const AnalysisResult& r) {
+  out << "# file\t" << r.file.string() << "\n# kind\t" << r.kind << "\n# particles\t"
+      << r.particles << "\n# selection\t" << r.selection << "\n# drum\tD = " << r.drum_diameter
+      << "\tL = " << r.drum_length << "\tb = " << r.b << "\n";
+  for (const auto& w : r.warnings) out << "# warning\t" << w << "\n";
+  out << "step\ttime\trevolutions\ts_a\ts_r\tbands\n";
+  for (const auto& row : r.rows) {
+    out << row.step << '\t' << row.time << '\t' << row.revolutions << '\t' << row.s_a << '\t'
+        << row.s_r << '\t' << row.bands << '\n';
+  }
+}
+
+void write_profiles_table(std::ostream& out, const AnalysisResult& r, bool radial) {
+  for (const auto& row : r.rows) {
+    out << row.step;
+    for (double v : radial ? row.radial_profile : row.axial_profile) out << '\t' << v;
+    out << '\n';
+  }
+}
+
+}  // namespace grancyl::io

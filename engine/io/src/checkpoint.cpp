@@ -1,0 +1,257 @@
+#include "grancyl/io/checkpoint.hpp"
+
+#include <array>
+#include <chrono>
+#include <ctime>
+#include <span>
+#include <vector>
+
+#include "h5_file.hpp"
+
+namespace grancyl::io {
+
+namespace {
+
+using detail::DatasetOptions;
+using detail::H5File;
+using detail::Open;
+
+constexpr const char* kFormatName = "grancyl-checkpoint";
+
+struct DoubleArray {
+  const char* name;
+  std::vector<double> Particles::*member;
+};
+// Every double array of Particles, in the order documented in docs/checkpoint.md.
+constexpr std::array<DoubleArray, 21> kParticleDoubles{{
+    {"x", &Particles::x},           {"y", &Particles::y},
+    {"z", &Particles::z},           {"vx", &Particles::vx},
+    {"vy", &Particles::vy},         {"vz", &Particles::vz},
+    {"wx", &Particles::wx},         {"wy", &Particles::wy},
+    {"wz", &Particles::wz},         {"fx", &Particles::fx},
+    {"fy", &Particles::fy},         {"fz", &Particles::fz},
+    {"tx", &Particles::tx},         {"ty", &Particles::ty},
+    {"tz", &Particles::tz},         {"diameter", &Particles::diameter},
+    {"inv_mass", &Particles::inv_mass}, {"inv_inertia", &Particles::inv_inertia},
+    {"uwx", &Particles::uwx},       {"uwy", &Particles::uwy},
+    {"uwz", &Particles::uwz},
+}};
+
+// Chunked so that every chunk carries a Fletcher-32 checksum: a flipped bit is a read error,
+// not a silently different restart.
+const DatasetOptions kArray{.chunk_elements = 1u << 16, .deflate = 0, .checksum = true};
+
+std::string utc_now() {
+  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+template <class T>
+void put(H5File& f, const std::string& name, const std::vector<T>& v) {
+  f.write<T>(name, std::span<const T>(v), {v.size()}, kArray);
+}
+
+void check_sizes(const std::filesystem::path& file, const SimulationState& s) {
+  const std::size_t n = s.particles.size();
+  const Particles& p = s.particles;
+  auto bad = [&](const char* what) {
+    throw WriteError(file, std::string("state is inconsistent: ") + what +
+                               " does not have one entry per particle");
+  };
+  for (const auto& a : kParticleDoubles) {
+    if ((p.*a.member).size() != n) bad(a.name);
+  }
+  if (p.species.size() != n) bad("species");
+  if (p.id.size() != n) bad("id");
+  if (s.ref_x.size() != s.ref_y.size() || s.ref_x.size() != s.ref_z.size()) bad("ref_x/y/z");
+}
+
+void write_file(H5File& f, const SimulationState& s, const Scene& scene,
+                std::string_view scene_toml) {
+  const int version = kCheckpointFormatVersion;
+  f.write_string_attribute("/", "format", {kFormatName}, true);
+  f.write_attribute<int>("/", "format_version", std::span<const int>(&version, 1), true);
+  f.write_string_attribute("/", "build_id", {std::string(build_id())}, true);
+  f.write_string_attribute("/", "created", {utc_now()}, true);
+
+  f.write_string("/scene/toml", std::string(scene_toml));
+  f.write_string("/scene/physics", fields_to_text(physics_fields(scene)));
+
+  f.write_scalar<std::int64_t>("/state/step", s.step);
+  f.write_scalar<double>("/state/time", s.time);
+  f.write_scalar<double>("/state/omega", s.omega);
+  f.write_scalar<double>("/state/phase", s.phase);
+  f.write_scalar<double>("/state/grow", s.grow);
+
+  const Particles& p = s.particles;
+  for (const auto& a : kParticleDoubles) {
+    put(f, std::string("/particles/") + a.name, p.*a.member);
+  }
+  put(f, "/particles/species", p.species);
+  put(f, "/particles/id", p.id);
+
+  put(f, "/neighbour/ref_x", s.ref_x);
+  put(f, "/neighbour/ref_y", s.ref_y);
+  put(f, "/neighbour/ref_z", s.ref_z);
+
+  const std::size_t c = s.contacts.size();
+  std::vector<std::uint32_t> id_i(c), id_j(c);
+  std::vector<double> u(3 * c);
+  for (std::size_t k = 0; k < c; ++k) {
+    id_i[k] = s.contacts[k].id_i;
+    id_j[k] = s.contacts[k].id_j;
+    u[3 * k] = s.contacts[k].ux;
+    u[3 * k + 1] = s.contacts[k].uy;
+    u[3 * k + 2] = s.contacts[k].uz;
+  }
+  put(f, "/contacts/id_i", id_i);
+  put(f, "/contacts/id_j", id_j);
+  f.write<double>("/contacts/u", std::span<const double>(u), {c, 3}, kArray);
+}
+
+H5File open_checkpoint(const std::filesystem::path& file) {
+  H5File f = H5File::open(file, Open::kRead);
+  if (!f.has_attribute("/", "format") || f.read_string_attribute("/", "format").at(0) != kFormatName) {
+    f.fail_format("/", "not a grancyl checkpoint (no format = \"grancyl-checkpoint\" attribute)");
+  }
+  return f;
+}
+
+int stored_version(const H5File& f) {
+  const auto v = f.read_attribute<int>("/", "format_version");
+  if (v.size() != 1) f.fail_format("/@format_version", "expected one integer");
+  return v[0];
+}
+
+SimulationState read_state(const H5File& f) {
+  SimulationState s;
+  s.step = f.read_scalar<std::int64_t>("/state/step", true);
+  s.time = f.read_scalar<double>("/state/time", true);
+  s.omega = f.read_scalar<double>("/state/omega", true);
+  s.phase = f.read_scalar<double>("/state/phase", true);
+  s.grow = f.read_scalar<double>("/state/grow", true);
+
+  Particles& p = s.particles;
+  const auto n = static_cast<std::int64_t>(f.read_1d<double>("/particles/x", -1, true).size());
+  for (const auto& a : kParticleDoubles) {
+    p.*a.member = f.read_1d<double>(std::string("/particles/") + a.name, n, true);
+  }
+  p.species = f.read_1d<std::uint8_t>("/particles/species", n, true);
+  p.id = f.read_1d<std::uint32_t>("/particles/id", n, true);
+  for (std::uint8_t c : p.species) {
+    if (c >= kNumSpecies) f.fail_format("/particles/species", "species " + std::to_string(c) + " out of range");
+  }
+  std::vector<bool> seen(static_cast<std::size_t>(n), false);
+  for (std::uint32_t id : p.id) {
+    if (id >= static_cast<std::uint64_t>(n) || seen[id]) {
+      f.fail_format("/particles/id", "ids are not a permutation of 0..N-1 (id " +
+                                         std::to_string(id) + ")");
+    }
+    seen[id] = true;
+  }
+
+  s.ref_x = f.read_1d<double>("/neighbour/ref_x", -1, true);
+  const auto m = static_cast<std::int64_t>(s.ref_x.size());
+  if (m != 0 && m != n) f.fail_format("/neighbour/ref_x", "length " + std::to_string(m) + ", expected " + std::to_string(n) + " or 0");
+  s.ref_y = f.read_1d<double>("/neighbour/ref_y", m, true);
+  s.ref_z = f.read_1d<double>("/neighbour/ref_z", m, true);
+
+  const auto id_i = f.read_1d<std::uint32_t>("/contacts/id_i", -1, true);
+  const auto c = static_cast<std::int64_t>(id_i.size());
+  const auto id_j = f.read_1d<std::uint32_t>("/contacts/id_j", c, true);
+  detail::Shape us;
+  const auto u = f.read<double>("/contacts/u", &us, true);
+  if (us != detail::Shape{static_cast<hsize_t>(c), 3}) {
+    f.fail_format("/contacts/u", "shape " + detail::shape_text(us) + ", expected [" + std::to_string(c) + ", 3]");
+  }
+  s.contacts.resize(static_cast<std::size_t>(c));
+  for (std::size_t k = 0; k < s.contacts.size(); ++k) {
+    if (id_i[k] >= static_cast<std::uint64_t>(n) || id_j[k] >= static_cast<std::uint64_t>(n)) {
+      f.fail_format("/contacts/id_i", "contact " + std::to_string(k) + " names a particle beyond N");
+    }
+    s.contacts[k] = {id_i[k], id_j[k], u[3 * k], u[3 * k + 1], u[3 * k + 2]};
+  }
+  return s;
+}
+
+}  // namespace
+
+void write_checkpoint(const std::filesystem::path& file, const SimulationState& state,
+                      const Scene& scene, std::string_view scene_toml) {
+  detail::QuietErrors quiet;
+  check_sizes(file, state);
+  std::filesystem::path tmp = file;
+  tmp += ".tmp";
+  std::error_code ec;
+  try {
+    H5File f = H5File::create(tmp);
+    write_file(f, state, scene, scene_toml);
+    f.flush();
+    f.close();
+    detail::durable_rename(tmp, file);
+  } catch (const WriteError& e) {
+    std::filesystem::remove(tmp, ec);
+    throw WriteError(file, e.what());
+  } catch (...) {
+    std::filesystem::remove(tmp, ec);
+    throw;
+  }
+}
+
+CheckpointInfo read_checkpoint_info(const std::filesystem::path& file) {
+  detail::QuietErrors quiet;
+  H5File f = open_checkpoint(file);
+  CheckpointInfo info;
+  info.format_version = stored_version(f);
+  if (info.format_version != kCheckpointFormatVersion) return info;  // layout may differ
+  info.build_id = f.read_string_attribute("/", "build_id").at(0);
+  info.created = f.read_string_attribute("/", "created").at(0);
+  info.scene_toml = f.read_string("/scene/toml");
+  info.physics = fields_from_text(f.read_string("/scene/physics"));
+  info.step = f.read_scalar<std::int64_t>("/state/step", true);
+  info.time = f.read_scalar<double>("/state/time", true);
+  info.omega = f.read_scalar<double>("/state/omega", true);
+  info.phase = f.read_scalar<double>("/state/phase", true);
+  info.grow = f.read_scalar<double>("/state/grow", true);
+  info.particles = f.shape("/particles/x").at(0);
+  info.contacts = f.shape("/contacts/id_i").at(0);
+  return info;
+}
+
+SimulationState read_checkpoint(const std::filesystem::path& file, const Scene& expected) {
+  detail::QuietErrors quiet;
+  H5File f = open_checkpoint(file);
+  const int version = stored_version(f);
+  if (version != kCheckpointFormatVersion) {
+    throw CheckpointMismatch(file, "format_version", std::to_string(version),
+                             std::to_string(kCheckpointFormatVersion));
+  }
+  FieldDifference diff;
+  if (first_difference(fields_from_text(f.read_string("/scene/physics")),
+                       physics_fields(expected), diff)) {
+    throw CheckpointMismatch(file, diff.key, diff.left, diff.right);
+  }
+  return read_state(f);
+}
+
+SimulationState read_checkpoint_unchecked(const std::filesystem::path& file) {
+  detail::QuietErrors quiet;
+  H5File f = open_checkpoint(file);
+  const int version = stored_version(f);
+  if (version != kCheckpointFormatVersion) {
+    throw CheckpointMismatch(file, "format_version", std::to_string(version),
+                             std::to_string(kCheckpointFormatVersion));
+  }
+  return read_state(f);
+}
+
+std::string read_checkpoint_scene_toml(const std::filesystem::path& file) {
+  detail::QuietErrors quiet;
+  return open_checkpoint(file).read_string("/scene/toml");
+}
+
+}  // namespace grancyl::io

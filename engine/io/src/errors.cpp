@@ -1,0 +1,31 @@
+#include "grancyl/io/errors.hpp"
+
+namespace grancyl::io {
+
+namespace {
+std::string describe(const std::filesystem::path& file, const std::string& object,
+                     const std::string& problem) {
+  std::string s = file.string();
+  if (!object.empty()) s += " [" + object + "]";
+  return s + ": " + problem;
+}
+}  // namespace
+
+FileFormatError::FileFormatError(const std::filesystem::path& file, const std::string& object,
+                                 const std::string& problem)
+    : std::runtime_error(describe(file, object, problem)), file_(file), object_(object) {}
+
+WriteError::WriteError(const std::filesystem::path& file, const std::string& problem)
+    : std::runtime_error(describe(file, "", problem)), file_(file) {}
+
+CheckpointMismatch::CheckpointMismatch(const std::filesystem::path& file, const std::string& key,
+                                       const std::string& stored, const std::string& expected)
+    : std::runtime_error(describe(file, "",
+                                  "checkpoint does not match the scene: " + key + " is " + stored +
+                                      " in the checkpoint but " + expected + " in the scene")),
+      file_(file),
+      key_(key),
+      stored_(stored),
+      expected_(expected) {}
+
+}  // namespace grancyl::io

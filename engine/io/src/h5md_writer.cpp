@@ -1,0 +1,282 @@
+#include <algorithm>
+#include <array>
+#include <stdexcept>
+
+#include "grancyl/io/build_info.hpp"
+#include "grancyl/io/h5md.hpp"
+#include "h5_file.hpp"
+#include "xdmf.hpp"
+
+namespace grancyl::io {
+
+namespace {
+
+using detail::Appendable;
+using detail::H5File;
+using detail::Shape;
+
+constexpr const char* kGroup = "/particles/all";
+constexpr hsize_t kStepChunk = 256;  // rows per chunk of the small per-frame datasets
+
+std::string element(const char* name) { return std::string(kGroup) + "/" + name; }
+
+}  // namespace
+
+struct H5mdWriter::Impl {
+  H5File file;
+  bool velocities = true, xdmf = true;
+  int deflate = 0;
+  Selection selection;
+  std::vector<std::uint32_t> ids;  // selected, ascending; empty until the first frame
+  std::vector<double> times;       // for the sidecar
+  std::int64_t last_step = 0;
+  Appendable step, time, position, velocity, species, diameter, id, edges, revolutions;
+  std::array<double, 3> box{};
+
+  explicit Impl(H5File f) : file(std::move(f)) {}
+
+  // Datasets are made at the first frame, when the number of rows is known.
+  void create_elements() {
+    const hsize_t n = ids.size();
+    step = Appendable::create(file, element("position/step"), H5T_NATIVE_INT64, {}, kStepChunk, 0);
+    time = Appendable::create(file, element("position/time"), H5T_NATIVE_DOUBLE, {}, kStepChunk, 0);
+    position = Appendable::create(file, element("position/value"), H5T_NATIVE_FLOAT, {n, 3}, 1,
+                                  deflate);
+    if (velocities) {
+      velocity = Appendable::create(file, element("velocity/value"), H5T_NATIVE_FLOAT, {n, 3}, 1,
+                                    deflate);
+    }
+    species = Appendable::create(file, element("species/value"), H5T_NATIVE_UINT8, {n}, 1, deflate);
+    diameter = Appendable::create(file, element("diameter/value"), H5T_NATIVE_FLOAT, {n}, 1,
+                                  deflate);
+    id = Appendable::create(file, element("id/value"), H5T_NATIVE_INT32, {n}, 1, deflate);
+    edges = Appendable::create(file, element("box/edges/value"), H5T_NATIVE_DOUBLE, {3},
+                               kStepChunk, 0);
+    revolutions = Appendable::create(file, "/observables/revolutions/value", H5T_NATIVE_DOUBLE,
+                                     {}, kStepChunk, 0);
+    // H5MD: elements sampled together share one step and one time dataset (hard links).
+    std::vector<std::string> sharing{element("species"), element("diameter"), element("id"),
+                                     element("box/edges"), "/observables/revolutions"};
+    if (velocities) sharing.push_back(element("velocity"));
+    for (const auto& e : sharing) {
+      file.hard_link(element("position/step"), e + "/step");
+      file.hard_link(element("position/time"), e + "/time");
+    }
+    file.write<std::uint32_t>("/parameters/selected_ids", std::span<const std::uint32_t>(ids),
+                              {n});
+  }
+
+  void open_elements() {
+    const hsize_t n = ids.size();
+    step = Appendable::open(file, element("position/step"), {});
+    time = Appendable::open(file, element("position/time"), {});
+    position = Appendable::open(file, element("position/value"), {n, 3});
+    velocities = file.has(element("velocity/value"));
+    if (velocities) velocity = Appendable::open(file, element("velocity/value"), {n, 3});
+    species = Appendable::open(file, element("species/value"), {n});
+    diameter = Appendable::open(file, element("diameter/value"), {n});
+    id = Appendable::open(file, element("id/value"), {n});
+    edges = Appendable::open(file, element("box/edges/value"), {3});
+    revolutions = Appendable::open(file, "/observables/revolutions/value", {});
+  }
+
+  std::vector<Appendable*> values() {
+    std::vector<Appendable*> v{&position, &species, &diameter, &id, &edges, &revolutions};
+    if (velocities) v.push_back(&velocity);
+    return v;
+  }
+
+  void update_xdmf() {
+    if (!xdmf || ids.empty()) return;
+    detail::XdmfLayout l;
+    l.h5_name = file.path().filename().string();
+    l.group = kGroup;
+    l.particles = ids.size();
+    l.times = times;
+    l.velocities = velocities;
+    detail::write_xdmf(file.path(), l);
+  }
+
+  void write(const Frame& f);
+};
+
+void H5mdWriter::Impl::write(const Frame& f) {
+  const std::size_t n = f.id.size();
+  if (f.x.size() != n || f.y.size() != n || f.z.size() != n || f.species.size() != n ||
+      f.diameter.size() != n) {
+    throw std::invalid_argument("frame arrays differ in length");
+  }
+  if (velocities && (f.vx.size() != n || f.vy.size() != n || f.vz.size() != n)) {
+    throw std::invalid_argument("frame has no velocities but the snapshot file stores them");
+  }
+  if (!times.empty() && f.step <= last_step) {
+    throw std::invalid_argument("snapshot frames must have increasing steps (got " +
+                                std::to_string(f.step) + " after " + std::to_string(last_step) +
+                                ")");
+  }
+  if (ids.empty()) {
+    ids = selection.resolve(f);
+    create_elements();
+  }
+  // Row k of every dataset is particle ids[k], wherever the engine has moved it.
+  std::uint32_t max_id = 0;
+  for (std::uint32_t i : f.id) max_id = std::max(max_id, i);
+  std::vector<std::int64_t> where(static_cast<std::size_t>(max_id) + 1, -1);
+  for (std::size_t k = 0; k < n; ++k) where[f.id[k]] = static_cast<std::int64_t>(k);
+
+  const std::size_t m = ids.size();
+  std::vector<float> pos(3 * m), vel(velocities ? 3 * m : 0), diam(m);
+  std::vector<std::uint8_t> spec(m);
+  std::vector<std::int32_t> idv(m);
+  for (std::size_t r = 0; r < m; ++r) {
+    const std::int64_t k = ids[r] < where.size() ? where[ids[r]] : -1;
+    if (k < 0) {
+      throw std::invalid_argument("frame lacks selected particle id " + std::to_string(ids[r]));
+    }
+    const auto u = static_cast<std::size_t>(k);
+    pos[3 * r] = f.x[u];
+    pos[3 * r + 1] = f.y[u];
+    pos[3 * r + 2] = f.z[u];
+    if (velocities) {
+      vel[3 * r] = f.vx[u];
+      vel[3 * r + 1] = f.vy[u];
+      vel[3 * r + 2] = f.vz[u];
+    }
+    diam[r] = f.diameter[u];
+    spec[r] = f.species[u];
+    idv[r] = static_cast<std::int32_t>(ids[r]);
+  }
+  step.append(&f.step);
+  time.append(&f.time);
+  position.append(pos.data());
+  if (velocities) velocity.append(vel.data());
+  species.append(spec.data());
+  diameter.append(diam.data());
+  id.append(idv.data());
+  edges.append(box.data());
+  revolutions.append(&f.revolutions);
+  file.flush();
+  times.push_back(f.time);
+  last_step = f.step;
+  update_xdmf();
+}
+
+H5mdWriter::H5mdWriter(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+H5mdWriter::H5mdWriter(const std::filesystem::path& path, const Scene& scene,
+                       H5mdOptions options, std::string_view scene_toml) {
+  detail::QuietErrors quiet;
+  impl_ = std::make_unique<Impl>(H5File::create(path));
+  Impl& w = *impl_;
+  w.velocities = options.velocities;
+  w.xdmf = options.xdmf;
+  w.deflate = std::clamp(options.deflate, 0, 9);
+  w.selection = options.selection;
+  w.box = {scene.drum.diameter, scene.drum.diameter, scene.drum.length};
+  H5File& f = w.file;
+
+  f.make_group("/h5md");
+  const std::array<int, 2> h5md_version{1, 1};
+  f.write_attribute<int>("/h5md", "version", h5md_version);
+  f.make_group("/h5md/author");
+  f.write_string_attribute("/h5md/author", "name", {options.author}, true);
+  f.make_group("/h5md/creator");
+  f.write_string_attribute("/h5md/creator", "name", {"grancyl"}, true);
+  f.write_string_attribute("/h5md/creator", "version", {std::string(version())}, true);
+
+  f.make_group(element("box"));
+  const int dimension = 3;
+  f.write_attribute<int>(element("box"), "dimension", std::span<const int>(&dimension, 1), true);
+  f.write_string_attribute(element("box"), "boundary",
+                           {"none", "none", scene.drum.periodic ? "periodic" : "none"});
+
+  f.make_group("/parameters");
+  const double b = scene.fill.b;
+  const int periodic = scene.drum.periodic ? 1 : 0;
+  f.write_attribute<double>("/parameters", "drum_diameter",
+                            std::span<const double>(&scene.drum.diameter, 1), true);
+  f.write_attribute<double>("/parameters", "drum_length",
+                            std::span<const double>(&scene.drum.length, 1), true);
+  f.write_attribute<double>("/parameters", "size_ratio", std::span<const double>(&b, 1), true);
+  f.write_attribute<int>("/parameters", "periodic", std::span<const int>(&periodic, 1), true);
+  f.write_string_attribute("/parameters", "selection", {w.selection.describe()}, true);
+  f.write_string_attribute("/parameters", "build_id", {std::string(build_id())}, true);
+  f.write_string("/parameters/scene_toml", std::string(scene_toml));
+  f.flush();
+}
+
+H5mdWriter H5mdWriter::resume(const std::filesystem::path& path, std::int64_t resume_step,
+                              const Scene& scene, H5mdOptions options,
+                              std::string_view scene_toml) {
+  detail::QuietErrors quiet;
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return H5mdWriter(path, scene, options, scene_toml);
+  auto impl = std::make_unique<Impl>(H5File::open(path, detail::Open::kReadWrite));
+  Impl& w = *impl;
+  H5File& f = w.file;
+  if (!f.has("/h5md") || !f.has("/parameters")) {
+    f.fail_format("/parameters", "not a grancyl snapshot file");
+  }
+  if (!f.has("/parameters/selected_ids")) {  // no frame was ever written: start afresh
+    impl.reset();
+    return H5mdWriter(path, scene, options, scene_toml);
+  }
+  w.xdmf = options.xdmf;
+  w.ids = f.read_1d<std::uint32_t>("/parameters/selected_ids", -1);
+  w.open_elements();
+  const auto dsize = f.read<double>(element("box/edges/value"));
+  if (dsize.size() >= 3) std::copy_n(dsize.begin(), 3, w.box.begin());
+  const auto steps = w.step.read_all<std::int64_t>();
+  const auto times = w.time.read_all<double>();
+  const auto keep = static_cast<hsize_t>(
+      std::upper_bound(steps.begin(), steps.end(), resume_step) - steps.begin());
+  for (Appendable* a : w.values()) {
+    if (a->rows() != steps.size()) {
+      f.fail_format(element("position/step"), "elements have different frame counts");
+    }
+    a->resize(keep);
+  }
+  w.step.resize(keep);
+  w.time.resize(keep);
+  w.times.assign(times.begin(), times.begin() + static_cast<std::ptrdiff_t>(keep));
+  w.last_step = keep > 0 ? steps[keep - 1] : 0;
+  f.flush();
+  w.update_xdmf();
+  return H5mdWriter(std::move(impl));
+}
+
+H5mdWriter::~H5mdWriter() {
+  try {
+    close();
+  } catch (...) {  // a destructor must not throw; close() explicitly to see the error
+  }
+}
+
+H5mdWriter::H5mdWriter(H5mdWriter&&) noexcept = default;
+H5mdWriter& H5mdWriter::operator=(H5mdWriter&&) noexcept = default;
+
+void H5mdWriter::write(const Frame& frame) {
+  detail::QuietErrors quiet;
+  if (!impl_) throw std::logic_error("H5mdWriter used after close()");
+  impl_->write(frame);
+}
+
+void H5mdWriter::close() {
+  if (!impl_) return;
+  detail::QuietErrors quiet;
+  auto impl = std::move(impl_);
+  // Datasets first: the file closes for real only when nothing in it is open.
+  for (Appendable* a : impl->values()) *a = Appendable();
+  impl->step = Appendable();
+  impl->time = Appendable();
+  impl->file.close();
+}
+
+std::size_t H5mdWriter::frames() const { return impl_ ? impl_->times.size() : 0; }
+
+const std::vector<std::uint32_t>& H5mdWriter::selected_ids() const {
+  static const std::vector<std::uint32_t> none;
+  return impl_ ? impl_->ids : none;
+}
+
+}  // namespace grancyl::io

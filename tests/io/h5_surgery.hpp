@@ -1,0 +1,79 @@
+// Deliberate damage to HDF5 files for the robustness tests (raw C API, no grancyl code).
+#pragma once
+
+#include <hdf5.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace grancyl::iotest {
+
+class Rw {
+ public:
+  explicit Rw(const std::filesystem::path& p) : id_(H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT)) {}
+  ~Rw() {
+    if (id_ >= 0) H5Fclose(id_);
+  }
+  hid_t id() const { return id_; }
+
+ private:
+  hid_t id_;
+};
+
+inline void set_int_attribute(const std::filesystem::path& p, const char* obj, const char* name,
+                              int value) {
+  Rw f(p);
+  hid_t a = H5Aopen_by_name(f.id(), obj, name, H5P_DEFAULT, H5P_DEFAULT);
+  H5Awrite(a, H5T_NATIVE_INT, &value);
+  H5Aclose(a);
+}
+
+inline void delete_link(const std::filesystem::path& p, const char* path) {
+  Rw f(p);
+  H5Ldelete(f.id(), path, H5P_DEFAULT);
+}
+
+// Replaces a dataset by a double dataset of another shape.
+inline void reshape_dataset(const std::filesystem::path& p, const char* path,
+                            std::vector<hsize_t> dims) {
+  Rw f(p);
+  H5Ldelete(f.id(), path, H5P_DEFAULT);
+  hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
+  hid_t d = H5Dcreate2(f.id(), path, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT,
+                       H5P_DEFAULT);
+  hsize_t n = 1;
+  for (hsize_t x : dims) n *= x;
+  std::vector<double> zeros(n, 0.0);
+  H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, zeros.data());
+  H5Dclose(d);
+  H5Sclose(space);
+}
+
+// File offset of the first chunk of a chunked dataset (to flip a byte in its data).
+inline haddr_t first_chunk_address(const std::filesystem::path& p, const char* path) {
+  hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t d = H5Dopen2(f, path, H5P_DEFAULT);
+  hsize_t offset[1] = {0};
+  unsigned mask = 0;
+  haddr_t addr = HADDR_UNDEF;
+  hsize_t size = 0;
+  hid_t space = H5Dget_space(d);
+  H5Dget_chunk_info(d, space, 0, offset, &mask, &addr, &size);
+  H5Sclose(space);
+  H5Dclose(d);
+  H5Fclose(f);
+  return addr;
+}
+
+inline void flip_byte(const std::filesystem::path& p, haddr_t at) {
+  std::FILE* f = std::fopen(p.c_str(), "r+b");
+  std::fseek(f, static_cast<long>(at), SEEK_SET);
+  const int c = std::fgetc(f);
+  std::fseek(f, static_cast<long>(at), SEEK_SET);
+  std::fputc(c ^ 0x40, f);
+  std::fclose(f);
+}
+
+}  // namespace grancyl::iotest
