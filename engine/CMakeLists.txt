@@ -32,6 +32,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/scene_file.cpp)
 endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/io/CMakeLists.txt)
   add_subdirectory(io)
+  add_subdirectory(run)
 endif()
 
 install(TARGETS ${GRANCYL_ENGINE_TARGETS} EXPORT grancylTargets

@@ -3,6 +3,7 @@
 // it uses (the kernel instantiation is chosen once per run).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 
 namespace grancyl::detail {
@@ -57,7 +58,7 @@ inline ContactForce evaluate_contact(Vec3 rij, double dist, double d_ij, Vec3 vi
       const double vs2 = dot(vs, vs);
       if (vs2 > 0.0) {
         const double vs_mag = std::sqrt(vs2);
-        const double fs_mag = std::fmin(c.gamma_s * vs_mag, cap);
+        const double fs_mag = std::min(c.gamma_s * vs_mag, cap);
         out.ft = (-fs_mag / vs_mag) * vs;
       }
     }

@@ -55,7 +55,10 @@ DerivedQuantities derive(const Scene& scene, std::optional<double> particle_mm) 
   q.mass_small = std::pow(kSmallDiameter, 3);
   q.mass_big = std::pow(scene.fill.b * kSmallDiameter, 3);
   const double gamma_n = scene.force.normal_damping ? scene.force.gamma_n : 0.0;
-  const auto sd = spring_dashpot(scene.force.k_n, gamma_n, 0.5 * q.mass_small);
+  // The lightest pair (two grains of the smallest size d_s - 0.2) has the shortest contact:
+  // that is the one the time step must resolve.
+  const double m_min = std::pow(kSmallDiameter - kDiameterSpread, 3);
+  const auto sd = spring_dashpot(scene.force.k_n, gamma_n, 0.5 * m_min);
   q.collision_time = sd.duration;
   q.restitution = sd.restitution;
   q.dt_over_collision_time = scene.dt / q.collision_time;

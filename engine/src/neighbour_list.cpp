@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+
+#include <omp.h>
 #include <stdexcept>
 #include <string>
 
@@ -107,23 +109,36 @@ void NeighbourList::build(const double* px, const double* py, const double* pz, 
     }
   };
 
+  // One pass: each thread collects the pairs of a contiguous block of owners, then the blocks
+  // are concatenated in owner order, so the list does not depend on the thread count.
   start.resize(n + 1);
-  start[0] = 0;
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t count = 0;
-    visit(i, [&](std::uint32_t) { ++count; });
-    start[i + 1] = count;
+  if (static_cast<int>(thread_pairs_.size()) < threads) thread_pairs_.resize(threads);
+  thread_offset_.assign(threads + 1, 0);
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+    const std::size_t i0 = n * t / nt, i1 = n * (t + 1) / nt;
+    auto& buf = thread_pairs_[t];
+    buf.clear();
+    for (std::size_t i = i0; i < i1; ++i) {
+      start[i] = static_cast<std::uint32_t>(buf.size());
+      visit(i, [&](std::uint32_t j) { buf.push_back(j); });
+    }
+    thread_offset_[t + 1] = buf.size();
+#pragma omp barrier
+#pragma omp single
+    {
+      for (int k = 0; k < nt; ++k) thread_offset_[k + 1] += thread_offset_[k];
+      const std::size_t total = thread_offset_[nt];
+      if (partner.capacity() < total) partner.reserve(total + total / 4);
+      partner.resize(total);
+      start[n] = static_cast<std::uint32_t>(total);
+    }
+    const auto off = static_cast<std::uint32_t>(thread_offset_[t]);
+    for (std::size_t i = i0; i < i1; ++i) start[i] += off;
+    std::copy(buf.begin(), buf.end(), partner.begin() + off);
   }
-  for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
-  const std::size_t npairs = start[n];
-  if (partner.capacity() < npairs) partner.reserve(npairs + npairs / 4);
-  partner.resize(npairs);
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t k = start[i];
-    visit(i, [&](std::uint32_t j) { partner[k++] = j; });
-  }
+  const std::size_t npairs = partner.size();
 
   // Reverse index, filled in pair order (deterministic).
   rev_start.assign(n + 1, 0);
@@ -137,7 +152,9 @@ void NeighbourList::build(const double* px, const double* py, const double* pz, 
 
 std::size_t NeighbourList::bytes() const {
   auto cap = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
-  return cap(start) + cap(partner) + cap(rev_start) + cap(rev_pair) + cap(cell_start_) +
+  std::size_t extra = 0;
+  for (const auto& b : thread_pairs_) extra += cap(b);
+  return extra + cap(start) + cap(partner) + cap(rev_start) + cap(rev_pair) + cap(cell_start_) +
          cap(counts_) + cap(cell_of_particle_);
 }
 

@@ -569,6 +569,7 @@ void Simulation::set_omega(double w) { impl_->omega = w; }
 const Scene& Simulation::scene() const { return impl_->scene; }
 const Particles& Simulation::particles() const { return impl_->p; }
 int Simulation::threads() const { return impl_->threads; }
+void Simulation::set_threads(int t) { impl_->threads = t > 0 ? t : omp_get_max_threads(); }
 
 std::vector<ContactRecord> Simulation::contact_history() const {
   const auto& m = *impl_;

@@ -29,8 +29,8 @@ struct DerivedQuantities {
   std::int64_t n = 0, n_big = 0, n_small = 0;
   double big_fraction = 0;
   double mass_small = 0, mass_big = 0;       // nominal (d = d_s and b d_s)
-  double collision_time = 0;                  // linear spring-dashpot, small-small pair
-  double restitution = 0;                     // normal coefficient of restitution, small pair
+  double collision_time = 0;                  // linear spring-dashpot, lightest (smallest) pair
+  double restitution = 0;                     // normal coefficient of restitution of that pair
   double dt_over_collision_time = 0;
   double froude = 0;                          // Fr = Omega^2 D / 2g
   double steps_per_revolution = 0;

@@ -79,6 +79,7 @@ class Simulation {
   const Scene& scene() const;
   const Particles& particles() const;
   int threads() const;
+  void set_threads(int threads);     // results do not depend on it (fixed summation order)
 
   SimulationState save_state() const;
   std::vector<ContactRecord> contact_history() const;

@@ -1,0 +1,171 @@
+// grancyl: run, check and analyse scenes on one machine, no server needed.
+//   grancyl run scene.toml [--revolutions N] [--out DIR] [--threads T]
+//   grancyl validate scene.toml [--particle-mm MM]
+//   grancyl analyze FILE [--profiles axial|radial]
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+
+#include "grancyl/fill.hpp"
+#include "grancyl/io/analyze.hpp"
+#include "grancyl/run/run_driver.hpp"
+#include "grancyl/scene_file.hpp"
+#include "grancyl/simulation.hpp"
+
+using namespace grancyl;
+
+namespace {
+
+RunDriver* g_active = nullptr;  // only for the SIGINT handler: pause and checkpoint cleanly
+extern "C" void on_sigint(int) {
+  if (g_active) g_active->request_pause();
+}
+
+std::string eta_text(double seconds) {
+  if (!(seconds >= 0) || seconds > 1e8) return "--";
+  const long s = static_cast<long>(seconds);
+  char buf[32];
+  if (s >= 3600) std::snprintf(buf, sizeof buf, "%ldh%02ldm", s / 3600, (s / 60) % 60);
+  else std::snprintf(buf, sizeof buf, "%ldm%02lds", s / 60, s % 60);
+  return buf;
+}
+
+int cmd_run(const std::string& file, std::optional<double> revolutions, const std::string& out,
+            int threads) {
+  Scene scene = load_scene_file(file);
+  if (revolutions) scene.revolutions = *revolutions;
+  if (threads > 0) scene.threads = threads;
+  validate_scene(scene);
+  const auto q = derive(scene);
+  std::printf("# %s: N = %lld, D = %g, L = %g, Omega = %g, dt = %g, %g revolutions (%.3g steps)\n",
+              scene.name.c_str(), static_cast<long long>(q.n), scene.drum.diameter,
+              scene.drum.length, scene.drum.omega, scene.dt, scene.revolutions, q.total_steps);
+  std::printf("# output: %s\n", out.c_str());
+  const bool tty = isatty(STDERR_FILENO);
+  const auto t0 = std::chrono::steady_clock::now();
+  RunObserver obs;
+  double planned = scene.revolutions;
+  obs.on_sample = [&](const Sample& s) {
+    if (tty) std::fprintf(stderr, "\r\033[K");
+    std::printf("rev %9.3f  step %10lld  S_a %7.4f  S_r %8.4f  KE %9.4f  bands %3d  %6.2f Mps/s\n",
+                s.revolutions, static_cast<long long>(s.step), s.s_a, s.s_r, s.kinetic_energy,
+                s.bands, s.particle_steps_per_second / 1e6);
+    std::fflush(stdout);
+    if (tty) {
+      const double frac = std::clamp(s.revolutions / planned, 0.0, 1.0);
+      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const int w = 30, fill = static_cast<int>(frac * w);
+      std::fprintf(stderr, "[%s%s] %5.1f%%  ETA %s", std::string(fill, '#').c_str(),
+                   std::string(w - fill, '.').c_str(), 100 * frac,
+                   eta_text(frac > 0 ? el * (1 - frac) / frac : -1).c_str());
+    }
+  };
+  obs.on_event = [&](const RunEvent& e) {
+    if (e.kind == EventKind::kError || e.kind == EventKind::kWarning)
+      std::fprintf(stderr, "%s%s\n", tty ? "\r\033[K" : "", e.message.c_str());
+    else if (e.kind == EventKind::kResumed && !e.message.empty())
+      std::printf("# %s\n", e.message.c_str());
+  };
+  RunDriver driver(scene, out, obs);
+  g_active = &driver;
+  std::signal(SIGINT, on_sigint);
+  const auto outcome = driver.run();
+  g_active = nullptr;
+  if (tty) std::fprintf(stderr, "\r\033[K");
+  switch (outcome) {
+    case RunOutcome::kFinished:
+      std::printf("# finished; checkpoint %s\n", driver.latest_checkpoint().string().c_str());
+      return 0;
+    case RunOutcome::kPaused:
+      std::printf("# paused at revolution %.3f; run the same command again to resume\n",
+                  driver.revolutions_done());
+      return driver.last_error().empty() ? 0 : 1;
+    case RunOutcome::kCancelled:
+      return 1;
+    case RunOutcome::kFailed:
+      std::fprintf(stderr, "error: %s\n", driver.last_error().c_str());
+      return 1;
+  }
+  return 1;
+}
+
+int cmd_validate(const std::string& file, std::optional<double> mm) {
+  const Scene scene = load_scene_file(file);
+  validate_scene(scene);
+  const auto q = derive(scene, mm);
+  std::printf("%s: valid\n", file.c_str());
+  std::printf("  N                    %lld (%lld small, %lld big, big fraction %.4f)\n",
+              static_cast<long long>(q.n), static_cast<long long>(q.n_small),
+              static_cast<long long>(q.n_big), q.big_fraction);
+  std::printf("  fill density rho     %.3f\n", fill_density(scene, q.n));
+  std::printf("  masses (nominal)     small %.4f, big %.4f\n", q.mass_small, q.mass_big);
+  std::printf("  collision time t_c   %.5f (restitution %.3f)\n", q.collision_time, q.restitution);
+  std::printf("  dt / t_c             %.4f (t_c = %.1f steps)\n", q.dt_over_collision_time,
+              1.0 / q.dt_over_collision_time);
+  std::printf("  Froude number        %.4f\n", q.froude);
+  std::printf("  steps / revolution   %.0f, run %.4g steps\n", q.steps_per_revolution, q.total_steps);
+  if (q.time_unit_s) {
+    std::printf("  time unit T_MD       %.5f s (particle size %g mm)\n", *q.time_unit_s, *mm);
+    std::printf("  rotation rate        %.2f rpm\n", *q.rpm);
+  }
+  int warnings = 0;
+  if (q.dt_over_collision_time > 0.1) {
+    std::printf("warning: dt = %g is more than t_c / 10 = %.4g for k_n = %g: collisions are "
+                "resolved by fewer than 10 steps; expect inaccurate restitution or blow-up\n",
+                scene.dt, q.collision_time / 10, scene.force.k_n);
+    ++warnings;
+  }
+  if (q.froude > 0.2) {
+    std::printf("warning: Froude number %.3f > 0.2: outside the paper's regime (centrifuging)\n",
+                q.froude);
+    ++warnings;
+  }
+  return 0;
+}
+
+int cmd_analyze(const std::string& file, const std::string& profiles) {
+  const auto result = io::analyze_snapshot_file(file);
+  for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  if (profiles.empty()) io::write_analysis_table(std::cout, result);
+  else io::write_profiles_table(std::cout, result, profiles == "radial");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"grancyl: granular segregation in a rotating cylinder (Rapaport 2007 model)"};
+  app.require_subcommand(1);
+  std::string scene_file, out = "grancyl-out", analyze_file, profiles;
+  std::optional<double> revolutions, mm;
+  int threads = 0;
+  auto* run = app.add_subcommand("run", "run a scene in-process, one line per sample");
+  run->add_option("scene", scene_file, "scene file (TOML)")->required()->check(CLI::ExistingFile);
+  run->add_option("--revolutions", revolutions, "override the run length (revolutions)");
+  run->add_option("--out", out, "output directory (checkpoints, time series, snapshots)");
+  run->add_option("--threads", threads, "worker threads (0: all cores)");
+  auto* val = app.add_subcommand("validate", "check a scene file and print derived quantities");
+  val->add_option("scene", scene_file, "scene file (TOML)")->required()->check(CLI::ExistingFile);
+  val->add_option("--particle-mm", mm, "small-particle size in mm, for physical units");
+  auto* ana = app.add_subcommand("analyze", "recompute S_a, S_r, bands and profiles from a file");
+  ana->add_option("file", analyze_file, "H5MD snapshot or checkpoint file")->required()->check(CLI::ExistingFile);
+  ana->add_option("--profiles", profiles, "print the axial or radial space-time profile instead")
+      ->check(CLI::IsMember({"axial", "radial"}));
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*run) return cmd_run(scene_file, revolutions, out, threads);
+    if (*val) return cmd_validate(scene_file, mm);
+    if (*ana) return cmd_analyze(analyze_file, profiles);
+  } catch (const SceneError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,64 @@
+#include "initial_file.hpp"
+
+
+#include <stdexcept>
+
+#include "grancyl/io/checkpoint.hpp"
+#include "grancyl/io/h5md.hpp"
+
+namespace grancyl::detail {
+
+namespace {
+
+bool looks_like_checkpoint(const std::filesystem::path& file) {
+  try {
+    (void)io::read_checkpoint_info(file);
+    return true;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+}  // namespace
+
+Scene scene_with_particles_from_file(const Scene& scene) {
+  const std::filesystem::path file = scene.fill.from_file;
+  if (file.empty() || !std::filesystem::exists(file))
+    throw std::invalid_argument("fill.from_file = \"" + file.string() + "\": no such file");
+  Scene out = scene;
+  out.fill.initial = InitialState::kParticleList;
+  out.fill.particles.clear();
+  if (looks_like_checkpoint(file)) {
+    const Scene stored = io::read_checkpoint_scene(file);
+    const SimulationState st = io::read_checkpoint(file, stored);
+    const auto& p = st.particles;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      ParticleSpec q;
+      q.r = {p.x[i], p.y[i], p.z[i]};
+      q.v = {p.vx[i], p.vy[i], p.vz[i]};
+      q.w = {p.wx[i], p.wy[i], p.wz[i]};
+      q.diameter = p.diameter[i];
+      q.species = static_cast<Species>(p.species[i]);
+      out.fill.particles.push_back(q);
+    }
+    return out;
+  }
+  io::H5mdReader reader(file);
+  if (reader.info().frames == 0)
+    throw std::invalid_argument("fill.from_file = \"" + file.string() + "\": no frames in file");
+  const auto f = reader.frame(reader.info().frames - 1);
+  if (f.diameter.size() != f.x.size() || f.species.size() != f.x.size())
+    throw std::invalid_argument("fill.from_file = \"" + file.string() +
+                                "\": snapshot lacks diameter or species");
+  for (std::size_t i = 0; i < f.x.size(); ++i) {
+    ParticleSpec q;
+    q.r = {f.x[i], f.y[i], f.z[i]};
+    if (f.vx.size() == f.x.size()) q.v = {f.vx[i], f.vy[i], f.vz[i]};
+    q.diameter = f.diameter[i];
+    q.species = static_cast<Species>(f.species[i]);
+    out.fill.particles.push_back(q);
+  }
+  return out;
+}
+
+}  // namespace grancyl::detail

@@ -1,0 +1,311 @@
+#include "grancyl/run/run_driver.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <numbers>
+
+#include "grancyl/io/checkpoint.hpp"
+#include "grancyl/io/errors.hpp"
+#include "grancyl/io/h5md.hpp"
+#include "grancyl/io/timeseries.hpp"
+#include "grancyl/observables.hpp"
+#include "grancyl/scene_file.hpp"
+#include "grancyl/simulation.hpp"
+#include "initial_file.hpp"
+
+namespace grancyl {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
+int radial_bin_count(const Scene& s) {
+  return std::max(1, static_cast<int>(std::ceil(s.drum.diameter / s.output.radial_bin)));
+}
+
+}  // namespace
+
+struct RunDriver::Impl {
+  Scene scene;
+  std::string scene_toml;
+  fs::path dir;
+  RunObserver observer;
+  std::unique_ptr<Simulation> sim;
+  std::unique_ptr<io::CheckpointRotation> rotation;
+  std::unique_ptr<io::TimeSeriesWriter> series;
+  std::unique_ptr<io::H5mdWriter> snapshots;
+  bool resumed = false;
+  bool started = false;
+  bool checkpoint_on_pause = true;
+  int threads = 0;
+  std::int64_t sample_count = 0;
+
+  std::atomic<bool> want_pause{false}, want_cancel{false}, want_checkpoint{false};
+  std::atomic<bool> want_omega{false};
+  std::atomic<double> new_omega{0.0};
+  std::atomic<std::int64_t> step{0};
+  std::atomic<double> revolutions{0.0}, throughput{0.0};
+
+  mutable std::mutex mutex;  // guards the members below
+  std::shared_ptr<const Frame> frame;
+  std::vector<Sample> samples;
+  std::string error;
+  fs::path last_checkpoint;
+
+  Clock::time_point last_sample_clock;
+  std::int64_t last_sample_step = 0;
+
+  void emit(EventKind kind, std::string message) {
+    if (observer.on_event)
+      observer.on_event({kind, sim ? sim->step_count() : 0, sim ? sim->revolutions() : 0.0,
+                         std::move(message)});
+  }
+  void open_outputs();
+  void take_sample();
+  void write_checkpoint(const char* why);
+  double planned_phase() const { return scene.revolutions * kTwoPi; }
+};
+
+void RunDriver::Impl::open_outputs() {
+  const int slices = axial_slice_count(scene.drum.length, scene.output.axial_bin);
+  std::optional<std::int64_t> resume_step;
+  // A fresh run also truncates rows left by an earlier attempt that never checkpointed.
+  resume_step = resumed ? sim->step_count() : 0;
+  if (resumed && fs::exists(dir / "timeseries.h5")) {
+    // Samples before the restart point stay available to watchers.
+    try {
+      const auto ts = io::read_timeseries(dir / "timeseries.h5");
+      for (std::size_t r = 0; r < ts.rows(); ++r)
+        if (ts.step[r] <= *resume_step) samples.push_back(ts.sample(r));
+      sample_count = static_cast<std::int64_t>(samples.size());
+    } catch (const std::exception& e) {
+      emit(EventKind::kWarning, std::string("earlier samples unreadable: ") + e.what());
+    }
+  }
+  series = std::make_unique<io::TimeSeriesWriter>(dir / "timeseries.h5", slices,
+                                                  radial_bin_count(scene), resume_step);
+  if (!series->recovery_note().empty()) emit(EventKind::kWarning, series->recovery_note());
+  if (scene.output.snapshot_every > 0) {
+    io::H5mdOptions opt;
+    opt.deflate = 1;
+    snapshots = std::make_unique<io::H5mdWriter>(io::H5mdWriter::resume(
+        dir / "snapshots.h5", sim->step_count(), scene, opt, scene_toml));
+  }
+}
+
+void RunDriver::Impl::take_sample() {
+  const auto& p = sim->particles();
+  const ConfigView view{p.x, p.y, p.z, p.diameter, p.species,
+                        scene.drum.diameter, scene.drum.length, scene.fill.b};
+  Sample s;
+  s.step = sim->step_count();
+  s.time = sim->time();
+  s.revolutions = sim->revolutions();
+  s.s_a = axial_segregation(view, scene.output.axial_bin);
+  s.s_r = radial_segregation(view);
+  s.kinetic_energy = sim->kinetic_energy() / static_cast<double>(std::max<std::size_t>(1, p.size()));
+  s.axial_profile = axial_profile(view, scene.output.axial_bin);
+  s.radial_profile = radial_profile(view, scene.output.radial_bin);
+  s.bands = count_bands(s.axial_profile);
+  const auto now = Clock::now();
+  const double sec = std::chrono::duration<double>(now - last_sample_clock).count();
+  if (sec > 0 && s.step > last_sample_step)
+    s.particle_steps_per_second =
+        static_cast<double>(s.step - last_sample_step) * static_cast<double>(p.size()) / sec;
+  last_sample_clock = now;
+  last_sample_step = s.step;
+  throughput.store(s.particle_steps_per_second);
+  series->append(s);
+  auto f = std::make_shared<Frame>(io::make_frame(p, s.step, s.time, s.revolutions));
+  ++sample_count;
+  if (snapshots && sample_count % scene.output.snapshot_every == 0) {
+    snapshots->write(*f);
+    emit(EventKind::kSnapshot, (dir / "snapshots.h5").string());
+  }
+  {
+    std::lock_guard lock(mutex);
+    frame = std::move(f);
+    samples.push_back(s);
+  }
+  if (observer.on_sample) observer.on_sample(s);
+}
+
+void RunDriver::Impl::write_checkpoint(const char* why) {
+  const fs::path file = rotation->write(sim->save_state(), scene, scene_toml);
+  rotation->prune();
+  {
+    std::lock_guard lock(mutex);
+    last_checkpoint = file;
+  }
+  emit(EventKind::kCheckpoint, file.string() + " (" + why + ")");
+}
+
+RunDriver::RunDriver(const Scene& scene, fs::path run_dir, RunObserver observer)
+    : impl_(std::make_unique<Impl>()) {
+  auto& m = *impl_;
+  m.scene = scene;
+  m.dir = std::move(run_dir);
+  m.observer = std::move(observer);
+  if (scene.drum.omega == 0.0)
+    throw std::invalid_argument("drum.omega = 0: run length is measured in revolutions; "
+                                "give the drum a non-zero angular velocity");
+  fs::create_directories(m.dir);
+  m.scene_toml = scene_to_toml(scene);
+  {
+    std::ofstream out(m.dir / "scene.toml");
+    out << m.scene_toml;
+  }
+  m.rotation = std::make_unique<io::CheckpointRotation>(m.dir / "checkpoints",
+                                                        scene.output.checkpoints_kept);
+  auto found = m.rotation->newest_readable(scene);
+  if (found) {
+    m.sim = std::make_unique<Simulation>(scene, std::move(found->state));
+    m.resumed = true;
+    m.last_checkpoint = found->file;
+    for (const auto& why : found->skipped) m.emit(EventKind::kWarning, "checkpoint skipped: " + why);
+  } else if (scene.fill.initial == InitialState::kFromFile) {
+    m.sim = std::make_unique<Simulation>(detail::scene_with_particles_from_file(scene));
+  } else {
+    m.sim = std::make_unique<Simulation>(scene);
+  }
+  m.step = m.sim->step_count();
+  m.revolutions = m.sim->revolutions();
+  m.open_outputs();
+}
+
+RunDriver::~RunDriver() = default;
+
+RunOutcome RunDriver::run() {
+  auto& m = *impl_;
+  auto& sim = *m.sim;
+  m.want_pause = false;
+  m.emit(m.started || m.resumed ? EventKind::kResumed : EventKind::kStarted,
+         m.resumed && !m.started ? "resumed from " + m.last_checkpoint.string() : "");
+  m.started = true;
+  m.last_sample_clock = Clock::now();
+  m.last_sample_step = sim.step_count();
+  const double sample_phase = m.scene.output.sample_interval * kTwoPi;
+  const double ckpt_phase = m.scene.output.checkpoint_interval * kTwoPi;
+  auto next_multiple = [](double phase, double every) {
+    return (std::floor(phase / every) + 1.0) * every;
+  };
+  double next_sample = next_multiple(sim.revolutions() * kTwoPi, sample_phase);
+  double next_ckpt = next_multiple(sim.revolutions() * kTwoPi, ckpt_phase);
+  if (sim.step_count() == 0 && m.sample_count == 0) m.take_sample();  // the t = 0 column
+  double next_milestone = std::floor(sim.revolutions() / 10.0 + 1.0) * 10.0;
+  try {
+    while (sim.revolutions() * kTwoPi < m.planned_phase()) {
+      if (m.want_cancel.exchange(false)) {
+        m.emit(EventKind::kCancelled, "cancelled at revolution " + std::to_string(sim.revolutions()));
+        return RunOutcome::kCancelled;
+      }
+      if (m.want_omega.exchange(false)) {
+        const double w = m.new_omega.load();
+        m.emit(EventKind::kMilestone, "omega changed from " + std::to_string(sim.omega()) +
+                                          " to " + std::to_string(w));
+        sim.set_omega(w);
+        m.scene.drum.omega = w;
+      }
+      if (m.want_checkpoint.exchange(false)) m.write_checkpoint("requested");
+      if (m.want_pause.exchange(false)) {
+        if (m.checkpoint_on_pause) m.write_checkpoint("pause");
+        m.emit(EventKind::kPaused, "");
+        return RunOutcome::kPaused;
+      }
+      // Steps between control checks: at most 64, never past the next sample.
+      for (int k = 0; k < 64; ++k) {
+        sim.step();
+        const double phase = sim.revolutions() * kTwoPi;
+        if (phase >= next_sample || phase >= m.planned_phase()) break;
+      }
+      m.step = sim.step_count();
+      m.revolutions = sim.revolutions();
+      const double phase = sim.revolutions() * kTwoPi;
+      if (phase >= next_sample) {
+        m.take_sample();
+        next_sample = next_multiple(phase, sample_phase);
+      }
+      if (phase >= next_ckpt) {
+        m.write_checkpoint("interval");
+        next_ckpt = next_multiple(phase, ckpt_phase);
+      }
+      if (sim.revolutions() >= next_milestone) {
+        m.emit(EventKind::kMilestone, "revolution " + std::to_string(static_cast<long>(next_milestone)));
+        next_milestone += 10.0;
+      }
+    }
+    if (m.samples.empty() || m.samples.back().step != sim.step_count()) m.take_sample();
+    m.write_checkpoint("finished");
+    if (m.snapshots) m.snapshots->close();
+    m.series->close();
+    m.emit(EventKind::kFinished, "finished " + std::to_string(sim.revolutions()) + " revolutions");
+    return RunOutcome::kFinished;
+  } catch (const SimulationError& e) {
+    {
+      std::lock_guard lock(m.mutex);
+      m.error = e.what();
+    }
+    m.emit(EventKind::kError, e.what());
+    return RunOutcome::kFailed;
+  } catch (const io::WriteError& e) {
+    // Disk full or unwritable: the state is still in memory and the previous checkpoint is
+    // intact; pause so the operator can make room and resume.
+    {
+      std::lock_guard lock(m.mutex);
+      m.error = e.what();
+    }
+    m.emit(EventKind::kError, std::string("write failed, run paused: ") + e.what());
+    return RunOutcome::kPaused;
+  } catch (const std::exception& e) {
+    {
+      std::lock_guard lock(m.mutex);
+      m.error = e.what();
+    }
+    m.emit(EventKind::kError, e.what());
+    return RunOutcome::kFailed;
+  }
+}
+
+void RunDriver::request_pause() { impl_->want_pause = true; }
+void RunDriver::request_cancel() { impl_->want_cancel = true; }
+void RunDriver::request_checkpoint() { impl_->want_checkpoint = true; }
+void RunDriver::request_omega(double omega) {
+  impl_->new_omega = omega;
+  impl_->want_omega = true;
+}
+std::int64_t RunDriver::step() const { return impl_->step.load(); }
+double RunDriver::revolutions_done() const { return impl_->revolutions.load(); }
+double RunDriver::revolutions_planned() const { return impl_->scene.revolutions; }
+double RunDriver::particle_steps_per_second() const { return impl_->throughput.load(); }
+std::shared_ptr<const Frame> RunDriver::latest_frame() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->frame;
+}
+std::vector<Sample> RunDriver::samples_since(std::int64_t step) const {
+  std::lock_guard lock(impl_->mutex);
+  std::vector<Sample> out;
+  for (const auto& s : impl_->samples)
+    if (s.step >= step) out.push_back(s);
+  return out;
+}
+std::string RunDriver::last_error() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->error;
+}
+fs::path RunDriver::run_dir() const { return impl_->dir; }
+fs::path RunDriver::latest_checkpoint() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->last_checkpoint;
+}
+std::size_t RunDriver::particle_count() const { return impl_->sim->particles().size(); }
+void RunDriver::set_checkpoint_on_pause(bool v) { impl_->checkpoint_on_pause = v; }
+void RunDriver::set_threads(int threads) {
+  impl_->threads = threads;
+  impl_->sim->set_threads(threads);
+}
+
+}  // namespace grancyl
