@@ -1,0 +1,36 @@
+# grancyld tests: unit tests of the daemon's domain code, and integration tests that start a
+# real grancyld on a loopback port and drive it through the generated stubs.
+if(NOT TARGET grancyld)
+  return()
+endif()
+
+add_executable(test_server_units test_server_units.cpp)
+target_link_libraries(test_server_units PRIVATE grancyld_core GTest::gtest_main)
+gtest_discover_tests(test_server_units PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+find_package(Protobuf REQUIRED)  # imported targets are per directory
+
+# Stubs for the reflection test (the subset of grpc.reflection.v1alpha that lists services).
+set(_gen ${CMAKE_CURRENT_BINARY_DIR}/gen)
+file(MAKE_DIRECTORY ${_gen})
+set(_refl_out ${_gen}/reflection_list.pb.cc ${_gen}/reflection_list.pb.h
+              ${_gen}/reflection_list.grpc.pb.cc ${_gen}/reflection_list.grpc.pb.h)
+add_custom_command(
+  OUTPUT ${_refl_out}
+  COMMAND protobuf::protoc --proto_path=${CMAKE_CURRENT_SOURCE_DIR}/proto
+    --cpp_out=${_gen} --grpc_out=${_gen}
+    --plugin=protoc-gen-grpc=${GRANCYL_GRPC_CPP_PLUGIN}
+    ${CMAKE_CURRENT_SOURCE_DIR}/proto/reflection_list.proto
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/proto/reflection_list.proto protobuf::protoc
+  VERBATIM)
+add_library(test_reflection_proto STATIC ${_refl_out})
+target_include_directories(test_reflection_proto SYSTEM PUBLIC ${_gen})
+target_link_libraries(test_reflection_proto PUBLIC grancyl_proto)
+target_compile_options(test_reflection_proto PRIVATE -w)
+
+add_executable(test_grancyld test_grancyld.cpp daemon_harness.cpp)
+target_link_libraries(test_grancyld PRIVATE grancyl_proto test_reflection_proto GTest::gtest_main
+  Threads::Threads)
+target_compile_definitions(test_grancyld PRIVATE GRANCYLD_PATH="$<TARGET_FILE:grancyld>")
+add_dependencies(test_grancyld grancyld)
+gtest_discover_tests(test_grancyld PROPERTIES LABELS integration TIMEOUT 300 DISCOVERY_TIMEOUT 60)

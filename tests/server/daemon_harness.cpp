@@ -1,0 +1,132 @@
+#include "daemon_harness.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "grpc/health/v1/health.grpc.pb.h"
+
+extern char** environ;
+
+namespace grancyl::test {
+namespace fs = std::filesystem;
+
+TempDir::TempDir() {
+  std::string tmpl = (fs::temp_directory_path() / "grancyld-test-XXXXXX").string();
+  if (!::mkdtemp(tmpl.data())) throw std::runtime_error("mkdtemp failed");
+  path_ = tmpl;
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  fs::remove_all(path_, ec);
+}
+
+std::unique_ptr<grpc::ClientContext> context(double seconds) {
+  auto ctx = std::make_unique<grpc::ClientContext>();
+  ctx->set_deadline(std::chrono::system_clock::now() +
+                    std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                        std::chrono::duration<double>(seconds)));
+  return ctx;
+}
+
+Daemon::Daemon(const fs::path& data_dir, std::vector<std::string> args) {
+  static int counter = 0;  // distinct log and port files within one test process
+  const int n = ++counter;
+  fs::create_directories(data_dir);
+  const fs::path port_file = data_dir.parent_path() / ("port-" + std::to_string(::getpid()) + "-" + std::to_string(n));
+  fs::remove(port_file);
+  log_file_ = data_dir.parent_path() / ("grancyld-" + std::to_string(n) + ".log");
+
+  std::vector<std::string> argv_s = {GRANCYLD_PATH, "--listen", "127.0.0.1:0", "--data-dir",
+                                     data_dir.string(), "--port-file", port_file.string(),
+                                     "--log-level", "debug"};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, log_file_.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  const int rc = posix_spawn(&pid_, GRANCYLD_PATH, &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) throw std::runtime_error("cannot start " + std::string(GRANCYLD_PATH));
+
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (port_ == 0) {
+    std::ifstream in(port_file);
+    if (in >> port_ && port_ > 0) break;
+    port_ = 0;
+    int status = 0;
+    if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+      pid_ = -1;
+      throw std::runtime_error("grancyld exited during start-up:\n" + log());
+    }
+    if (std::chrono::steady_clock::now() > give_up) {
+      kill9();
+      throw std::runtime_error("grancyld did not start:\n" + log());
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  channel_ = grpc::CreateChannel("127.0.0.1:" + std::to_string(port_), grpc::InsecureChannelCredentials());
+  auto health = grpc::health::v1::Health::NewStub(channel_);
+  for (;;) {
+    grpc::health::v1::HealthCheckRequest req;
+    grpc::health::v1::HealthCheckResponse resp;
+    auto ctx = context(2);
+    if (health->Check(ctx.get(), req, &resp).ok() &&
+        resp.status() == grpc::health::v1::HealthCheckResponse::SERVING)
+      break;
+    if (std::chrono::steady_clock::now() > give_up) {
+      kill9();
+      throw std::runtime_error("grancyld is not serving:\n" + log());
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
+
+Daemon::~Daemon() {
+  if (pid_ > 0) terminate();
+}
+
+void Daemon::kill9() {
+  if (pid_ <= 0) return;
+  ::kill(pid_, SIGKILL);
+  int status = 0;
+  ::waitpid(pid_, &status, 0);
+  pid_ = -1;
+}
+
+int Daemon::terminate() {
+  if (pid_ <= 0) return -1;
+  ::kill(pid_, SIGTERM);
+  int status = 0;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (::waitpid(pid_, &status, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() > give_up) {
+      kill9();
+      return -1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  pid_ = -1;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string Daemon::log() const {
+  std::ifstream in(log_file_);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace grancyl::test

@@ -1,0 +1,645 @@
+// Integration tests: a real grancyld on 127.0.0.1, driven through the generated stubs.
+// Scenes are tiny (D = 10, L = 8, 200 particles) so a run takes about a second.
+#include <gtest/gtest.h>
+#include <grpcpp/grpcpp.h>
+
+#include <algorithm>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "daemon_harness.hpp"
+#include "grancyl/v1/grancyl.grpc.pb.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "reflection_list.grpc.pb.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace v1 = grancyl::v1;
+using grancyl::test::context;
+using grancyl::test::Daemon;
+using grancyl::test::TempDir;
+
+std::string tiny_scene(double revolutions, double checkpoint_interval = 0.1,
+                       const std::string& name = "tiny") {
+  std::ostringstream s;
+  s << "name = \"" << name << "\"\n"
+    << "dt = 0.005\nrevolutions = " << revolutions << "\nthreads = 1\n"
+    << "[drum]\ndiameter = 10.0\nlength = 8.0\nomega = 0.5\n"
+    << "[fill]\nn = 200\nseed = 7\n"
+    << "[output]\nsample_interval = 0.05\ncheckpoint_interval = " << checkpoint_interval
+    << "\ncheckpoints_kept = 3\n";
+  return s.str();
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class GrancyldTest : public ::testing::Test {
+ protected:
+  fs::path data_dir() const { return tmp_.path() / "data"; }
+
+  void start_daemon(std::vector<std::string> args = {"--max-concurrent-runs", "2",
+                                                     "--threads-per-run", "1"}) {
+    daemon_ = std::make_unique<Daemon>(data_dir(), args);
+    stub_ = v1::Grancyl::NewStub(daemon_->channel());
+  }
+
+  void TearDown() override {
+    if (HasFailure() && daemon_) std::cerr << "---- grancyld log ----\n" << daemon_->log();
+  }
+
+  v1::RunInfo submit(const std::string& id, const std::string& toml, bool start) {
+    v1::SubmitRunRequest req;
+    req.set_run_id(id);
+    req.set_scene_toml(toml);
+    req.set_start(start);
+    v1::SubmitRunResponse resp;
+    auto ctx = context();
+    const grpc::Status st = stub_->SubmitRun(ctx.get(), req, &resp);
+    EXPECT_TRUE(st.ok()) << st.error_message();
+    return resp.run();
+  }
+
+  v1::RunInfo get(const std::string& id) {
+    v1::GetRunRequest req;
+    req.set_run_id(id);
+    v1::RunInfo info;
+    auto ctx = context();
+    const grpc::Status st = stub_->GetRun(ctx.get(), req, &info);
+    EXPECT_TRUE(st.ok()) << st.error_message();
+    return info;
+  }
+
+  // Polls GetRun until the run is in one of `states`.
+  v1::RunInfo wait_for(const std::string& id, std::set<v1::RunState> states, double seconds = 120) {
+    const auto give_up = std::chrono::steady_clock::now() +
+                         std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                             std::chrono::duration<double>(seconds));
+    for (;;) {
+      v1::RunInfo info = get(id);
+      if (states.count(info.state())) return info;
+      if (std::chrono::steady_clock::now() > give_up) {
+        ADD_FAILURE() << "run " << id << " stuck in " << v1::RunState_Name(info.state());
+        return info;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
+
+  std::vector<v1::Event> events(const std::string& id) {
+    v1::GetEventsRequest req;
+    req.set_run_id(id);
+    v1::GetEventsResponse resp;
+    auto ctx = context();
+    EXPECT_TRUE(stub_->GetEvents(ctx.get(), req, &resp).ok());
+    return {resp.events().begin(), resp.events().end()};
+  }
+
+  std::vector<v1::Sample> samples(const std::string& id) {
+    v1::GetSamplesRequest req;
+    req.set_run_id(id);
+    req.set_since_step(-1);
+    v1::GetSamplesResponse resp;
+    auto ctx = context();
+    EXPECT_TRUE(stub_->GetSamples(ctx.get(), req, &resp).ok());
+    return {resp.samples().begin(), resp.samples().end()};
+  }
+
+  // Downloads a whole artifact, in pieces of `piece` bytes, each piece its own call.
+  std::string fetch(const std::string& id, const std::string& name, std::int64_t piece = 0) {
+    std::string out;
+    std::string etag;
+    for (;;) {
+      v1::FetchArtifactRequest req;
+      req.set_run_id(id);
+      req.set_name(name);
+      req.set_offset(static_cast<std::int64_t>(out.size()));
+      req.set_length(piece);
+      req.set_chunk_size(4096);
+      req.set_if_match(etag);
+      auto ctx = context(30);
+      auto reader = stub_->FetchArtifact(ctx.get(), req);
+      v1::ArtifactChunk chunk;
+      bool last = false;
+      std::int64_t total = -1;
+      while (reader->Read(&chunk)) {
+        EXPECT_EQ(chunk.offset(), static_cast<std::int64_t>(out.size()));
+        out += chunk.data();
+        etag = chunk.etag();
+        total = chunk.total_size();
+        last = chunk.last();
+      }
+      const grpc::Status st = reader->Finish();
+      EXPECT_TRUE(st.ok()) << st.error_message();
+      if (!st.ok() || total < 0) return out;
+      if (static_cast<std::int64_t>(out.size()) >= total) {
+        EXPECT_TRUE(last);
+        return out;
+      }
+    }
+  }
+
+  TempDir tmp_;
+  std::unique_ptr<Daemon> daemon_;
+  std::unique_ptr<v1::Grancyl::Stub> stub_;
+};
+
+TEST_F(GrancyldTest, HealthAndReflection) {
+  start_daemon();
+  auto health = grpc::health::v1::Health::NewStub(daemon_->channel());
+  for (const std::string service : {"", "grancyl.v1.Grancyl"}) {
+    grpc::health::v1::HealthCheckRequest req;
+    req.set_service(service);
+    grpc::health::v1::HealthCheckResponse resp;
+    auto ctx = context();
+    ASSERT_TRUE(health->Check(ctx.get(), req, &resp).ok()) << service;
+    EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::SERVING) << service;
+  }
+
+  auto refl = grpc::reflection::v1alpha::ServerReflection::NewStub(daemon_->channel());
+  auto ctx = context();
+  auto stream = refl->ServerReflectionInfo(ctx.get());
+  grpc::reflection::v1alpha::ServerReflectionRequest req;
+  req.set_list_services("");
+  ASSERT_TRUE(stream->Write(req));
+  grpc::reflection::v1alpha::ServerReflectionResponse resp;
+  ASSERT_TRUE(stream->Read(&resp));
+  std::set<std::string> names;
+  for (const auto& s : resp.list_services_response().service()) names.insert(s.name());
+  EXPECT_TRUE(names.count("grancyl.v1.Grancyl"));
+  EXPECT_TRUE(names.count("grpc.health.v1.Health"));
+  // The service's schema is served too (what grpc_cli / grpcurl need).
+  req.set_file_containing_symbol("grancyl.v1.Grancyl");
+  ASSERT_TRUE(stream->Write(req));
+  ASSERT_TRUE(stream->Read(&resp));
+  EXPECT_GT(resp.file_descriptor_response().file_descriptor_proto_size(), 0);
+  stream->WritesDone();
+  EXPECT_TRUE(stream->Finish().ok());
+}
+
+TEST_F(GrancyldTest, InvalidRequestsMapToStatusCodes) {
+  start_daemon();
+  auto call_submit = [&](const v1::SubmitRunRequest& req) {
+    v1::SubmitRunResponse resp;
+    auto ctx = context();
+    return stub_->SubmitRun(ctx.get(), req, &resp);
+  };
+  {  // Structured scene, drum too small: named by its proto field path.
+    v1::SubmitRunRequest req;
+    req.set_scene_toml(tiny_scene(0.5));
+    req.mutable_scene()->mutable_drum()->set_diameter(1.0);
+    const grpc::Status st = call_submit(req);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_NE(st.error_message().find("scene.drum.diameter"), std::string::npos) << st.error_message();
+    EXPECT_NE(st.error_message().find("range"), std::string::npos) << st.error_message();
+  }
+  {  // Structured only, a force-law coefficient out of range.
+    v1::SubmitRunRequest req;
+    req.mutable_scene()->mutable_fill()->set_n(100);
+    req.mutable_scene()->mutable_force()->mutable_mu()->set_big_big(-1);
+    const grpc::Status st = call_submit(req);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_NE(st.error_message().find("scene.force.mu.big_big"), std::string::npos) << st.error_message();
+  }
+  {  // TOML: named by its TOML key.
+    v1::SubmitRunRequest req;
+    req.set_scene_toml("[fill]\nrho = 0.9\n");
+    const grpc::Status st = call_submit(req);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_NE(st.error_message().find("fill.rho"), std::string::npos) << st.error_message();
+  }
+  {  // No scene at all; a bad run id; path traversal through from_file.
+    v1::SubmitRunRequest req;
+    EXPECT_EQ(call_submit(req).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    req.set_scene_toml(tiny_scene(0.5));
+    req.set_run_id("Bad_ID");
+    const grpc::Status st = call_submit(req);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_NE(st.error_message().find("run_id"), std::string::npos);
+    req.set_run_id("");
+    req.mutable_scene()->mutable_fill()->set_from_file("../../etc/passwd");
+    const grpc::Status st2 = call_submit(req);
+    EXPECT_EQ(st2.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_NE(st2.error_message().find("scene.fill.from_file"), std::string::npos) << st2.error_message();
+  }
+  {  // validate_only returns the canonical scene and creates nothing.
+    v1::SubmitRunRequest req;
+    req.set_scene_toml(tiny_scene(0.5));
+    req.mutable_scene()->set_revolutions(0.25);
+    req.set_validate_only(true);
+    v1::SubmitRunResponse resp;
+    auto ctx = context();
+    ASSERT_TRUE(stub_->SubmitRun(ctx.get(), req, &resp).ok());
+    EXPECT_NE(resp.scene_toml().find("revolutions = 0.25"), std::string::npos) << resp.scene_toml();
+    EXPECT_TRUE(resp.run().run_id().empty());
+  }
+
+  const v1::RunInfo run = submit("states", tiny_scene(0.5), false);
+  EXPECT_EQ(run.state(), v1::RUN_STATE_SUBMITTED);
+  EXPECT_EQ(run.particle_count(), 200);
+  {  // Taken id.
+    v1::SubmitRunRequest req;
+    req.set_run_id("states");
+    req.set_scene_toml(tiny_scene(0.5));
+    EXPECT_EQ(call_submit(req).error_code(), grpc::StatusCode::ALREADY_EXISTS);
+  }
+  v1::RunInfo info;
+  {  // Illegal transitions: resume / checkpoint a run that never started.
+    v1::ResumeRunRequest req;
+    req.set_run_id("states");
+    auto ctx = context();
+    EXPECT_EQ(stub_->ResumeRun(ctx.get(), req, &info).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+    v1::CheckpointRunRequest c;
+    c.set_run_id("states");
+    auto ctx2 = context();
+    EXPECT_EQ(stub_->CheckpointRun(ctx2.get(), c, &info).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  }
+  {  // Unknown run; malformed run id.
+    v1::GetRunRequest req;
+    req.set_run_id("no-such-run");
+    auto ctx = context();
+    EXPECT_EQ(stub_->GetRun(ctx.get(), req, &info).error_code(), grpc::StatusCode::NOT_FOUND);
+    req.set_run_id("../x");
+    auto ctx2 = context();
+    EXPECT_EQ(stub_->GetRun(ctx2.get(), req, &info).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  }
+  {  // Cancel, then everything but reading is illegal.
+    v1::CancelRunRequest req;
+    req.set_run_id("states");
+    auto ctx = context();
+    ASSERT_TRUE(stub_->CancelRun(ctx.get(), req, &info).ok());
+    EXPECT_EQ(info.state(), v1::RUN_STATE_CANCELLED);
+    auto ctx2 = context();
+    EXPECT_EQ(stub_->CancelRun(ctx2.get(), req, &info).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+    v1::StartRunRequest s;
+    s.set_run_id("states");
+    auto ctx3 = context();
+    EXPECT_EQ(stub_->StartRun(ctx3.get(), s, &info).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  }
+  {  // Artifact names that leave the run directory.
+    for (const std::string name : {"../registry.sqlite3", "/etc/passwd", "a/../../b", ""}) {
+      v1::FetchArtifactRequest req;
+      req.set_run_id("states");
+      req.set_name(name);
+      auto ctx = context();
+      auto reader = stub_->FetchArtifact(ctx.get(), req);
+      v1::ArtifactChunk chunk;
+      EXPECT_FALSE(reader->Read(&chunk));
+      EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::INVALID_ARGUMENT) << name;
+    }
+  }
+}
+
+TEST_F(GrancyldTest, RunLifecycle) {
+  start_daemon();
+  const std::string id = "life";
+  submit(id, tiny_scene(0.5), false);
+  {
+    v1::StartRunRequest req;
+    req.set_run_id(id);
+    v1::RunInfo info;
+    auto ctx = context();
+    ASSERT_TRUE(stub_->StartRun(ctx.get(), req, &info).ok());
+    EXPECT_TRUE(info.state() == v1::RUN_STATE_QUEUED || info.state() == v1::RUN_STATE_RUNNING);
+  }
+  // Watch a few samples arrive.
+  std::vector<v1::Sample> watched;
+  {
+    v1::WatchSamplesRequest req;
+    req.set_run_id(id);
+    req.set_since_step(-1);
+    auto ctx = context(60);
+    auto reader = stub_->WatchSamples(ctx.get(), req);
+    v1::Sample s;
+    while (watched.size() < 2 && reader->Read(&s)) watched.push_back(s);
+    ctx->TryCancel();
+    reader->Finish();
+  }
+  ASSERT_EQ(watched.size(), 2u);
+  EXPECT_LT(watched[0].step(), watched[1].step());
+
+  v1::RunInfo info;
+  {  // Pause (wait) and resume.
+    v1::PauseRunRequest req;
+    req.set_run_id(id);
+    req.set_wait(true);
+    auto ctx = context(30);
+    const grpc::Status st = stub_->PauseRun(ctx.get(), req, &info);
+    ASSERT_TRUE(st.ok() || st.error_code() == grpc::StatusCode::FAILED_PRECONDITION) << st.error_message();
+  }
+  const bool paused = info.state() == v1::RUN_STATE_PAUSED;
+  if (paused) {
+    const std::int64_t step = info.step();
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    EXPECT_EQ(get(id).step(), step);  // really stopped
+    EXPECT_FALSE(info.latest_checkpoint().empty());  // pausing writes a checkpoint
+    v1::ResumeRunRequest req;
+    req.set_run_id(id);
+    auto ctx = context();
+    ASSERT_TRUE(stub_->ResumeRun(ctx.get(), req, &info).ok());
+    v1::CheckpointRunRequest c;
+    c.set_run_id(id);
+    c.set_wait(true);
+    wait_for(id, {v1::RUN_STATE_RUNNING, v1::RUN_STATE_FINISHED});
+    auto ctx2 = context(30);
+    const grpc::Status st = stub_->CheckpointRun(ctx2.get(), c, &info);
+    EXPECT_TRUE(st.ok() || st.error_code() == grpc::StatusCode::FAILED_PRECONDITION) << st.error_message();
+  }
+  {  // Steering is accepted while live and logged.
+    v1::SetOmegaRequest req;
+    req.set_run_id(id);
+    req.set_omega(0.5);
+    auto ctx = context();
+    const grpc::Status st = stub_->SetOmega(ctx.get(), req, &info);
+    EXPECT_TRUE(st.ok() || st.error_code() == grpc::StatusCode::FAILED_PRECONDITION) << st.error_message();
+  }
+  info = wait_for(id, {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED});
+  ASSERT_EQ(info.state(), v1::RUN_STATE_FINISHED) << info.last_error();
+  EXPECT_GE(info.revolutions_done(), 0.5 - 1e-9);
+  EXPECT_EQ(info.revolutions_planned(), 0.5);
+  EXPECT_EQ(info.final_state_digest().size(), 64u);
+  EXPECT_EQ(info.eta_seconds(), 0);
+
+  // Samples: in step order, about revolutions / sample_interval of them.
+  const std::vector<v1::Sample> all = samples(id);
+  ASSERT_GE(all.size(), 9u);
+  for (std::size_t i = 1; i < all.size(); ++i) EXPECT_LT(all[i - 1].step(), all[i].step());
+  {
+    v1::GetSamplesRequest req;
+    req.set_run_id(id);
+    req.set_latest_only(true);
+    v1::GetSamplesResponse resp;
+    auto ctx = context();
+    ASSERT_TRUE(stub_->GetSamples(ctx.get(), req, &resp).ok());
+    ASSERT_EQ(resp.samples_size(), 1);
+    EXPECT_EQ(resp.samples(0).step(), all.back().step());
+    EXPECT_EQ(resp.state(), v1::RUN_STATE_FINISHED);
+  }
+
+  // Events: seq 1, 2, 3, ... with the life of the run in them.
+  const std::vector<v1::Event> evs = events(id);
+  ASSERT_FALSE(evs.empty());
+  std::set<v1::EventKind> kinds;
+  for (std::size_t i = 0; i < evs.size(); ++i) {
+    EXPECT_EQ(evs[i].seq(), static_cast<std::int64_t>(i + 1));
+    kinds.insert(evs[i].kind());
+  }
+  EXPECT_TRUE(kinds.count(v1::EVENT_KIND_SUBMITTED));
+  EXPECT_TRUE(kinds.count(v1::EVENT_KIND_QUEUED));
+  EXPECT_TRUE(kinds.count(v1::EVENT_KIND_CHECKPOINT));
+  EXPECT_TRUE(kinds.count(v1::EVENT_KIND_FINISHED));
+  if (paused) {
+    EXPECT_TRUE(kinds.count(v1::EVENT_KIND_PAUSED));
+  }
+  {  // WatchEvents replays the log after a seq and ends with the finished run.
+    v1::WatchEventsRequest req;
+    req.set_run_id(id);
+    req.set_after_seq(2);
+    auto ctx = context(30);
+    auto reader = stub_->WatchEvents(ctx.get(), req);
+    v1::Event e;
+    std::vector<std::int64_t> seqs;
+    while (reader->Read(&e)) seqs.push_back(e.seq());
+    EXPECT_TRUE(reader->Finish().ok());
+    ASSERT_EQ(seqs.size(), evs.size() - 2);
+    EXPECT_EQ(seqs.front(), 3);
+  }
+
+  // ListRuns sees it.
+  {
+    v1::ListRunsRequest req;
+    req.add_states(v1::RUN_STATE_FINISHED);
+    v1::ListRunsResponse resp;
+    auto ctx = context();
+    ASSERT_TRUE(stub_->ListRuns(ctx.get(), req, &resp).ok());
+    ASSERT_EQ(resp.runs_size(), 1);
+    EXPECT_EQ(resp.runs(0).run_id(), id);
+  }
+
+  // Artifacts: the scene and at least one checkpoint; downloads match the files, also when
+  // fetched in resumed pieces.
+  v1::ListArtifactsResponse arts;
+  {
+    v1::ListArtifactsRequest req;
+    req.set_run_id(id);
+    auto ctx = context();
+    ASSERT_TRUE(stub_->ListArtifacts(ctx.get(), req, &arts).ok());
+  }
+  bool scene = false, checkpoint = false;
+  for (const v1::Artifact& a : arts.artifacts()) {
+    scene |= a.kind() == v1::ARTIFACT_KIND_SCENE;
+    checkpoint |= a.kind() == v1::ARTIFACT_KIND_CHECKPOINT;
+    const std::string on_disk = read_file(data_dir() / "runs" / id / a.name());
+    EXPECT_EQ(static_cast<std::int64_t>(on_disk.size()), a.size_bytes()) << a.name();
+    const std::string whole = fetch(id, a.name());
+    EXPECT_EQ(whole, on_disk) << a.name();
+    if (a.size_bytes() > 10000) {
+      EXPECT_EQ(fetch(id, a.name(), 7777), on_disk) << a.name();
+    }
+  }
+  EXPECT_TRUE(scene);
+  EXPECT_TRUE(checkpoint);
+  {  // A stale etag is refused; an offset past the end is out of range.
+    v1::FetchArtifactRequest req;
+    req.set_run_id(id);
+    req.set_name("scene.toml");
+    req.set_if_match("0-0");
+    auto ctx = context();
+    auto reader = stub_->FetchArtifact(ctx.get(), req);
+    v1::ArtifactChunk chunk;
+    while (reader->Read(&chunk)) {
+    }
+    EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+    req.set_if_match("");
+    req.set_offset(1 << 30);
+    auto ctx2 = context();
+    auto reader2 = stub_->FetchArtifact(ctx2.get(), req);
+    while (reader2->Read(&chunk)) {
+    }
+    EXPECT_EQ(reader2->Finish().error_code(), grpc::StatusCode::OUT_OF_RANGE);
+  }
+}
+
+TEST_F(GrancyldTest, SnapshotStreamDownsamples) {
+  start_daemon();
+  const std::string id = "frames";
+  submit(id, tiny_scene(0.5), true);
+  v1::StreamSnapshotsRequest req;
+  req.set_run_id(id);
+  req.set_fraction(0.5);
+  req.set_encoding(v1::POSITION_ENCODING_UINT16);
+  req.set_max_frames_per_second(50);
+  req.set_include_velocities(true);
+  auto ctx = context(120);
+  auto reader = stub_->StreamSnapshots(ctx.get(), req);
+  v1::Frame f;
+  int frames = 0;
+  std::set<std::uint32_t> ids_first;
+  while (reader->Read(&f)) {
+    ++frames;
+    EXPECT_EQ(f.total_particles(), 200u);
+    const int n = f.id_size();
+    EXPECT_GT(n, 50);
+    EXPECT_LT(n, 150);
+    EXPECT_EQ(static_cast<int>(f.species().size()), n);
+    EXPECT_EQ(static_cast<int>(f.xyz_u16().size()), 6 * n);
+    EXPECT_EQ(f.vx_size(), n);
+    EXPECT_EQ(f.x_size(), 0);
+    EXPECT_EQ(f.drum_diameter(), 10.0);
+    // Dequantised positions lie inside the drum.
+    for (int k = 0; k < n; ++k) {
+      auto q = [&](int axis) {
+        const auto* b = reinterpret_cast<const unsigned char*>(f.xyz_u16().data()) + 6 * k + 2 * axis;
+        return static_cast<double>(b[0] | (b[1] << 8));
+      };
+      const double x = f.quant_origin().x() + q(0) * f.quant_scale().x();
+      const double y = f.quant_origin().y() + q(1) * f.quant_scale().y();
+      const double z = f.quant_origin().z() + q(2) * f.quant_scale().z();
+      EXPECT_LT(std::hypot(x, y), 5.0 + 1e-3);
+      EXPECT_GE(z, -1e-3);
+      EXPECT_LE(z, 8.0 + 1e-3);
+    }
+    // The same particles in every frame.
+    std::set<std::uint32_t> ids(f.id().begin(), f.id().end());
+    if (ids_first.empty()) ids_first = ids;
+    EXPECT_EQ(ids, ids_first);
+  }
+  EXPECT_TRUE(reader->Finish().ok());
+  EXPECT_GE(frames, 1);
+
+  // Visible only, float32, one species, a slab: a frame of the finished run.
+  v1::StreamSnapshotsRequest vis;
+  vis.set_run_id(id);
+  vis.set_visible_only(true);
+  vis.add_species(v1::SPECIES_SMALL);
+  vis.mutable_slab()->set_z_min(2);
+  vis.mutable_slab()->set_z_max(6);
+  vis.set_max_frames(1);
+  auto ctx2 = context(30);
+  auto reader2 = stub_->StreamSnapshots(ctx2.get(), vis);
+  ASSERT_TRUE(reader2->Read(&f));
+  EXPECT_TRUE(reader2->Finish().ok());
+  EXPECT_GT(f.id_size(), 0);
+  EXPECT_LT(f.id_size(), 200);
+  EXPECT_EQ(f.x_size(), f.id_size());
+  for (int k = 0; k < f.id_size(); ++k) {
+    EXPECT_EQ(f.species()[k], 0);
+    EXPECT_GE(f.z(k), 2.0f);
+    EXPECT_LE(f.z(k), 6.0f);
+  }
+}
+
+TEST_F(GrancyldTest, QueueAndLimits) {
+  start_daemon({"--max-concurrent-runs", "1", "--threads-per-run", "1", "--max-queued-runs", "1",
+                "--max-particles", "1000"});
+  submit("q1", tiny_scene(2.0), true);
+  wait_for("q1", {v1::RUN_STATE_RUNNING});
+  const v1::RunInfo q2 = submit("q2", tiny_scene(0.5), true);
+  EXPECT_EQ(q2.state(), v1::RUN_STATE_QUEUED);
+  EXPECT_EQ(q2.queue_position(), 1);
+  v1::SubmitRunRequest req;
+  req.set_run_id("q3");
+  req.set_scene_toml(tiny_scene(0.5));
+  req.set_start(true);
+  v1::SubmitRunResponse resp;
+  auto ctx = context();
+  EXPECT_EQ(stub_->SubmitRun(ctx.get(), req, &resp).error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  // Too many particles for this server.
+  req.set_run_id("big");
+  req.set_start(false);
+  req.mutable_scene()->mutable_fill()->set_n(5000);
+  req.mutable_scene()->mutable_drum()->set_diameter(30);
+  req.mutable_scene()->mutable_drum()->set_length(30);
+  auto ctx2 = context();
+  EXPECT_EQ(stub_->SubmitRun(ctx2.get(), req, &resp).error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  // Pausing the queued run takes it out of the queue.
+  v1::PauseRunRequest p;
+  p.set_run_id("q2");
+  v1::RunInfo info;
+  auto ctx3 = context();
+  ASSERT_TRUE(stub_->PauseRun(ctx3.get(), p, &info).ok());
+  EXPECT_EQ(info.state(), v1::RUN_STATE_PAUSED);
+  v1::CancelRunRequest c;
+  c.set_run_id("q1");
+  auto ctx4 = context(30);
+  ASSERT_TRUE(stub_->CancelRun(ctx4.get(), c, &info).ok());
+  EXPECT_EQ(info.state(), v1::RUN_STATE_CANCELLED);
+}
+
+TEST_F(GrancyldTest, SigtermInterruptsAndRestartResumes) {
+  start_daemon();
+  submit("term", tiny_scene(1.0, 0.2), true);
+  wait_for("term", {v1::RUN_STATE_RUNNING});
+  // Let it take a sample or two, then stop the daemon politely.
+  for (int i = 0; i < 500 && get("term").samples() < 2; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_EQ(daemon_->terminate(), 0) << daemon_->log();
+  const std::string log = daemon_->log();
+  start_daemon();
+  const std::vector<v1::Event> evs = events("term");
+  std::set<v1::EventKind> kinds;
+  for (const auto& e : evs) kinds.insert(e.kind());
+  const v1::RunInfo info = wait_for("term", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED});
+  EXPECT_EQ(info.state(), v1::RUN_STATE_FINISHED) << info.last_error();
+  if (kinds.count(v1::EVENT_KIND_INTERRUPTED) == 0) {
+    // The run outran the signal; nothing left to check.
+    EXPECT_NE(log.find("finished"), std::string::npos) << log;
+    return;
+  }
+  EXPECT_TRUE(kinds.count(v1::EVENT_KIND_RECOVERED));
+}
+
+// kill -9 mid-run; after a restart the run resumes from its last checkpoint by itself and ends
+// in exactly the state of an uninterrupted run of the same scene.
+TEST_F(GrancyldTest, CrashRecoveryIsExact) {
+  const std::string scene = tiny_scene(1.0, 0.1);
+  start_daemon({"--max-concurrent-runs", "1", "--threads-per-run", "1"});
+  submit("reference", scene, true);
+  const v1::RunInfo ref = wait_for("reference", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED});
+  ASSERT_EQ(ref.state(), v1::RUN_STATE_FINISHED) << ref.last_error();
+  const std::vector<v1::Sample> ref_samples = samples("reference");
+
+  submit("crash", scene, true);
+  // Wait for two checkpoints, then kill the daemon between checkpoints.
+  {
+    v1::WatchEventsRequest req;
+    req.set_run_id("crash");
+    auto ctx = context(120);
+    auto reader = stub_->WatchEvents(ctx.get(), req);
+    v1::Event e;
+    int checkpoints = 0;
+    while (checkpoints < 2 && reader->Read(&e))
+      if (e.kind() == v1::EVENT_KIND_CHECKPOINT) ++checkpoints;
+    ASSERT_EQ(checkpoints, 2);
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    daemon_->kill9();
+    ctx->TryCancel();
+    reader->Finish();
+  }
+  start_daemon({"--max-concurrent-runs", "1", "--threads-per-run", "1"});
+  const v1::RunInfo got = wait_for("crash", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED});
+  ASSERT_EQ(got.state(), v1::RUN_STATE_FINISHED) << got.last_error();
+  std::set<v1::EventKind> kinds;
+  for (const auto& e : events("crash")) kinds.insert(e.kind());
+  EXPECT_TRUE(kinds.count(v1::EVENT_KIND_RECOVERED)) << "the kill came after the run finished";
+
+  EXPECT_EQ(got.step(), ref.step());
+  EXPECT_EQ(got.final_state_digest(), ref.final_state_digest());
+  const std::vector<v1::Sample> got_samples = samples("crash");
+  ASSERT_EQ(got_samples.size(), ref_samples.size());
+  for (std::size_t i = 0; i < got_samples.size(); ++i) {
+    EXPECT_EQ(got_samples[i].step(), ref_samples[i].step());
+    EXPECT_EQ(got_samples[i].s_a(), ref_samples[i].s_a()) << "sample " << i;
+    EXPECT_EQ(got_samples[i].s_r(), ref_samples[i].s_r()) << "sample " << i;
+    EXPECT_EQ(got_samples[i].kinetic_energy(), ref_samples[i].kinetic_energy()) << "sample " << i;
+  }
+}
+
+}  // namespace

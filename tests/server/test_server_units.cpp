@@ -1,0 +1,377 @@
+// Unit tests of grancyld's domain code: names, the state machine, artifacts, frame
+// downsampling, scene conversion and the registry.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "artifacts.hpp"
+#include "errors.hpp"
+#include "frame_filter.hpp"
+#include "ids.hpp"
+#include "run_registry.hpp"
+#include "run_state.hpp"
+#include "scene_convert.hpp"
+
+namespace gs = grancyl::server;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct TmpDir {
+  TmpDir() {
+    std::string t = (fs::temp_directory_path() / "grancyld-unit-XXXXXX").string();
+    if (!::mkdtemp(t.data())) throw std::runtime_error("mkdtemp");
+    path = t;
+  }
+  ~TmpDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+  fs::path path;
+};
+
+void write(const fs::path& p, const std::string& text) {
+  fs::create_directories(p.parent_path());
+  std::ofstream(p, std::ios::binary) << text;
+}
+
+}  // namespace
+
+TEST(Ids, RunIds) {
+  EXPECT_FALSE(gs::check_run_id("a"));
+  EXPECT_FALSE(gs::check_run_id("table1-a-3f9a"));
+  EXPECT_FALSE(gs::check_run_id(std::string(64, 'x')));
+  EXPECT_TRUE(gs::check_run_id(""));
+  EXPECT_TRUE(gs::check_run_id(std::string(65, 'x')));
+  EXPECT_TRUE(gs::check_run_id("A"));
+  EXPECT_TRUE(gs::check_run_id("a_b"));
+  EXPECT_TRUE(gs::check_run_id("../a"));
+  EXPECT_TRUE(gs::check_run_id("a/b"));
+  const std::string id = gs::make_run_id("Table I: top row!");
+  EXPECT_FALSE(gs::check_run_id(id)) << id;
+  EXPECT_EQ(id.rfind("table-i-top-row-", 0), 0u) << id;
+  EXPECT_FALSE(gs::check_run_id(gs::make_run_id("")));
+  EXPECT_FALSE(gs::check_run_id(gs::make_run_id(std::string(200, 'q'))));
+}
+
+TEST(Ids, ArtifactNames) {
+  EXPECT_FALSE(gs::check_artifact_name("scene.toml"));
+  EXPECT_FALSE(gs::check_artifact_name("checkpoints/ckpt-000100.h5"));
+  for (const char* bad : {"", "/etc/passwd", "..", "../x", "a/../b", "a//b", "a/", "./a", "a b",
+                          "a\\b"})
+    EXPECT_TRUE(gs::check_artifact_name(bad)) << bad;
+}
+
+TEST(RunStateMachine, Commands) {
+  using gs::Command;
+  using gs::RunState;
+  EXPECT_FALSE(gs::check_command(RunState::kSubmitted, Command::kStart));
+  EXPECT_TRUE(gs::check_command(RunState::kQueued, Command::kStart));
+  EXPECT_TRUE(gs::check_command(RunState::kFinished, Command::kStart));
+  EXPECT_FALSE(gs::check_command(RunState::kRunning, Command::kPause));
+  EXPECT_FALSE(gs::check_command(RunState::kQueued, Command::kPause));
+  EXPECT_TRUE(gs::check_command(RunState::kPaused, Command::kPause));
+  EXPECT_FALSE(gs::check_command(RunState::kPaused, Command::kResume));
+  EXPECT_FALSE(gs::check_command(RunState::kInterrupted, Command::kResume));
+  EXPECT_TRUE(gs::check_command(RunState::kRunning, Command::kResume));
+  EXPECT_FALSE(gs::check_command(RunState::kRunning, Command::kCheckpoint));
+  EXPECT_TRUE(gs::check_command(RunState::kPaused, Command::kCheckpoint));
+  for (RunState s : {RunState::kFinished, RunState::kCancelled, RunState::kFailed}) {
+    EXPECT_TRUE(gs::is_terminal(s));
+    for (Command c : {Command::kStart, Command::kPause, Command::kResume, Command::kCheckpoint,
+                      Command::kCancel, Command::kSteer})
+      EXPECT_TRUE(gs::check_command(s, c));
+  }
+  EXPECT_EQ(gs::state_after_restart(RunState::kRunning), RunState::kQueued);
+  EXPECT_EQ(gs::state_after_restart(RunState::kInterrupted), RunState::kQueued);
+  EXPECT_EQ(gs::state_after_restart(RunState::kQueued), RunState::kQueued);
+  EXPECT_EQ(gs::state_after_restart(RunState::kPausing), RunState::kPaused);
+  EXPECT_EQ(gs::state_after_restart(RunState::kPaused), RunState::kPaused);
+  EXPECT_EQ(gs::state_after_restart(RunState::kSubmitted), RunState::kSubmitted);
+  EXPECT_EQ(gs::state_after_restart(RunState::kFinished), RunState::kFinished);
+}
+
+TEST(Artifacts, ListStatAndRead) {
+  TmpDir tmp;
+  const fs::path run = tmp.path / "runs" / "r1";
+  write(run / "scene.toml", "name = \"x\"\n");
+  write(run / "checkpoints" / "ckpt-1.h5", std::string(1000, 'c'));
+  write(run / "timeseries.h5", "ts");
+  write(run / "ckpt.h5.tmp", "partial");
+  write(tmp.path / "secret", "outside");
+  fs::create_symlink(tmp.path / "secret", run / "link");
+
+  const auto list = gs::list_artifacts(run);
+  ASSERT_EQ(list.size(), 3u);
+  EXPECT_EQ(list[0].name, "checkpoints/ckpt-1.h5");
+  EXPECT_EQ(list[0].type, gs::ArtifactType::kCheckpoint);
+  EXPECT_EQ(list[0].size, 1000);
+  EXPECT_EQ(list[1].name, "scene.toml");
+  EXPECT_EQ(list[1].type, gs::ArtifactType::kScene);
+  EXPECT_EQ(list[2].type, gs::ArtifactType::kTimeSeries);
+
+  EXPECT_EQ(gs::read_artifact_chunk(run, "checkpoints/ckpt-1.h5", 990, 100), std::string(10, 'c'));
+  EXPECT_EQ(gs::read_artifact_chunk(run, "scene.toml", 0, 4), "name");
+  auto code = [&](const std::string& name) {
+    try {
+      gs::stat_artifact(run, name);
+    } catch (const gs::ServiceError& e) {
+      return e.code();
+    }
+    return gs::ErrorCode::kInternal;
+  };
+  EXPECT_EQ(code("../../secret"), gs::ErrorCode::kInvalidArgument);
+  EXPECT_EQ(code("link"), gs::ErrorCode::kNotFound);  // links are never followed
+  EXPECT_EQ(code("missing"), gs::ErrorCode::kNotFound);
+  EXPECT_EQ(code("checkpoints"), gs::ErrorCode::kNotFound);  // a directory
+
+  EXPECT_EQ(gs::artifact_name_of(run, run / "checkpoints" / "ckpt-1.h5"), "checkpoints/ckpt-1.h5");
+  EXPECT_EQ(gs::artifact_name_of(run, "checkpoints/ckpt-1.h5"), "checkpoints/ckpt-1.h5");
+  EXPECT_EQ(gs::artifact_name_of(run, tmp.path / "secret"), "");
+}
+
+namespace {
+
+grancyl::Frame lattice_frame(int nx, int ny, int nz) {
+  grancyl::Frame f;
+  std::uint32_t id = 0;
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j)
+      for (int k = 0; k < nz; ++k) {
+        const float x = -4.0f + static_cast<float>(i), y = -4.0f + static_cast<float>(j);
+        if (std::hypot(x, y) > 4.0f) continue;
+        f.id.push_back(id * 7 + 3);  // ids need not be dense
+        f.x.push_back(x);
+        f.y.push_back(y);
+        f.z.push_back(0.5f + static_cast<float>(k));
+        f.vx.push_back(0);
+        f.vy.push_back(0);
+        f.vz.push_back(0);
+        f.diameter.push_back(1.0f);
+        f.species.push_back(static_cast<std::uint8_t>(id % 2));
+        ++id;
+      }
+  return f;
+}
+
+}  // namespace
+
+TEST(FrameFilter, FractionIsStableAndProportional) {
+  int kept = 0;
+  for (std::uint32_t id = 0; id < 100000; ++id) kept += gs::keep_by_fraction(id, 0.25);
+  EXPECT_NEAR(kept / 100000.0, 0.25, 0.01);
+  for (std::uint32_t id = 0; id < 1000; ++id) {
+    EXPECT_EQ(gs::keep_by_fraction(id, 0.3), gs::keep_by_fraction(id, 0.3));
+    if (gs::keep_by_fraction(id, 0.1)) {
+      EXPECT_TRUE(gs::keep_by_fraction(id, 0.3));  // nested
+    }
+    EXPECT_TRUE(gs::keep_by_fraction(id, 1.0));
+  }
+}
+
+TEST(FrameFilter, SelectionAndVisibility) {
+  // A lower half-filled drum: y <= 0, nine axial layers.
+  grancyl::Frame f = lattice_frame(9, 5, 9);
+  const std::size_t n = f.id.size();
+  gs::FrameSelection sel;
+  EXPECT_EQ(gs::select_particles(f, sel, {}).size(), n);
+  sel.species = {1};
+  for (auto i : gs::select_particles(f, sel, {})) EXPECT_EQ(f.species[i], 1);
+  sel = {};
+  sel.slab = std::make_pair(3.0, 5.0);
+  for (auto i : gs::select_particles(f, sel, {})) {
+    EXPECT_GE(f.z[i], 3.0f);
+    EXPECT_LE(f.z[i], 5.0f);
+  }
+  sel = {};
+  sel.ids = {f.id[5], f.id[0]};
+  EXPECT_EQ(gs::select_particles(f, sel, {}), (std::vector<std::uint32_t>{0, 5}));
+
+  // Visible: the top layer, the outer shell and the end layers; an inner core is hidden.
+  const std::vector<bool> vis = gs::visible_particles(f, {false});
+  std::size_t hidden = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool top = f.y[i] == 0.0f;
+    const bool end = f.z[i] < 1.0f || f.z[i] > 8.0f;
+    if (top || end) {
+      EXPECT_TRUE(vis[i]) << i;
+    }
+    if (!vis[i]) {
+      ++hidden;
+      EXPECT_LT(std::hypot(f.x[i], f.y[i]), 3.5f);
+    }
+  }
+  EXPECT_GT(hidden, 0u);
+  // Periodic drums have no end caps to see.
+  const std::vector<bool> vis_p = gs::visible_particles(f, {true});
+  std::size_t hidden_p = 0;
+  for (bool v : vis_p) hidden_p += !v;
+  EXPECT_GT(hidden_p, hidden);
+}
+
+TEST(FrameFilter, QuantisationAndDigest) {
+  grancyl::Frame f = lattice_frame(9, 9, 3);
+  f.x[3] = 3.14159f;
+  std::vector<std::uint32_t> idx(f.id.size());
+  for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = static_cast<std::uint32_t>(i);
+  const gs::QuantisedPositions q = gs::quantise_positions(f, idx);
+  ASSERT_EQ(q.xyz.size(), 3 * idx.size());
+  const std::vector<float>* axes[3] = {&f.x, &f.y, &f.z};
+  for (std::size_t k = 0; k < idx.size(); ++k)
+    for (int a = 0; a < 3; ++a)
+      EXPECT_NEAR(q.origin[a] + q.xyz[3 * k + a] * q.scale[a], (*axes[a])[k], 0.5 * q.scale[a] + 1e-6);
+
+  const std::string d = gs::frame_digest(f);
+  EXPECT_EQ(d.size(), 64u);
+  grancyl::Frame g = f;  // order does not matter, content does
+  std::swap(g.id[0], g.id[1]);
+  std::swap(g.x[0], g.x[1]);
+  std::swap(g.y[0], g.y[1]);
+  std::swap(g.z[0], g.z[1]);
+  std::swap(g.species[0], g.species[1]);
+  EXPECT_EQ(gs::frame_digest(g), d);
+  g.vx[7] = std::nextafter(g.vx[7], 1.0f);
+  EXPECT_NE(gs::frame_digest(g), d);
+}
+
+TEST(SceneConvert, StructuredOverlaysToml) {
+  TmpDir tmp;
+  grancyl::v1::SubmitRunRequest req;
+  req.set_scene_toml("name = \"t\"\n[drum]\ndiameter = 12.0\nlength = 8.0\n[fill]\nn = 100\n");
+  auto* c = req.mutable_scene();
+  c->set_revolutions(0.75);
+  c->mutable_drum()->set_omega(0.3);
+  c->mutable_force()->mutable_gamma_s()->set_small_big(4.0);
+  c->mutable_force()->mutable_mu_wall()->set_big(0.25);
+  c->mutable_fill()->set_seed(99);
+  const grancyl::Scene s = gs::scene_from_request(req, tmp.path);
+  EXPECT_EQ(s.name, "t");
+  EXPECT_EQ(s.drum.diameter, 12.0);
+  EXPECT_EQ(s.drum.omega, 0.3);
+  EXPECT_EQ(s.revolutions, 0.75);
+  EXPECT_EQ(s.force.gamma_s[0][1], 4.0);
+  EXPECT_EQ(s.force.gamma_s[1][0], 4.0);
+  EXPECT_EQ(s.force.mu_wall[1], 0.25);
+  EXPECT_EQ(s.fill.n.value_or(0), 100);
+  EXPECT_EQ(s.fill.seed, 99u);
+
+  // rho given in the structured part replaces the TOML's n.
+  c->mutable_fill()->set_rho(0.3);
+  const grancyl::Scene r = gs::scene_from_request(req, tmp.path);
+  EXPECT_FALSE(r.fill.n.has_value());
+  EXPECT_EQ(r.fill.rho.value_or(0), 0.3);
+}
+
+TEST(SceneConvert, ErrorsNameTheField) {
+  TmpDir tmp;
+  auto message = [&](const grancyl::v1::SubmitRunRequest& req) {
+    try {
+      gs::scene_from_request(req, tmp.path);
+    } catch (const gs::ServiceError& e) {
+      EXPECT_EQ(e.code(), gs::ErrorCode::kInvalidArgument);
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  grancyl::v1::SubmitRunRequest req;
+  req.mutable_scene()->mutable_fill()->set_n(100);
+  req.mutable_scene()->set_dt(0.5);
+  EXPECT_EQ(message(req).rfind("scene.dt", 0), 0u) << message(req);
+  req.mutable_scene()->clear_dt();
+  req.mutable_scene()->mutable_force()->mutable_gamma_s()->set_big_big(-2);
+  EXPECT_EQ(message(req).rfind("scene.force.gamma_s.big_big", 0), 0u) << message(req);
+  EXPECT_NE(message(req).find("range"), std::string::npos) << message(req);
+
+  grancyl::v1::SubmitRunRequest toml;
+  toml.set_scene_toml("[drum]\nomgea = 1\n");
+  EXPECT_NE(message(toml).find("drum.omgea"), std::string::npos) << message(toml);
+
+  EXPECT_EQ(gs::proto_field_of_scene_key("forces.mu_wall_small"), "scene.force.mu_wall.small");
+  EXPECT_EQ(gs::proto_field_of_scene_key("forces.k_n"), "scene.force.k_n");
+  EXPECT_EQ(gs::proto_field_of_scene_key("particles[2].r"), "scene.fill.particles[2].r");
+  EXPECT_EQ(gs::proto_field_of_scene_key("output.axial_bin"), "scene.output.axial_bin");
+}
+
+TEST(SceneConvert, FromFileMustBeAnArtifactOfThisServer) {
+  TmpDir tmp;
+  write(tmp.path / "src" / "snapshots" / "snap-1.h5", "x");
+  grancyl::v1::SubmitRunRequest req;
+  req.mutable_scene()->mutable_fill()->set_from_file("src/snapshots/snap-1.h5");
+  const grancyl::Scene s = gs::scene_from_request(req, tmp.path);
+  EXPECT_EQ(s.fill.initial, grancyl::InitialState::kFromFile);
+  EXPECT_EQ(fs::path(s.fill.from_file), tmp.path / "src" / "snapshots" / "snap-1.h5");
+  for (const char* bad : {"/etc/passwd", "src/../../x", "src/missing.h5", "nosuchrun/a"}) {
+    req.mutable_scene()->mutable_fill()->set_from_file(bad);
+    try {
+      gs::scene_from_request(req, tmp.path);
+      ADD_FAILURE() << bad;
+    } catch (const gs::ServiceError& e) {
+      EXPECT_EQ(e.code(), gs::ErrorCode::kInvalidArgument);
+      EXPECT_EQ(std::string(e.what()).rfind("scene.fill.from_file", 0), 0u) << e.what();
+    }
+  }
+}
+
+TEST(Registry, RunsEventsSamplesPersist) {
+  TmpDir tmp;
+  const fs::path db = tmp.path / "registry.sqlite3";
+  {
+    gs::RunRegistry reg(db);
+    gs::RunRecord r;
+    r.run_id = "a";
+    r.name = "scene";
+    r.scene_toml = "name = \"scene\"\n";
+    r.created_ms = 5;
+    EXPECT_TRUE(reg.insert_run(r));
+    EXPECT_FALSE(reg.insert_run(r));
+    r.state = gs::RunState::kRunning;
+    r.revolutions_done = 0.25;
+    r.queue_order = 3;
+    reg.update_run(r);
+    gs::RunRecord b = r;
+    b.run_id = "b";
+    EXPECT_TRUE(reg.insert_run(b));
+    for (int i = 0; i < 5; ++i) {
+      gs::EventRecord e;
+      e.message = "m" + std::to_string(i);
+      EXPECT_EQ(reg.append_event("a", e).seq, i + 1);
+    }
+    EXPECT_EQ(reg.append_event("b", {}).seq, 1);  // per-run numbering
+    grancyl::Sample s;
+    s.step = 100;
+    s.s_a = 0.125;
+    s.axial_profile = {0.1, 0.2, -1};
+    reg.put_sample("a", s);
+    s.s_r = 0.5;
+    reg.put_sample("a", s);  // replaces
+    s.step = 200;
+    reg.put_sample("a", s);
+  }
+  gs::RunRegistry reg(db);
+  const auto r = reg.get_run("a");
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->state, gs::RunState::kRunning);
+  EXPECT_EQ(r->revolutions_done, 0.25);
+  EXPECT_EQ(reg.max_queue_order(), 3);
+  EXPECT_EQ(reg.list_runs().size(), 2u);
+  EXPECT_FALSE(reg.get_run("zzz").has_value());
+  EXPECT_EQ(reg.last_event_seq("a"), 5);
+  const auto evs = reg.events("a", 2, 2);
+  ASSERT_EQ(evs.size(), 2u);
+  EXPECT_EQ(evs[0].seq, 3);
+  EXPECT_EQ(evs[1].message, "m3");
+  EXPECT_EQ(reg.sample_count("a"), 2);
+  gs::SampleQuery q;
+  const auto all = reg.samples("a", q);
+  ASSERT_EQ(all.size(), 2u);
+  EXPECT_EQ(all[0].s_r, 0.5);
+  EXPECT_EQ(all[0].axial_profile, (std::vector<double>{0.1, 0.2, -1}));
+  q.latest_only = true;
+  EXPECT_EQ(reg.samples("a", q).at(0).step, 200);
+  q = {};
+  q.since_step = 100;
+  EXPECT_EQ(reg.samples("a", q).size(), 1u);
+}
