@@ -22,7 +22,7 @@ namespace {
 // A pair overlapping by more than this fraction of d_ij has passed through its partner:
 // the integration is no longer meaningful (dt too large for k_n, or an explosion).
 constexpr double kBlowUpOverlap = 0.5;
-// Steps over which grains placed at reduced size grow to full size (initial stage only).
+// Grains placed at reduced size grow by (1 / kGrowTime) of full size per time unit.
 constexpr double kGrowTime = 5.0;  // MD time units
 
 // Which optional parts the force kernel evaluates; fixed for a run.
@@ -56,8 +56,7 @@ struct Simulation::Impl {
 
   std::int64_t step = 0;
   double time = 0, omega = 0, phase = 0;
-  double grow = 1.0, grow0 = 1.0;
-  std::int64_t grow_steps = 0;
+  double grow = 1.0;  // diameter scale of the initial growth stage
   std::int64_t rebuilds = 0;
   bool need_rebuild = true;
 
@@ -469,10 +468,9 @@ void Simulation::Impl::compute_forces() {
 void Simulation::Impl::do_step() {
   kick_drift();
   if (need_rebuild) rebuild();
-  if (grow < 1.0) {
-    grow = std::min(1.0, grow0 + (1.0 - grow0) * static_cast<double>(step + 1) /
-                                     static_cast<double>(std::max<std::int64_t>(grow_steps, 1)));
-  }
+  // Grains placed below full size grow at a fixed rate; the schedule depends only on the
+  // current scale, so a restart continues it bit for bit.
+  if (grow < 1.0) grow = std::min(1.0, grow + dt / kGrowTime);
   compute_forces();
   kick();
   ++step;
@@ -495,8 +493,7 @@ Simulation::Simulation(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   } else {
     auto init = detail::make_lattice_state(scene);
     specs = std::move(init.particles);
-    m.grow = m.grow0 = init.grow;
-    m.grow_steps = m.grow < 1.0 ? std::llround(kGrowTime / scene.dt) : 0;
+    m.grow = init.grow;
   }
   m.set_particles(std::move(specs));
   double d_max = 0;
@@ -516,11 +513,6 @@ Simulation::Simulation(const Scene& scene, SimulationState state) : impl_(std::m
   m.omega = state.omega;
   m.phase = state.phase;
   m.grow = state.grow;
-  m.grow0 = state.grow;  // growth, if unfinished, continues linearly from here
-  if (m.grow < 1.0) {
-    // Remaining steps of the original schedule are not stored; finish over kGrowTime.
-    m.grow_steps = std::llround(kGrowTime / scene.dt);
-  }
   double d_max = 0;
   for (double d : m.p.diameter) d_max = std::max(d_max, d);
   m.nl.configure(scene.drum.diameter, scene.drum.length, scene.drum.periodic, d_max + scene.neighbour.skin,

@@ -16,3 +16,10 @@ if(TARGET grancyl_scene_file)
     GRANCYL_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
   gtest_discover_tests(test_scene_file PROPERTIES LABELS unit)
 endif()
+
+# Run driver: plan, pause/resume bitwise, cancel (needs the HDF5 outputs).
+if(TARGET grancyl_run)
+  add_executable(test_run_driver test_run_driver.cpp)
+  target_link_libraries(test_run_driver PRIVATE grancyl_run GTest::gtest_main)
+  gtest_discover_tests(test_run_driver PROPERTIES LABELS unit)
+endif()

@@ -1,0 +1,119 @@
+// The run driver: a run paused, dropped and resumed from its checkpoint ends with exactly the
+// bits of a run that never stopped; samples and time series follow the plan.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <filesystem>
+
+#include "grancyl/io/checkpoint.hpp"
+#include "grancyl/io/timeseries.hpp"
+#include "grancyl/run/run_driver.hpp"
+
+using namespace grancyl;
+namespace fs = std::filesystem;
+
+namespace {
+
+Scene tiny() {
+  Scene s = default_scene();
+  s.drum.diameter = 10;
+  s.drum.length = 8;
+  s.drum.omega = 0.5;
+  s.fill.n = 160;
+  s.revolutions = 0.6;
+  s.output.sample_interval = 0.1;
+  s.output.checkpoint_interval = 0.25;
+  s.threads = 1;
+  return s;
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("grancyl-test-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+SimulationState final_state(const fs::path& dir, const Scene& s) {
+  io::CheckpointRotation rot(dir / "checkpoints", s.output.checkpoints_kept);
+  auto found = rot.newest_readable(s);
+  EXPECT_TRUE(found.has_value());
+  return std::move(found->state);
+}
+
+bool same(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+}  // namespace
+
+TEST(RunDriver, FinishesPlanWithSamplesAndCheckpoints) {
+  const auto dir = fresh_dir("plan");
+  int samples = 0, checkpoints = 0, finished = 0;
+  RunObserver obs;
+  obs.on_sample = [&](const Sample& s) {
+    ++samples;
+    EXPECT_GE(s.s_a, 0.0);
+    EXPECT_FALSE(s.axial_profile.empty());
+  };
+  obs.on_event = [&](const RunEvent& e) {
+    checkpoints += e.kind == EventKind::kCheckpoint;
+    finished += e.kind == EventKind::kFinished;
+  };
+  RunDriver d(tiny(), dir, obs);
+  EXPECT_EQ(d.run(), RunOutcome::kFinished);
+  EXPECT_GE(d.revolutions_done(), 0.6);
+  EXPECT_EQ(samples, 7);  // t = 0 and every 0.1 revolution up to 0.6
+  EXPECT_EQ(checkpoints, 3);  // 0.25, 0.5 and the final one
+  EXPECT_EQ(finished, 1);
+  const auto ts = io::read_timeseries(dir / "timeseries.h5");
+  EXPECT_EQ(ts.rows(), 7u);
+  fs::remove_all(dir);
+}
+
+TEST(RunDriver, PauseDropResumeIsBitwiseIdenticalToStraightRun) {
+  const auto a = fresh_dir("straight"), b = fresh_dir("resumed");
+  {
+    RunDriver d(tiny(), a);
+    ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  }
+  {
+    RunObserver obs;
+    RunDriver* self = nullptr;
+    obs.on_sample = [&](const Sample& s) {
+      if (s.revolutions > 0.3 && self) self->request_pause();
+    };
+    RunDriver d(tiny(), b, obs);
+    self = &d;
+    ASSERT_EQ(d.run(), RunOutcome::kPaused);  // writes a checkpoint on pause
+    EXPECT_LT(d.revolutions_done(), 0.6);
+  }
+  {
+    RunDriver d(tiny(), b);  // a new process would do the same: resume from the checkpoint
+    ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  }
+  const auto sa = final_state(a, tiny()), sb = final_state(b, tiny());
+  EXPECT_EQ(sa.step, sb.step);
+  EXPECT_TRUE(same(sa.particles.x, sb.particles.x));
+  EXPECT_TRUE(same(sa.particles.vy, sb.particles.vy));
+  EXPECT_TRUE(same(sa.particles.wz, sb.particles.wz));
+  const auto ta = io::read_timeseries(a / "timeseries.h5"), tb = io::read_timeseries(b / "timeseries.h5");
+  ASSERT_EQ(ta.rows(), tb.rows());
+  EXPECT_EQ(ta.step, tb.step);
+  EXPECT_TRUE(same(ta.s_r, tb.s_r));
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+TEST(RunDriver, CancelStopsAtTheNextStepBoundary) {
+  const auto dir = fresh_dir("cancel");
+  RunObserver obs;
+  RunDriver* self = nullptr;
+  obs.on_sample = [&](const Sample& s) {
+    if (s.step > 0 && self) self->request_cancel();
+  };
+  RunDriver d(tiny(), dir, obs);
+  self = &d;
+  EXPECT_EQ(d.run(), RunOutcome::kCancelled);
+  EXPECT_LT(d.revolutions_done(), 0.2);
+  fs::remove_all(dir);
+}
