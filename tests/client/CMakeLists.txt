@@ -1,10 +1,40 @@
-# grancyl-client tests: the plotting library (unit) and the client binary against a real
-# grancyld (integration, when that target exists).
+# grancyl-client tests: the plotting library and the client's pure parts (unit), the client
+# binary without a server (unit) and against a real grancyld on a loopback port (integration,
+# when that target exists).
+find_package(PNG REQUIRED)
+
 if(TARGET grancyl_plot)
-  find_package(PNG REQUIRED)
   add_executable(test_plot
     test_plot_primitives.cpp
     test_plot_figures.cpp)
   target_link_libraries(test_plot PRIVATE grancyl_plot PNG::PNG GTest::gtest_main)
   gtest_discover_tests(test_plot PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+endif()
+
+if(TARGET grancyl_client_core)
+  add_executable(test_client_units test_client_units.cpp)
+  target_link_libraries(test_client_units PRIVATE grancyl_client_core PNG::PNG GTest::gtest_main)
+  gtest_discover_tests(test_client_units PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+  add_library(grancyl_test_process STATIC process.cpp)
+  target_include_directories(grancyl_test_process PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
+  add_executable(test_client_cli test_client_cli.cpp)
+  target_link_libraries(test_client_cli PRIVATE grancyl_test_process GTest::gtest_main)
+  target_compile_definitions(test_client_cli PRIVATE
+    GRANCYL_CLIENT_BIN="$<TARGET_FILE:grancyl-client>")
+  add_dependencies(test_client_cli grancyl-client)
+  gtest_discover_tests(test_client_cli PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+  if(TARGET grancyld)
+    add_executable(test_client_server test_client_server.cpp)
+    target_link_libraries(test_client_server PRIVATE grancyl_test_process PNG::PNG
+      GTest::gtest_main)
+    target_compile_definitions(test_client_server PRIVATE
+      GRANCYL_CLIENT_BIN="$<TARGET_FILE:grancyl-client>"
+      GRANCYLD_BIN="$<TARGET_FILE:grancyld>")
+    add_dependencies(test_client_server grancyl-client grancyld)
+    gtest_discover_tests(test_client_server PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60
+      TIMEOUT 300)
+  endif()
 endif()

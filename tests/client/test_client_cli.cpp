@@ -1,0 +1,114 @@
+// The grancyl-client binary without a server: usage errors (exit 2), help (exit 0) and a
+// closed port (exit 4 with a one-line message that says what to do).
+#include <gtest/gtest.h>
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <fstream>
+
+#include "process.hpp"
+
+using grancyl::test::run_process;
+
+namespace {
+
+const std::string kClient = GRANCYL_CLIENT_BIN;
+
+// A loopback port that nothing listens on: bind a free one, note it, close it.
+std::string closed_port_address() {
+  static const std::string address = [] {
+    const int fd = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    a.sin_port = 0;
+    socklen_t len = sizeof a;
+    if (fd < 0 || bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+        getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0)
+      return std::string("127.0.0.1:1");
+    close(fd);
+    return "127.0.0.1:" + std::to_string(ntohs(a.sin_port));
+  }();
+  return address;
+}
+
+grancyl::test::ProcessResult client(std::vector<std::string> args) {
+  args.insert(args.begin(), kClient);
+  return run_process(args);
+}
+
+}  // namespace
+
+TEST(ClientCli, HelpEverywhere) {
+  auto r = client({"--help"});
+  EXPECT_EQ(r.exit_code, 0);
+  for (const char* cmd : {"submit", "list", "status", "pause", "resume", "checkpoint", "cancel",
+                          "events", "watch", "fetch", "snapshot", "plot"}) {
+    EXPECT_NE(r.out.find(cmd), std::string::npos) << cmd;
+    const auto h = client({cmd, "--help"});
+    EXPECT_EQ(h.exit_code, 0) << cmd;
+    EXPECT_NE(h.out.find("Usage:"), std::string::npos) << cmd;
+  }
+  EXPECT_NE(r.out.find("--server"), std::string::npos);
+  EXPECT_NE(r.out.find("--token"), std::string::npos);
+  EXPECT_NE(r.out.find("--tls-ca"), std::string::npos);
+  EXPECT_NE(r.out.find("--json"), std::string::npos);
+  EXPECT_NE(r.out.find("--timeout"), std::string::npos);
+}
+
+TEST(ClientCli, UsageErrorsExit2) {
+  const std::vector<std::vector<std::string>> bad = {
+      {},                                        // no command
+      {"frobnicate"},                            // unknown command
+      {"status"},                                // missing id
+      {"submit"},                                // missing scene
+      {"submit", "x.toml", "--start", "--wait"}, // exclusive flags
+      {"fetch", "r1"},                           // missing --out
+      {"snapshot", "r1", "--out", "f.h5", "--species", "medium"},
+      {"list", "--timeout", "-3"},
+      {"plot", "--out", "dir"},                  // neither id nor --file
+      {"plot", "r1", "--file", "t.h5", "--out", "dir"},
+      {"submit", "/nonexistent/scene.toml"},     // unreadable input
+      {"--tls-ca", "/nonexistent/ca.pem", "list"},
+      {"--server", closed_port_address(), "snapshot", "r1", "--out", "f.h5", "--slab", "9:1"},
+  };
+  for (const auto& args : bad) {
+    const auto r = client(args);
+    std::string joined;
+    for (const auto& a : args) joined += a + " ";
+    EXPECT_EQ(r.exit_code, 2) << joined << "\n" << r.err;
+    EXPECT_FALSE(r.err.empty()) << joined;
+  }
+}
+
+TEST(ClientCli, ClosedPortExits4WithAHint) {
+  const std::string addr = closed_port_address();
+  for (const std::vector<std::string>& args :
+       std::vector<std::vector<std::string>>{{"list"},
+                                             {"status", "r1"},
+                                             {"pause", "r1"},
+                                             {"cancel", "r1"},
+                                             {"events", "r1"},
+                                             {"events", "r1", "--follow"},
+                                             {"watch", "r1"},
+                                             {"fetch", "r1", "--out", "/tmp/grancyl-never"},
+                                             {"plot", "r1", "--out", "/tmp/grancyl-never"}}) {
+    std::vector<std::string> full{"--server", addr, "--timeout", "2"};
+    full.insert(full.end(), args.begin(), args.end());
+    const auto r = client(full);
+    EXPECT_EQ(r.exit_code, 4) << args[0] << "\n" << r.err;
+    EXPECT_EQ(r.err, "grancyl-client: cannot reach grancyld at " + addr +
+                         ": is it running? start it with `grancyld --data-dir DIR`\n")
+        << args[0];
+    EXPECT_TRUE(r.out.empty()) << args[0];
+  }
+}
+
+TEST(ClientCli, GlobalOptionsAfterTheCommand) {
+  // --server after the command works as well as before it.
+  const auto r = client({"list", "--server", closed_port_address(), "--json"});
+  EXPECT_EQ(r.exit_code, 4);
+}

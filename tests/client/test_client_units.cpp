@@ -1,0 +1,321 @@
+// grancyl-client's pure parts: exit codes and messages, formatting, progress lines, resumable
+// fetch decisions, snapshot requests, scene geometry, frame decoding and the plot files.
+#include <gtest/gtest.h>
+#include <png.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "exit_codes.hpp"
+#include "fetch_plan.hpp"
+#include "frame_decode.hpp"
+#include "json_text.hpp"
+#include "plot_data.hpp"
+#include "progress.hpp"
+#include "run_format.hpp"
+#include "scene_geometry.hpp"
+#include "snapshot_request.hpp"
+#include "status_mapping.hpp"
+
+namespace gc = grancyl::client;
+namespace v1 = grancyl::v1;
+namespace fs = std::filesystem;
+
+TEST(ClientStatus, ExitCodes) {
+  EXPECT_EQ(gc::exit_code_for(grpc::StatusCode::UNAVAILABLE, true), gc::ExitCode::kUnreachable);
+  EXPECT_EQ(gc::exit_code_for(grpc::StatusCode::UNAVAILABLE, false), gc::ExitCode::kUnreachable);
+  EXPECT_EQ(gc::exit_code_for(grpc::StatusCode::DEADLINE_EXCEEDED, false),
+            gc::ExitCode::kUnreachable);
+  EXPECT_EQ(gc::exit_code_for(grpc::StatusCode::DEADLINE_EXCEEDED, true), gc::ExitCode::kServer);
+  EXPECT_EQ(gc::exit_code_for(grpc::StatusCode::NOT_FOUND, true), gc::ExitCode::kServer);
+  EXPECT_EQ(gc::exit_code_for(grpc::StatusCode::INVALID_ARGUMENT, false), gc::ExitCode::kServer);
+}
+
+TEST(ClientStatus, MessagesSayWhatToDo) {
+  EXPECT_EQ(gc::unreachable_message("127.0.0.1:50051"),
+            "cannot reach grancyld at 127.0.0.1:50051: is it running? start it with "
+            "`grancyld --data-dir DIR`");
+  const std::string m = gc::server_error_message(
+      "pause run r1", grpc::Status(grpc::StatusCode::NOT_FOUND, "no run 'r1'"));
+  EXPECT_EQ(m, "pause run r1: NOT_FOUND: no run 'r1' (list runs with `grancyl-client list`)");
+  const auto e = gc::error_for(grpc::Status(grpc::StatusCode::UNAVAILABLE, "connect failed"),
+                               "list runs", "h:1", false);
+  EXPECT_EQ(e.code(), gc::ExitCode::kUnreachable);
+  EXPECT_NE(std::string(e.what()).find("cannot reach grancyld at h:1"), std::string::npos);
+  const auto down = gc::error_for(grpc::Status(grpc::StatusCode::UNAVAILABLE, "shutting down"),
+                                  "list runs", "h:1", true);
+  EXPECT_NE(std::string(down.what()).find("shutting down"), std::string::npos);
+  EXPECT_EQ(std::string(down.what()).find('\n'), std::string::npos);
+}
+
+TEST(ClientFormat, StatesAndDurations) {
+  EXPECT_EQ(gc::state_name(v1::RUN_STATE_RUNNING), "running");
+  EXPECT_EQ(gc::event_kind_name(v1::EVENT_KIND_CHECKPOINT), "checkpoint");
+  EXPECT_EQ(gc::parse_state("paused"), v1::RUN_STATE_PAUSED);
+  EXPECT_EQ(gc::parse_state("RUN_STATE_FINISHED"), v1::RUN_STATE_FINISHED);
+  EXPECT_FALSE(gc::parse_state("sleeping"));
+  EXPECT_FALSE(gc::parse_state("unspecified"));
+  EXPECT_TRUE(gc::is_terminal(v1::RUN_STATE_FAILED));
+  EXPECT_FALSE(gc::is_terminal(v1::RUN_STATE_PAUSED));
+  EXPECT_EQ(gc::format_duration(42), "42s");
+  EXPECT_EQ(gc::format_duration(185), "3m05s");
+  EXPECT_EQ(gc::format_duration(3720), "1h02m");
+  EXPECT_EQ(gc::format_duration(90000), "1d01h");
+  EXPECT_EQ(gc::format_duration(-1), "-");
+  EXPECT_EQ(gc::format_si(3210000), "3.21M");
+  EXPECT_EQ(gc::format_si(512), "512");
+  EXPECT_EQ(gc::format_si(12345), "12.3k");
+}
+
+TEST(ClientFormat, TableAndSummary) {
+  v1::RunInfo r;
+  r.set_run_id("quick-1");
+  r.set_name("quick");
+  r.set_state(v1::RUN_STATE_RUNNING);
+  r.set_revolutions_done(5);
+  r.set_revolutions_planned(20);
+  r.set_eta_seconds(75);
+  r.set_step(1234);
+  const auto table = gc::run_table({r});
+  ASSERT_EQ(table.size(), 2u);
+  EXPECT_EQ(table[0].rfind("RUN ID", 0), 0u);
+  EXPECT_NE(table[1].find("quick-1"), std::string::npos);
+  EXPECT_NE(table[1].find("running"), std::string::npos);
+  EXPECT_NE(table[1].find("5.0/20.0"), std::string::npos);
+  EXPECT_NE(table[1].find("25.0%"), std::string::npos);
+  EXPECT_NE(table[1].find("1m15s"), std::string::npos);
+  EXPECT_EQ(gc::run_summary(r), "quick-1: running at revolution 5.00 of 20.00 (step 1234)");
+  const std::string json = gc::to_json(r);
+  EXPECT_NE(json.find("\"run_id\":\"quick-1\""), std::string::npos);
+  EXPECT_NE(json.find("\"state\":\"RUN_STATE_RUNNING\""), std::string::npos);
+  EXPECT_EQ(json.find('\n'), std::string::npos);
+  v1::Event e;
+  e.set_seq(3);
+  e.set_kind(v1::EVENT_KIND_CHECKPOINT);
+  e.set_revolutions(10);
+  e.set_step(2000);
+  e.set_message("checkpoints/c.h5");
+  const std::string line = gc::event_line(e);
+  EXPECT_NE(line.find("checkpoint"), std::string::npos);
+  EXPECT_NE(line.find("rev 10.00"), std::string::npos);
+  EXPECT_NE(line.find("checkpoints/c.h5"), std::string::npos);
+}
+
+TEST(ClientProgress, LinesAndBar) {
+  const gc::SampleView v{135, 270, 0.41234, 0.05123, 3.21e6, 3725};
+  EXPECT_EQ(gc::sample_line(v),
+            "rev 135.00/270.00  S_a 0.4123  S_r 0.0512  3.21M p-steps/s  ETA 1h02m");
+  const std::string bar = gc::progress_bar_line(v, 120);
+  EXPECT_EQ(bar.front(), '[');
+  EXPECT_NE(bar.find(" 50.0%"), std::string::npos);
+  EXPECT_LE(bar.size(), 120u);
+  const auto close = bar.find(']');
+  const std::string cells = bar.substr(1, close - 1);
+  EXPECT_EQ(std::count(cells.begin(), cells.end(), '#'), static_cast<long>(cells.size() / 2));
+  EXPECT_LE(gc::progress_bar_line(v, 60).size(), 60u);   // narrow terminal: cut, not wrapped
+}
+
+TEST(ClientProgress, EtaFromObservedRate) {
+  gc::EtaEstimator eta(100);
+  EXPECT_EQ(eta.eta_seconds(), -1);
+  eta.set_server_estimate(500);
+  eta.add(0, 10);
+  EXPECT_EQ(eta.eta_seconds(), 500);   // one point gives no rate yet
+  eta.add(10, 20);                      // 1 revolution per second
+  EXPECT_DOUBLE_EQ(eta.eta_seconds(), 80);
+  eta.add(20, 100);
+  EXPECT_DOUBLE_EQ(eta.eta_seconds(), 0);
+}
+
+TEST(ClientFetch, Plan) {
+  using gc::FetchAction;
+  auto p = gc::plan_fetch(-1, "", 100, "e1");
+  EXPECT_EQ(p.action, FetchAction::kRestart);
+  EXPECT_EQ(p.offset, 0);
+  p = gc::plan_fetch(100, "e1", 100, "e1");
+  EXPECT_EQ(p.action, FetchAction::kSkip);
+  p = gc::plan_fetch(100, "", 100, "e1");
+  EXPECT_EQ(p.action, FetchAction::kSkip);
+  p = gc::plan_fetch(100, "old", 100, "e1");   // same size, different contents
+  EXPECT_EQ(p.action, FetchAction::kRestart);
+  p = gc::plan_fetch(40, "e1", 100, "e1");
+  EXPECT_EQ(p.action, FetchAction::kResume);
+  EXPECT_EQ(p.offset, 40);
+  EXPECT_TRUE(p.check_etag);
+  p = gc::plan_fetch(40, "", 100, "e1");       // unknown etag: trust the prefix
+  EXPECT_EQ(p.action, FetchAction::kResume);
+  EXPECT_FALSE(p.check_etag);
+  p = gc::plan_fetch(40, "old", 100, "e1");
+  EXPECT_EQ(p.action, FetchAction::kRestart);
+  p = gc::plan_fetch(140, "e1", 100, "e1");    // longer than the original
+  EXPECT_EQ(p.action, FetchAction::kRestart);
+}
+
+TEST(ClientFetch, SafeLocalPaths) {
+  const fs::path d = "/tmp/out";
+  EXPECT_EQ(gc::local_path_for(d, "checkpoints/c.h5"), fs::path("/tmp/out/checkpoints/c.h5"));
+  EXPECT_FALSE(gc::local_path_for(d, "../x"));
+  EXPECT_FALSE(gc::local_path_for(d, "a/../../x"));
+  EXPECT_FALSE(gc::local_path_for(d, "/etc/passwd"));
+  EXPECT_FALSE(gc::local_path_for(d, "a//b"));
+  EXPECT_FALSE(gc::local_path_for(d, ""));
+  EXPECT_FALSE(gc::local_path_for(d, "a\\b"));
+  EXPECT_FALSE(gc::local_path_for(d, gc::FetchManifest::kFileName));
+}
+
+TEST(ClientFetch, ManifestPersists) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "grancyl_client_manifest";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  {
+    gc::FetchManifest m(dir);
+    EXPECT_EQ(m.etag("a.h5"), "");
+    m.record("a.h5", "e1");
+    m.record("dir/b c.h5", "e2");
+  }
+  gc::FetchManifest again(dir);
+  EXPECT_EQ(again.etag("a.h5"), "e1");
+  EXPECT_EQ(again.etag("dir/b c.h5"), "e2");
+  fs::remove_all(dir);
+}
+
+TEST(ClientSnapshot, Requests) {
+  EXPECT_EQ(gc::parse_slab("10:20"), std::make_pair(10.0, 20.0));
+  EXPECT_EQ(gc::parse_slab("-1.5:2e1"), std::make_pair(-1.5, 20.0));
+  for (const char* bad : {"10", "20:10", "a:b", "1:2:3", ":", "1:"})
+    EXPECT_THROW(gc::parse_slab(bad), gc::ClientError) << bad;
+  gc::SnapshotArgs a;
+  a.run_id = "r";
+  a.fraction = 0.25;
+  a.species = "big";
+  a.slab = "5:9";
+  const auto req = gc::snapshot_request(a);
+  EXPECT_EQ(req.run_id(), "r");
+  EXPECT_EQ(req.max_frames(), 1);
+  EXPECT_DOUBLE_EQ(req.fraction(), 0.25);
+  ASSERT_EQ(req.species_size(), 1);
+  EXPECT_EQ(req.species(0), v1::SPECIES_BIG);
+  EXPECT_DOUBLE_EQ(req.slab().z_min(), 5);
+  EXPECT_DOUBLE_EQ(req.slab().z_max(), 9);
+  a.fraction = 1.5;
+  EXPECT_THROW(gc::snapshot_request(a), gc::ClientError);
+  a.fraction = 0;
+  a.species = "medium";
+  try {
+    gc::snapshot_request(a);
+    FAIL();
+  } catch (const gc::ClientError& e) {
+    EXPECT_EQ(e.code(), gc::ExitCode::kUsage);
+  }
+}
+
+TEST(ClientScene, Geometry) {
+  const auto g = gc::scene_geometry("name = \"x\"\n[drum]\ndiameter = 20.0\nlength = 24.0\n"
+                                    "[output]\nradial_bin = 0.5\n");
+  EXPECT_DOUBLE_EQ(g.drum_diameter, 20);
+  EXPECT_DOUBLE_EQ(g.drum_length, 24);
+  EXPECT_DOUBLE_EQ(g.radial_bin, 0.5);
+  EXPECT_DOUBLE_EQ(g.axial_bin, 2.5);   // default
+  EXPECT_THROW(gc::scene_geometry("[drum\n"), std::runtime_error);
+}
+
+TEST(ClientFrames, DecodesBothEncodings) {
+  v1::Frame w;
+  w.set_step(7);
+  w.set_revolutions(1.5);
+  w.set_drum_diameter(10);
+  w.set_drum_length(20);
+  for (std::uint32_t i = 0; i < 2; ++i) {
+    w.add_id(i);
+    w.add_diameter(i ? 1.8f : 1.0f);
+  }
+  w.set_species(std::string("\x00\x01", 2));
+  w.add_x(1), w.add_x(2), w.add_y(3), w.add_y(4), w.add_z(5), w.add_z(6);
+  auto d = gc::decode_frame(w);
+  EXPECT_EQ(d.frame.step, 7);
+  EXPECT_EQ(d.frame.x, (std::vector<float>{1, 2}));
+  EXPECT_EQ(d.frame.species, (std::vector<std::uint8_t>{0, 1}));
+  EXPECT_DOUBLE_EQ(d.drum_length, 20);
+
+  v1::Frame q = w;
+  q.clear_x(), q.clear_y(), q.clear_z();
+  q.set_encoding(v1::POSITION_ENCODING_UINT16);
+  q.mutable_quant_origin()->set_x(-5);
+  q.mutable_quant_scale()->set_x(0.5);
+  q.mutable_quant_scale()->set_y(1);
+  q.mutable_quant_scale()->set_z(2);
+  // particle 0: (2, 3, 4) counts; particle 1: (300, 0, 1) counts, little-endian
+  const unsigned char raw[12] = {2, 0, 3, 0, 4, 0, 0x2c, 0x01, 0, 0, 1, 0};
+  q.set_xyz_u16(std::string(reinterpret_cast<const char*>(raw), sizeof raw));
+  d = gc::decode_frame(q);
+  EXPECT_FLOAT_EQ(d.frame.x[0], -5 + 2 * 0.5);
+  EXPECT_FLOAT_EQ(d.frame.y[0], 3);
+  EXPECT_FLOAT_EQ(d.frame.z[0], 8);
+  EXPECT_FLOAT_EQ(d.frame.x[1], -5 + 300 * 0.5);
+  EXPECT_FLOAT_EQ(d.frame.z[1], 2);
+
+  v1::Frame bad = w;
+  bad.add_x(9);
+  EXPECT_THROW(gc::decode_frame(bad), gc::ClientError);
+}
+
+TEST(ClientJson, Strings) {
+  EXPECT_EQ(gc::json_string("a\"b\\c\n"), "\"a\\\"b\\\\c\\n\"");
+  EXPECT_EQ(gc::json_string(std::string("\x01", 1)), "\"\\u0001\"");
+}
+
+TEST(ClientPlots, AverageAndPadding) {
+  grancyl::SurfaceProfile a{{0, 1}, {1, NAN}, {2, 2}}, b{{0, 1}, {3, NAN}, {NAN, 4}};
+  const auto m = gc::average_profiles({a, b});
+  EXPECT_DOUBLE_EQ(m.small[0], 2);
+  EXPECT_TRUE(std::isnan(m.small[1]));
+  EXPECT_DOUBLE_EQ(m.big[0], 2);
+  EXPECT_DOUBLE_EQ(m.big[1], 3);
+  const auto p = gc::padded({{0.5}, {0.1, 0.2, 0.3}});
+  EXPECT_EQ(p[0], (std::vector<double>{0.5, -1, -1}));
+}
+
+namespace {
+
+bool decodes_as_png(const fs::path& file, int& width, int& height) {
+  png_image image;
+  std::memset(&image, 0, sizeof image);
+  image.version = PNG_IMAGE_VERSION;
+  if (!png_image_begin_read_from_file(&image, file.c_str())) return false;
+  width = static_cast<int>(image.width);
+  height = static_cast<int>(image.height);
+  png_image_free(&image);
+  return true;
+}
+
+}  // namespace
+
+TEST(ClientPlots, WritesThePictures) {
+  gc::PlotData d;
+  d.title = "test";
+  d.drum_length = 30;
+  for (int i = 0; i < 20; ++i) {
+    std::vector<double> axial(12, i < 10 ? 0.6 : 0.3), radial(5 + i % 3, 0.5);
+    axial[0] = -1;
+    d.add_sample(0.5 * i, 0.01 * i, 0.2 - 0.01 * i, axial, radial);
+  }
+  d.surface = grancyl::SurfaceProfile{{-1, 0, 1}, {0.5, 1, 1.5}, {0.2, 0.7, 1.2}};
+  const fs::path dir = fs::path(::testing::TempDir()) / "grancyl_client_plots";
+  fs::remove_all(dir);
+  const auto files = gc::write_plots(d, dir);
+  ASSERT_EQ(files.size(), 4u);
+  for (const char* name : {"axial_spacetime.png", "radial_spacetime.png", "segregation.png",
+                           "surface_profile.png"}) {
+    int w = 0, h = 0;
+    EXPECT_TRUE(decodes_as_png(dir / name, w, h)) << name;
+    EXPECT_GT(w, 100);
+    EXPECT_GT(h, 100);
+  }
+  fs::remove_all(dir);
+  d.surface.reset();
+  d.axial.assign(d.axial.size(), {});
+  EXPECT_EQ(gc::write_plots(d, dir).size(), 2u);   // no axial data, no surface: skipped
+  fs::remove_all(dir);
+}
