@@ -116,7 +116,9 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
   }
   cv.notify_all();
   watchdog.join();
-  server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  // Streams notice stopping() within their poll period (250 ms) and end themselves; calls
+  // still open after this are cancelled.
+  server->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(500));
   spdlog::info("grancyld stopped");
   return 0;
 }

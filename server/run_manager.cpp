@@ -213,11 +213,27 @@ void RunManager::on_event(const std::string& id, const RunEvent& ev) {
   r.state = e.rec.state;
   const fs::path dir = runs_dir_ / id;
   switch (ev.kind) {
+    case EventKind::kStarted:
+    case EventKind::kResumed:
+      // RunDriver::run() forgets pause requests made before it started; repeat them now that
+      // it has (requests after this point reach it directly).
+      if (e.driver) {
+        if (e.cancel_requested)
+          e.driver->request_cancel();
+        else if (e.pause_requested || stopping_)
+          e.driver->request_pause();
+      }
+      break;
     case EventKind::kCheckpoint:
     case EventKind::kSnapshot: {
-      // The engine reports a path; clients see the artifact name.
-      const std::string name = artifact_name_of(dir, ev.message);
-      if (!name.empty()) r.message = name;
+      // The engine reports "<path>" or "<path> (<why>)"; clients see the artifact name.
+      std::string path = ev.message, why;
+      if (const auto open = path.rfind(" ("); open != std::string::npos && path.ends_with(")")) {
+        why = path.substr(open);
+        path.resize(open);
+      }
+      const std::string name = artifact_name_of(dir, path);
+      if (!name.empty()) r.message = name + why;
       if (ev.kind == EventKind::kCheckpoint) {
         if (!name.empty()) e.rec.latest_checkpoint = name;
         ++e.checkpoints;
@@ -286,18 +302,16 @@ void RunManager::worker_loop() {
       // A steer recorded in the registry outlives a restart.
       if (!e.pending_omega && e.rec.omega != e.scene.drum.omega) e.pending_omega = e.rec.omega;
     }
+    // Requests that arrived while the driver was being built. Pause requests are repeated by
+    // on_event when run() announces itself (run() clears earlier ones).
     const bool cancel = e.cancel_requested;
-    const bool pause = e.pause_requested || stopping_;
     const bool checkpoint = std::exchange(e.checkpoint_requested, false);
     const std::optional<double> omega = std::exchange(e.pending_omega, std::nullopt);
     lk.unlock();
 
     if (omega) d->request_omega(*omega);
     if (checkpoint) d->request_checkpoint();
-    if (cancel)
-      d->request_cancel();
-    else if (pause)
-      d->request_pause();
+    if (cancel) d->request_cancel();
     spdlog::info("run {}: stepping ({} particles)", id, d->particle_count());
     const RunOutcome outcome = d->run();
     const Readout r = read_driver(*d);
@@ -324,6 +338,7 @@ void RunManager::worker_loop() {
         spdlog::info("run {}: finished at step {} ({:.3f} revolutions)", id, r.step, r.revolutions);
         break;
       case RunOutcome::kPaused:
+        if (!r.error.empty()) e.rec.last_error = r.error;  // e.g. a failed write pauses the run
         if (e.pause_requested || !stopping_) {
           e.pause_requested = false;
           set_state(e, RunState::kPaused);

@@ -160,6 +160,9 @@ Scene scene_from_request(const v1::SubmitRunRequest& req, const std::filesystem:
   } catch (const SceneError& e) {
     throw invalid(e.key(), e.what());
   }
+  // Run length is measured in revolutions: a drum that does not turn never finishes.
+  if (scene.drum.omega == 0.0)
+    throw invalid("drum.omega", "drum.omega = 0: must be non-zero (the run length is in revolutions)");
   // A file to start from must be an artifact of a run on this server.
   if (!scene.fill.from_file.empty()) {
     const std::string ref = scene.fill.from_file;

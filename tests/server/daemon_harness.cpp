@@ -25,6 +25,7 @@ TempDir::TempDir() {
 }
 
 TempDir::~TempDir() {
+  if (std::getenv("GRANCYLD_TEST_KEEP")) return;  // keep data and logs for a post-mortem
   std::error_code ec;
   fs::remove_all(path_, ec);
 }

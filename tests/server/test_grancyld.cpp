@@ -52,7 +52,9 @@ class GrancyldTest : public ::testing::Test {
   }
 
   void TearDown() override {
-    if (HasFailure() && daemon_) std::cerr << "---- grancyld log ----\n" << daemon_->log();
+    // GRANCYLD_TEST_LOG=1 shows the daemon's log of passing tests too.
+    if (daemon_ && (HasFailure() || std::getenv("GRANCYLD_TEST_LOG")))
+      std::cerr << "---- grancyld log ----\n" << daemon_->log();
   }
 
   v1::RunInfo submit(const std::string& id, const std::string& toml, bool start) {

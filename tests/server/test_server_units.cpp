@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "artifacts.hpp"
+#include "config.hpp"
 #include "errors.hpp"
 #include "frame_filter.hpp"
 #include "ids.hpp"
@@ -374,4 +375,45 @@ TEST(Registry, RunsEventsSamplesPersist) {
   q = {};
   q.since_step = 100;
   EXPECT_EQ(reg.samples("a", q).size(), 1u);
+}
+
+namespace {
+
+gs::CommandLine parse(std::vector<std::string> args) {
+  args.insert(args.begin(), "grancyld");
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  return gs::parse_command_line(static_cast<int>(argv.size()), argv.data());
+}
+
+}  // namespace
+
+TEST(Config, DefaultsFileAndFlags) {
+  const gs::CommandLine plain = parse({});
+  ASSERT_TRUE(plain.config.has_value());
+  EXPECT_EQ(plain.config->listen, "127.0.0.1:50051");  // loopback unless told otherwise
+  EXPECT_GE(plain.config->threads_per_run, 1);        // 0 resolved to cores / runs
+
+  TmpDir tmp;
+  const fs::path file = tmp.path / "grancyld.toml";
+  write(file, "listen = \"127.0.0.1:6000\"\ndata_dir = \"/srv/g\"\nmax_concurrent_runs = 3\n"
+              "threads_per_run = 2\nmax_particles = 100000\n");
+  const gs::CommandLine c = parse({"--config", file.string(), "--max-concurrent-runs", "5"});
+  ASSERT_TRUE(c.config.has_value());
+  EXPECT_EQ(c.config->listen, "127.0.0.1:6000");
+  EXPECT_EQ(c.config->data_dir, fs::path("/srv/g"));
+  EXPECT_EQ(c.config->max_concurrent_runs, 5);  // the flag wins over the file
+  EXPECT_EQ(c.config->threads_per_run, 2);
+  EXPECT_EQ(c.config->max_particles, 100000);
+
+  write(file, "max_concurent_runs = 3\n");
+  EXPECT_FALSE(parse({"--config", file.string()}).config.has_value());  // typo: unknown key
+  write(file, "max_concurrent_runs = \"3\"\n");
+  EXPECT_FALSE(parse({"--config", file.string()}).config.has_value());  // wrong type
+  EXPECT_FALSE(parse({"--max-concurrent-runs", "0"}).config.has_value());
+  EXPECT_FALSE(parse({"--log-level", "loud"}).config.has_value());
+  EXPECT_FALSE(parse({"--no-such-flag"}).config.has_value());
+  const gs::CommandLine help = parse({"--help"});
+  EXPECT_FALSE(help.config.has_value());
+  EXPECT_EQ(help.exit_code, 0);
 }
