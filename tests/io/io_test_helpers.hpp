@@ -1,7 +1,10 @@
 // Shared pieces of the I/O tests: scratch directories, hand-made states, file surgery.
 #pragma once
 
+#include <sys/mount.h>
 #include <unistd.h>
+
+#include <cerrno>
 
 #include <cstdint>
 #include <cstring>
@@ -41,6 +44,28 @@ class ScratchDir {
 
  private:
   std::filesystem::path path_;
+};
+
+// A tmpfs of `size` (e.g. "200k") mounted in `dir` while alive; mounted() is false where
+// mounting is not permitted (not root), and the test should GTEST_SKIP.
+class TinyDisk {
+ public:
+  TinyDisk(const std::filesystem::path& dir, const char* size) : dir_(dir) {
+    std::filesystem::create_directories(dir_);
+    const std::string opts = std::string("size=") + size;
+    mounted_ = ::mount("tmpfs", dir_.c_str(), "tmpfs", 0, opts.c_str()) == 0;
+    if (!mounted_) error_ = std::strerror(errno);
+  }
+  ~TinyDisk() {
+    if (mounted_) ::umount2(dir_.c_str(), MNT_DETACH);
+  }
+  bool mounted() const { return mounted_; }
+  const std::string& error() const { return error_; }
+
+ private:
+  std::filesystem::path dir_;
+  bool mounted_ = false;
+  std::string error_;
 };
 
 inline Scene small_scene() {

@@ -1,7 +1,5 @@
 // Checkpoints: bitwise round trip, bitwise restart of a real run, refusal of a foreign physics
 // setup, clear errors for damaged files, rotation, and a full disk.
-#include <sys/mount.h>
-
 #include <cmath>
 #include <cstdlib>
 #include <functional>
@@ -321,15 +319,8 @@ TEST(Checkpoint, RestartFromFileIsBitwiseIdenticalToAStraightRun) {
 TEST(Checkpoint, DiskFullFailsCleanlyAndKeepsThePreviousCheckpoint) {
   ScratchDir dir;
   const auto mnt = dir / "tiny";
-  std::filesystem::create_directories(mnt);
-  if (::mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=200k") != 0) {
-    GTEST_SKIP() << "cannot mount a tmpfs here (needs root): " << std::strerror(errno);
-  }
-  struct Unmount {
-    std::filesystem::path p;
-    ~Unmount() { ::umount2(p.c_str(), MNT_DETACH); }
-  } unmount{mnt};
-
+  const iotest::TinyDisk disk(mnt, "200k");
+  if (!disk.mounted()) GTEST_SKIP() << "cannot mount a tmpfs here (needs root): " << disk.error();
   const Scene scene = small_scene();
   const CheckpointRotation rot(mnt, 5);
   SimulationState small = random_state(100, 10, 1);

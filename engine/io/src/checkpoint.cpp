@@ -188,10 +188,16 @@ void write_checkpoint(const std::filesystem::path& file, const SimulationState& 
   tmp += ".tmp";
   std::error_code ec;
   try {
-    H5File f = H5File::create(tmp);
-    write_file(f, state, scene, scene_toml);
-    f.flush();
-    f.close();
+    // Built in memory and written out by us: a full disk is then an ordinary failed write(),
+    // never an HDF5 file that cannot be closed.
+    std::vector<char> bytes;
+    {
+      H5File f = H5File::create(file, detail::Create::kInMemory);
+      write_file(f, state, scene, scene_toml);
+      bytes = f.image();
+      f.close();
+    }
+    detail::write_bytes(tmp, bytes);
     detail::durable_rename(tmp, file);
   } catch (const WriteError& e) {
     std::filesystem::remove(tmp, ec);

@@ -171,6 +171,9 @@ H5File H5File::create(const std::filesystem::path& path, Create layout) {
   if (layout == Create::kSwmr) {
     H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
   }
+  if (layout == Create::kInMemory) {
+    H5Pset_fapl_core(fapl.get(), std::size_t{16} << 20, /*backing_store=*/0);
+  }
   Hid f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()));
   if (!f.valid()) throw_write(path, "", with_hdf5("cannot create file"));
   return H5File(path, std::move(f), true);
@@ -456,6 +459,36 @@ void H5File::hard_link(const std::string& target, const std::string& link) {
   }
 }
 
+void H5File::make_row_view(const std::string& view, const std::string& source, hid_t type,
+                           hsize_t row, const Shape& row_shape) {
+  QuietErrors quiet;
+  Hid vspace = make_space(row_shape);
+  Shape src_dims{row + 1}, src_max{H5S_UNLIMITED}, start{row}, count{1};
+  for (hsize_t d : row_shape) {
+    src_dims.push_back(d);
+    src_max.push_back(d);
+    start.push_back(0);
+    count.push_back(d);
+  }
+  Hid sspace(H5Screate_simple(static_cast<int>(src_dims.size()), src_dims.data(), src_max.data()));
+  H5Sselect_hyperslab(sspace.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+  Hid dcpl(H5Pcreate(H5P_DATASET_CREATE));
+  if (H5Pset_virtual(dcpl.get(), vspace.get(), ".", source.c_str(), sspace.get()) < 0) {
+    fail_write(view, with_hdf5("cannot map a view of " + source));
+  }
+  Hid lcpl = intermediate_lcpl();
+  Hid d(H5Dcreate2(file_.get(), view.c_str(), type, vspace.get(), lcpl.get(), dcpl.get(),
+                   H5P_DEFAULT));
+  if (!d.valid()) fail_write(view, with_hdf5("cannot create view of " + source));
+}
+
+void H5File::unlink(const std::string& object) {
+  QuietErrors quiet;
+  if (has(object) && H5Ldelete(file_.get(), object.c_str(), H5P_DEFAULT) < 0) {
+    fail_write(object, with_hdf5("cannot remove"));
+  }
+}
+
 void H5File::flush() {
   QuietErrors quiet;
   if (H5Fflush(file_.get(), H5F_SCOPE_GLOBAL) < 0) fail_write("", with_hdf5("flush failed"));
@@ -465,6 +498,18 @@ void H5File::close() {
   QuietErrors quiet;
   if (!file_.valid()) return;
   if (H5Fclose(file_.release()) < 0) fail_write("", with_hdf5("close failed"));
+}
+
+std::vector<char> H5File::image() {
+  QuietErrors quiet;
+  flush();
+  const ssize_t size = H5Fget_file_image(file_.get(), nullptr, 0);
+  if (size < 0) fail_write("", with_hdf5("cannot take the file image"));
+  std::vector<char> bytes(static_cast<std::size_t>(size));
+  if (H5Fget_file_image(file_.get(), bytes.data(), bytes.size()) != size) {
+    fail_write("", with_hdf5("cannot take the file image"));
+  }
+  return bytes;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -610,6 +655,40 @@ void sync_path(const std::filesystem::path& p, bool directory) {
   const int err = errno;
   ::close(fd);
   if (rc != 0) throw WriteError(p, std::string("fsync failed: ") + std::strerror(err));
+}
+
+void require_free_space(const std::filesystem::path& file, std::uintmax_t bytes) {
+  constexpr std::uintmax_t kMargin = 64u << 10;  // HDF5 metadata that grows with the data
+  std::error_code ec;
+  const auto dir = file.has_parent_path() ? file.parent_path() : std::filesystem::path(".");
+  const auto space = std::filesystem::space(dir, ec);
+  if (!ec && space.available < bytes + kMargin) {
+    throw WriteError(file, "disk full: " + std::to_string(space.available) +
+                               " bytes free, this write needs about " +
+                               std::to_string(bytes + kMargin));
+  }
+}
+
+void write_bytes(const std::filesystem::path& file, const std::vector<char>& bytes) {
+  const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw WriteError(file, std::string("cannot create: ") + std::strerror(errno));
+  std::size_t done = 0;
+  int err = 0;
+  while (done < bytes.size()) {
+    const ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) {
+      err = w < 0 ? errno : EIO;
+      break;
+    }
+    done += static_cast<std::size_t>(w);
+  }
+  if (!err && ::fsync(fd) != 0) err = errno;
+  if (::close(fd) != 0 && !err) err = errno;
+  if (err) {
+    ::unlink(file.c_str());
+    throw WriteError(file, std::string("write failed: ") + std::strerror(err));
+  }
 }
 
 void durable_rename(const std::filesystem::path& tmp, const std::filesystem::path& target) {

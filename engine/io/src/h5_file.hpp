@@ -81,7 +81,10 @@ struct DatasetOptions {
 };
 
 enum class Open { kRead, kReadSwmr, kReadWrite };
-enum class Create { kDefault, kSwmr };  // kSwmr: latest format, needed for SWMR writing
+// kSwmr: latest format, needed for SWMR writing. kInMemory: the file lives in memory until
+// image() copies it out, so no disk error can reach HDF5 (a failed H5Fclose leaves the
+// library in a state that crashes at exit).
+enum class Create { kDefault, kSwmr, kInMemory };
 
 // One open HDF5 file and the path it came from (for messages).
 class H5File {
@@ -137,8 +140,14 @@ class H5File {
   void write_string_attribute(const std::string& object, const std::string& name,
                               const std::vector<std::string>& values, bool scalar = false);
   void hard_link(const std::string& target, const std::string& link);
+  // A virtual dataset `view` (shape row_shape) showing row `row` of `source`, an extendible
+  // dataset in this file: one frame addressable by a plain path, data not copied.
+  void make_row_view(const std::string& view, const std::string& source, hid_t type,
+                     hsize_t row, const Shape& row_shape);
+  void unlink(const std::string& object);  // nothing if absent
   void flush();
   void close();  // checked close; the object is unusable afterwards
+  std::vector<char> image();  // the bytes of a kInMemory file
 
  private:
   H5File(std::filesystem::path p, Hid f, bool w)
@@ -197,6 +206,13 @@ class Appendable {
                                const std::string& problem);
 [[noreturn]] void throw_write(const std::filesystem::path& file, const std::string& object,
                               const std::string& problem);
+
+// Fails with WriteError("disk full") unless the file system holding `file` has `bytes` plus a
+// margin free: incremental writers call it before each append so that HDF5 itself never hits
+// ENOSPC.
+void require_free_space(const std::filesystem::path& file, std::uintmax_t bytes);
+// Writes bytes to a new file, fsyncs it; removes it and throws WriteError on any failure.
+void write_bytes(const std::filesystem::path& file, const std::vector<char>& bytes);
 
 // fsync a file or a directory; throws WriteError.
 void sync_path(const std::filesystem::path& p, bool directory);

@@ -31,7 +31,7 @@ struct H5mdWriter::Impl {
   std::vector<double> times;       // for the sidecar
   std::int64_t last_step = 0;
   Appendable step, time, position, velocity, species, diameter, id, edges, revolutions;
-  std::array<double, 3> box{};
+  std::array<double, 9> box{};  // diag(D, D, L)
 
   explicit Impl(H5File f) : file(std::move(f)) {}
 
@@ -50,7 +50,9 @@ struct H5mdWriter::Impl {
     diameter = Appendable::create(file, element("diameter/value"), H5T_NATIVE_FLOAT, {n}, 1,
                                   deflate);
     id = Appendable::create(file, element("id/value"), H5T_NATIVE_INT32, {n}, 1, deflate);
-    edges = Appendable::create(file, element("box/edges/value"), H5T_NATIVE_DOUBLE, {3},
+    // The box as a 3x3 matrix: H5MD allows a vector for a rectangular box, but MDAnalysis
+    // reads only the matrix form.
+    edges = Appendable::create(file, element("box/edges/value"), H5T_NATIVE_DOUBLE, {3, 3},
                                kStepChunk, 0);
     revolutions = Appendable::create(file, "/observables/revolutions/value", H5T_NATIVE_DOUBLE,
                                      {}, kStepChunk, 0);
@@ -66,6 +68,15 @@ struct H5mdWriter::Impl {
                               {n});
   }
 
+  // Vertex k of the sidecar's Polyvertex topology is row k (explicit: Xdmf3 makes no cells
+  // from an implicit one).
+  void write_connectivity() {
+    if (!xdmf || file.has("/xdmf/connectivity")) return;
+    std::vector<std::int32_t> c(ids.size());
+    for (std::size_t k = 0; k < c.size(); ++k) c[k] = static_cast<std::int32_t>(k);
+    file.write<std::int32_t>("/xdmf/connectivity", std::span<const std::int32_t>(c), {c.size()});
+  }
+
   void open_elements() {
     const hsize_t n = ids.size();
     step = Appendable::open(file, element("position/step"), {});
@@ -76,7 +87,7 @@ struct H5mdWriter::Impl {
     species = Appendable::open(file, element("species/value"), {n});
     diameter = Appendable::open(file, element("diameter/value"), {n});
     id = Appendable::open(file, element("id/value"), {n});
-    edges = Appendable::open(file, element("box/edges/value"), {3});
+    edges = Appendable::open(file, element("box/edges/value"), {3, 3});
     revolutions = Appendable::open(file, "/observables/revolutions/value", {});
   }
 
@@ -86,11 +97,41 @@ struct H5mdWriter::Impl {
     return v;
   }
 
+  struct ViewedElement {
+    const char* name;
+    hid_t type;
+    bool vector;
+  };
+  std::vector<ViewedElement> viewed() const {
+    std::vector<ViewedElement> v{{"position", H5T_NATIVE_FLOAT, true},
+                                 {"species", H5T_NATIVE_UINT8, false},
+                                 {"diameter", H5T_NATIVE_FLOAT, false},
+                                 {"id", H5T_NATIVE_INT32, false}};
+    if (velocities) v.push_back({"velocity", H5T_NATIVE_FLOAT, true});
+    return v;
+  }
+
+  // Per-frame views for the XDMF sidecar (see xdmf.hpp).
+  void add_views(std::size_t frame) {
+    const hsize_t n = ids.size();
+    for (const auto& e : viewed()) {
+      file.make_row_view(detail::frame_view(e.name, frame), element(e.name) + "/value", e.type,
+                         frame, e.vector ? Shape{n, 3} : Shape{n});
+    }
+  }
+
+  void remove_views_from(std::size_t frame) {
+    for (const auto& e : viewed()) {
+      for (std::size_t k = frame; file.has(detail::frame_view(e.name, k)); ++k) {
+        file.unlink(detail::frame_view(e.name, k));
+      }
+    }
+  }
+
   void update_xdmf() {
     if (!xdmf || ids.empty()) return;
     detail::XdmfLayout l;
     l.h5_name = file.path().filename().string();
-    l.group = kGroup;
     l.particles = ids.size();
     l.times = times;
     l.velocities = velocities;
@@ -114,9 +155,12 @@ void H5mdWriter::Impl::write(const Frame& f) {
                                 std::to_string(f.step) + " after " + std::to_string(last_step) +
                                 ")");
   }
+  // Before HDF5 touches the disk: a write that fails inside HDF5 can leave it unclosable.
+  detail::require_free_space(file.path(), 40 * std::max<std::size_t>(ids.size(), n));
   if (ids.empty()) {
     ids = selection.resolve(f);
     create_elements();
+    write_connectivity();
   }
   // Row k of every dataset is particle ids[k], wherever the engine has moved it.
   std::uint32_t max_id = 0;
@@ -155,6 +199,7 @@ void H5mdWriter::Impl::write(const Frame& f) {
   id.append(idv.data());
   edges.append(box.data());
   revolutions.append(&f.revolutions);
+  if (xdmf) add_views(times.size());
   file.flush();
   times.push_back(f.time);
   last_step = f.step;
@@ -172,7 +217,7 @@ H5mdWriter::H5mdWriter(const std::filesystem::path& path, const Scene& scene,
   w.xdmf = options.xdmf;
   w.deflate = std::clamp(options.deflate, 0, 9);
   w.selection = options.selection;
-  w.box = {scene.drum.diameter, scene.drum.diameter, scene.drum.length};
+  w.box = {scene.drum.diameter, 0, 0, 0, scene.drum.diameter, 0, 0, 0, scene.drum.length};
   H5File& f = w.file;
 
   f.make_group("/h5md");
@@ -224,8 +269,8 @@ H5mdWriter H5mdWriter::resume(const std::filesystem::path& path, std::int64_t re
   w.xdmf = options.xdmf;
   w.ids = f.read_1d<std::uint32_t>("/parameters/selected_ids", -1);
   w.open_elements();
-  const auto dsize = f.read<double>(element("box/edges/value"));
-  if (dsize.size() >= 3) std::copy_n(dsize.begin(), 3, w.box.begin());
+  const auto edges = w.edges.read_rows<double>(0, std::min<hsize_t>(w.edges.rows(), 1));
+  if (edges.size() == 9) std::copy_n(edges.begin(), 9, w.box.begin());
   const auto steps = w.step.read_all<std::int64_t>();
   const auto times = w.time.read_all<double>();
   const auto keep = static_cast<hsize_t>(
@@ -238,6 +283,13 @@ H5mdWriter H5mdWriter::resume(const std::filesystem::path& path, std::int64_t re
   }
   w.step.resize(keep);
   w.time.resize(keep);
+  w.remove_views_from(keep);
+  w.write_connectivity();
+  if (w.xdmf) {
+    for (hsize_t k = 0; k < keep; ++k) {
+      if (!f.has(detail::frame_view("position", k))) w.add_views(k);
+    }
+  }
   w.times.assign(times.begin(), times.begin() + static_cast<std::ptrdiff_t>(keep));
   w.last_step = keep > 0 ? steps[keep - 1] : 0;
   f.flush();

@@ -56,6 +56,7 @@ struct TimeSeriesWriter::Impl {
   }
 
   void append(const Sample& s) {
+    detail::require_free_space(file.path(), 8 * (8 + slices + bins));
     const std::array<double, 6> v{s.time, s.revolutions, s.s_a, s.s_r, s.kinetic_energy,
                                   s.particle_steps_per_second};
     const std::int32_t b = s.bands;

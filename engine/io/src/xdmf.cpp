@@ -31,34 +31,31 @@ std::string escape(const std::string& s) {
   return o;
 }
 
-// One frame's slice of a [frames, n(, 3)] dataset.
-void hyperslab(std::ostringstream& o, const XdmfLayout& l, std::size_t frame,
+// One frame of an element: a plain dataset (a virtual view into the element's value, see
+// h5md_writer.cpp). Xdmf3, behind ParaView's newer readers, indexes HyperSlab items in
+// Fortran order, so the sidecar uses no hyperslabs at all.
+void data_item(std::ostringstream& o, const XdmfLayout& l, std::size_t frame,
                const std::string& element, bool vector, const char* number_type, int precision) {
-  const std::size_t n = l.particles, f = l.times.size();
-  const std::string row = vector ? std::to_string(n) + " 3" : std::to_string(n);
-  o << "        <DataItem ItemType=\"HyperSlab\" Dimensions=\"" << row << "\">\n";
-  if (vector) {
-    o << "          <DataItem Dimensions=\"3 3\" Format=\"XML\">" << frame << " 0 0 1 1 1 1 " << n
-      << " 3</DataItem>\n";
-  } else {
-    o << "          <DataItem Dimensions=\"3 2\" Format=\"XML\">" << frame << " 0 1 1 1 " << n
-      << "</DataItem>\n";
-  }
-  o << "          <DataItem Dimensions=\"" << f << " " << row << "\" NumberType=\"" << number_type
+  const std::string dims =
+      vector ? std::to_string(l.particles) + " 3" : std::to_string(l.particles);
+  o << "        <DataItem Dimensions=\"" << dims << "\" NumberType=\"" << number_type
     << "\" Precision=\"" << precision << "\" Format=\"HDF\">" << escape(l.h5_name) << ":"
-    << l.group << "/" << element << "/value</DataItem>\n";
-  o << "        </DataItem>\n";
+    << frame_view(element, frame) << "</DataItem>\n";
 }
 
 void attribute(std::ostringstream& o, const XdmfLayout& l, std::size_t frame, const char* name,
                bool vector, const char* number_type, int precision) {
   o << "      <Attribute Name=\"" << name << "\" AttributeType=\""
     << (vector ? "Vector" : "Scalar") << "\" Center=\"Node\">\n";
-  hyperslab(o, l, frame, name, vector, number_type, precision);
+  data_item(o, l, frame, name, vector, number_type, precision);
   o << "      </Attribute>\n";
 }
 
 }  // namespace
+
+std::string frame_view(const std::string& element, std::size_t frame) {
+  return "/xdmf/" + element + "/" + std::to_string(frame);
+}
 
 std::string xdmf_text(const XdmfLayout& l) {
   std::ostringstream o;
@@ -69,9 +66,13 @@ std::string xdmf_text(const XdmfLayout& l) {
     o << "    <Grid Name=\"frame " << k << "\" GridType=\"Uniform\">\n"
       << "      <Time Value=\"" << num(l.times[k]) << "\"/>\n"
       << "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << l.particles
-      << "\" NodesPerElement=\"1\"/>\n"
+      << "\" NodesPerElement=\"1\">\n"
+      << "        <DataItem Dimensions=\"" << l.particles
+      << " 1\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">" << escape(l.h5_name)
+      << ":/xdmf/connectivity</DataItem>\n"
+      << "      </Topology>\n"
       << "      <Geometry GeometryType=\"XYZ\">\n";
-    hyperslab(o, l, k, "position", true, "Float", 4);
+    data_item(o, l, k, "position", true, "Float", 4);
     o << "      </Geometry>\n";
     if (l.velocities) attribute(o, l, k, "velocity", true, "Float", 4);
     attribute(o, l, k, "species", false, "UChar", 1);

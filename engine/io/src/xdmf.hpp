@@ -12,11 +12,14 @@ namespace grancyl::io::detail {
 
 struct XdmfLayout {
   std::string h5_name;       // file name of the HDF5 file, relative to the sidecar
-  std::string group;         // "/particles/all"
   std::size_t particles = 0;
   std::vector<double> times; // one per frame
   bool velocities = true;
 };
+
+// HDF5 path of the per-frame view of an element ("/xdmf/position/3"): a virtual dataset the
+// H5MD writer makes, so the sidecar can name each frame's data without hyperslabs.
+std::string frame_view(const std::string& element, std::size_t frame);
 
 std::string xdmf_text(const XdmfLayout& layout);
 // Writes "<h5 file>.xmf" via a temporary file and a rename; throws WriteError.

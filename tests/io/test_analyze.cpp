@@ -1,0 +1,149 @@
+// `grancyl analyze`: measures recomputed from snapshot files and checkpoints equal the
+// observables computed directly on the same configuration.
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+#include "grancyl/io/analyze.hpp"
+#include "grancyl/io/checkpoint.hpp"
+#include "grancyl/io/h5md.hpp"
+#include "grancyl/io/timeseries.hpp"
+#include "grancyl/observables.hpp"
+#include "io_test_helpers.hpp"
+#include "sample_data.hpp"
+
+namespace grancyl {
+namespace {
+
+using iotest::ScratchDir;
+
+// A bed in the lower part of a D = 14, L = 12 drum, big grains at z < split, small above.
+Frame banded_bed(double split, std::int64_t step) {
+  Frame f;
+  f.step = step;
+  f.time = 0.01 * static_cast<double>(step);
+  f.revolutions = 0.1 * static_cast<double>(step);
+  std::uint32_t id = 0;
+  for (double z = 0.75; z < 11.5; z += 1.1) {
+    for (double x = -5.0; x <= 5.0; x += 1.1) {
+      for (double y = -6.0; y <= -1.0; y += 1.1) {
+        if (x * x + y * y > 6.0 * 6.0) continue;
+        const bool big = z < split;
+        f.id.push_back(id++);
+        f.x.push_back(static_cast<float>(x));
+        f.y.push_back(static_cast<float>(y));
+        f.z.push_back(static_cast<float>(z));
+        f.vx.push_back(0);
+        f.vy.push_back(0);
+        f.vz.push_back(0);
+        f.diameter.push_back(big ? 2.0f : 1.0f);
+        f.species.push_back(big ? kBig : kSmall);
+      }
+    }
+  }
+  return f;
+}
+
+struct Direct {
+  double s_a, s_r;
+  int bands;
+  std::vector<double> axial, radial;
+};
+
+Direct direct(const Frame& f, double D, double L, double b) {
+  const std::vector<double> x(f.x.begin(), f.x.end()), y(f.y.begin(), f.y.end()),
+      z(f.z.begin(), f.z.end()), d(f.diameter.begin(), f.diameter.end());
+  ConfigView v{x, y, z, d, f.species, D, L, b};
+  Direct r{axial_segregation(v, 2.5), radial_segregation(v), 0, axial_profile(v, 2.5),
+           radial_profile(v, 1.0)};
+  r.bands = count_bands(r.axial, 2);
+  return r;
+}
+
+TEST(Analyze, SnapshotFileGivesTheObservablesOfEachFrame) {
+  ScratchDir dir;
+  const Scene scene = iotest::sample_scene();  // D 14, L 12, b 2
+  const Frame banded = banded_bed(6.0, 100), mixed = banded_bed(-1.0, 200);
+  {
+    io::H5mdWriter w(dir / "s.h5md", scene);
+    w.write(banded);
+    w.write(mixed);
+  }
+  const auto r = io::analyze_snapshot_file(dir / "s.h5md");
+  EXPECT_EQ(r.kind, "h5md");
+  EXPECT_EQ(r.particles, banded.id.size());
+  EXPECT_EQ(r.b, 2.0);
+  EXPECT_TRUE(r.warnings.empty());
+  ASSERT_EQ(r.rows.size(), 2u);
+  const Direct want = direct(banded, 14, 12, 2);
+  EXPECT_EQ(r.rows[0].step, 100);
+  EXPECT_DOUBLE_EQ(r.rows[0].revolutions, 10.0);
+  EXPECT_EQ(r.rows[0].s_a, want.s_a);
+  EXPECT_EQ(r.rows[0].s_r, want.s_r);
+  EXPECT_EQ(r.rows[0].bands, want.bands);
+  EXPECT_EQ(r.rows[0].axial_profile, want.axial);
+  EXPECT_EQ(r.rows[0].radial_profile, want.radial);
+  EXPECT_GT(r.rows[0].s_a, 0.9);  // fully separated halves
+  EXPECT_EQ(r.rows[0].bands, 2);
+  EXPECT_EQ(r.rows[1].s_a, direct(mixed, 14, 12, 2).s_a);
+
+  std::ostringstream table, profiles;
+  io::write_analysis_table(table, r);
+  io::write_profiles_table(profiles, r, false);
+  EXPECT_NE(table.str().find("step\ttime\trevolutions\ts_a\ts_r\tbands\n100\t"), std::string::npos)
+      << table.str();
+  EXPECT_EQ(profiles.str().substr(0, 4), "100\t");
+}
+
+TEST(Analyze, SubsetsAndMissingSizeRatioAreReported) {
+  ScratchDir dir;
+  io::H5mdOptions o;
+  o.selection = io::Selection::strided_fraction(0.5);
+  {
+    io::H5mdWriter w(dir / "s.h5md", iotest::sample_scene(), o);
+    w.write(banded_bed(6.0, 1));
+  }
+  const auto r = io::analyze_snapshot_file(dir / "s.h5md");
+  ASSERT_FALSE(r.warnings.empty());
+  EXPECT_NE(r.warnings[0].find("subset"), std::string::npos);
+}
+
+TEST(Analyze, CheckpointGivesOneRow) {
+  ScratchDir dir;
+  Scene scene = iotest::sample_scene();
+  const Frame f = banded_bed(4.0, 0);
+  SimulationState s;
+  Particles& p = s.particles;
+  for (std::size_t i = 0; i < f.id.size(); ++i) {
+    ParticleSpec spec;
+    spec.r = {f.x[i], f.y[i], f.z[i]};
+    spec.diameter = f.diameter[i];
+    spec.species = static_cast<Species>(f.species[i]);
+    p.push_back(spec, f.id[i]);
+  }
+  s.step = 77;
+  s.phase = 4 * std::numbers::pi;
+  io::write_checkpoint(dir / "c.h5", s, scene, "");
+  const auto r = io::analyze_snapshot_file(dir / "c.h5");
+  EXPECT_EQ(r.kind, "checkpoint");
+  ASSERT_EQ(r.rows.size(), 1u);
+  EXPECT_EQ(r.rows[0].step, 77);
+  EXPECT_DOUBLE_EQ(r.rows[0].revolutions, 2.0);
+  EXPECT_EQ(r.rows[0].s_a, direct(f, 14, 12, 2).s_a);
+  EXPECT_EQ(r.rows[0].bands, direct(f, 14, 12, 2).bands);
+}
+
+TEST(Analyze, ForeignFilesAreClearErrors) {
+  ScratchDir dir;
+  iotest::write_text(dir / "x.txt", "plain text");
+  EXPECT_THROW(io::analyze_snapshot_file(dir / "x.txt"), io::FileFormatError);
+  {
+    io::TimeSeriesWriter w(dir / "ts.h5", 4, 4);
+    w.append(iotest::synthetic_sample(0));
+  }
+  EXPECT_THROW(io::analyze_snapshot_file(dir / "ts.h5"), io::FileFormatError);
+  EXPECT_THROW(io::analyze_snapshot_file(dir / "missing.h5md"), io::FileFormatError);
+}
+
+}  // namespace
+}  // namespace grancyl

@@ -1,0 +1,282 @@
+// H5MD snapshots: round trip through the reader, selections, resume, the XDMF sidecar and
+// damaged files. (The layout as other programs see it is checked by check_files.py.)
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "grancyl/io/checkpoint.hpp"
+#include "grancyl/io/h5md.hpp"
+#include "h5_surgery.hpp"
+#include "io_test_helpers.hpp"
+#include "sample_data.hpp"
+
+namespace grancyl {
+namespace {
+
+using io::FileFormatError;
+using io::H5mdOptions;
+using io::H5mdReader;
+using io::H5mdWriter;
+using io::Selection;
+using iotest::sample_scene;
+using iotest::ScratchDir;
+using iotest::synthetic_frame;
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::vector<std::uint32_t> selected(const Selection& sel, const Frame& f) {
+  return sel.resolve(f);
+}
+
+TEST(H5md, FramesReadBackInIdOrder) {
+  ScratchDir dir;
+  const int n = 51, frames = 3;
+  {
+    H5mdOptions o;
+    o.deflate = 3;
+    H5mdWriter w(dir / "s.h5md", sample_scene(), o, "name = \"x\"\n");
+    for (int f = 0; f < frames; ++f) w.write(synthetic_frame(n, f));
+    EXPECT_EQ(w.frames(), 3u);
+    EXPECT_EQ(w.selected_ids().size(), static_cast<std::size_t>(n));
+  }
+  const auto file = io::read_h5md(dir / "s.h5md");
+  EXPECT_EQ(file.info.group, "all");
+  EXPECT_EQ(file.info.frames, 3u);
+  EXPECT_EQ(file.info.particles, static_cast<std::size_t>(n));
+  EXPECT_EQ(file.info.drum_diameter, 14);
+  EXPECT_EQ(file.info.drum_length, 12);
+  EXPECT_FALSE(file.info.periodic);
+  ASSERT_TRUE(file.info.b);
+  EXPECT_EQ(*file.info.b, 2.0);
+  EXPECT_EQ(file.info.selection, "all");
+  EXPECT_EQ(file.info.scene_toml, "name = \"x\"\n");
+  EXPECT_EQ(file.info.creator, "grancyl " + std::string(io::version()));
+  for (int f = 0; f < frames; ++f) {
+    const auto& fr = file.frames[static_cast<std::size_t>(f)];
+    EXPECT_EQ(fr.step, 100 * (f + 1));
+    EXPECT_EQ(fr.time, 0.5 * (f + 1));
+    EXPECT_EQ(fr.revolutions, 0.25 * (f + 1));
+    for (int r = 0; r < n; ++r) {
+      const auto k = static_cast<std::size_t>(r);
+      ASSERT_EQ(fr.id[k], static_cast<std::uint32_t>(r));
+      EXPECT_EQ(fr.x[k], static_cast<float>(0.01 * r + f));
+      EXPECT_EQ(fr.y[k], static_cast<float>(-0.02 * r));
+      EXPECT_EQ(fr.z[k], static_cast<float>(0.1 * r + 0.5 * f));
+      EXPECT_EQ(fr.vx[k], r);
+      EXPECT_EQ(fr.vy[k], f);
+      EXPECT_EQ(fr.vz[k], -1);
+      EXPECT_EQ(fr.diameter[k], static_cast<float>(1 + 0.001 * r));
+      EXPECT_EQ(fr.species[k], r % 2);
+    }
+  }
+}
+
+TEST(H5md, PeriodicDrumAndNoVelocities) {
+  ScratchDir dir;
+  H5mdOptions o;
+  o.velocities = false;
+  {
+    H5mdWriter w(dir / "p.h5md", sample_scene(true), o);
+    w.write(synthetic_frame(11, 0));
+  }
+  H5mdReader r(dir / "p.h5md");
+  EXPECT_TRUE(r.info().periodic);
+  EXPECT_TRUE(r.frame(0).vx.empty());
+  EXPECT_THROW(r.frame(1), FileFormatError);
+}
+
+TEST(H5md, FractionsAreStableAcrossRunsAndSizes) {
+  const Frame small = synthetic_frame(1003, 0), big = synthetic_frame(2003, 0);
+  const auto a = selected(Selection::random_fraction(0.3, 5), small);
+  EXPECT_GT(a.size(), 250u);
+  EXPECT_LT(a.size(), 350u);
+  EXPECT_EQ(a, selected(Selection::random_fraction(0.3, 5), small));
+  EXPECT_NE(a, selected(Selection::random_fraction(0.3, 6), small));
+  // The same ids are taken whatever N: a particle's fate depends on its id and the seed only.
+  std::vector<std::uint32_t> b;
+  for (std::uint32_t id : selected(Selection::random_fraction(0.3, 5), big)) {
+    if (id < 1003) b.push_back(id);
+  }
+  EXPECT_EQ(a, b);
+
+  const auto s = selected(Selection::strided_fraction(0.1), small);
+  EXPECT_EQ(s.size(), 101u);
+  for (std::uint32_t id : s) EXPECT_EQ(id % 10, 0u);
+  EXPECT_EQ(selected(Selection::all(), small).size(), 1003u);
+}
+
+TEST(H5md, SpeciesSlabsAndIdLists) {
+  const Frame f = synthetic_frame(101, 0);  // z = 0.1 id, r = |(0.01, -0.02)| id
+  for (std::uint32_t id : selected(Selection::of_species(1), f)) EXPECT_EQ(id % 2, 1u);
+  EXPECT_EQ(selected(Selection::of_species(1), f).size(), 50u);
+  const auto z = selected(Selection::axial_slab(2.05, 3.05), f);
+  EXPECT_EQ(z, (std::vector<std::uint32_t>{21, 22, 23, 24, 25, 26, 27, 28, 29, 30}));
+  const auto r = selected(Selection::radial_slab(0.0, 0.0224 * 10.5), f);
+  EXPECT_EQ(r.size(), 11u);  // ids 0..10: r = 0.02236 id
+  EXPECT_EQ(selected(Selection::id_list({7, 3, 3, 99}), f), (std::vector<std::uint32_t>{3, 7, 99}));
+  EXPECT_THROW(selected(Selection::id_list({5, 1000}), f), std::invalid_argument);
+  EXPECT_THROW(selected(Selection::axial_slab(50, 60), f), std::invalid_argument);
+  EXPECT_NE(Selection::axial_slab(2, 3).describe().find("first frame"), std::string::npos);
+}
+
+TEST(H5md, SlabIsResolvedAtTheFirstFrameAndFollowed) {
+  ScratchDir dir;
+  H5mdOptions o;
+  o.selection = Selection::axial_slab(1.0, 2.0);
+  {
+    H5mdWriter w(dir / "slab.h5md", sample_scene(), o);
+    for (int f = 0; f < 4; ++f) w.write(synthetic_frame(101, f));  // z moves by 0.5 a frame
+  }
+  const auto file = io::read_h5md(dir / "slab.h5md");
+  EXPECT_EQ(file.info.particles, 11u);  // ids 10..20 at the first frame
+  EXPECT_NE(file.info.selection.find("axial slab"), std::string::npos);
+  for (const auto& fr : file.frames) {
+    EXPECT_EQ(fr.id.front(), 10u);
+    EXPECT_EQ(fr.id.back(), 20u);
+  }
+  EXPECT_FLOAT_EQ(file.frames[3].z[0], 1.0f + 1.5f);
+}
+
+TEST(H5md, BadFramesAreRefused) {
+  ScratchDir dir;
+  H5mdWriter w(dir / "s.h5md", sample_scene());
+  w.write(synthetic_frame(11, 0));
+  EXPECT_THROW(w.write(synthetic_frame(11, 1, 100)), std::invalid_argument);  // same step
+  EXPECT_THROW(w.write(synthetic_frame(10, 1)), std::invalid_argument);       // id 10 gone
+  Frame f = synthetic_frame(11, 1);
+  f.diameter.pop_back();
+  EXPECT_THROW(w.write(f), std::invalid_argument);
+  w.write(synthetic_frame(11, 2));
+  EXPECT_EQ(w.frames(), 2u);
+}
+
+TEST(H5md, ResumeDropsLaterFramesAndKeepsTheSelection) {
+  ScratchDir dir;
+  H5mdOptions o;
+  o.selection = Selection::random_fraction(0.5, 3);
+  std::vector<std::uint32_t> ids;
+  {
+    H5mdWriter w(dir / "r.h5md", sample_scene(), o);
+    for (int f = 0; f < 4; ++f) w.write(synthetic_frame(101, f));  // steps 100..400
+    ids = w.selected_ids();
+  }
+  {
+    H5mdWriter w = H5mdWriter::resume(dir / "r.h5md", 250, sample_scene());
+    EXPECT_EQ(w.frames(), 2u);
+    EXPECT_EQ(w.selected_ids(), ids);
+    w.write(synthetic_frame(101, 3, 300));
+  }
+  const auto file = io::read_h5md(dir / "r.h5md");
+  ASSERT_EQ(file.frames.size(), 3u);
+  EXPECT_EQ(file.frames[2].step, 300);
+  EXPECT_FLOAT_EQ(file.frames[2].x[0], static_cast<float>(0.01 * ids[0] + 3));
+  EXPECT_EQ(file.frames[2].id, ids);
+  EXPECT_NE(slurp(dir / "r.h5md.xmf").find("frame 2"), std::string::npos);
+  EXPECT_EQ(slurp(dir / "r.h5md.xmf").find("frame 3"), std::string::npos);
+
+  // Nothing there yet: resume creates the file.
+  H5mdWriter fresh = H5mdWriter::resume(dir / "new.h5md", 1000, sample_scene());
+  fresh.write(synthetic_frame(11, 0));
+  EXPECT_EQ(fresh.frames(), 1u);
+}
+
+TEST(H5md, XdmfSidecarPointsAtEveryFrame) {
+  ScratchDir dir;
+  {
+    H5mdWriter w(dir / "x.h5md", sample_scene());
+    for (int f = 0; f < 3; ++f) w.write(synthetic_frame(11, f));
+  }
+  const std::string xmf = slurp(dir / "x.h5md.xmf");
+  EXPECT_NE(xmf.find("CollectionType=\"Temporal\""), std::string::npos);
+  EXPECT_NE(xmf.find("TopologyType=\"Polyvertex\""), std::string::npos);
+  EXPECT_NE(xmf.find("x.h5md:/xdmf/position/2</DataItem>"), std::string::npos);
+  EXPECT_NE(xmf.find("x.h5md:/xdmf/connectivity</DataItem>"), std::string::npos);
+  EXPECT_EQ(xmf.find("HyperSlab"), std::string::npos);
+  EXPECT_NE(xmf.find("<Time Value=\"1.5\"/>"), std::string::npos);
+  for (const char* a : {"velocity", "species", "diameter"}) {
+    EXPECT_NE(xmf.find(std::string("Attribute Name=\"") + a + "\""), std::string::npos) << a;
+  }
+  std::size_t grids = 0;
+  for (std::size_t p = xmf.find("<Grid Name=\"frame"); p != std::string::npos;
+       p = xmf.find("<Grid Name=\"frame", p + 1)) {
+    ++grids;
+  }
+  EXPECT_EQ(grids, 3u);
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.h5md.xmf.tmp"));
+}
+
+TEST(H5md, DamagedFilesAreClearErrors) {
+  ScratchDir dir;
+  {
+    H5mdWriter w(dir / "s.h5md", sample_scene());
+    for (int f = 0; f < 3; ++f) w.write(synthetic_frame(501, f));
+  }
+  std::filesystem::copy_file(dir / "s.h5md", dir / "cut.h5md");
+  iotest::truncate_to(dir / "cut.h5md", 0.5);
+  EXPECT_THROW(H5mdReader(dir / "cut.h5md"), FileFormatError);
+
+  std::filesystem::copy_file(dir / "s.h5md", dir / "nopos.h5md");
+  iotest::delete_link(dir / "nopos.h5md", "/particles/all/position");
+  try {
+    H5mdReader r(dir / "nopos.h5md");
+    FAIL();
+  } catch (const FileFormatError& e) {
+    EXPECT_EQ(e.object(), "/particles/all/position/value");
+  }
+  std::filesystem::copy_file(dir / "s.h5md", dir / "shape.h5md");
+  iotest::reshape_dataset(dir / "shape.h5md", "/particles/all/position/value", {3, 501, 2});
+  EXPECT_THROW(H5mdReader(dir / "shape.h5md"), FileFormatError);
+
+  const Scene scene = iotest::small_scene();
+  io::write_checkpoint(dir / "ckpt.h5", iotest::random_state(5, 1, 1), scene, "");
+  try {
+    H5mdReader r(dir / "ckpt.h5");
+    FAIL();
+  } catch (const FileFormatError& e) {
+    EXPECT_EQ(e.object(), "/h5md");
+  }
+  EXPECT_THROW(H5mdWriter::resume(dir / "ckpt.h5", 0, scene), FileFormatError);
+}
+
+TEST(H5md, DiskFullIsAWriteErrorAndEarlierFramesStayReadable) {
+  ScratchDir dir;
+  const iotest::TinyDisk disk(dir / "tiny", "300k");
+  if (!disk.mounted()) GTEST_SKIP() << "cannot mount a tmpfs here (needs root): " << disk.error();
+  std::size_t written = 0;
+  {
+    H5mdWriter w(dir / "tiny" / "s.h5md", sample_scene());
+    try {
+      for (int f = 0; f < 1000; ++f, ++written) w.write(synthetic_frame(1003, f));
+      FAIL() << "the disk never filled";
+    } catch (const io::WriteError& e) {
+      EXPECT_NE(std::string(e.what()).find("disk full"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_GT(written, 2u);
+  EXPECT_EQ(H5mdReader(dir / "tiny" / "s.h5md").info().frames, written);
+}
+
+TEST(H5md, MakeFrameCopiesTheEngineArrays) {
+  Particles p;
+  p.x = {1, 2};
+  p.y = {3, 4};
+  p.z = {5, 6};
+  p.vx = p.vy = p.vz = {0.5, 0.25};
+  p.diameter = {1.1, 2.2};
+  p.species = {0, 1};
+  p.id = {1, 0};
+  const Frame f = io::make_frame(p, 7, 1.5, 0.1);
+  EXPECT_EQ(f.step, 7);
+  EXPECT_EQ(f.id, p.id);
+  EXPECT_EQ(f.z[1], 6.0f);
+  EXPECT_EQ(f.diameter[1], 2.2f);
+}
+
+}  // namespace
+}  // namespace grancyl
