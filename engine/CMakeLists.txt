@@ -13,6 +13,10 @@ add_library(grancyl_engine
   src/particles.cpp
   src/initial_state.cpp
   src/neighbour_list.cpp
+  src/pair_kernel_select.cpp
+  src/pair_kernel_generic.cpp
+  src/pair_kernel_avx2.cpp
+  src/pair_kernel_avx512.cpp
   src/simulation.cpp)
 add_library(grancyl::engine ALIAS grancyl_engine)
 target_include_directories(grancyl_engine PUBLIC
@@ -20,6 +24,13 @@ target_include_directories(grancyl_engine PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(grancyl_engine PUBLIC grancyl_analysis PRIVATE OpenMP::OpenMP_CXX)
+# The pair kernel is built for three instruction sets and chosen at run time. No FMA
+# contraction anywhere in the kernel, so every variant gives the same bits.
+set_source_files_properties(src/pair_kernel_generic.cpp src/pair_kernel_avx2.cpp
+  src/pair_kernel_avx512.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno;-fno-trapping-math")
+set_property(SOURCE src/pair_kernel_avx2.cpp APPEND PROPERTY COMPILE_OPTIONS -mavx2)
+set_property(SOURCE src/pair_kernel_avx512.cpp APPEND PROPERTY COMPILE_OPTIONS
+  -mavx512f -mavx512dq -mavx512vl -mprefer-vector-width=512)
 
 set(GRANCYL_ENGINE_TARGETS grancyl_analysis grancyl_engine)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/scene_file.cpp)

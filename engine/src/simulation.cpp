@@ -11,6 +11,7 @@
 #include "contact_law.hpp"
 #include "initial_state.hpp"
 #include "neighbour_list.hpp"
+#include "pair_kernel.hpp"
 
 namespace grancyl {
 
@@ -61,6 +62,8 @@ struct Simulation::Impl {
   bool need_rebuild = true;
 
   KernelFeatures features{};
+  detail::PairKernelFn pair_kernel = nullptr;  // instantiation for this scene's features
+  std::vector<std::uint32_t> owner;            // owner i of each pair (flat pair loop)
   ContactCoefficients pair_coef[2][2];
   ContactCoefficients wall_coef[2];
   double cap_k_n = 0, cap_gamma_n = 0;
@@ -76,7 +79,6 @@ struct Simulation::Impl {
   void kick_drift();
   void kick();
   void compute_forces();
-  template <bool kF, bool kH, bool kT, bool kP>
   void pair_forces();
   template <bool kF, bool kH>
   void wall_forces();
@@ -125,6 +127,8 @@ void Simulation::Impl::configure(const Scene& s) {
   features.table = !(gs[0][0] == gs[0][1] && gs[0][0] == gs[1][1] && mu[0][0] == mu[0][1] &&
                      mu[0][0] == mu[1][1]);
   features.periodic = s.drum.periodic;
+  pair_kernel = detail::select_pair_kernel((features.friction ? 8 : 0) | (features.history ? 4 : 0) |
+                                           (features.table ? 2 : 0) | (features.periodic ? 1 : 0));
 }
 
 void Simulation::Impl::set_particles(std::vector<ParticleSpec> specs) {
@@ -134,13 +138,19 @@ void Simulation::Impl::set_particles(std::vector<ParticleSpec> specs) {
 
 void Simulation::Impl::resize_pair_buffers() {
   const std::size_t np = nl.pairs();
+  if (owner.capacity() < np) owner.reserve(np + np / 8);
+  owner.resize(np);
+  const std::size_t n = p.size();
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t q = nl.start[i]; q < nl.start[i + 1]; ++q) owner[q] = static_cast<std::uint32_t>(i);
   for (auto* v : {&pfx, &pfy, &pfz, &pwx, &pwy, &pwz}) {
-    if (v->capacity() < np) v->reserve(np + np / 4);
+    if (v->capacity() < np) v->reserve(np + np / 8);
     v->resize(np);
   }
   if (features.history)
     for (auto* v : {&hux, &huy, &huz}) {
-      if (v->capacity() < np) v->reserve(np + np / 4);
+      if (v->capacity() < np) v->reserve(np + np / 8);
       v->resize(np);
     }
 }
@@ -276,77 +286,62 @@ void Simulation::Impl::kick() {
   }
 }
 
-template <bool kF, bool kH, bool kT, bool kP>
 void Simulation::Impl::pair_forces() {
-  const std::size_t n = p.size();
-  const double* x = p.x.data(); const double* y = p.y.data(); const double* z = p.z.data();
-  const double* vx = p.vx.data(); const double* vy = p.vy.data(); const double* vz = p.vz.data();
-  const double* wx = p.wx.data(); const double* wy = p.wy.data(); const double* wz = p.wz.data();
-  const double* d = p.diameter.data();
-  const std::uint8_t* sp = p.species.data();
-  const std::uint32_t* start = nl.start.data();
-  const std::uint32_t* partner = nl.partner.data();
-  const double half_grow = 0.5 * grow;
-  const double period = L, inv_period = 1.0 / L;
-  const ContactCoefficients single = pair_coef[0][0];
+  detail::PairKernelArgs a{};
+  a.x = p.x.data(); a.y = p.y.data(); a.z = p.z.data();
+  a.vx = p.vx.data(); a.vy = p.vy.data(); a.vz = p.vz.data();
+  a.wx = p.wx.data(); a.wy = p.wy.data(); a.wz = p.wz.data();
+  a.d = p.diameter.data();
+  a.species = p.species.data();
+  a.owner = owner.data();
+  a.partner = nl.partner.data();
+  a.pfx = pfx.data(); a.pfy = pfy.data(); a.pfz = pfz.data();
+  a.pwx = pwx.data(); a.pwy = pwy.data(); a.pwz = pwz.data();
+  a.hux = hux.data(); a.huy = huy.data(); a.huz = huz.data();
+  const auto& c = pair_coef;
+  a.k_n = c[0][0].k_n;
+  a.gamma_n = c[0][0].gamma_n;
+  a.k_g = c[0][0].k_g;
+  a.u_reset2 = c[0][0].u_reset * c[0][0].u_reset;
+  a.dt = dt;
+  a.half_grow = 0.5 * grow;
+  a.period = L;
+  a.inv_period = 1.0 / L;
+  for (int t = 0; t < 4; ++t) {
+    a.gamma_s[t] = c[t / 2][t % 2].gamma_s;
+    a.mu[t] = c[t / 2][t % 2].mu;
+  }
+  // Fixed blocks of pairs (independent of the thread count) keep the bits the same for any
+  // number of threads.
+  constexpr std::size_t kBlock = 512;
+  const std::size_t np = nl.pairs();
+  const std::size_t nblocks = (np + kBlock - 1) / kBlock;
   double worst = 0.0;
 #pragma omp parallel for schedule(static) num_threads(threads) reduction(max : worst)
-  for (std::size_t i = 0; i < n; ++i) {
-    double fxi = 0, fyi = 0, fzi = 0, txi = 0, tyi = 0, tzi = 0;
-    const double xi = x[i], yi = y[i], zi = z[i], di = d[i];
-    for (std::uint32_t q = start[i]; q < start[i + 1]; ++q) {
-      const std::uint32_t j = partner[q];
-      double dz = zi - z[j];
-      if constexpr (kP) dz -= period * std::nearbyint(dz * inv_period);
-      const Vec3 rij{xi - x[j], yi - y[j], dz};
-      const double r2 = detail::dot(rij, rij);
-      const double dj = d[j];
-      const double dij = half_grow * (di + dj);
-      if (r2 >= dij * dij) {
-        pfx[q] = pfy[q] = pfz[q] = 0.0;
-        if constexpr (kF || kH) pwx[q] = pwy[q] = pwz[q] = 0.0;
-        if constexpr (kH) hux[q] = huy[q] = huz[q] = 0.0;  // separated: history dropped
-        continue;
-      }
-      const double dist = std::sqrt(r2);
-      worst = std::max(worst, (dij - dist) / dij);
-      const ContactCoefficients& c = kT ? pair_coef[sp[i]][sp[j]] : single;
-      const Vec3 vij{vx[i] - vx[j], vy[i] - vy[j], vz[i] - vz[j]};
-      const double inv_dsum = 1.0 / (di + dj);
-      const Vec3 wbar{(di * wx[i] + dj * wx[j]) * inv_dsum, (di * wy[i] + dj * wy[j]) * inv_dsum,
-                      (di * wz[i] + dj * wz[j]) * inv_dsum};
-      Vec3 u{0, 0, 0};
-      if constexpr (kH) u = {hux[q], huy[q], huz[q]};
-      const auto res = detail::evaluate_contact<true, kF, kH>(rij, dist, dij, vij, wbar, c, dt, u);
-      if constexpr (kH) { hux[q] = u.x; huy[q] = u.y; huz[q] = u.z; }
-      fxi += res.f.x; fyi += res.f.y; fzi += res.f.z;
-      pfx[q] = res.f.x; pfy[q] = res.f.y; pfz[q] = res.f.z;
-      if constexpr (kF || kH) {
-        const Vec3 w = inv_dsum * detail::cross(rij, res.ft);
-        txi -= di * w.x; tyi -= di * w.y; tzi -= di * w.z;
-        pwx[q] = w.x; pwy[q] = w.y; pwz[q] = w.z;
-      }
-    }
-    p.fx[i] = fxi; p.fy[i] = fyi; p.fz[i] = fzi;
-    p.tx[i] = txi; p.ty[i] = tyi; p.tz[i] = tzi;
-  }
+  for (std::size_t b = 0; b < nblocks; ++b)
+    worst = std::max(worst, pair_kernel(a, b * kBlock, std::min(np, (b + 1) * kBlock)));
   if (worst > kBlowUpOverlap) report_blow_up();
 }
 
 void Simulation::Impl::gather_partner_forces() {
+  // Each particle adds the pairs it owns and subtracts those it is partner in, in list order.
   const std::size_t n = p.size();
   const bool tangential = features.friction || features.history;
 #pragma omp parallel for schedule(static) num_threads(threads)
-  for (std::size_t j = 0; j < n; ++j) {
-    double fx = 0, fy = 0, fz = 0, tx = 0, ty = 0, tz = 0;
-    for (std::uint32_t k = nl.rev_start[j]; k < nl.rev_start[j + 1]; ++k) {
-      const std::uint32_t q = nl.rev_pair[k];
+  for (std::size_t i = 0; i < n; ++i) {
+    double fx = 0, fy = 0, fz = 0, wx = 0, wy = 0, wz = 0;
+    for (std::uint32_t q = nl.start[i]; q < nl.start[i + 1]; ++q) {
       fx += pfx[q]; fy += pfy[q]; fz += pfz[q];
-      if (tangential) { tx += pwx[q]; ty += pwy[q]; tz += pwz[q]; }
+      if (tangential) { wx += pwx[q]; wy += pwy[q]; wz += pwz[q]; }
     }
-    const double dj = p.diameter[j];
-    p.fx[j] -= fx; p.fy[j] -= fy; p.fz[j] -= fz;
-    p.tx[j] -= dj * tx; p.ty[j] -= dj * ty; p.tz[j] -= dj * tz;
+    for (std::uint32_t k = nl.rev_start[i]; k < nl.rev_start[i + 1]; ++k) {
+      const std::uint32_t q = nl.rev_pair[k];
+      fx -= pfx[q]; fy -= pfy[q]; fz -= pfz[q];
+      if (tangential) { wx += pwx[q]; wy += pwy[q]; wz += pwz[q]; }
+    }
+    const double di = p.diameter[i];
+    p.fx[i] = fx; p.fy[i] = fy; p.fz[i] = fz;
+    p.tx[i] = -di * wx; p.ty[i] = -di * wy; p.tz[i] = -di * wz;
   }
 }
 
@@ -446,17 +441,7 @@ void Simulation::Impl::report_blow_up() {
 
 void Simulation::Impl::compute_forces() {
   const auto& f = features;
-  // One instantiation per feature set, chosen here once per step (a predictable branch).
-  const int key = (f.friction ? 8 : 0) | (f.history ? 4 : 0) | (f.table ? 2 : 0) | (f.periodic ? 1 : 0);
-  switch (key) {
-#define GRANCYL_CASE(K) \
-  case K: pair_forces<(K & 8) != 0, (K & 4) != 0, (K & 2) != 0, (K & 1) != 0>(); break;
-    GRANCYL_CASE(0) GRANCYL_CASE(1) GRANCYL_CASE(2) GRANCYL_CASE(3) GRANCYL_CASE(4)
-    GRANCYL_CASE(5) GRANCYL_CASE(6) GRANCYL_CASE(7) GRANCYL_CASE(8) GRANCYL_CASE(9)
-    GRANCYL_CASE(10) GRANCYL_CASE(11) GRANCYL_CASE(12) GRANCYL_CASE(13) GRANCYL_CASE(14)
-    GRANCYL_CASE(15)
-#undef GRANCYL_CASE
-  }
+  pair_forces();
   gather_partner_forces();
   const bool wall_tangential = scene.force.wall_friction;
   if (f.history && wall_tangential) wall_forces<true, true>();

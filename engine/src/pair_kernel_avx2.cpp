@@ -1,0 +1,6 @@
+// Pair kernel compiled for the avx2 instruction set (flags in engine/CMakeLists.txt).
+#include "pair_kernel_body.hpp"
+
+namespace grancyl::detail {
+PairKernelFn pair_kernel_avx2(int features) { return pair_kernel_table(features); }
+}  // namespace grancyl::detail
