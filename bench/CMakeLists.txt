@@ -1,6 +1,6 @@
 find_package(CLI11 CONFIG QUIET)
 add_executable(bench_drum bench_drum.cpp)
-target_link_libraries(bench_drum PRIVATE grancyl_engine)
+target_link_libraries(bench_drum PRIVATE grancyl_engine grancyl_io grancyl_scene_file)
 if(TARGET CLI11::CLI11)
   target_link_libraries(bench_drum PRIVATE CLI11::CLI11)
 endif()

@@ -7,6 +7,8 @@
 #include <cstdio>
 
 #include "grancyl/fill.hpp"
+#include "grancyl/io/checkpoint.hpp"
+#include "grancyl/scene_file.hpp"
 #include "grancyl/simulation.hpp"
 
 using namespace grancyl;
@@ -18,6 +20,8 @@ int main(int argc, char** argv) {
   std::vector<int> threads{1, 2};
   double skin = 0.4, k_g = 500;
   bool periodic = false, uniform_gamma = false;
+  std::string state_file;
+  bool features = false;
   app.add_option("--diameter", D, "drum diameter D");
   app.add_option("--length", L, "drum length L");
   app.add_option("-n,--particles", n, "particle count N");
@@ -28,6 +32,11 @@ int main(int argc, char** argv) {
   app.add_option("--k-g", k_g, "tangential spring k_g (0 disables the contact history)");
   app.add_flag("--periodic", periodic, "axially periodic drum (no end caps)");
   app.add_flag("--uniform-gamma", uniform_gamma, "all gamma_s = 10 (no species table)");
+  app.add_option("--state", state_file,
+                 "settled state: read it if it exists (same scene), else settle and write it");
+  app.add_flag("--features", features,
+               "also time the specialised kernels: k_g = 0 (no history), one gamma_s (no species "
+               "table), periodic (no end caps), from the same state");
   CLI11_PARSE(app, argc, argv);
 
   Scene s = default_scene();
@@ -48,13 +57,22 @@ int main(int argc, char** argv) {
   std::printf("scene: N = %lld, D = %g, L = %g, rho = %.3f, skin = %g, k_g = %g%s%s\n",
               static_cast<long long>(n), D, L, fill_density(s, n), skin, k_g,
               periodic ? ", periodic" : "", uniform_gamma ? ", uniform gamma_s" : "");
-  const auto t0 = std::chrono::steady_clock::now();
-  Simulation settled(s);
-  settled.run(settle);
-  const double t_settle = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("settled %lld steps (%.2f revolutions) in %.1f s\n", static_cast<long long>(settle),
-              settled.revolutions(), t_settle);
-  const SimulationState state = settled.save_state();
+  SimulationState state;
+  if (!state_file.empty() && std::filesystem::exists(state_file)) {
+    state = io::read_checkpoint(state_file, s);
+    std::printf("settled state read from %s (step %lld)\n", state_file.c_str(),
+                static_cast<long long>(state.step));
+  } else {
+    const auto t0 = std::chrono::steady_clock::now();
+    Simulation settled(s);
+    settled.run(settle);
+    const double t_settle =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("settled %lld steps (%.2f revolutions) in %.1f s\n",
+                static_cast<long long>(settle), settled.revolutions(), t_settle);
+    state = settled.save_state();
+    if (!state_file.empty()) io::write_checkpoint(state_file, state, s, scene_to_toml(s));
+  }
   for (int t : threads) {
     Scene st = s;
     st.threads = t;
@@ -72,6 +90,35 @@ int main(int argc, char** argv) {
                 ns.contacts_per_particle,
                 static_cast<double>(steps) / std::max<std::int64_t>(1, ns.rebuilds - rebuilds0),
                 static_cast<double>(ns.bytes) / static_cast<double>(n));
+  }
+  if (features) {
+    // Same positions and velocities, different scenes: each variant's kernel skips one part.
+    auto time_variant = [&](const char* label, const Scene& v) {
+      Simulation sim(v, state);
+      sim.run(std::max<std::int64_t>(1, steps / 10));  // let the list settle for this scene
+      const auto a = std::chrono::steady_clock::now();
+      sim.run(steps);
+      const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
+      const double ns = sec * 1e9 / (static_cast<double>(n) * static_cast<double>(steps));
+      std::printf("feature %-34s %7.1f ns/particle-step\n", label, ns);
+      return ns;
+    };
+    Scene base = s;
+    base.threads = threads.empty() ? 1 : threads.front();
+    const double t0 = time_variant("baseline (all terms, capped drum)", base);
+    Scene no_hist = base;
+    no_hist.force.k_g = 0;
+    no_hist.force.k_g_wall = 0;
+    const double t1 = time_variant("k_g = 0: no contact history", no_hist);
+    Scene uniform = base;
+    for (auto& row : uniform.force.gamma_s) row = {10.0, 10.0};
+    uniform.force.set_mu_from_gamma(0.5);
+    const double t2 = time_variant("all gamma_s equal: no species table", uniform);
+    Scene periodic_scene = base;
+    periodic_scene.drum.periodic = true;
+    const double t3 = time_variant("periodic: no end caps", periodic_scene);
+    std::printf("savings vs baseline: history %.1f%%, species table %.1f%%, end caps %.1f%%\n",
+                100 * (t0 - t1) / t0, 100 * (t0 - t2) / t0, 100 * (t0 - t3) / t0);
   }
   return 0;
 }
