@@ -12,7 +12,8 @@ namespace grancyl::iotest {
 
 class Rw {
  public:
-  explicit Rw(const std::filesystem::path& p) : id_(H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT)) {}
+  explicit Rw(const std::filesystem::path& p)
+      : id_(H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT)) {}
   ~Rw() {
     if (id_ >= 0) H5Fclose(id_);
   }
@@ -41,8 +42,8 @@ inline void reshape_dataset(const std::filesystem::path& p, const char* path,
   Rw f(p);
   H5Ldelete(f.id(), path, H5P_DEFAULT);
   hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
-  hid_t d = H5Dcreate2(f.id(), path, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT,
-                       H5P_DEFAULT);
+  hid_t d =
+      H5Dcreate2(f.id(), path, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   hsize_t n = 1;
   for (hsize_t x : dims) n *= x;
   std::vector<double> zeros(n, 0.0);

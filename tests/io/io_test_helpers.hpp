@@ -1,11 +1,11 @@
 // Shared pieces of the I/O tests: scratch directories, hand-made states, file surgery.
 #pragma once
 
+#include <gtest/gtest.h>
 #include <sys/mount.h>
 #include <unistd.h>
 
 #include <cerrno>
-
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -13,8 +13,6 @@
 #include <random>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "grancyl/scene.hpp"
 #include "grancyl/simulation.hpp"
@@ -83,9 +81,10 @@ inline SimulationState random_state(std::size_t n, std::size_t contacts, std::ui
   std::uniform_real_distribution<double> u(-10, 10);
   SimulationState s;
   Particles& p = s.particles;
-  for (auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy,
-                  &p.fz, &p.tx, &p.ty, &p.tz, &p.diameter, &p.inv_mass, &p.inv_inertia, &p.uwx,
-                  &p.uwy, &p.uwz, &s.ref_x, &s.ref_y, &s.ref_z}) {
+  for (auto* v :
+       {&p.x,        &p.y,           &p.z,   &p.vx,  &p.vy,  &p.vz,    &p.wx,    &p.wy,
+        &p.wz,       &p.fx,          &p.fy,  &p.fz,  &p.tx,  &p.ty,    &p.tz,    &p.diameter,
+        &p.inv_mass, &p.inv_inertia, &p.uwx, &p.uwy, &p.uwz, &s.ref_x, &s.ref_y, &s.ref_z}) {
     v->resize(n);
     for (double& d : *v) d = u(rng);
   }

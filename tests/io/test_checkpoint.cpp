@@ -25,12 +25,30 @@ void expect_same_state(const SimulationState& a, const SimulationState& b) {
   const Particles& p = a.particles;
   const Particles& q = b.particles;
   const std::vector<std::pair<const std::vector<double>*, const std::vector<double>*>> arrays{
-      {&p.x, &q.x},   {&p.y, &q.y},   {&p.z, &q.z},   {&p.vx, &q.vx}, {&p.vy, &q.vy},
-      {&p.vz, &q.vz}, {&p.wx, &q.wx}, {&p.wy, &q.wy}, {&p.wz, &q.wz}, {&p.fx, &q.fx},
-      {&p.fy, &q.fy}, {&p.fz, &q.fz}, {&p.tx, &q.tx}, {&p.ty, &q.ty}, {&p.tz, &q.tz},
-      {&p.diameter, &q.diameter}, {&p.inv_mass, &q.inv_mass}, {&p.inv_inertia, &q.inv_inertia},
-      {&p.uwx, &q.uwx}, {&p.uwy, &q.uwy}, {&p.uwz, &q.uwz}, {&a.ref_x, &b.ref_x},
-      {&a.ref_y, &b.ref_y}, {&a.ref_z, &b.ref_z}};
+      {&p.x, &q.x},
+      {&p.y, &q.y},
+      {&p.z, &q.z},
+      {&p.vx, &q.vx},
+      {&p.vy, &q.vy},
+      {&p.vz, &q.vz},
+      {&p.wx, &q.wx},
+      {&p.wy, &q.wy},
+      {&p.wz, &q.wz},
+      {&p.fx, &q.fx},
+      {&p.fy, &q.fy},
+      {&p.fz, &q.fz},
+      {&p.tx, &q.tx},
+      {&p.ty, &q.ty},
+      {&p.tz, &q.tz},
+      {&p.diameter, &q.diameter},
+      {&p.inv_mass, &q.inv_mass},
+      {&p.inv_inertia, &q.inv_inertia},
+      {&p.uwx, &q.uwx},
+      {&p.uwy, &q.uwy},
+      {&p.uwz, &q.uwz},
+      {&a.ref_x, &b.ref_x},
+      {&a.ref_y, &b.ref_y},
+      {&a.ref_z, &b.ref_z}};
   for (std::size_t k = 0; k < arrays.size(); ++k) {
     EXPECT_TRUE(same_bits(*arrays[k].first, *arrays[k].second)) << "array " << k;
   }
@@ -111,7 +129,8 @@ TEST(Checkpoint, RefusesDifferentPhysicsNamingTheKey) {
   io::write_checkpoint(dir / "a.h5", random_state(20, 2, 1), scene, "");
   Scene other = scene;
   other.force.k_n = 2000;
-  const auto e = expect_throw<CheckpointMismatch>([&] { io::read_checkpoint(dir / "a.h5", other); });
+  const auto e =
+      expect_throw<CheckpointMismatch>([&] { io::read_checkpoint(dir / "a.h5", other); });
   EXPECT_EQ(e.key(), "forces.k_n");
   EXPECT_EQ(e.stored(), "1000");
   EXPECT_EQ(e.expected(), "2000");
@@ -120,16 +139,19 @@ TEST(Checkpoint, RefusesDifferentPhysicsNamingTheKey) {
 
   other = scene;
   other.force.mu[1][1] = 0.4;
-  EXPECT_EQ(expect_throw<CheckpointMismatch>([&] { io::read_checkpoint(dir / "a.h5", other); }).key(),
-            "forces.mu_bb");
+  EXPECT_EQ(
+      expect_throw<CheckpointMismatch>([&] { io::read_checkpoint(dir / "a.h5", other); }).key(),
+      "forces.mu_bb");
   other = scene;
   other.drum.periodic = true;
-  EXPECT_EQ(expect_throw<CheckpointMismatch>([&] { io::read_checkpoint(dir / "a.h5", other); }).key(),
-            "drum.periodic");
+  EXPECT_EQ(
+      expect_throw<CheckpointMismatch>([&] { io::read_checkpoint(dir / "a.h5", other); }).key(),
+      "drum.periodic");
   other = scene;
   other.dt = std::nextafter(scene.dt, 1.0);  // one ulp is a different run
-  EXPECT_EQ(expect_throw<CheckpointMismatch>([&] { io::read_checkpoint(dir / "a.h5", other); }).key(),
-            "dt");
+  EXPECT_EQ(
+      expect_throw<CheckpointMismatch>([&] { io::read_checkpoint(dir / "a.h5", other); }).key(),
+      "dt");
 }
 
 TEST(Checkpoint, AcceptsChangesThatDoNotAffectTheTrajectory) {
@@ -151,7 +173,8 @@ TEST(Checkpoint, RefusesAnotherFormatVersion) {
   const Scene scene = small_scene();
   io::write_checkpoint(dir / "a.h5", random_state(20, 2, 1), scene, "");
   iotest::set_int_attribute(dir / "a.h5", "/", "format_version", 99);
-  const auto e = expect_throw<CheckpointMismatch>([&] { io::read_checkpoint(dir / "a.h5", scene); });
+  const auto e =
+      expect_throw<CheckpointMismatch>([&] { io::read_checkpoint(dir / "a.h5", scene); });
   EXPECT_EQ(e.key(), "format_version");
   EXPECT_EQ(e.stored(), "99");
 }
@@ -164,7 +187,8 @@ TEST(Checkpoint, TruncatedFileIsAClearError) {
     std::filesystem::copy_file(dir / "a.h5", dir / "cut.h5",
                                std::filesystem::copy_options::overwrite_existing);
     iotest::truncate_to(dir / "cut.h5", fraction);
-    const auto e = expect_throw<FileFormatError>([&] { io::read_checkpoint(dir / "cut.h5", scene); });
+    const auto e =
+        expect_throw<FileFormatError>([&] { io::read_checkpoint(dir / "cut.h5", scene); });
     EXPECT_EQ(e.file(), dir / "cut.h5");
     EXPECT_NE(std::string(e.what()).find("cut.h5"), std::string::npos) << e.what();
   }
@@ -306,9 +330,18 @@ TEST(Checkpoint, RestartFromFileIsBitwiseIdenticalToAStraightRun) {
   const Particles& p = straight.particles();
   const Particles& q = resumed.particles();
   EXPECT_EQ(p.id, q.id);
-  for (auto [a, b] : {std::pair{&p.x, &q.x}, {&p.y, &q.y}, {&p.z, &q.z}, {&p.vx, &q.vx},
-                      {&p.vy, &q.vy}, {&p.vz, &q.vz}, {&p.wx, &q.wx}, {&p.wy, &q.wy},
-                      {&p.wz, &q.wz}, {&p.uwx, &q.uwx}, {&p.uwy, &q.uwy}, {&p.uwz, &q.uwz}}) {
+  for (auto [a, b] : {std::pair{&p.x, &q.x},
+                      {&p.y, &q.y},
+                      {&p.z, &q.z},
+                      {&p.vx, &q.vx},
+                      {&p.vy, &q.vy},
+                      {&p.vz, &q.vz},
+                      {&p.wx, &q.wx},
+                      {&p.wy, &q.wy},
+                      {&p.wz, &q.wz},
+                      {&p.uwx, &q.uwx},
+                      {&p.uwy, &q.uwy},
+                      {&p.uwz, &q.uwz}}) {
     EXPECT_TRUE(same_bits(*a, *b));
   }
   EXPECT_EQ(straight.contact_history().size(), resumed.contact_history().size());

@@ -12,8 +12,7 @@ int main(int argc, char** argv) {
   }
   try {
     const auto ts = grancyl::io::read_timeseries(argv[1]);
-    std::printf("%zu %lld\n", ts.rows(),
-                ts.rows() ? static_cast<long long>(ts.step.back()) : -1LL);
+    std::printf("%zu %lld\n", ts.rows(), ts.rows() ? static_cast<long long>(ts.step.back()) : -1LL);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s\n", e.what());

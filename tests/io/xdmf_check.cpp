@@ -9,7 +9,6 @@
 #include <XdmfTopology.hpp>
 #include <XdmfTopologyType.hpp>
 #include <XdmfUnstructuredGrid.hpp>
-
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -47,8 +46,8 @@ int main(int argc, char** argv) {
         const float want[3] = {static_cast<float>(0.01 * r + f), static_cast<float>(-0.02 * r),
                                static_cast<float>(0.1 * r + 0.5 * f)};
         for (unsigned c = 0; c < 3; ++c) {
-          check(geo->getValue<float>(3 * r + c) == want[c], "position of id " +
-                                                                std::to_string(r) + at);
+          check(geo->getValue<float>(3 * r + c) == want[c],
+                "position of id " + std::to_string(r) + at);
         }
       }
       auto species = grid->getAttribute("species");

@@ -140,8 +140,8 @@ AnalysisResult analyze_snapshot_file(const std::filesystem::path& file,
 }
 
 void write_analysis_table(std::ostream& out, const AnalysisResult& r) {
-  out << "# file\t" << r.file.string() << "\n# kind\t" << r.kind << "\n# particles\t"
-      << r.particles << "\n# selection\t" << r.selection << "\n# drum\tD = " << r.drum_diameter
+  out << "# file\t" << r.file.string() << "\n# kind\t" << r.kind << "\n# particles\t" << r.particles
+      << "\n# selection\t" << r.selection << "\n# drum\tD = " << r.drum_diameter
       << "\tL = " << r.drum_length << "\tb = " << r.b << "\n";
   for (const auto& w : r.warnings) out << "# warning\t" << w << "\n";
   out << "step\ttime\trevolutions\ts_a\ts_r\tbands\n";

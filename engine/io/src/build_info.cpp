@@ -10,7 +10,11 @@
 
 namespace grancyl::io {
 
-std::string_view version() { return GRANCYL_VERSION; }
-std::string_view build_id() { return GRANCYL_BUILD_ID; }
+std::string_view version() {
+  return GRANCYL_VERSION;
+}
+std::string_view build_id() {
+  return GRANCYL_BUILD_ID;
+}
 
 }  // namespace grancyl::io

@@ -24,16 +24,26 @@ struct DoubleArray {
 };
 // Every double array of Particles, in the order documented in docs/checkpoint.md.
 constexpr std::array<DoubleArray, 21> kParticleDoubles{{
-    {"x", &Particles::x},           {"y", &Particles::y},
-    {"z", &Particles::z},           {"vx", &Particles::vx},
-    {"vy", &Particles::vy},         {"vz", &Particles::vz},
-    {"wx", &Particles::wx},         {"wy", &Particles::wy},
-    {"wz", &Particles::wz},         {"fx", &Particles::fx},
-    {"fy", &Particles::fy},         {"fz", &Particles::fz},
-    {"tx", &Particles::tx},         {"ty", &Particles::ty},
-    {"tz", &Particles::tz},         {"diameter", &Particles::diameter},
-    {"inv_mass", &Particles::inv_mass}, {"inv_inertia", &Particles::inv_inertia},
-    {"uwx", &Particles::uwx},       {"uwy", &Particles::uwy},
+    {"x", &Particles::x},
+    {"y", &Particles::y},
+    {"z", &Particles::z},
+    {"vx", &Particles::vx},
+    {"vy", &Particles::vy},
+    {"vz", &Particles::vz},
+    {"wx", &Particles::wx},
+    {"wy", &Particles::wy},
+    {"wz", &Particles::wz},
+    {"fx", &Particles::fx},
+    {"fy", &Particles::fy},
+    {"fz", &Particles::fz},
+    {"tx", &Particles::tx},
+    {"ty", &Particles::ty},
+    {"tz", &Particles::tz},
+    {"diameter", &Particles::diameter},
+    {"inv_mass", &Particles::inv_mass},
+    {"inv_inertia", &Particles::inv_inertia},
+    {"uwx", &Particles::uwx},
+    {"uwy", &Particles::uwy},
     {"uwz", &Particles::uwz},
 }};
 
@@ -115,7 +125,8 @@ void write_file(H5File& f, const SimulationState& s, const Scene& scene,
 
 H5File open_checkpoint(const std::filesystem::path& file) {
   H5File f = H5File::open(file, Open::kRead);
-  if (!f.has_attribute("/", "format") || f.read_string_attribute("/", "format").at(0) != kFormatName) {
+  if (!f.has_attribute("/", "format") ||
+      f.read_string_attribute("/", "format").at(0) != kFormatName) {
     f.fail_format("/", "not a grancyl checkpoint (no format = \"grancyl-checkpoint\" attribute)");
   }
   return f;
@@ -143,20 +154,23 @@ SimulationState read_state(const H5File& f) {
   p.species = f.read_1d<std::uint8_t>("/particles/species", n, true);
   p.id = f.read_1d<std::uint32_t>("/particles/id", n, true);
   for (std::uint8_t c : p.species) {
-    if (c >= kNumSpecies) f.fail_format("/particles/species", "species " + std::to_string(c) + " out of range");
+    if (c >= kNumSpecies)
+      f.fail_format("/particles/species", "species " + std::to_string(c) + " out of range");
   }
   std::vector<bool> seen(static_cast<std::size_t>(n), false);
   for (std::uint32_t id : p.id) {
     if (id >= static_cast<std::uint64_t>(n) || seen[id]) {
-      f.fail_format("/particles/id", "ids are not a permutation of 0..N-1 (id " +
-                                         std::to_string(id) + ")");
+      f.fail_format("/particles/id",
+                    "ids are not a permutation of 0..N-1 (id " + std::to_string(id) + ")");
     }
     seen[id] = true;
   }
 
   s.ref_x = f.read_1d<double>("/neighbour/ref_x", -1, true);
   const auto m = static_cast<std::int64_t>(s.ref_x.size());
-  if (m != 0 && m != n) f.fail_format("/neighbour/ref_x", "length " + std::to_string(m) + ", expected " + std::to_string(n) + " or 0");
+  if (m != 0 && m != n)
+    f.fail_format("/neighbour/ref_x",
+                  "length " + std::to_string(m) + ", expected " + std::to_string(n) + " or 0");
   s.ref_y = f.read_1d<double>("/neighbour/ref_y", m, true);
   s.ref_z = f.read_1d<double>("/neighbour/ref_z", m, true);
 
@@ -166,12 +180,14 @@ SimulationState read_state(const H5File& f) {
   detail::Shape us;
   const auto u = f.read<double>("/contacts/u", &us, true);
   if (us != detail::Shape{static_cast<hsize_t>(c), 3}) {
-    f.fail_format("/contacts/u", "shape " + detail::shape_text(us) + ", expected [" + std::to_string(c) + ", 3]");
+    f.fail_format("/contacts/u",
+                  "shape " + detail::shape_text(us) + ", expected [" + std::to_string(c) + ", 3]");
   }
   s.contacts.resize(static_cast<std::size_t>(c));
   for (std::size_t k = 0; k < s.contacts.size(); ++k) {
     if (id_i[k] >= static_cast<std::uint64_t>(n) || id_j[k] >= static_cast<std::uint64_t>(n)) {
-      f.fail_format("/contacts/id_i", "contact " + std::to_string(k) + " names a particle beyond N");
+      f.fail_format("/contacts/id_i",
+                    "contact " + std::to_string(k) + " names a particle beyond N");
     }
     s.contacts[k] = {id_i[k], id_j[k], u[3 * k], u[3 * k + 1], u[3 * k + 2]};
   }
@@ -237,8 +253,8 @@ SimulationState read_checkpoint(const std::filesystem::path& file, const Scene& 
                              std::to_string(kCheckpointFormatVersion));
   }
   FieldDifference diff;
-  if (first_difference(fields_from_text(f.read_string("/scene/physics")),
-                       physics_fields(expected), diff)) {
+  if (first_difference(fields_from_text(f.read_string("/scene/physics")), physics_fields(expected),
+                       diff)) {
     throw CheckpointMismatch(file, diff.key, diff.left, diff.right);
   }
   return read_state(f);

@@ -26,8 +26,7 @@ std::int64_t step_of(const std::string& name) {
   return r.ec == std::errc() && r.ptr == last ? step : -1;
 }
 
-std::vector<std::pair<std::int64_t, std::filesystem::path>> scan(
-    const std::filesystem::path& dir) {
+std::vector<std::pair<std::int64_t, std::filesystem::path>> scan(const std::filesystem::path& dir) {
   std::vector<std::pair<std::int64_t, std::filesystem::path>> out;
   std::error_code ec;
   for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
@@ -86,7 +85,8 @@ void CheckpointRotation::prune() const {
   std::error_code ec;
   auto files = scan(dir_);
   const auto keep = static_cast<std::size_t>(keep_);
-  for (std::size_t k = 0; k + keep < files.size(); ++k) std::filesystem::remove(files[k].second, ec);
+  for (std::size_t k = 0; k + keep < files.size(); ++k)
+    std::filesystem::remove(files[k].second, ec);
   // Leftovers of a write that died before its rename.
   for (const auto& e : std::filesystem::directory_iterator(dir_, ec)) {
     const std::string name = e.path().filename().string();

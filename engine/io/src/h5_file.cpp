@@ -24,7 +24,9 @@ QuietErrors::QuietErrors() {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
 }
 
-QuietErrors::~QuietErrors() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
+QuietErrors::~QuietErrors() {
+  H5Eset_auto2(H5E_DEFAULT, func_, data_);
+}
 
 namespace {
 
@@ -45,11 +47,16 @@ std::string type_text(hid_t t) {
   switch (c) {
     case H5T_INTEGER:
       return (H5Tget_sign(t) == H5T_SGN_NONE ? "uint" : "int") + std::to_string(bits);
-    case H5T_FLOAT: return "float" + std::to_string(bits);
-    case H5T_STRING: return "string";
-    case H5T_COMPOUND: return "compound";
-    case H5T_ENUM: return "enum";
-    default: return "type class " + std::to_string(static_cast<int>(c));
+    case H5T_FLOAT:
+      return "float" + std::to_string(bits);
+    case H5T_STRING:
+      return "string";
+    case H5T_COMPOUND:
+      return "compound";
+    case H5T_ENUM:
+      return "enum";
+    default:
+      return "type class " + std::to_string(static_cast<int>(c));
   }
 }
 
@@ -78,8 +85,7 @@ Shape space_shape(hid_t space) {
 
 // Reads a string-class dataset or attribute of n elements into strings.
 template <class ReadFn>
-std::vector<std::string> read_strings(hid_t file_type, std::size_t n, ReadFn&& read_fn,
-                                      bool& ok) {
+std::vector<std::string> read_strings(hid_t file_type, std::size_t n, ReadFn&& read_fn, bool& ok) {
   std::vector<std::string> out;
   ok = false;
   if (H5Tis_variable_str(file_type) > 0) {
@@ -157,7 +163,12 @@ H5File H5File::open(const std::filesystem::path& path, Open mode) {
   unsigned flags = H5F_ACC_RDONLY;
   if (mode == Open::kReadSwmr) flags = H5F_ACC_RDONLY | H5F_ACC_SWMR_READ;
   if (mode == Open::kReadWrite) flags = H5F_ACC_RDWR;
-  if (H5Fis_hdf5(path.c_str()) <= 0) throw_format(path, "", "not an HDF5 file");
+#if H5_VERSION_GE(1, 12, 0)
+  const htri_t is_hdf5 = H5Fis_accessible(path.c_str(), H5P_DEFAULT);
+#else
+  const htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
+#endif
+  if (is_hdf5 <= 0) throw_format(path, "", "not an HDF5 file");
   Hid f(H5Fopen(path.c_str(), flags, H5P_DEFAULT));
   if (!f.valid()) {
     throw_format(path, "", with_hdf5("cannot open (truncated, damaged or locked by a writer)"));
@@ -215,8 +226,8 @@ std::vector<std::string> H5File::children(const std::string& object) const {
   if (H5Gget_info(g.get(), &info) < 0) fail_format(object, with_hdf5("cannot list group"));
   std::vector<std::string> names;
   for (hsize_t i = 0; i < info.nlinks; ++i) {
-    const ssize_t len = H5Lget_name_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr,
-                                           0, H5P_DEFAULT);
+    const ssize_t len =
+        H5Lget_name_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
     if (len < 0) fail_format(object, with_hdf5("cannot list group"));
     std::string name(static_cast<std::size_t>(len) + 1, '\0');
     H5Lget_name_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size(),
@@ -250,8 +261,8 @@ Shape H5File::shape(const std::string& dataset_name) const {
 void H5File::check_type(const std::string& object, hid_t file_type, hid_t mem_type,
                         bool exact) const {
   if (file_type < 0) fail_format(object, with_hdf5("cannot read the datatype"));
-  const bool ok = exact ? H5Tequal(file_type, mem_type) > 0
-                        : H5Tget_class(file_type) == H5Tget_class(mem_type);
+  const bool ok =
+      exact ? H5Tequal(file_type, mem_type) > 0 : H5Tget_class(file_type) == H5Tget_class(mem_type);
   if (!ok) {
     fail_format(object, "stored as " + type_text(file_type) + ", expected " + type_text(mem_type));
   }
@@ -305,9 +316,12 @@ std::string H5File::read_string(const std::string& name) const {
   const Shape s = shape(d.get(), name);
   if (elements(s) != 1) fail_format(name, "shape " + shape_text(s) + ", expected one string");
   bool ok = false;
-  auto v = read_strings(ftype.get(), 1, [&](hid_t mem, void* buf) {
-    return H5Dread(d.get(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf);
-  }, ok);
+  auto v = read_strings(
+      ftype.get(), 1,
+      [&](hid_t mem, void* buf) {
+        return H5Dread(d.get(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf);
+      },
+      ok);
   if (!ok) fail_format(name, with_hdf5("cannot read string"));
   return v.front();
 }
@@ -350,8 +364,9 @@ std::vector<std::string> H5File::read_string_attribute(const std::string& object
   Hid space(H5Aget_space(a.get()));
   const hssize_t n = H5Sget_simple_extent_npoints(space.get());
   bool ok = false;
-  auto v = read_strings(ftype.get(), n > 0 ? static_cast<std::size_t>(n) : 0,
-                        [&](hid_t mem, void* buf) { return H5Aread(a.get(), mem, buf); }, ok);
+  auto v = read_strings(
+      ftype.get(), n > 0 ? static_cast<std::size_t>(n) : 0,
+      [&](hid_t mem, void* buf) { return H5Aread(a.get(), mem, buf); }, ok);
   if (!ok) fail_format(where, with_hdf5("cannot read attribute"));
   return v;
 }
@@ -424,8 +439,8 @@ void H5File::write_attribute_raw(const std::string& object, const std::string& n
     H5Adelete_by_name(file_.get(), object.c_str(), name.c_str(), H5P_DEFAULT);
   }
   Hid space = make_space(shape);
-  Hid a(H5Acreate_by_name(file_.get(), object.c_str(), name.c_str(), type, space.get(),
-                          H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  Hid a(H5Acreate_by_name(file_.get(), object.c_str(), name.c_str(), type, space.get(), H5P_DEFAULT,
+                          H5P_DEFAULT, H5P_DEFAULT));
   if (!a.valid()) fail_write(where, with_hdf5("cannot create attribute"));
   if (H5Awrite(a.get(), type, data) < 0) fail_write(where, with_hdf5("cannot write attribute"));
 }
@@ -541,8 +556,8 @@ Appendable Appendable::create(H5File& file, const std::string& name, hid_t file_
   a.file_ = file.path();
   a.name_ = name;
   a.row_ = row_shape;
-  a.dset_ = Hid(H5Dcreate2(file.id(), name.c_str(), file_type, space.get(), lcpl.get(),
-                           dcpl.get(), H5P_DEFAULT));
+  a.dset_ = Hid(H5Dcreate2(file.id(), name.c_str(), file_type, space.get(), lcpl.get(), dcpl.get(),
+                           H5P_DEFAULT));
   if (!a.dset_.valid()) throw_write(file.path(), name, with_hdf5("cannot create dataset"));
   return a;
 }
@@ -567,7 +582,9 @@ Appendable Appendable::open(const H5File& file, const std::string& name, const S
   return a;
 }
 
-hsize_t Appendable::row_elements() const { return elements(row_); }
+hsize_t Appendable::row_elements() const {
+  return elements(row_);
+}
 
 void Appendable::append_raw(hid_t mem_type, const void* row) {
   QuietErrors quiet;
@@ -581,8 +598,7 @@ void Appendable::append_raw(hid_t mem_type, const void* row) {
     Shape start(dims.size(), 0), count = dims;
     start[0] = rows_;
     count[0] = 1;
-    H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
-                        nullptr);
+    H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
     Hid mspace(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr));
     if (H5Dwrite(dset_.get(), mem_type, mspace.get(), fspace.get(), H5P_DEFAULT, row) < 0) {
       throw_write(file_, name_, with_hdf5("cannot write row " + std::to_string(rows_)));
@@ -612,15 +628,15 @@ void Appendable::refresh() {
 void Appendable::read_raw(hid_t mem_type, hsize_t first, hsize_t count, void* buf) const {
   QuietErrors quiet;
   if (first + count > rows_) {
-    throw_format(file_, name_, "rows " + std::to_string(first) + ".." +
-                                   std::to_string(first + count) + " beyond " +
-                                   std::to_string(rows_));
+    throw_format(file_, name_,
+                 "rows " + std::to_string(first) + ".." + std::to_string(first + count) +
+                     " beyond " + std::to_string(rows_));
   }
   if (count == 0 || row_elements() == 0) return;
   Hid ftype(H5Dget_type(dset_.get()));
   if (H5Tget_class(ftype.get()) != H5Tget_class(mem_type)) {
-    throw_format(file_, name_, "stored as " + type_text(ftype.get()) + ", expected " +
-                                   type_text(mem_type));
+    throw_format(file_, name_,
+                 "stored as " + type_text(ftype.get()) + ", expected " + type_text(mem_type));
   }
   Hid fspace(H5Dget_space(dset_.get()));
   Shape start(row_.size() + 1, 0), cnt{count};
@@ -700,18 +716,16 @@ void durable_rename(const std::filesystem::path& tmp, const std::filesystem::pat
   sync_path(dir, true);
 }
 
-#define GRANCYL_IO_INSTANTIATE(T)                                                        \
-  template std::vector<T> H5File::read<T>(const std::string&, Shape*, bool) const;       \
-  template std::vector<T> H5File::read_1d<T>(const std::string&, std::int64_t, bool)    \
-      const;                                                                             \
-  template T H5File::read_scalar<T>(const std::string&, bool) const;                     \
-  template std::vector<T> H5File::read_attribute<T>(const std::string&,                  \
-                                                    const std::string&) const;           \
-  template void H5File::write<T>(const std::string&, std::span<const T>, const Shape&,   \
-                                 const DatasetOptions&);                                 \
-  template void H5File::write_attribute<T>(const std::string&, const std::string&,       \
-                                           std::span<const T>, bool);                    \
-  template std::vector<T> Appendable::read_all<T>() const;                               \
+#define GRANCYL_IO_INSTANTIATE(T)                                                                  \
+  template std::vector<T> H5File::read<T>(const std::string&, Shape*, bool) const;                 \
+  template std::vector<T> H5File::read_1d<T>(const std::string&, std::int64_t, bool) const;        \
+  template T H5File::read_scalar<T>(const std::string&, bool) const;                               \
+  template std::vector<T> H5File::read_attribute<T>(const std::string&, const std::string&) const; \
+  template void H5File::write<T>(const std::string&, std::span<const T>, const Shape&,             \
+                                 const DatasetOptions&);                                           \
+  template void H5File::write_attribute<T>(const std::string&, const std::string&,                 \
+                                           std::span<const T>, bool);                              \
+  template std::vector<T> Appendable::read_all<T>() const;                                         \
   template std::vector<T> Appendable::read_rows<T>(hsize_t, hsize_t) const;
 
 GRANCYL_IO_INSTANTIATE(double)

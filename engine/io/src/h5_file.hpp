@@ -62,13 +62,20 @@ std::string hdf5_error_text();
 
 template <class T>
 hid_t native_type() {
-  if constexpr (std::is_same_v<T, double>) return H5T_NATIVE_DOUBLE;
-  else if constexpr (std::is_same_v<T, float>) return H5T_NATIVE_FLOAT;
-  else if constexpr (std::is_same_v<T, std::int64_t>) return H5T_NATIVE_INT64;
-  else if constexpr (std::is_same_v<T, std::int32_t>) return H5T_NATIVE_INT32;
-  else if constexpr (std::is_same_v<T, std::uint32_t>) return H5T_NATIVE_UINT32;
-  else if constexpr (std::is_same_v<T, std::uint8_t>) return H5T_NATIVE_UINT8;
-  else static_assert(sizeof(T) == 0, "no HDF5 type for this element type");
+  if constexpr (std::is_same_v<T, double>)
+    return H5T_NATIVE_DOUBLE;
+  else if constexpr (std::is_same_v<T, float>)
+    return H5T_NATIVE_FLOAT;
+  else if constexpr (std::is_same_v<T, std::int64_t>)
+    return H5T_NATIVE_INT64;
+  else if constexpr (std::is_same_v<T, std::int32_t>)
+    return H5T_NATIVE_INT32;
+  else if constexpr (std::is_same_v<T, std::uint32_t>)
+    return H5T_NATIVE_UINT32;
+  else if constexpr (std::is_same_v<T, std::uint8_t>)
+    return H5T_NATIVE_UINT8;
+  else
+    static_assert(sizeof(T) == 0, "no HDF5 type for this element type");
 }
 
 using Shape = std::vector<hsize_t>;
@@ -142,11 +149,11 @@ class H5File {
   void hard_link(const std::string& target, const std::string& link);
   // A virtual dataset `view` (shape row_shape) showing row `row` of `source`, an extendible
   // dataset in this file: one frame addressable by a plain path, data not copied.
-  void make_row_view(const std::string& view, const std::string& source, hid_t type,
-                     hsize_t row, const Shape& row_shape);
+  void make_row_view(const std::string& view, const std::string& source, hid_t type, hsize_t row,
+                     const Shape& row_shape);
   void unlink(const std::string& object);  // nothing if absent
   void flush();
-  void close();  // checked close; the object is unusable afterwards
+  void close();               // checked close; the object is unusable afterwards
   std::vector<char> image();  // the bytes of a kInMemory file
 
  private:
@@ -182,9 +189,11 @@ class Appendable {
   const Shape& row_shape() const { return row_; }
   hid_t id() const { return dset_.get(); }
   template <class T>
-  void append(const T* row) { append_raw(native_type<T>(), row); }
-  void resize(hsize_t rows);      // shrink (resume) or grow
-  void refresh();                 // SWMR reader: pick up rows the writer added
+  void append(const T* row) {
+    append_raw(native_type<T>(), row);
+  }
+  void resize(hsize_t rows);  // shrink (resume) or grow
+  void refresh();             // SWMR reader: pick up rows the writer added
   template <class T>
   std::vector<T> read_all() const;
   template <class T>

@@ -67,8 +67,8 @@ std::vector<T> sampling(const H5File& f, const std::string& name, std::size_t fr
     return out;
   }
   if (s.size() != 1 || s[0] < frames) {
-    f.fail_format(name, "shape " + detail::shape_text(s) + ", expected [" +
-                            std::to_string(frames) + "]");
+    f.fail_format(name,
+                  "shape " + detail::shape_text(s) + ", expected [" + std::to_string(frames) + "]");
   }
   v.resize(frames);
   return v;
@@ -85,8 +85,7 @@ struct H5mdReader::Impl {
   std::vector<std::int64_t> steps;
   std::vector<double> times, revolutions;
 
-  explicit Impl(const std::filesystem::path& path)
-      : file(H5File::open(path, detail::Open::kRead)) {
+  explicit Impl(const std::filesystem::path& path) : file(H5File::open(path, detail::Open::kRead)) {
     const H5File& f = file;
     if (!f.has("/h5md")) f.fail_format("/h5md", "missing group (not an H5MD file)");
     if (!f.has("/particles")) f.fail_format("/particles", "missing group (no particle data)");
@@ -101,8 +100,8 @@ struct H5mdReader::Impl {
     position = Appendable::open(f, g + "/position/value", {}, false);
     const Shape row = position.row_shape();
     if (row.size() != 2 || row[1] != 3) {
-      f.fail_format(g + "/position/value", "row shape " + detail::shape_text(row) +
-                                               ", expected [n, 3]");
+      f.fail_format(g + "/position/value",
+                    "row shape " + detail::shape_text(row) + ", expected [n, 3]");
     }
     info.frames = position.rows();
     info.particles = row[0];
@@ -138,8 +137,10 @@ struct H5mdReader::Impl {
     }
     // Box edges: a vector or a matrix (diagonal taken), fixed or one per frame (first taken).
     std::string edges;
-    if (f.has(box + "/edges/value")) edges = box + "/edges/value";
-    else if (f.has(box + "/edges")) edges = box + "/edges";
+    if (f.has(box + "/edges/value"))
+      edges = box + "/edges/value";
+    else if (f.has(box + "/edges"))
+      edges = box + "/edges";
     if (!edges.empty()) {
       Shape s;
       const auto e = f.read<double>(edges, &s);
@@ -165,23 +166,24 @@ struct H5mdReader::Impl {
       if (f.has_attribute("/parameters", "selection")) {
         info.selection = f.read_string_attribute("/parameters", "selection").at(0);
       }
-      if (f.has("/parameters/scene_toml")) info.scene_toml = f.read_string("/parameters/scene_toml");
+      if (f.has("/parameters/scene_toml"))
+        info.scene_toml = f.read_string("/parameters/scene_toml");
     }
     if (info.selection.empty()) info.selection = "all";
   }
 
   SnapshotFrame frame(std::size_t k) const {
     if (k >= info.frames) {
-      file.fail_format(g + "/position/value", "frame " + std::to_string(k) + " beyond " +
-                                                  std::to_string(info.frames));
+      file.fail_format(g + "/position/value",
+                       "frame " + std::to_string(k) + " beyond " + std::to_string(info.frames));
     }
     SnapshotFrame fr;
     fr.step = steps[k];
     fr.time = times[k];
     fr.revolutions = revolutions[k];
     const std::size_t n = info.particles;
-    auto split = [n](const std::vector<double>& xyz, std::vector<double>& x,
-                     std::vector<double>& y, std::vector<double>& z) {
+    auto split = [n](const std::vector<double>& xyz, std::vector<double>& x, std::vector<double>& y,
+                     std::vector<double>& z) {
       x.resize(n);
       y.resize(n);
       z.resize(n);
@@ -209,7 +211,9 @@ H5mdReader::~H5mdReader() = default;
 H5mdReader::H5mdReader(H5mdReader&&) noexcept = default;
 H5mdReader& H5mdReader::operator=(H5mdReader&&) noexcept = default;
 
-const SnapshotInfo& H5mdReader::info() const { return impl_->info; }
+const SnapshotInfo& H5mdReader::info() const {
+  return impl_->info;
+}
 
 SnapshotFrame H5mdReader::frame(std::size_t index) const {
   detail::QuietErrors quiet;

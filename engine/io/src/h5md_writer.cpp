@@ -18,7 +18,9 @@ using detail::Shape;
 constexpr const char* kGroup = "/particles/all";
 constexpr hsize_t kStepChunk = 256;  // rows per chunk of the small per-frame datasets
 
-std::string element(const char* name) { return std::string(kGroup) + "/" + name; }
+std::string element(const char* name) {
+  return std::string(kGroup) + "/" + name;
+}
 
 }  // namespace
 
@@ -40,22 +42,22 @@ struct H5mdWriter::Impl {
     const hsize_t n = ids.size();
     step = Appendable::create(file, element("position/step"), H5T_NATIVE_INT64, {}, kStepChunk, 0);
     time = Appendable::create(file, element("position/time"), H5T_NATIVE_DOUBLE, {}, kStepChunk, 0);
-    position = Appendable::create(file, element("position/value"), H5T_NATIVE_FLOAT, {n, 3}, 1,
-                                  deflate);
+    position =
+        Appendable::create(file, element("position/value"), H5T_NATIVE_FLOAT, {n, 3}, 1, deflate);
     if (velocities) {
-      velocity = Appendable::create(file, element("velocity/value"), H5T_NATIVE_FLOAT, {n, 3}, 1,
-                                    deflate);
+      velocity =
+          Appendable::create(file, element("velocity/value"), H5T_NATIVE_FLOAT, {n, 3}, 1, deflate);
     }
     species = Appendable::create(file, element("species/value"), H5T_NATIVE_UINT8, {n}, 1, deflate);
-    diameter = Appendable::create(file, element("diameter/value"), H5T_NATIVE_FLOAT, {n}, 1,
-                                  deflate);
+    diameter =
+        Appendable::create(file, element("diameter/value"), H5T_NATIVE_FLOAT, {n}, 1, deflate);
     id = Appendable::create(file, element("id/value"), H5T_NATIVE_INT32, {n}, 1, deflate);
     // The box as a 3x3 matrix: H5MD allows a vector for a rectangular box, but MDAnalysis
     // reads only the matrix form.
     edges = Appendable::create(file, element("box/edges/value"), H5T_NATIVE_DOUBLE, {3, 3},
                                kStepChunk, 0);
-    revolutions = Appendable::create(file, "/observables/revolutions/value", H5T_NATIVE_DOUBLE,
-                                     {}, kStepChunk, 0);
+    revolutions = Appendable::create(file, "/observables/revolutions/value", H5T_NATIVE_DOUBLE, {},
+                                     kStepChunk, 0);
     // H5MD: elements sampled together share one step and one time dataset (hard links).
     std::vector<std::string> sharing{element("species"), element("diameter"), element("id"),
                                      element("box/edges"), "/observables/revolutions"};
@@ -64,8 +66,7 @@ struct H5mdWriter::Impl {
       file.hard_link(element("position/step"), e + "/step");
       file.hard_link(element("position/time"), e + "/time");
     }
-    file.write<std::uint32_t>("/parameters/selected_ids", std::span<const std::uint32_t>(ids),
-                              {n});
+    file.write<std::uint32_t>("/parameters/selected_ids", std::span<const std::uint32_t>(ids), {n});
   }
 
   // Vertex k of the sidecar's Polyvertex topology is row k (explicit: Xdmf3 makes no cells
@@ -128,14 +129,17 @@ struct H5mdWriter::Impl {
     }
   }
 
-  void update_xdmf() {
+  void update_xdmf(bool whole) {
     if (!xdmf || ids.empty()) return;
     detail::XdmfLayout l;
     l.h5_name = file.path().filename().string();
     l.particles = ids.size();
     l.times = times;
     l.velocities = velocities;
-    detail::write_xdmf(file.path(), l);
+    if (whole)
+      detail::write_xdmf(file.path(), l);
+    else
+      detail::append_xdmf_frame(file.path(), l);
   }
 
   void write(const Frame& f);
@@ -203,13 +207,13 @@ void H5mdWriter::Impl::write(const Frame& f) {
   file.flush();
   times.push_back(f.time);
   last_step = f.step;
-  update_xdmf();
+  update_xdmf(false);
 }
 
 H5mdWriter::H5mdWriter(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 
-H5mdWriter::H5mdWriter(const std::filesystem::path& path, const Scene& scene,
-                       H5mdOptions options, std::string_view scene_toml) {
+H5mdWriter::H5mdWriter(const std::filesystem::path& path, const Scene& scene, H5mdOptions options,
+                       std::string_view scene_toml) {
   detail::QuietErrors quiet;
   impl_ = std::make_unique<Impl>(H5File::create(path));
   Impl& w = *impl_;
@@ -273,8 +277,8 @@ H5mdWriter H5mdWriter::resume(const std::filesystem::path& path, std::int64_t re
   if (edges.size() == 9) std::copy_n(edges.begin(), 9, w.box.begin());
   const auto steps = w.step.read_all<std::int64_t>();
   const auto times = w.time.read_all<double>();
-  const auto keep = static_cast<hsize_t>(
-      std::upper_bound(steps.begin(), steps.end(), resume_step) - steps.begin());
+  const auto keep = static_cast<hsize_t>(std::upper_bound(steps.begin(), steps.end(), resume_step) -
+                                         steps.begin());
   for (Appendable* a : w.values()) {
     if (a->rows() != steps.size()) {
       f.fail_format(element("position/step"), "elements have different frame counts");
@@ -293,7 +297,7 @@ H5mdWriter H5mdWriter::resume(const std::filesystem::path& path, std::int64_t re
   w.times.assign(times.begin(), times.begin() + static_cast<std::ptrdiff_t>(keep));
   w.last_step = keep > 0 ? steps[keep - 1] : 0;
   f.flush();
-  w.update_xdmf();
+  w.update_xdmf(true);
   return H5mdWriter(std::move(impl));
 }
 
@@ -324,7 +328,9 @@ void H5mdWriter::close() {
   impl->file.close();
 }
 
-std::size_t H5mdWriter::frames() const { return impl_ ? impl_->times.size() : 0; }
+std::size_t H5mdWriter::frames() const {
+  return impl_ ? impl_->times.size() : 0;
+}
 
 const std::vector<std::uint32_t>& H5mdWriter::selected_ids() const {
   static const std::vector<std::uint32_t> none;

@@ -15,14 +15,20 @@ std::string num(double v) {
   return std::string(buf, r.ptr);
 }
 
-std::string flag(bool b) { return b ? "true" : "false"; }
+std::string flag(bool b) {
+  return b ? "true" : "false";
+}
 
 std::string initial_name(InitialState s) {
   switch (s) {
-    case InitialState::kMixed: return "mixed";
-    case InitialState::kPresegregated: return "presegregated";
-    case InitialState::kParticleList: return "particles";
-    case InitialState::kFromFile: return "file";
+    case InitialState::kMixed:
+      return "mixed";
+    case InitialState::kPresegregated:
+      return "presegregated";
+    case InitialState::kParticleList:
+      return "particles";
+    case InitialState::kFromFile:
+      return "file";
   }
   return "unknown";
 }

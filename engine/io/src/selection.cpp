@@ -78,18 +78,21 @@ Selection Selection::id_list(std::vector<std::uint32_t> ids) {
 
 std::string Selection::describe() const {
   switch (kind) {
-    case Kind::kAll: return "all";
+    case Kind::kAll:
+      return "all";
     case Kind::kRandomFraction:
       return "random fraction " + num(fraction) + " (seed " + std::to_string(seed) + ")";
     case Kind::kStridedFraction:
       return "strided fraction " + num(fraction) + " (every " +
              std::to_string(stride_of(fraction)) + "th id)";
-    case Kind::kSpecies: return "species " + std::to_string(species);
+    case Kind::kSpecies:
+      return "species " + std::to_string(species);
     case Kind::kAxialSlab:
       return "axial slab z in [" + num(lo) + ", " + num(hi) + "] at the first frame";
     case Kind::kRadialSlab:
       return "radial slab r in [" + num(lo) + ", " + num(hi) + "] at the first frame";
-    case Kind::kIds: return "explicit list of " + std::to_string(ids.size()) + " ids";
+    case Kind::kIds:
+      return "explicit list of " + std::to_string(ids.size()) + " ids";
   }
   return "unknown";
 }
@@ -103,7 +106,9 @@ std::vector<std::uint32_t> Selection::resolve(const Frame& f) const {
     }
   };
   switch (kind) {
-    case Kind::kAll: out = f.id; break;
+    case Kind::kAll:
+      out = f.id;
+      break;
     case Kind::kRandomFraction:
       take_if([&](std::size_t k) { return unit_hash(seed, f.id[k]) < fraction; });
       break;

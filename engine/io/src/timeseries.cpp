@@ -16,12 +16,12 @@ using detail::H5File;
 
 constexpr const char* kFormatName = "grancyl-timeseries";
 constexpr int kFormatVersion = 1;
-constexpr hsize_t kScalarChunk = 64;   // rows per chunk
+constexpr hsize_t kScalarChunk = 64;  // rows per chunk
 constexpr hsize_t kProfileChunk = 16;
 
 // Scalar columns, in file order (docs/timeseries.md).
-constexpr std::array<const char*, 6> kDoubles{"time", "revolutions", "s_a", "s_r",
-                                              "kinetic_energy", "particle_steps_per_second"};
+constexpr std::array<const char*, 6> kDoubles{
+    "time", "revolutions", "s_a", "s_r", "kinetic_energy", "particle_steps_per_second"};
 
 std::vector<double> fit(const std::vector<double>& v, std::size_t width) {
   std::vector<double> out(width, kEmptyBin);
@@ -49,16 +49,16 @@ struct TimeSeriesWriter::Impl {
                                       H5T_NATIVE_DOUBLE, {}, kScalarChunk, 0);
     }
     bands = Appendable::create(file, "/timeseries/bands", H5T_NATIVE_INT32, {}, kScalarChunk, 0);
-    axial = Appendable::create(file, "/profiles/axial", H5T_NATIVE_DOUBLE, {slices},
-                               kProfileChunk, 0);
-    radial = Appendable::create(file, "/profiles/radial", H5T_NATIVE_DOUBLE, {bins},
-                                kProfileChunk, 0);
+    axial =
+        Appendable::create(file, "/profiles/axial", H5T_NATIVE_DOUBLE, {slices}, kProfileChunk, 0);
+    radial =
+        Appendable::create(file, "/profiles/radial", H5T_NATIVE_DOUBLE, {bins}, kProfileChunk, 0);
   }
 
   void append(const Sample& s) {
     detail::require_free_space(file.path(), 8 * (8 + slices + bins));
-    const std::array<double, 6> v{s.time, s.revolutions, s.s_a, s.s_r, s.kinetic_energy,
-                                  s.particle_steps_per_second};
+    const std::array<double, 6> v{s.time, s.revolutions,    s.s_a,
+                                  s.s_r,  s.kinetic_energy, s.particle_steps_per_second};
     const std::int32_t b = s.bands;
     // Step last: a concurrent reader takes the shortest column, so a row appears whole.
     for (std::size_t k = 0; k < doubles.size(); ++k) doubles[k].append(&v[k]);
@@ -150,7 +150,9 @@ void TimeSeriesWriter::close() {
   impl->close();
 }
 
-std::size_t TimeSeriesWriter::rows() const { return impl_ ? impl_->step.rows() : 0; }
+std::size_t TimeSeriesWriter::rows() const {
+  return impl_ ? impl_->step.rows() : 0;
+}
 
 const std::string& TimeSeriesWriter::recovery_note() const {
   static const std::string none;
@@ -186,7 +188,8 @@ TimeSeries read_timeseries(const std::filesystem::path& path) {
       return H5File::open(path, detail::Open::kRead);
     }
   }();
-  if (!f.has_attribute("/", "format") || f.read_string_attribute("/", "format").at(0) != kFormatName) {
+  if (!f.has_attribute("/", "format") ||
+      f.read_string_attribute("/", "format").at(0) != kFormatName) {
     f.fail_format("/", "not a grancyl time series (no format = \"grancyl-timeseries\" attribute)");
   }
   const auto version = f.read_attribute<int>("/", "format_version");
@@ -212,8 +215,9 @@ TimeSeries read_timeseries(const std::filesystem::path& path) {
   ts.axial_slices = static_cast<int>(axial.row_shape()[0]);
   ts.radial_bins = static_cast<int>(radial.row_shape()[0]);
   ts.step = step.read_rows<std::int64_t>(0, rows);
-  const std::array<std::vector<double>*, 6> out{&ts.time, &ts.revolutions, &ts.s_a, &ts.s_r,
-                                                &ts.kinetic_energy, &ts.particle_steps_per_second};
+  const std::array<std::vector<double>*, 6> out{
+      &ts.time, &ts.revolutions,    &ts.s_a,
+      &ts.s_r,  &ts.kinetic_energy, &ts.particle_steps_per_second};
   for (std::size_t k = 0; k < out.size(); ++k) *out[k] = doubles[k].read_rows<double>(0, rows);
   ts.bands = bands.read_rows<std::int32_t>(0, rows);
   ts.axial = axial.read_rows<double>(0, rows);

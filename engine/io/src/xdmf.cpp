@@ -3,6 +3,7 @@
 #include <charconv>
 #include <fstream>
 #include <sstream>
+#include <string_view>
 #include <system_error>
 
 #include "grancyl/io/errors.hpp"
@@ -21,11 +22,20 @@ std::string escape(const std::string& s) {
   std::string o;
   for (char c : s) {
     switch (c) {
-      case '&': o += "&amp;"; break;
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '"': o += "&quot;"; break;
-      default: o += c;
+      case '&':
+        o += "&amp;";
+        break;
+      case '<':
+        o += "&lt;";
+        break;
+      case '>':
+        o += "&gt;";
+        break;
+      case '"':
+        o += "&quot;";
+        break;
+      default:
+        o += c;
     }
   }
   return o;
@@ -45,8 +55,8 @@ void data_item(std::ostringstream& o, const XdmfLayout& l, std::size_t frame,
 
 void attribute(std::ostringstream& o, const XdmfLayout& l, std::size_t frame, const char* name,
                bool vector, const char* number_type, int precision) {
-  o << "      <Attribute Name=\"" << name << "\" AttributeType=\""
-    << (vector ? "Vector" : "Scalar") << "\" Center=\"Node\">\n";
+  o << "      <Attribute Name=\"" << name << "\" AttributeType=\"" << (vector ? "Vector" : "Scalar")
+    << "\" Center=\"Node\">\n";
   data_item(o, l, frame, name, vector, number_type, precision);
   o << "      </Attribute>\n";
 }
@@ -57,36 +67,51 @@ std::string frame_view(const std::string& element, std::size_t frame) {
   return "/xdmf/" + element + "/" + std::to_string(frame);
 }
 
+namespace {
+
+constexpr const char* kHeader =
+    "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
+    "<Xdmf Version=\"2.0\" xmlns:xi=\"http://www.w3.org/2001/XInclude\">\n  <Domain>\n"
+    "    <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+constexpr std::string_view kTrailer = "    </Grid>\n  </Domain>\n</Xdmf>\n";
+
+void grid(std::ostringstream& o, const XdmfLayout& l, std::size_t k) {
+  o << "    <Grid Name=\"frame " << k << "\" GridType=\"Uniform\">\n"
+    << "      <Time Value=\"" << num(l.times[k]) << "\"/>\n"
+    << "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << l.particles
+    << "\" NodesPerElement=\"1\">\n"
+    << "        <DataItem Dimensions=\"" << l.particles
+    << " 1\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">" << escape(l.h5_name)
+    << ":/xdmf/connectivity</DataItem>\n"
+    << "      </Topology>\n"
+    << "      <Geometry GeometryType=\"XYZ\">\n";
+  data_item(o, l, k, "position", true, "Float", 4);
+  o << "      </Geometry>\n";
+  if (l.velocities) attribute(o, l, k, "velocity", true, "Float", 4);
+  attribute(o, l, k, "species", false, "UChar", 1);
+  attribute(o, l, k, "diameter", false, "Float", 4);
+  attribute(o, l, k, "id", false, "Int", 4);
+  o << "    </Grid>\n";
+}
+
+std::filesystem::path sidecar(const std::filesystem::path& h5_file) {
+  std::filesystem::path p = h5_file;
+  p += ".xmf";
+  return p;
+}
+
+}  // namespace
+
 std::string xdmf_text(const XdmfLayout& l) {
   std::ostringstream o;
-  o << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
-    << "<Xdmf Version=\"2.0\" xmlns:xi=\"http://www.w3.org/2001/XInclude\">\n  <Domain>\n"
-    << "    <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  for (std::size_t k = 0; k < l.times.size(); ++k) {
-    o << "    <Grid Name=\"frame " << k << "\" GridType=\"Uniform\">\n"
-      << "      <Time Value=\"" << num(l.times[k]) << "\"/>\n"
-      << "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << l.particles
-      << "\" NodesPerElement=\"1\">\n"
-      << "        <DataItem Dimensions=\"" << l.particles
-      << " 1\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">" << escape(l.h5_name)
-      << ":/xdmf/connectivity</DataItem>\n"
-      << "      </Topology>\n"
-      << "      <Geometry GeometryType=\"XYZ\">\n";
-    data_item(o, l, k, "position", true, "Float", 4);
-    o << "      </Geometry>\n";
-    if (l.velocities) attribute(o, l, k, "velocity", true, "Float", 4);
-    attribute(o, l, k, "species", false, "UChar", 1);
-    attribute(o, l, k, "diameter", false, "Float", 4);
-    attribute(o, l, k, "id", false, "Int", 4);
-    o << "    </Grid>\n";
-  }
-  o << "    </Grid>\n  </Domain>\n</Xdmf>\n";
+  o << kHeader;
+  for (std::size_t k = 0; k < l.times.size(); ++k) grid(o, l, k);
+  o << kTrailer;
   return o.str();
 }
 
 void write_xdmf(const std::filesystem::path& h5_file, const XdmfLayout& layout) {
-  std::filesystem::path target = h5_file;
-  target += ".xmf";
+  const std::filesystem::path target = sidecar(h5_file);
   std::filesystem::path tmp = target;
   tmp += ".tmp";
   {
@@ -102,6 +127,32 @@ void write_xdmf(const std::filesystem::path& h5_file, const XdmfLayout& layout) 
   std::error_code ec;
   std::filesystem::rename(tmp, target, ec);
   if (ec) throw WriteError(target, "cannot rename the XDMF sidecar: " + ec.message());
+}
+
+void append_xdmf_frame(const std::filesystem::path& h5_file, const XdmfLayout& layout) {
+  // Overwrites the closing tags with the new Grid and the tags again: O(1) per frame, where
+  // rewriting the whole sidecar would make a long run quadratic.
+  const std::filesystem::path target = sidecar(h5_file);
+  std::fstream io(target, std::ios::in | std::ios::out | std::ios::binary);
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(target, ec);
+  std::string tail(kTrailer.size(), '\0');
+  if (!ec && io && size >= tail.size()) {
+    io.seekg(static_cast<std::streamoff>(size - tail.size()));
+    io.read(tail.data(), static_cast<std::streamsize>(tail.size()));
+  }
+  if (layout.times.size() < 2 || !io || tail != kTrailer) {
+    io.close();
+    write_xdmf(h5_file, layout);  // first frame, or a sidecar not written by us: start over
+    return;
+  }
+  std::ostringstream o;
+  grid(o, layout, layout.times.size() - 1);
+  o << kTrailer;
+  io.seekp(static_cast<std::streamoff>(size - tail.size()));
+  io << o.str();
+  io.flush();
+  if (!io) throw WriteError(target, "cannot append to the XDMF sidecar");
 }
 
 }  // namespace grancyl::io::detail

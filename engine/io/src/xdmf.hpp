@@ -11,9 +11,9 @@
 namespace grancyl::io::detail {
 
 struct XdmfLayout {
-  std::string h5_name;       // file name of the HDF5 file, relative to the sidecar
+  std::string h5_name;  // file name of the HDF5 file, relative to the sidecar
   std::size_t particles = 0;
-  std::vector<double> times; // one per frame
+  std::vector<double> times;  // one per frame
   bool velocities = true;
 };
 
@@ -24,5 +24,8 @@ std::string frame_view(const std::string& element, std::size_t frame);
 std::string xdmf_text(const XdmfLayout& layout);
 // Writes "<h5 file>.xmf" via a temporary file and a rename; throws WriteError.
 void write_xdmf(const std::filesystem::path& h5_file, const XdmfLayout& layout);
+// Adds the layout's last frame to the sidecar in place (or writes it whole when it is missing
+// or not as expected).
+void append_xdmf_frame(const std::filesystem::path& h5_file, const XdmfLayout& layout);
 
 }  // namespace grancyl::io::detail

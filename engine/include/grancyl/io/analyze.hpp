@@ -30,11 +30,11 @@ struct AnalysisRow {
 
 struct AnalysisResult {
   std::filesystem::path file;
-  std::string kind;                // "h5md" or "checkpoint"
+  std::string kind;  // "h5md" or "checkpoint"
   std::size_t particles = 0;
   double drum_diameter = 0, drum_length = 0, b = 0;
-  std::string selection;           // which particles the file holds
-  std::vector<AnalysisRow> rows;   // one per frame
+  std::string selection;              // which particles the file holds
+  std::vector<AnalysisRow> rows;      // one per frame
   std::vector<std::string> warnings;  // e.g. a partial selection, a guessed size ratio
 };
 

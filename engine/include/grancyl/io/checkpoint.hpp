@@ -37,9 +37,9 @@ SimulationState read_checkpoint_unchecked(const std::filesystem::path& file);
 struct CheckpointInfo {
   int format_version = 0;
   std::string build_id;
-  std::string created;                   // UTC, ISO 8601
-  std::string scene_toml;                // the scene file text given to write_checkpoint
-  std::vector<SceneField> physics;       // what read_checkpoint compares
+  std::string created;              // UTC, ISO 8601
+  std::string scene_toml;           // the scene file text given to write_checkpoint
+  std::vector<SceneField> physics;  // what read_checkpoint compares
   std::int64_t step = 0;
   double time = 0, omega = 0, phase = 0, grow = 1;
   std::size_t particles = 0, contacts = 0;

@@ -23,8 +23,15 @@ namespace grancyl::io {
 // takes the particles inside it at that moment and follows them afterwards) and stored in the
 // file. Rows are ordered by particle id.
 struct Selection {
-  enum class Kind { kAll, kRandomFraction, kStridedFraction, kSpecies, kAxialSlab, kRadialSlab,
-                    kIds };
+  enum class Kind {
+    kAll,
+    kRandomFraction,
+    kStridedFraction,
+    kSpecies,
+    kAxialSlab,
+    kRadialSlab,
+    kIds
+  };
   Kind kind = Kind::kAll;
   double fraction = 1.0;           // kRandomFraction, kStridedFraction
   std::uint64_t seed = 1;          // kRandomFraction: same seed, same ids, whatever N
@@ -48,10 +55,10 @@ struct Selection {
 
 struct H5mdOptions {
   Selection selection;
-  int deflate = 0;                     // gzip level 0 (none) .. 9, with byte shuffling
+  int deflate = 0;  // gzip level 0 (none) .. 9, with byte shuffling
   bool velocities = true;
-  bool xdmf = true;                    // keep "<file>.xmf" up to date for ParaView
-  std::string author = "grancyl";      // /h5md/author@name (mandatory in H5MD)
+  bool xdmf = true;                // keep "<file>.xmf" up to date for ParaView
+  std::string author = "grancyl";  // /h5md/author@name (mandatory in H5MD)
 };
 
 // Appends frames to one H5MD file. Each write() is flushed, so the file is complete after
@@ -93,23 +100,23 @@ Frame make_frame(const Particles& p, std::int64_t step, double time, double revo
 struct SnapshotFrame {
   std::int64_t step = 0;
   double time = 0;
-  double revolutions = 0;               // NaN when the file has no /observables/revolutions
+  double revolutions = 0;  // NaN when the file has no /observables/revolutions
   std::vector<double> x, y, z;
-  std::vector<double> vx, vy, vz;       // empty without velocities
-  std::vector<double> diameter;         // empty when absent
-  std::vector<std::uint8_t> species;    // empty when absent
-  std::vector<std::uint32_t> id;        // empty when absent
+  std::vector<double> vx, vy, vz;     // empty without velocities
+  std::vector<double> diameter;       // empty when absent
+  std::vector<std::uint8_t> species;  // empty when absent
+  std::vector<std::uint32_t> id;      // empty when absent
 };
 
 struct SnapshotInfo {
-  std::string group;                    // particle group read ("all" for grancyl files)
+  std::string group;  // particle group read ("all" for grancyl files)
   std::size_t frames = 0, particles = 0;
   double drum_diameter = 0, drum_length = 0;  // /parameters, else the box edges (x, z)
-  bool periodic = false;                // box boundary along z
-  std::optional<double> b;              // /parameters@size_ratio when present
-  std::string selection;                // "all", "random fraction 0.1 (seed 3)", ...
-  std::string scene_toml;               // empty when absent
-  std::string creator;                  // /h5md/creator@name and version
+  bool periodic = false;                      // box boundary along z
+  std::optional<double> b;                    // /parameters@size_ratio when present
+  std::string selection;                      // "all", "random fraction 0.1 (seed 3)", ...
+  std::string scene_toml;                     // empty when absent
+  std::string creator;                        // /h5md/creator@name and version
 };
 
 // Reads H5MD files frame by frame (grancyl's own and other programs' with a position element).
