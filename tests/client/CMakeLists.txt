@@ -16,6 +16,10 @@ if(TARGET grancyl_client_core)
   target_link_libraries(test_client_units PRIVATE grancyl_client_core PNG::PNG GTest::gtest_main)
   gtest_discover_tests(test_client_units PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
+  add_executable(test_client_connection test_client_connection.cpp)
+  target_link_libraries(test_client_connection PRIVATE grancyl_client_core GTest::gtest_main)
+  gtest_discover_tests(test_client_connection PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
   add_library(grancyl_test_process STATIC process.cpp)
   target_include_directories(grancyl_test_process PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
