@@ -541,7 +541,7 @@ TEST_F(GrancyldTest, SnapshotStreamDownsamples) {
 TEST_F(GrancyldTest, QueueAndLimits) {
   start_daemon({"--max-concurrent-runs", "1", "--threads-per-run", "1", "--max-queued-runs", "1",
                 "--max-particles", "1000"});
-  submit("q1", tiny_scene(2.0), true);
+  submit("q1", tiny_scene(20.0), true);  // long enough to hold the only worker
   wait_for("q1", {v1::RUN_STATE_RUNNING});
   const v1::RunInfo q2 = submit("q2", tiny_scene(0.5), true);
   EXPECT_EQ(q2.state(), v1::RUN_STATE_QUEUED);
