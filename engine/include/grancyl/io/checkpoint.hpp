@@ -33,7 +33,8 @@ SimulationState read_checkpoint(const std::filesystem::path& file, const Scene& 
 // another format version.
 SimulationState read_checkpoint_unchecked(const std::filesystem::path& file);
 
-// What a checkpoint holds besides the arrays (cheap: reads no particle data).
+// What a checkpoint holds besides the arrays (cheap: reads no particle data). For another
+// format version only format_version is filled in.
 struct CheckpointInfo {
   int format_version = 0;
   std::string build_id;
