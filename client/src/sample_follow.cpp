@@ -62,7 +62,9 @@ FollowResult follow_samples(Connection& c, const std::string& run_id, std::FILE*
   const bool json = c.options().json;
   const bool tty = !json && isatty(fileno(out));
   EtaEstimator eta(planned);
-  eta.set_server_estimate(result.run.eta_seconds());
+  // The server's estimate means something only while the run steps.
+  eta.set_server_estimate(result.run.state() == v1::RUN_STATE_RUNNING ? result.run.eta_seconds()
+                                                                      : -1.0);
   const auto t0 = std::chrono::steady_clock::now();
   bool first = true, drew_bar = false;
   v1::Sample s;
