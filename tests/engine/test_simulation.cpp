@@ -17,33 +17,7 @@ using grancyl::testing::grain;
 using grancyl::testing::index_of;
 using grancyl::testing::particle_scene;
 
-namespace {
-
-struct Collision {
-  double restitution, duration;
-};
-
-// Two equal grains meet head on at relative speed 2; returns what the engine measured.
-Collision head_on(double dt, double d = 1.0) {
-  auto a = grain(-0.55 * d, 0, 15, d), b = grain(0.55 * d, 0, 15, d);
-  a.v = {1, 0, 0};
-  b.v = {-1, 0, 0};
-  Scene s = particle_scene({a, b});
-  s.dt = dt;
-  Simulation sim(s);
-  int contact_steps = 0;
-  for (int k = 0; k < static_cast<int>(1.0 / dt); ++k) {
-    sim.step();
-    const auto& p = sim.particles();
-    const double gap = std::abs(p.x[0] - p.x[1]);
-    if (gap < d) ++contact_steps;
-  }
-  const auto& p = sim.particles();
-  const std::size_t ia = index_of(p, 0), ib = index_of(p, 1);
-  return {(p.vx[ib] - p.vx[ia]) / 2.0, contact_steps * dt};
-}
-
-}  // namespace
+using grancyl::testing::head_on;
 
 TEST(HeadOnCollision, RestitutionAndDurationMatchSpringDashpot) {
   // Linear spring-dashpot, m_eff = m/2 = 0.5: e = exp(-beta pi / omega), t_c = pi / omega.
@@ -82,57 +56,7 @@ TEST(HeadOnCollision, DifferentMassesUseReducedMass) {
   EXPECT_NEAR(m1 * p.vx[ia] + m2 * p.vx[ib], m1 * 1 - m2 * 1, 1e-10);
 }
 
-namespace {
-
-// Many isolated elastic collisions (head-on and oblique, big and small, random impact phases
-// relative to the step grid) plus elastic wall bounces: no dissipation anywhere, so the total
-// energy must be conserved up to the integrator's error. Isolated pairs keep the comparison
-// between step sizes free of chaos.
-Scene elastic_gas(double dt) {
-  std::vector<ParticleSpec> ps;
-  std::uint64_t h = 12345;
-  auto rnd = [&h] {
-    h = h * 6364136223846793005ULL + 1442695040888963407ULL;
-    return static_cast<double>(h >> 11) * 0x1.0p-53;
-  };
-  for (int k = 0; k < 40; ++k) {
-    const double z = 2 + 3.0 * k;
-    const bool big = k % 3 == 0;
-    const double d = (big ? 1.8 : 1.0) * (0.9 + 0.2 * rnd());
-    const double y = -6 + 12 * rnd();
-    auto a = grain(-1.0 - rnd(), y, z, d, big ? kBig : kSmall);
-    auto b = grain(1.0 + rnd(), y + 0.6 * (rnd() - 0.5), z, 1.0);
-    a.v = {1.0 + rnd(), 0, 0};
-    b.v = {-1.0 - rnd(), 0, 0};
-    ps.push_back(a);
-    ps.push_back(b);
-    auto c = grain(9 + 2 * rnd(), 0, z + 1.0, 1.0);  // one bounces off the curved wall
-    c.v = {3.0, 0.2, 0};
-    ps.push_back(c);
-  }
-  Scene s = particle_scene(ps, 30, 124);
-  s.dt = dt;
-  s.force.normal_damping = false;
-  s.force.sliding_friction = false;
-  s.force.tangential_spring = false;
-  s.force.wall_friction = false;
-  return s;
-}
-
-double energy_error(double dt, double t_end) {
-  Simulation sim(elastic_gas(dt));
-  const double e0 = sim.kinetic_energy() + sim.potential_energy();
-  double worst = 0;
-  const int steps = static_cast<int>(std::lround(t_end / dt));
-  for (int k = 0; k < steps; ++k) {
-    sim.step();
-    const double e = sim.kinetic_energy() + sim.potential_energy();
-    worst = std::max(worst, std::abs(e - e0));
-  }
-  return worst / std::abs(e0);
-}
-
-}  // namespace
+using grancyl::testing::energy_error;
 
 TEST(ElasticLimit, EnergyConservedWithErrorScalingAsDtSquared) {
   const double err1 = energy_error(0.004, 3.0);
