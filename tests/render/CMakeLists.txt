@@ -1,0 +1,7 @@
+# Renderer tests (render/): pictures checked through decoded PNGs and the visible-particle map.
+if(NOT TARGET grancyl_render)
+  return()
+endif()
+add_executable(test_render test_render.cpp test_render_files.cpp)
+target_link_libraries(test_render PRIVATE grancyl_render GTest::gtest_main)
+gtest_discover_tests(test_render PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
