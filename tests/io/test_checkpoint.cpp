@@ -194,6 +194,20 @@ TEST(Checkpoint, TruncatedFileIsAClearError) {
   }
 }
 
+// Cut anywhere, a checkpoint is a FileFormatError, never a crash or a state with missing data.
+TEST(Checkpoint, CutAtAnyLengthIsAClearError) {
+  ScratchDir dir;
+  const Scene scene = small_scene();
+  io::write_checkpoint(dir / "a.h5", random_state(300, 40, 1), scene, "x = 1\n");
+  const auto size = std::filesystem::file_size(dir / "a.h5");
+  for (std::uintmax_t cut = 0; cut < size; cut += std::max<std::uintmax_t>(size / 97, 1)) {
+    std::filesystem::copy_file(dir / "a.h5", dir / "cut.h5",
+                               std::filesystem::copy_options::overwrite_existing);
+    std::filesystem::resize_file(dir / "cut.h5", cut);
+    EXPECT_THROW(io::read_checkpoint(dir / "cut.h5", scene), FileFormatError) << cut;
+  }
+}
+
 TEST(Checkpoint, ForeignFilesAreClearErrors) {
   ScratchDir dir;
   const Scene scene = small_scene();

@@ -262,6 +262,21 @@ TEST(H5md, DiskFullIsAWriteErrorAndEarlierFramesStayReadable) {
   EXPECT_EQ(H5mdReader(dir / "tiny" / "s.h5md").info().frames, written);
 }
 
+TEST(H5md, CutAtAnyLengthIsAClearError) {
+  ScratchDir dir;
+  {
+    H5mdWriter w(dir / "s.h5md", sample_scene());
+    for (int f = 0; f < 3; ++f) w.write(synthetic_frame(201, f));
+  }
+  const auto size = std::filesystem::file_size(dir / "s.h5md");
+  for (std::uintmax_t cut = 0; cut < size; cut += std::max<std::uintmax_t>(size / 97, 1)) {
+    std::filesystem::copy_file(dir / "s.h5md", dir / "cut.h5md",
+                               std::filesystem::copy_options::overwrite_existing);
+    std::filesystem::resize_file(dir / "cut.h5md", cut);
+    EXPECT_THROW(io::read_h5md(dir / "cut.h5md"), FileFormatError) << cut;
+  }
+}
+
 TEST(H5md, MakeFrameCopiesTheEngineArrays) {
   Particles p;
   p.x = {1, 2};

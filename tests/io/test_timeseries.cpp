@@ -166,6 +166,21 @@ TEST(TimeSeries, DiskFullIsAWriteErrorAndTheRowsSoFarStayReadable) {
   EXPECT_EQ(read_timeseries(dir / "tiny" / "ts.h5").rows(), written);
 }
 
+TEST(TimeSeries, CutAtAnyLengthIsAClearError) {
+  ScratchDir dir;
+  {
+    TimeSeriesWriter w(dir / "ts.h5", 5, 4);
+    for (int k = 0; k < 300; ++k) w.append(synthetic_sample(k));
+  }
+  const auto size = std::filesystem::file_size(dir / "ts.h5");
+  for (std::uintmax_t cut = 0; cut < size; cut += std::max<std::uintmax_t>(size / 97, 1)) {
+    std::filesystem::copy_file(dir / "ts.h5", dir / "cut.h5",
+                               std::filesystem::copy_options::overwrite_existing);
+    std::filesystem::resize_file(dir / "cut.h5", cut);
+    EXPECT_THROW(read_timeseries(dir / "cut.h5"), FileFormatError) << cut;
+  }
+}
+
 TEST(TimeSeries, ForeignOrMisshapenFilesAreClearErrors) {
   ScratchDir dir;
   iotest::write_text(dir / "text.h5", "hello");
