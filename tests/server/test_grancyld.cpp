@@ -538,6 +538,47 @@ TEST_F(GrancyldTest, SnapshotStreamDownsamples) {
   }
 }
 
+// A client that reads slowly gets fewer frames, told how many it missed; the run is not held up.
+TEST_F(GrancyldTest, SlowSnapshotClientGetsFewerFrames) {
+  start_daemon();
+  const std::string id = "slow";
+  submit(id, tiny_scene(2.0), true);
+  // A viewer that wants fresh frames keeps little in flight: no BDP window growth, a small
+  // HTTP/2 receive window. (Otherwise the transport buffers a few MB of frames first.)
+  grpc::ChannelArguments args;
+  args.SetInt(GRPC_ARG_HTTP2_BDP_PROBE, 0);
+  args.SetInt(GRPC_ARG_HTTP2_STREAM_LOOKAHEAD_BYTES, 4096);
+  auto stub = v1::Grancyl::NewStub(grpc::CreateCustomChannel(
+      "127.0.0.1:" + std::to_string(daemon_->port()), grpc::InsecureChannelCredentials(), args));
+  v1::StreamSnapshotsRequest req;
+  req.set_run_id(id);
+  req.set_include_velocities(true);
+  req.set_max_frames_per_second(60);
+  auto ctx = context(120);
+  auto reader = stub->StreamSnapshots(ctx.get(), req);
+  v1::Frame f;
+  int frames = 0;
+  std::uint64_t dropped = 0;
+  std::int64_t last_step = -1;
+  while (reader->Read(&f)) {
+    ++frames;
+    dropped += f.frames_dropped();
+    EXPECT_GT(f.step(), last_step);
+    last_step = f.step();
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));  // a slow viewer
+  }
+  EXPECT_TRUE(reader->Finish().ok());
+  const v1::RunInfo info = get(id);
+  EXPECT_EQ(info.state(), v1::RUN_STATE_FINISHED);
+  EXPECT_EQ(last_step, info.step());  // the stream ends with the final state
+  const auto n = samples(id).size();   // one frame per sample was produced
+  std::cerr << "slow client: " << frames << " frames received, " << dropped << " dropped, of " << n
+            << " produced\n";
+  EXPECT_LT(static_cast<std::size_t>(frames), n);
+  EXPECT_GT(dropped, 0u);
+  EXPECT_LE(frames + dropped, n);
+}
+
 TEST_F(GrancyldTest, QueueAndLimits) {
   start_daemon({"--max-concurrent-runs", "1", "--threads-per-run", "1", "--max-queued-runs", "1",
                 "--max-particles", "1000"});
