@@ -11,3 +11,6 @@ if(TARGET grancyl_plot)
   target_link_libraries(bench_accuracy PRIVATE grancyl_engine grancyl_plot CLI11::CLI11)
   target_include_directories(bench_accuracy PRIVATE ${PROJECT_SOURCE_DIR}/tests/engine)
 endif()
+
+add_executable(bench_stability stability.cpp)
+target_link_libraries(bench_stability PRIVATE grancyl_engine CLI11::CLI11)

@@ -111,6 +111,12 @@ void RunDriver::Impl::take_sample() {
   s.axial_profile = axial_profile(view, scene.output.axial_bin);
   s.radial_profile = radial_profile(view, scene.output.radial_bin);
   s.bands = count_bands(s.axial_profile);
+  // Never let a non-finite value reach the files: treat it as the blow-up it is.
+  if (!std::isfinite(s.s_a) || !std::isfinite(s.s_r) || !std::isfinite(s.kinetic_energy))
+    throw SimulationError("non-finite observables at step " + std::to_string(s.step) +
+                              " (S_a " + std::to_string(s.s_a) + ", S_r " + std::to_string(s.s_r) +
+                              ", KE " + std::to_string(s.kinetic_energy) + "); nothing was written",
+                          s.step, 0, NAN);
   const auto now = Clock::now();
   const double sec = std::chrono::duration<double>(now - last_sample_clock).count();
   if (sec > 0 && s.step > last_sample_step)

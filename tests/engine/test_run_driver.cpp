@@ -2,6 +2,7 @@
 // bits of a run that never stopped; samples and time series follow the plan.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 
@@ -115,5 +116,51 @@ TEST(RunDriver, CancelStopsAtTheNextStepBoundary) {
   self = &d;
   EXPECT_EQ(d.run(), RunOutcome::kCancelled);
   EXPECT_LT(d.revolutions_done(), 0.2);
+  fs::remove_all(dir);
+}
+
+TEST(RunDriver, StartsFromAnotherRunsCheckpointFile) {
+  const auto a = fresh_dir("source"), b = fresh_dir("from-file");
+  {
+    RunDriver d(tiny(), a);
+    ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  }
+  Scene s = tiny();
+  s.fill.n.reset();
+  s.fill.initial = InitialState::kFromFile;
+  {
+    io::CheckpointRotation rot(a / "checkpoints", 3);
+    ASSERT_FALSE(rot.list().empty());
+    s.fill.from_file = rot.list().back().string();
+  }
+  const auto src = final_state(a, tiny());
+  RunDriver d(s, b);
+  ASSERT_EQ(d.particle_count(), src.particles.size());
+  EXPECT_EQ(d.run(), RunOutcome::kFinished);
+  ASSERT_TRUE(d.latest_frame());
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+TEST(RunDriver, BlowUpStopsWithErrorAndLeavesLastCheckpoint) {
+  const auto dir = fresh_dir("blowup");
+  Scene s = tiny();
+  s.dt = 0.05;  // far too large for k_n = 1000
+  s.fill.initial_speed = 3.0;
+  std::string error;
+  RunObserver obs;
+  obs.on_event = [&](const RunEvent& e) {
+    if (e.kind == EventKind::kError) error = e.message;
+  };
+  RunDriver d(s, dir, obs);
+  EXPECT_EQ(d.run(), RunOutcome::kFailed);
+  EXPECT_NE(error.find("step"), std::string::npos) << error;
+  EXPECT_NE(d.last_error().find("particle"), std::string::npos) << d.last_error();
+  // Every row that reached the time series is finite.
+  const auto ts = io::read_timeseries(dir / "timeseries.h5");
+  for (std::size_t r = 0; r < ts.rows(); ++r) {
+    EXPECT_TRUE(std::isfinite(ts.s_a[r]));
+    EXPECT_TRUE(std::isfinite(ts.kinetic_energy[r]));
+  }
   fs::remove_all(dir);
 }
