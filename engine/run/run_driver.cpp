@@ -188,7 +188,6 @@ RunDriver::~RunDriver() = default;
 RunOutcome RunDriver::run() {
   auto& m = *impl_;
   auto& sim = *m.sim;
-  m.want_pause = false;
   m.emit(m.started || m.resumed ? EventKind::kResumed : EventKind::kStarted,
          m.resumed && !m.started ? "resumed from " + m.last_checkpoint.string() : "");
   m.started = true;
