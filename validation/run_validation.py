@@ -1,0 +1,726 @@
+#!/usr/bin/python3
+"""Reproduce Table I of Rapaport (2007): run a chosen set of its scenes, classify the radial and
+axial outcomes from each run's timeseries.h5 and write a validation report.
+
+    /usr/bin/python3 validation/run_validation.py --runs E,M,P,D --revolutions 40 --threads 2
+    /usr/bin/python3 validation/run_validation.py --tiny --build build     # CI smoke test
+
+Run directories live under a work directory (--work, else $GRANCYL_VALIDATION_WORK, else
+validation/work); a run that is already there continues from its newest checkpoint
+(`grancyl run` resumes bit for bit), so the revolutions add up over sittings.  The wall time of
+every `grancyl run` invocation is appended to DIR/wall_log.jsonl.
+
+Needs h5py and numpy (Debian: python3-h5py python3-numpy); matplotlib is optional (overlay plots
+of all runs); the per-run plots come from `grancyl-client plot --file`.
+"""
+
+import argparse
+import csv
+import datetime
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+import h5py
+import numpy as np
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+TABLE1 = "/work/shared/paper/table1.csv"
+TABLE1_FALLBACK = os.path.join(REPO, "validation", "table1.csv")
+
+# ---------------------------------------------------------------------------------------------
+# Classification parameters (written into the report; see classify_radial / classify_bands).
+EARLY_WINDOW = 50.0  # revolutions: the "first 30-50 revolutions" in which the S_r peak is sought
+SETTLE = 2.0  # revolutions ignored at the start (lattice start: S_r is not yet meaningful)
+SMOOTH = 2.0  # revolutions: width of the running mean applied to S_r before peaks are taken
+THETA_MIN = 0.03  # absolute floor of the "clearly non-zero" S_r threshold
+NOISE_FACTOR = 3.0  # threshold = max(THETA_MIN, NOISE_FACTOR * noise)
+DECAY_FRACTION = 0.5  # T: the end value has fallen below this fraction of the peak
+END_WINDOW_FRACTION = 0.1  # the end value is the mean over the last 10 % of the run ...
+END_WINDOW_MIN = 5.0  # ... but over at least 5 revolutions
+END_WINDOW_FRACTION_PCT = 100 * END_WINDOW_FRACTION
+TRANSIENT_REVS = 200.0  # the paper's transients last "less than 200 revolutions" (run B):
+#                         a positive S_r that has not decayed before this is only "P or T"
+BAND_SUSTAIN = 5  # samples in a row with >= 2 bands before banding counts as begun
+BAND_FINAL_SAMPLES = 20  # final band count: median over the last 20 samples
+BAND_MIN_REVS = 200.0  # the paper's bands take hundreds of revolutions to form
+
+
+def log(msg):
+    print(f"[validation] {msg}", flush=True)
+
+
+# ---------------------------------------------------------------------------------------------
+# Table I
+
+
+def read_table1():
+    path = TABLE1 if os.path.exists(TABLE1) else TABLE1_FALLBACK
+    rows = {}
+    with open(path) as f:
+        lines = [ln for ln in f if not ln.startswith("#")]
+    for row in csv.DictReader(lines):
+        rows[row["id"]] = row
+    return rows
+
+
+def paper_bands(text):
+    """'17->11' -> (17, 11); '6' -> (6, 6); '-' -> (0, 0); '2 (partial)' -> (2, 2)."""
+    text = text.strip()
+    if text in ("-", ""):
+        return (0, 0)
+    text = text.split("(")[0].strip()
+    if "->" in text:
+        a, b = text.split("->")
+        return (int(a), int(b))
+    return (int(text), int(text))
+
+
+RADIAL_NAMES = {"P": "P (permanent)", "T": "T (transient)", "I": "I (inverted)", "-": "none"}
+
+# ---------------------------------------------------------------------------------------------
+# Running
+
+
+def run_dir_revolutions(run_dir):
+    ts = os.path.join(run_dir, "timeseries.h5")
+    if not os.path.exists(ts):
+        return 0.0
+    try:
+        d = read_timeseries(ts)
+    except Exception:  # noqa: BLE001 - a damaged file: grancyl run recovers it
+        return 0.0
+    return float(d["revolutions"][-1]) if len(d["revolutions"]) else 0.0
+
+
+_interrupted = False
+
+
+def run_scene(binary, scene, run_dir, target, threads, nice, deadline):
+    """Run (or continue) `scene` in `run_dir` up to `target` revolutions. Returns 'finished',
+    'paused' (deadline reached: SIGINT, grancyl checkpoints and stops) or 'failed'."""
+    os.makedirs(run_dir, exist_ok=True)
+    have = run_dir_revolutions(run_dir)
+    if have >= target - 1e-6:
+        log(f"{run_dir}: already at {have:.2f} revolutions (target {target:g})")
+        return "finished"
+    if deadline is not None and time.time() >= deadline:
+        log(f"{run_dir}: time budget spent, not started")
+        return "paused"
+    cmd = [binary, "run", scene, "--revolutions", repr(float(target)), "--out", run_dir,
+           "--threads", str(threads)]
+    if nice:
+        cmd = ["nice", "-n", str(nice)] + cmd
+    log(f"{run_dir}: {have:.2f} -> {target:g} revolutions: {' '.join(cmd)}")
+    t0 = time.time()
+    status = "failed"
+    with open(os.path.join(run_dir, "run.log"), "a") as out:
+        out.write(f"# validation: {' '.join(cmd)} at {datetime.datetime.now().isoformat()}\n")
+        out.flush()
+        env = dict(os.environ)
+        # Sleeping (not spinning) OpenMP waits: the cores are shared, and a spinning thread
+        # steals time from its partner; results do not depend on it (docs/model.md).
+        env.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env)
+        sent = False
+        try:
+            while True:
+                try:
+                    rc = proc.wait(timeout=2.0)
+                    break
+                except subprocess.TimeoutExpired:
+                    pass
+                if not sent and (_interrupted or (deadline is not None and time.time() >= deadline)):
+                    log(f"{run_dir}: time budget reached, asking grancyl to checkpoint and stop")
+                    proc.send_signal(signal.SIGINT)
+                    sent = True
+        except KeyboardInterrupt:
+            proc.send_signal(signal.SIGINT)
+            rc = proc.wait()
+            sent = True
+    t1 = time.time()
+    got = run_dir_revolutions(run_dir)
+    if rc == 0:
+        status = "finished" if got >= target - 1e-6 else "paused"
+    with open(os.path.join(run_dir, "wall_log.jsonl"), "a") as f:
+        f.write(json.dumps({"start": t0, "end": t1, "rc": rc, "target_revolutions": target,
+                            "threads": threads, "from_revolutions": have,
+                            "to_revolutions": got}) + "\n")
+    log(f"{run_dir}: {status} at {got:.2f} revolutions after {t1 - t0:.0f} s (exit {rc})")
+    return status
+
+
+def wall_time(run_dir):
+    """Total wall seconds of all runs in this directory, and revolutions per minute."""
+    path = os.path.join(run_dir, "wall_log.jsonl")
+    total, revs = 0.0, 0.0
+    if os.path.exists(path):
+        with open(path) as f:
+            for line in f:
+                line = line.strip()
+                if not line:
+                    continue
+                e = json.loads(line)
+                total += e["end"] - e["start"]
+                if "to_revolutions" in e and "from_revolutions" in e:
+                    revs += max(0.0, e["to_revolutions"] - e["from_revolutions"])
+    rate = revs / (total / 60.0) if total > 0 and revs > 0 else float("nan")
+    return total, rate
+
+
+# ---------------------------------------------------------------------------------------------
+# Reading and classifying
+
+
+def read_timeseries(path):
+    with h5py.File(path, "r", libver="latest", swmr=True) as f:
+        g = f["timeseries"]
+        n = min(g[k].shape[0] for k in g)  # complete rows only (the writer extends step last)
+        d = {k: np.asarray(g[k][:n]) for k in ("step", "time", "revolutions", "s_a", "s_r",
+                                                 "kinetic_energy", "bands")}
+        if "profiles" in f and "axial" in f["profiles"]:
+            d["axial"] = np.asarray(f["profiles/axial"][:n])
+    return d
+
+
+def running_mean(t, y, width):
+    """Mean of y over the window [t - width/2, t + width/2] around every sample."""
+    out = np.empty_like(y, dtype=float)
+    for i, ti in enumerate(t):
+        m = (t >= ti - width / 2) & (t <= ti + width / 2)
+        out[i] = y[m].mean()
+    return out
+
+
+def sr_noise(t, s_r):
+    """Sample-to-sample fluctuation of S_r about its running mean (after SETTLE)."""
+    m = t >= SETTLE
+    if m.sum() < 5:
+        return float("nan")
+    sm = running_mean(t[m], s_r[m], SMOOTH)
+    return float(np.std(s_r[m] - sm))
+
+
+def classify_radial(t, s_r, seed_spread=float("nan")):
+    """Radial outcome of one run; see the report's 'How outcomes were classified'."""
+    res = {"peak_rev": float("nan"), "peak": float("nan"), "sign": "?", "end": float("nan"),
+           "outcome": "?", "decided": False, "noise": float("nan"), "theta": float("nan")}
+    m = t >= min(SETTLE, t[-1] / 2 if len(t) else 0)
+    if m.sum() < 2:
+        return res
+    tt, ss = t[m], s_r[m]
+    sm = running_mean(tt, ss, SMOOTH)
+    noise = sr_noise(t, s_r)
+    parts = [x for x in (noise, seed_spread) if np.isfinite(x)]
+    theta = max([THETA_MIN] + [NOISE_FACTOR * x for x in parts])
+    res["noise"], res["theta"] = noise, theta
+    early = tt <= EARLY_WINDOW
+    e_sm = sm[early]
+    i_max, i_min = int(np.argmax(e_sm)), int(np.argmin(e_sm))
+    if e_sm[i_max] >= -e_sm[i_min]:
+        i = i_max
+    else:
+        i = i_min
+    res["peak_rev"], res["peak"] = float(tt[early][i]), float(e_sm[i])
+    res["sign"] = "+" if res["peak"] > theta else ("-" if res["peak"] < -theta else "0")
+    end_w = max(END_WINDOW_MIN, END_WINDOW_FRACTION * tt[-1])
+    end = float(ss[tt >= tt[-1] - end_w].mean())
+    res["end"] = end
+    peak_all = float(sm.max())
+    if end < -theta:
+        out = "I"
+    elif np.max(np.abs(sm)) < theta:
+        out = "none"
+    elif end > theta and end >= DECAY_FRACTION * peak_all:
+        out = "P"
+    elif peak_all > theta and end < DECAY_FRACTION * peak_all:
+        out = "T"
+    else:
+        out = "none"
+    res["outcome"] = out
+    # A positive S_r that is still there may yet decay (T) or invert (I: runs M, N invert when
+    # the axial bands appear), so P is only decided after TRANSIENT_REVS.
+    res["decided"] = not (out == "P" and tt[-1] < TRANSIENT_REVS)
+    return res
+
+
+def classify_bands(t, bands):
+    """(initial, rev of onset, final) band counts; 0 = no banding."""
+    bands = np.asarray(bands, dtype=int)
+    onset, initial = float("nan"), 0
+    run = 0
+    for i, b in enumerate(bands):
+        run = run + 1 if b >= 2 else 0
+        if run >= BAND_SUSTAIN:
+            j = i - BAND_SUSTAIN + 1
+            onset = float(t[j])
+            initial = int(np.median(bands[j:i + 1]))
+            break
+    final = int(np.median(bands[-BAND_FINAL_SAMPLES:])) if len(bands) else 0
+    if final < 2:
+        final = 0
+    return initial, onset, final
+
+
+def verdict(run_id, ref, radial, bands, revs):
+    """Compare with Table I. Returns text."""
+    paper_r = ref["radial_outcome"].strip()
+    p_init, p_final = paper_bands(ref["axial_bands"])
+    paper_revs = float(ref["revolutions"])
+    mine_r = {"none": "-"}.get(radial["outcome"], radial["outcome"])
+    notes = []
+    long_enough = revs >= 0.9 * paper_revs
+    # Radial outcome
+    if paper_r == "-":
+        # "no measurable radial segregation" at any time: a clear early peak already disagrees.
+        if radial["sign"] == "+" or mine_r in ("P", "T"):
+            r_ok = False
+            notes.append(f"radial: S_r rises to {radial['peak']:+.3f} where the paper has none")
+        elif mine_r == "I":
+            r_ok = False
+            notes.append("radial: inverted where the paper has none")
+        else:
+            r_ok = True if long_enough else None
+    elif paper_r in ("P", "T"):
+        if radial["sign"] != "+" and revs >= 20:
+            r_ok = False
+            notes.append("radial: no early positive S_r peak (the paper's peaks at 10-20 revs)")
+        elif mine_r == paper_r and radial["decided"]:
+            r_ok = True
+        elif mine_r == "I" and revs >= 20:
+            r_ok = False
+            notes.append("radial: inverted")
+        elif not radial["decided"] or not long_enough:
+            r_ok = None
+        else:
+            r_ok = False
+            notes.append(f"radial: {mine_r} instead of {paper_r}")
+    elif paper_r == "I":
+        # Paper: weak normal radial segregation early, inverted once axial bands appear.
+        if mine_r == "I":
+            r_ok = True
+        elif long_enough or (bands[2] >= 2 and revs >= 2 * max(bands[1], 1)):
+            r_ok = False
+            notes.append("radial: not inverted although bands have formed"
+                         if bands[2] >= 2 else f"radial: {mine_r} instead of I")
+        else:
+            r_ok = None
+    else:
+        r_ok = None
+    # Bands
+    b_init, b_onset, b_final = bands
+    if revs < BAND_MIN_REVS and b_final == 0:
+        a_ok = None
+    elif long_enough:
+        a_ok = abs(b_final - p_final) <= max(1, round(0.25 * p_final))
+        if not a_ok:
+            notes.append(f"bands: {b_final} at the end instead of {p_final}")
+    else:
+        a_ok = None
+        if p_final == 0 and b_final >= 2 and revs >= BAND_MIN_REVS:
+            a_ok = False
+            notes.append(f"bands: {b_final} bands where the paper has none")
+    if r_ok is False or a_ok is False:
+        v = "disagrees"
+    elif r_ok and a_ok:
+        v = "agrees"
+    elif r_ok and a_ok is None:
+        v = "agrees so far (radial); not yet run long enough (bands)"
+    else:
+        v = "not yet run long enough"
+    return v, notes
+
+
+# ---------------------------------------------------------------------------------------------
+# Plots
+
+
+def find_client(build):
+    for cand in (os.path.join(build, "client", "grancyl-client"),
+                 os.path.join(REPO, "build-client", "client", "grancyl-client"),
+                 os.path.join(REPO, "build", "client", "grancyl-client")):
+        if os.path.isfile(cand) and os.access(cand, os.X_OK):
+            return cand
+    return shutil.which("grancyl-client")
+
+
+def client_plots(client, ts_file, run_id, images_dir):
+    """grancyl-client plot --file: copies its PNGs as images_dir/<run>-<name>.png."""
+    if not client:
+        return {}
+    tmp = tempfile.mkdtemp(prefix="grancyl-plot-")
+    try:
+        r = subprocess.run([client, "plot", "--file", ts_file, "--out", tmp],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
+        if r.returncode != 0:
+            log(f"grancyl-client plot failed for {run_id} ({r.returncode}): {r.stdout.strip()}")
+            return {}
+        out = {}
+        for name in sorted(os.listdir(tmp)):
+            if name.endswith(".png"):
+                dst = os.path.join(images_dir, f"{run_id}-{name}")
+                shutil.copyfile(os.path.join(tmp, name), dst)
+                out[name[:-4]] = dst
+        return out
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def overlay_plots(data, images_dir, prefix):
+    """S_r(t) and S_a(t) of all runs in one figure each (matplotlib, optional)."""
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except Exception:  # noqa: BLE001
+        log("matplotlib not available: no overlay plots")
+        return {}
+    out = {}
+    for key, label in (("s_r", "S_r"), ("s_a", "S_a")):
+        fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
+        for run_id, d in data.items():
+            ax.plot(d["revolutions"], d[key], lw=0.8, label=run_id)
+        ax.axhline(0, color="k", lw=0.5)
+        ax.set_xlabel("revolutions n_R")
+        ax.set_ylabel(label)
+        ax.legend(fontsize=8)
+        ax.set_title(f"{label}(t), all validation runs")
+        fig.tight_layout()
+        path = os.path.join(images_dir, f"{prefix}{key}.png")
+        fig.savefig(path)
+        plt.close(fig)
+        out[key] = path
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Report
+
+
+def fmt(x, spec="{:.3f}"):
+    return "–" if x is None or (isinstance(x, float) and not np.isfinite(x)) else spec.format(x)
+
+
+def hms(sec):
+    if not np.isfinite(sec) or sec <= 0:
+        return "–"
+    sec = int(round(sec))
+    return f"{sec // 3600}h{(sec // 60) % 60:02d}m" if sec >= 3600 else f"{sec // 60}m{sec % 60:02d}s"
+
+
+def write_report(path, results, table, images_dir, overlays, args, notes_text):
+    rel = lambda p: os.path.relpath(p, os.path.dirname(os.path.abspath(path)))  # noqa: E731
+    L = []
+    L.append("# Validation against Table I of Rapaport (2007)\n")
+    L.append(f"Generated by `validation/run_validation.py` on "
+             f"{datetime.datetime.now().strftime('%Y-%m-%d %H:%M')}"
+             f"{' (--tiny smoke test)' if args.tiny else ''}. Work directory: "
+             f"`{os.path.relpath(args.work, REPO) if args.work.startswith(REPO) else args.work}`."
+             " Re-running the script continues every run from its newest checkpoint.\n")
+    L.append("## Outcomes\n")
+    L.append("| run | revolutions (simulated / paper) | wall time | speed (rev/min) | early S_r peak "
+             "(rev, height) | radial: grancyl | radial: paper | bands initial→final: grancyl "
+             "| bands: paper | verdict |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|")
+    for r in results:
+        ref = table[r["ref"]]
+        rad = r["radial"]
+        mine = {"none": "none"}.get(rad["outcome"], RADIAL_NAMES.get(rad["outcome"], rad["outcome"]))
+        if rad["outcome"] == "P" and not rad["decided"]:
+            mine = "positive so far (P or T: undecided before 200 revs)"
+        bi, bo, bf = r["bands"]
+        mine_b = "none" if bi == 0 and bf == 0 else (f"{bi}→{bf} (from rev {bo:.0f})"
+                                                    if np.isfinite(bo) else f"{bf}")
+        v = r["verdict"] + ("".join(f"; {n}" for n in r["notes"]))
+        L.append(f"| {r['id']}{'' if r['ref'] == r['id'] else ' (' + r['ref'] + ')'} "
+                 f"| {r['revs']:.1f} / {float(ref['revolutions']):.0f} | {hms(r['wall'])} "
+                 f"| {fmt(r['rate'], '{:.2f}')} | {fmt(rad['peak_rev'], '{:.1f}')}, "
+                 f"{fmt(rad['peak'], '{:+.3f}')} | {mine} | "
+                 f"{RADIAL_NAMES.get(ref['radial_outcome'].strip(), ref['radial_outcome'])} "
+                 f"| {mine_b} | {ref['axial_bands']} | {v} |")
+    L.append("")
+    L.append("Speed is revolutions per minute of wall time on this machine with "
+             f"`--threads {args.threads}` (`nice -n {args.nice}`, cores shared with other work), "
+             "summed over all sittings (`wall_log.jsonl` in each run directory).\n")
+    # Per-run details
+    L.append("### S_r details\n")
+    L.append("| run | S_r end value | S_r noise σ | threshold θ | N | steps done |")
+    L.append("|---|---|---|---|---|---|")
+    for r in results:
+        rad = r["radial"]
+        L.append(f"| {r['id']} | {fmt(rad['end'], '{:+.4f}')} | {fmt(rad['noise'], '{:.4f}')} "
+                 f"| {fmt(rad['theta'], '{:.4f}')} | {table[r['ref']]['N']} | {r['steps']} |")
+    L.append("")
+    if any(np.isfinite(r.get("seed_spread", float("nan"))) for r in results):
+        s = next(r["seed_spread"] for r in results if np.isfinite(r.get("seed_spread", float("nan"))))
+        L.append(f"Seed-to-seed spread of S_r (standard deviation across the runs of one "
+                 f"parameter set, averaged over the common revolutions after {SETTLE:g}): "
+                 f"{s:.4f}; it enters the threshold θ of those runs.\n")
+    # Wall-time estimates for the full runs
+    L.append("## What the full Table I runs would cost\n")
+    L.append("| run | paper revolutions | done | measured rev/min | wall time still needed at that "
+             "speed |")
+    L.append("|---|---|---|---|---|")
+    for r in results:
+        ref = table[r["ref"]]
+        need = float(ref["revolutions"]) - r["revs"]
+        est = need / r["rate"] * 60 if np.isfinite(r["rate"]) and need > 0 else float("nan")
+        L.append(f"| {r['id']} | {float(ref['revolutions']):.0f} | {r['revs']:.1f} "
+                 f"| {fmt(r['rate'], '{:.2f}')} | {hms(est) if need > 0 else 'done'} |")
+    L.append("")
+    if notes_text:
+        L.append(notes_text.rstrip() + "\n")
+    # Plots
+    L.append("## Plots\n")
+    if overlays:
+        L.append("All runs together (matplotlib):\n")
+        for k in ("s_r", "s_a"):
+            if k in overlays:
+                L.append(f"![{k} all runs]({rel(overlays[k])})\n")
+    for r in results:
+        if not r["plots"]:
+            L.append(f"- {r['id']}: no plots (grancyl-client not found or it failed)\n")
+            continue
+        L.append(f"### Run {r['id']}\n")
+        for name, p in r["plots"].items():
+            L.append(f"![{r['id']} {name}]({rel(p)})\n")
+    L.append(HOW_CLASSIFIED.format(**globals()))
+    with open(path, "w") as f:
+        f.write("\n".join(L))
+    log(f"report written: {path}")
+
+
+HOW_CLASSIFIED = """
+## How outcomes were classified
+
+All quantities come from each run's `timeseries.h5` (`docs/timeseries.md`); S_r is Eq. (7) as
+`docs/observables.md` computes it (positive: big grains outside, a core of small grains).
+
+- **Smoothing.** The first {SETTLE:g} revolutions are ignored (the fill starts on a lattice, and
+  S_r there reflects the lattice, about -0.05, not segregation). S_r is smoothed by a running
+  mean over {SMOOTH:g} revolutions before any peak or comparison is taken.
+- **Noise and threshold.** σ is the standard deviation of S_r about that running mean (sample-to-
+  sample noise). Where seed repeats of the same parameters were run (E, F, G), the seed-to-seed
+  spread s (standard deviation across seeds at equal revolutions, averaged over time) is also
+  computed. The threshold for "clearly non-zero" is θ = max({THETA_MIN:g}, {NOISE_FACTOR:g} σ,
+  {NOISE_FACTOR:g} s).
+- **Early peak.** In the first {EARLY_WINDOW:g} revolutions, the extreme of the smoothed S_r of
+  larger magnitude; its revolution and height are reported. Sign: + if above θ, − if below −θ,
+  0 otherwise.
+- **End value.** The mean of the raw S_r over the last {END_WINDOW_FRACTION_PCT:g} % of the run, at
+  least the last {END_WINDOW_MIN:g} revolutions.
+- **Radial outcome.** I (inverted) if the end value < −θ; none if |smoothed S_r| < θ throughout;
+  P (permanent) if the end value > θ and at least {DECAY_FRACTION:g} × the highest smoothed
+  value; T (transient) if the smoothed S_r once exceeded θ and the end value has fallen below
+  {DECAY_FRACTION:g} × that peak. In the paper transients last up to ~{TRANSIENT_REVS:g}
+  revolutions (run B) and runs M, N invert only when the axial bands appear, so a run that is
+  still positive before {TRANSIENT_REVS:g} revolutions is reported "positive so far (P or T)",
+  not P.
+- **Bands.** `/timeseries/bands` (the engine's count, big-rich and small-rich bands together,
+  threshold ±0.15 about the mean big fraction, `docs/observables.md`). Banding has begun at the
+  first of {BAND_SUSTAIN:d} consecutive samples with ≥ 2 bands; the initial count is the median
+  of those samples. The final count is the median of the last {BAND_FINAL_SAMPLES:d} samples
+  (below 2: none). Bands in the paper take hundreds of revolutions; before {BAND_MIN_REVS:g}
+  revolutions the absence of bands says nothing.
+- **Verdict.** *agrees* when the decided radial outcome equals Table I's and, for a run at ≥ 90 %
+  of the paper's revolutions, the final band count is within max(1, 25 %) of the paper's;
+  *disagrees* as soon as something is already contradicted: a clear early S_r peak where the
+  paper reports no radial segregation (P, Q, T, V), no early positive peak after 20 revolutions
+  where the paper has P or T (its peaks come at 10–20 revolutions), an inverted S_r where the
+  paper has normal segregation; otherwise *not yet run long enough*. For M and N (inverted) the
+  paper's early phase is *weakly positive*, so a positive early S_r does not yet disagree.
+"""
+
+# ---------------------------------------------------------------------------------------------
+
+TINY_SCENE = """# Tiny smoke-test scene for validation/run_validation.py --tiny (Table I #E forces, small drum).
+name = "validation-tiny"
+revolutions = 0.5
+
+[drum]
+diameter = 10.0
+length = 10.0
+omega = 0.2
+
+[fill]
+n = 200
+initial = "mixed"
+seed = 1
+
+[output]
+sample_interval = 0.025
+checkpoint_interval = 0.25
+"""
+
+
+def seed_spread(data, groups):
+    """Std of S_r across seed repeats at common revolutions, averaged over time."""
+    out = {}
+    for grp in groups:
+        have = [g for g in grp if g in data]
+        if len(have) < 2:
+            continue
+        tmax = min(data[g]["revolutions"][-1] for g in have)
+        grid = np.arange(SETTLE, tmax, 0.5)
+        if len(grid) < 3:
+            continue
+        ys = [np.interp(grid, data[g]["revolutions"], data[g]["s_r"]) for g in have]
+        s = float(np.mean(np.std(np.vstack(ys), axis=0, ddof=1)))
+        for g in have:
+            out[g] = s
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--runs", default="E,M,P,D", help="Table I run ids, comma separated")
+    ap.add_argument("--revolutions", type=float, default=40.0, help="total revolutions per run")
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--nice", type=int, default=10, help="nice level of the simulations (0: none)")
+    ap.add_argument("--build", default="build", help="build directory with apps/grancyl")
+    ap.add_argument("--work", default=None, help="work directory of run directories "
+                    "(default $GRANCYL_VALIDATION_WORK or validation/work)")
+    ap.add_argument("--report", default=None, help="report file (default docs/validation.md)")
+    ap.add_argument("--images", default=None, help="PNG directory (default docs/images/validation)")
+    ap.add_argument("--notes", default=None, help="markdown file appended to the report "
+                    "(default validation/notes.md if it exists)")
+    ap.add_argument("--budget-minutes", type=float, default=None,
+                    help="stop (checkpoint and pause) the simulations after this much wall time")
+    ap.add_argument("--no-run", action="store_true", help="only analyse existing run directories")
+    ap.add_argument("--tiny", action="store_true", help="CI smoke test on a tiny scene, report to a temp dir")
+    args = ap.parse_args(argv)
+
+    build = args.build if os.path.isabs(args.build) else os.path.join(REPO, args.build)
+    binary = os.path.join(build, "apps", "grancyl")
+    if not args.no_run and not os.access(binary, os.X_OK):
+        log(f"no grancyl binary at {binary} (build it: cmake --build {args.build} --target grancyl)")
+        return 2
+    table = read_table1()
+    tmp_root = None
+    if args.tiny:
+        tmp_root = tempfile.mkdtemp(prefix="grancyl-validation-tiny-")
+        args.work = args.work or os.path.join(tmp_root, "work")
+        args.report = args.report or os.path.join(tmp_root, "validation.md")
+        args.images = args.images or os.path.join(tmp_root, "images")
+        scene = os.path.join(tmp_root, "tiny.toml")
+        with open(scene, "w") as f:
+            f.write(TINY_SCENE)
+        # Two sittings (0.25 + 0.25 revolutions) exercise resuming from a checkpoint.
+        plan = [("tiny", "E", scene, [0.25, 0.5]), ("tiny2", "E", scene, [0.5])]
+        args.threads = 1  # 200 grains: a second thread only adds synchronisation
+    else:
+        args.work = args.work or os.environ.get("GRANCYL_VALIDATION_WORK") or \
+            os.path.join(REPO, "validation", "work")
+        args.report = args.report or os.path.join(REPO, "docs", "validation.md")
+        args.images = args.images or os.path.join(REPO, "docs", "images", "validation")
+        plan = []
+        for rid in [x.strip() for x in args.runs.split(",") if x.strip()]:
+            if rid not in table:
+                log(f"unknown run {rid!r}")
+                return 2
+            plan.append((rid, rid, os.path.join(REPO, "examples", "table1", f"{rid}.toml"),
+                         [args.revolutions]))
+    args.work = os.path.abspath(args.work)
+    os.makedirs(args.work, exist_ok=True)
+    os.makedirs(args.images, exist_ok=True)
+    deadline = time.time() + 60 * args.budget_minutes if args.budget_minutes else None
+
+    def on_term(signum, frame):  # noqa: ARG001
+        global _interrupted
+        _interrupted = True
+
+    signal.signal(signal.SIGTERM, on_term)
+    failed = []
+    if not args.no_run:
+        for rid, _, scene, targets in plan:
+            for tgt in targets:
+                st = run_scene(binary, scene, os.path.join(args.work, rid), tgt, args.threads,
+                               args.nice, deadline)
+                if st == "failed":
+                    failed.append(rid)
+                    break
+                if st == "paused":
+                    break
+            if _interrupted:
+                break
+
+    # Analysis
+    data, results = {}, []
+    for rid, ref, scene, _ in plan:
+        ts = os.path.join(args.work, rid, "timeseries.h5")
+        if not os.path.exists(ts):
+            log(f"{rid}: no timeseries.h5, skipped")
+            continue
+        d = read_timeseries(ts)
+        if len(d["revolutions"]) < 2:
+            log(f"{rid}: fewer than 2 samples, skipped")
+            continue
+        data[rid] = d
+    groups = [["E", "F", "G"], ["M", "N"]] if not args.tiny else [["tiny", "tiny2"]]
+    spreads = seed_spread(data, groups)
+    client = find_client(build)
+    if not client:
+        log("grancyl-client not found: no per-run plots")
+    for rid, ref, scene, _ in plan:
+        if rid not in data:
+            continue
+        d = data[rid]
+        t = d["revolutions"]
+        rad = classify_radial(t, d["s_r"], spreads.get(rid, float("nan")))
+        bands = classify_bands(t, d["bands"])
+        revs = float(t[-1])
+        wall, rate = wall_time(os.path.join(args.work, rid))
+        v, notes = verdict(rid, table[ref], rad, bands, revs)
+        plots = client_plots(client, os.path.join(args.work, rid, "timeseries.h5"), rid, args.images)
+        results.append({"id": rid, "ref": ref, "radial": rad, "bands": bands, "revs": revs,
+                        "wall": wall, "rate": rate, "verdict": v, "notes": notes, "plots": plots,
+                        "steps": int(d["step"][-1]), "seed_spread": spreads.get(rid, float("nan"))})
+        log(f"{rid}: {revs:.2f} revs, S_r peak {rad['peak']:+.4f} at {rad['peak_rev']:.1f}, "
+            f"end {rad['end']:+.4f}, θ {rad['theta']:.4f}, radial {rad['outcome']}, bands {bands}, {v}")
+    overlays = overlay_plots(data, args.images, "tiny-" if args.tiny else "all-") if data else {}
+    notes_path = args.notes or os.path.join(REPO, "validation", "notes.md")
+    notes_text = ""
+    if not args.tiny and os.path.exists(notes_path):
+        with open(notes_path) as f:
+            notes_text = f.read()
+    write_report(args.report, results, table, args.images, overlays, args, notes_text)
+
+    ok = not failed and len(results) == len(plan)
+    if args.tiny:
+        # Every code path must have produced something.
+        problems = []
+        if len(results) != len(plan):
+            problems.append(f"{len(plan) - len(results)} of {len(plan)} tiny runs have no data")
+        for r in results:
+            if abs(r["revs"] - 0.5) > 1e-3:
+                problems.append(f"{r['id']} reached {r['revs']} revolutions, not 0.5")
+        with open(args.report) as f:
+            rep = f.read()
+        if "How outcomes were classified" not in rep:
+            problems.append("report lacks its classification section")
+        if client and not all(r["plots"] for r in results):
+            problems.append("grancyl-client plot produced no PNG")
+        # Resuming bit for bit: both runs are the same scene, one with a pause at 0.25 revs.
+        if "tiny" in data and "tiny2" in data:
+            a, b = data["tiny"], data["tiny2"]
+            if len(a["s_r"]) != len(b["s_r"]) or not np.array_equal(a["s_r"], b["s_r"]):
+                problems.append("resumed run differs from the straight run")
+        for p in problems:
+            log(f"tiny: FAIL: {p}")
+        ok = ok and not problems
+        if ok:
+            shutil.rmtree(tmp_root, ignore_errors=True)
+            log("tiny: OK")
+        else:
+            log(f"tiny: output kept in {tmp_root}")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
