@@ -31,7 +31,7 @@ TEST_LABEL=${TEST_LABEL:-}
 INSTALL=${INSTALL:-1}
 dry=0
 
-usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'; }
 need_arg() { [ $# -ge 2 ] || { echo "build.sh: $1 needs a value" >&2; exit 2; }; }
 while [ $# -gt 0 ]; do
   case "$1" in

@@ -94,31 +94,36 @@ step "runtime libraries vs install-deps.sh --runtime"
 runtime=$("$here/install-deps.sh" --runtime --print)
 closure=$(apt-cache depends --recurse --no-recommends --no-suggests --no-conflicts \
   --no-breaks --no-replaces --no-enhances $runtime 2>/dev/null | grep -v '^[ <]' | sort -u)
-owner() {  # owner LIB: the Debian package that ships the shared library LIB
-  local lib=$1 real alt p
-  real=$(readlink -f "$lib")
-  case "$lib" in /usr/*) alt=${lib#/usr} ;; *) alt=/usr$lib ;; esac
-  for p in "$lib" "$alt" "$real"; do
-    if dpkg -S "$p" >/dev/null 2>&1; then dpkg -S "$p" 2>/dev/null | head -n1 | cut -d: -f1; return; fi
-  done
-  dpkg -S "*/$(basename "$lib")" 2>/dev/null | head -n1 | cut -d: -f1
-}
-bad=0
+# Every library the three programs load, once, with the path dpkg knows it by (ldd may print
+# /lib/... for a file that a package ships as /usr/lib/..., or the other way round).
 for b in grancyld grancyl-client grancyl; do
-  if ldd "$bin/$b" | grep -q 'not found'; then
-    ldd "$bin/$b" | grep 'not found' >&2
-    fail "$b: shared libraries not found"
-  fi
-  for lib in $(ldd "$bin/$b" | awk '$3 ~ /^\// {print $3}'); do
-    pkg=$(owner "$lib")
-    if [ -z "$pkg" ]; then
-      echo "ci-deploy-check: $b loads $lib, which no Debian package ships" >&2
-      bad=1
-    elif ! grep -qx "$pkg" <<<"$closure"; then
-      echo "ci-deploy-check: $b needs $pkg ($lib): add it to RUNTIME_PACKAGES in install-deps.sh" >&2
-      bad=1
-    fi
+  if ldd "$bin/$b" | grep 'not found' >&2; then fail "$b: shared libraries not found"; fi
+done
+libs=$(for b in grancyld grancyl-client grancyl; do
+         ldd "$bin/$b" | awk '$3 ~ /^\// {print $3}'
+       done | sort -u)
+candidates() {  # candidates LIB: the paths LIB may have in dpkg's database
+  echo "$1"
+  case "$1" in /usr/*) echo "${1#/usr}" ;; *) echo "/usr$1" ;; esac
+  readlink -f "$1"
+}
+# One dpkg-query for all of them (each call takes about a second): "pkg[:arch][, ...]: path".
+owners=$(for l in $libs; do candidates "$l"; done | sort -u | xargs -r dpkg -S 2>/dev/null || true)
+bad=0
+for lib in $libs; do
+  pkg=
+  for c in $(candidates "$lib"); do
+    pkg=$(awk -v p="$c" 'index($0, ": " p) && substr($0, length($0) - length(p) + 1) == p {
+            sub(/: .*/, ""); sub(/:[a-z0-9]+$/, ""); sub(/,.*/, ""); print; exit }' <<<"$owners")
+    [ -n "$pkg" ] && break
   done
+  if [ -z "$pkg" ]; then
+    echo "ci-deploy-check: $lib is loaded but no Debian package ships it" >&2
+    bad=1
+  elif ! grep -qx "$pkg" <<<"$closure"; then
+    echo "ci-deploy-check: $pkg ($lib) is needed: add it to RUNTIME_PACKAGES in install-deps.sh" >&2
+    bad=1
+  fi
 done
 [ $bad = 0 ] || fail "the runtime image would miss libraries"
 info "every library the binaries load comes with install-deps.sh --runtime"
@@ -172,7 +177,7 @@ stop_daemon() {  # stop_daemon: SIGTERM, as docker stop and systemctl stop send;
     waited=$((waited + 1))
   done
   if [ $use_pid1 = 1 ]; then wait "$wrapper_pid" && rc=0 || rc=$?; else wait "$daemon_pid" && rc=0 || rc=$?; fi
-  daemon_pid= wrapper_pid=
+  daemon_pid='' wrapper_pid=''
   [ "$rc" = 0 ] || fail "grancyld exited with status $rc after SIGTERM (want 0)"
   info "grancyld stopped on SIGTERM with status 0"
 }
@@ -185,7 +190,7 @@ state_of() {  # state_of RUN: the run's state, lower case (finished, running, ..
 }
 
 check_health() {
-  if timeout 10 "$client" health --help >/dev/null 2>&1; then
+  if timeout 10 "$client" --help 2>/dev/null | grep -Eq '^ +health( |$)'; then
     gc health || fail "grancyl-client health failed (the image's HEALTHCHECK would fail)"
     info "grpc.health.v1: serving"
   elif [ "${STRICT_HEALTH:-0}" = 1 ]; then

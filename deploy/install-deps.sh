@@ -6,18 +6,21 @@
 #   deploy/install-deps.sh --runtime    only the shared libraries the installed binaries need
 #                                       (the second stage of deploy/Dockerfile)
 # Options:
-#   --no-optional   skip the optional packages (Python HDF5 readers for the io tests, git)
+#   --no-optional   skip the optional packages (the Python HDF5 readers for the io tests)
 #   --print         print the package list (one a line) and exit; installs nothing
 #   --clean         remove /var/lib/apt/lists afterwards (container images)
 #   --update        run apt-get update even when everything is installed
 #   -h, --help      this text
 # Runs as root, or through sudo when not root. Environment: APT_GET (default apt-get).
+# Package lists are split into words on purpose (names never contain glob characters).
+# shellcheck disable=SC2046,SC2086,SC2116,SC2005
 set -eu
 
-# Build: what the CMakeLists find_package / pkg_check_modules / find_program (OpenSSL for
-# run-id hashing in server/, grpc++_reflection ships in libgrpc++-dev). Test: GTest/GMock,
-# python3 (tests/io runs /usr/bin/python3). libeigen3-dev and libbenchmark-dev are part of the
-# project's declared dependency set.
+# Build: what the CMakeLists find_package / pkg_check_modules / find_program (libssl-dev:
+# SHA-256 digests in server/; grpc++_reflection ships in libgrpc++-dev). Test: GTest/GMock,
+# python3 (tests/io runs /usr/bin/python3); git puts the commit into the build id stored in
+# every HDF5 file. libeigen3-dev and libbenchmark-dev are part of the project's declared
+# dependency set.
 BUILD_PACKAGES="
 cmake g++ make pkg-config
 libeigen3-dev
@@ -25,12 +28,11 @@ libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
 libhdf5-dev libspdlog-dev libssl-dev libsqlite3-dev libpng-dev
 libcli11-dev libtomlplusplus-dev
 libgtest-dev libgmock-dev libbenchmark-dev
-python3
+python3 git
 "
-# Nice to have: the HDF5 reader tests (skipped when absent) and the commit in the build id.
+# Nice to have: the HDF5 reader tests in tests/io (skipped when absent).
 OPTIONAL_PACKAGES="
 python3-h5py python3-numpy python3-mdanalysis python3-xdmf
-git
 "
 # Runtime: grancyld, grancyl-client and grancyl link these (grancyl's own libraries are
 # static). apt pulls in their dependencies (libgrpc29, libabsl, libfmt9, libcurl4, ...).
@@ -48,7 +50,7 @@ for arg in "$@"; do
     --print) print=1 ;;
     --clean) clean=1 ;;
     --update) update=1 ;;
-    -h|--help) sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "install-deps.sh: unknown option $arg (try --help)" >&2; exit 2 ;;
   esac
 done
