@@ -1,16 +1,23 @@
 #!/usr/bin/env bash
-# Installs what is needed (Debian 12, apt-get), builds, and runs the whole test suite.
-#   ./scripts/test.sh            everything CI runs (unit + integration tests)
-#   LABEL=unit ./scripts/test.sh only one ctest label
+# Installs what is needed (Debian 12, apt-get), builds, and runs the whole test suite:
+# ctest (labels unit and integration), the deployment check (what the container does, without
+# Docker) and the validation script on a tiny scene.
+#   ./scripts/test.sh              everything CI runs
+#   LABEL=unit ./scripts/test.sh   one ctest label only, no deployment check
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${BUILD:-build}
 JOBS=${JOBS:-$(nproc)}
 if [ "${SKIP_APT:-0}" != 1 ]; then ./deploy/install-deps.sh; fi
-cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release
+cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DGRANCYL_BUILD_TESTS=ON -DGRANCYL_BUILD_BENCH=ON
 cmake --build "$BUILD" -j"$JOBS"
 # Several test processes share the cores: sleeping (not spinning) OpenMP waits avoid starving them.
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
 ctest --test-dir "$BUILD" --output-on-failure -j"$JOBS" ${LABEL:+-L "$LABEL"} --timeout 600
-# The validation and renderer scripts must not rot: run them on a tiny scene.
+[ -n "${LABEL:-}" ] && exit 0
+# The validation report script must not rot: run it on a tiny scene.
 if [ -x validation/run_validation.sh ]; then validation/run_validation.sh --tiny --build "$BUILD"; fi
+# What the container does: install into a temporary prefix, run the installed daemon and client.
+SKIP_APT=1 BUILD_DIR="$BUILD" JOBS="$JOBS" TESTS=0 ./deploy/ci-deploy-check.sh
+# Leave the build directory configured for the tests again.
+cmake -S . -B "$BUILD" -DGRANCYL_BUILD_TESTS=ON -DGRANCYL_BUILD_BENCH=ON > /dev/null
