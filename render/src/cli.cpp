@@ -296,10 +296,13 @@ int run_render(const RenderArgs& a, const std::string& program) {
 
     const std::size_t k = frame_index(a.frame == kUnsetFrame ? -1 : a.frame, fi.frames, "--frame");
     std::filesystem::path file = a.out;
-    if (file.extension() != ".png") {
+    const std::filesystem::path dir = file.extension() == ".png" ? file.parent_path() : a.out;
+    if (!dir.empty()) {
       std::error_code ec;
-      std::filesystem::create_directories(a.out, ec);
-      if (ec) throw std::runtime_error(a.out.string() + ": cannot create (" + ec.message() + ")");
+      std::filesystem::create_directories(dir, ec);
+      if (ec) throw std::runtime_error(dir.string() + ": cannot create (" + ec.message() + ")");
+    }
+    if (file.extension() != ".png") {
       char name[32];
       std::snprintf(name, sizeof name, "frame_%06zu.png", k);
       file = a.out / name;

@@ -147,7 +147,7 @@ std::array<Rgb, 2> palette_colours(Palette p) {
     case Palette::kRedBlue: return {Rgb{206, 48, 40}, Rgb{52, 100, 222}};
     case Palette::kPaper: break;
   }
-  return {Rgb{222, 170, 40}, Rgb{200, 202, 210}};  // gold small, silver big
+  return {Rgb{234, 184, 52}, Rgb{200, 202, 210}};  // gold small, silver big
 }
 
 std::optional<Palette> parse_palette(std::string_view name) {
@@ -323,15 +323,24 @@ Image render(const ParticleView& p, const DrumGeometry& drum, const RenderOption
   const std::vector<std::uint8_t> keep = filter_mask(p, drum, filters);
   double smin = INFINITY, smax = -INFINITY;
   if (o.colour == ColourMode::kScalar) {
+    // Default range: 1st to 99th percentile of the drawn grains, so that a few grains in
+    // flight do not wash out the rest.
+    std::vector<double> vals;
     for (std::size_t i = 0; i < n; ++i)
-      if (keep[i] && std::isfinite(p.scalar[i])) {
-        smin = std::min(smin, p.scalar[i]);
-        smax = std::max(smax, p.scalar[i]);
-      }
+      if (keep[i] && std::isfinite(p.scalar[i])) vals.push_back(p.scalar[i]);
+    if (!vals.empty()) {
+      const std::size_t lo = vals.size() / 100, hi = vals.size() - 1 - vals.size() / 100;
+      std::nth_element(vals.begin(), vals.begin() + lo, vals.end());
+      smin = vals[lo];
+      std::nth_element(vals.begin(), vals.begin() + hi, vals.end());
+      smax = vals[hi];
+    }
     if (o.scalar_min) smin = *o.scalar_min;
     if (o.scalar_max) smax = *o.scalar_max;
     if (!std::isfinite(smin)) smin = 0;
     if (!std::isfinite(smax) || smax <= smin) smax = smin + 1;
+    info.scalar_min = smin;
+    info.scalar_max = smax;
   }
 
   const int ss = o.supersample;

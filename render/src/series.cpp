@@ -20,6 +20,30 @@ ParticleView view_of(const io::SnapshotFrame& f) {
   return v;
 }
 
+ParticleView view_of(const Particles& p) {
+  ParticleView v;
+  v.x = p.x;
+  v.y = p.y;
+  v.z = p.z;
+  v.diameter = p.diameter;
+  v.species = p.species;
+  v.id = p.id;
+  return v;
+}
+
+namespace {
+std::vector<double> magnitudes(const std::vector<double>& a, const std::vector<double>& b,
+                               const std::vector<double>& c) {
+  std::vector<double> m(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i)
+    m[i] = std::sqrt(a[i] * a[i] + b[i] * b[i] + c[i] * c[i]);
+  return m;
+}
+}  // namespace
+
+std::vector<double> speed_of(const Particles& p) { return magnitudes(p.vx, p.vy, p.vz); }
+std::vector<double> spin_of(const Particles& p) { return magnitudes(p.wx, p.wy, p.wz); }
+
 DrumGeometry drum_of(const io::SnapshotInfo& info) {
   DrumGeometry d;
   if (info.drum_diameter > 0) d.diameter = info.drum_diameter;

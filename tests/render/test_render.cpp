@@ -410,6 +410,22 @@ TEST(Render, RejectsBadInput) {
   EXPECT_THROW(gr::render(v, kDrum, plain(gr::View::kTop)), std::invalid_argument);
 }
 
+TEST(Render, ScalarRangeIgnoresAFewOutliers) {
+  Bed bed = two_band_bed();
+  bed.scalar.resize(bed.x.size());
+  for (std::size_t i = 0; i < bed.x.size(); ++i) bed.scalar[i] = (i % 100) / 99.0;
+  bed.scalar[5] = 1e6;  // a grain in flight
+  gr::RenderOptions o = plain(gr::View::kOblique);
+  o.colour = gr::ColourMode::kScalar;
+  gr::RenderInfo info;
+  gr::render(bed.view(), kDrum, o, &info);
+  EXPECT_NEAR(info.scalar_min, 0.0, 0.02);
+  EXPECT_NEAR(info.scalar_max, 1.0, 0.02);
+  o.scalar_max = 5;
+  gr::render(bed.view(), kDrum, o, &info);
+  EXPECT_EQ(info.scalar_max, 5);
+}
+
 TEST(ColourMap, EndsAndNames) {
   const gr::Rgb lo = gr::colour_map(0), hi = gr::colour_map(1);
   EXPECT_GT(lo.b, lo.r);

@@ -216,6 +216,8 @@ TEST(Cli, SingleFrameSeriesAndErrors) {
   EXPECT_EQ(run_cli({file, "-o", one, "--z", "5"}), 2);
   EXPECT_EQ(run_cli({file, "-o", one, "--select-z", "30:31", "--select-species", "big"}), 2);
   EXPECT_EQ(run_cli({(dir / "missing.h5md").string(), "-o", one}), 2);
-  EXPECT_EQ(run_cli({file, "-o", (dir / "no" / "such" / "x.png").string()}), 1);
+  // Parent directories are made; a plain file in the way is an output error.
+  EXPECT_EQ(run_cli({file, "-o", (dir / "new" / "dir" / "x.png").string(), "-q"}), 0);
+  EXPECT_EQ(run_cli({file, "-o", (dir / "one.png" / "x.png").string()}), 1);
   EXPECT_EQ(run_cli({file, "--info"}), 0);
 }

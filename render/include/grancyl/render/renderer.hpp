@@ -81,7 +81,7 @@ struct RenderOptions {
 
   ColourMode colour = ColourMode::kSpecies;
   std::array<Rgb, 2> species_colour = palette_colours(Palette::kPaper);
-  std::optional<double> scalar_min, scalar_max;  // default: range of the drawn particles
+  std::optional<double> scalar_min, scalar_max;  // default: 1st-99th percentile of the drawn
   std::string scalar_label;                 // colour-bar caption ("SPEED")
 
   Rgb background{12, 14, 20};
@@ -98,6 +98,7 @@ struct RenderInfo {
   std::size_t total = 0, drawn = 0;         // particles given / passing the filters
   bool surface_fitted = false;              // kTop / kBottom: fit_free_surface succeeded
   double surface_slope = 0, surface_intercept = 0;
+  double scalar_min = 0, scalar_max = 0;    // kScalar: the range the colour map spans
   std::array<double, 3> right{}, up{}, toward{};   // camera axes (toward: to the viewer)
   double scale = 0;                         // output pixels per unit length
   double origin_u = 0, origin_v = 0;        // scene coordinates at the image centre

@@ -12,12 +12,19 @@
 #include <vector>
 
 #include "grancyl/io/h5md.hpp"
+#include "grancyl/particles.hpp"
 #include "grancyl/render/renderer.hpp"
 
 namespace grancyl::render {
 
-// Spans over a frame's arrays (the frame must outlive the view); scalar is left empty.
+// Spans over a frame's or an engine state's arrays (which must outlive the view); scalar is
+// left empty.
 ParticleView view_of(const io::SnapshotFrame& frame);
+ParticleView view_of(const Particles& particles);
+// |v| or |omega| per particle of an engine state, for ParticleView::scalar (snapshot files
+// hold no angular velocities, so spin pictures come from a live state or a checkpoint).
+std::vector<double> speed_of(const Particles& particles);
+std::vector<double> spin_of(const Particles& particles);
 DrumGeometry drum_of(const io::SnapshotInfo& info);
 
 // Per-particle values computed from a frame for ColourMode::kScalar.
