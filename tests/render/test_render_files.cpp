@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
 #include <gtest/gtest.h>
 
 #include "grancyl/io/h5md.hpp"
@@ -220,4 +221,23 @@ TEST(Cli, SingleFrameSeriesAndErrors) {
   EXPECT_EQ(run_cli({file, "-o", (dir / "new" / "dir" / "x.png").string(), "-q"}), 0);
   EXPECT_EQ(run_cli({file, "-o", (dir / "one.png" / "x.png").string()}), 1);
   EXPECT_EQ(run_cli({file, "--info"}), 0);
+}
+
+TEST(Cli, SubcommandForAParentProgram) {
+  Scratch dir;
+  const auto file = write_file(dir, 2).string();
+  CLI::App app{"parent", "grancyl-client"};
+  app.require_subcommand(1);
+  std::function<int()> action;
+  CLI::App* cmd = gr::add_render_subcommand(app, action);
+  EXPECT_EQ(cmd->get_name(), "render");
+  const std::string out = (dir / "sub.png").string();
+  std::vector<std::string> args = {"grancyl-client", "render", file, "-o", out, "--view",
+                                   "axial", "--size", "160x90", "-q"};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  app.parse(static_cast<int>(argv.size()), argv.data());
+  ASSERT_TRUE(action);
+  EXPECT_EQ(action(), 0);
+  EXPECT_EQ(gr::read_png(out).width, 160);
 }
