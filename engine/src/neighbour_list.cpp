@@ -60,6 +60,73 @@ void NeighbourList::sort_order(const Particles& p, std::vector<std::uint32_t>& p
   for (std::size_t i = 0; i < n; ++i) perm[counts_[cell_of_particle_[i]]++] = static_cast<std::uint32_t>(i);
 }
 
+namespace {
+
+// Half stencil: the cell itself (partners j > i) and 13 of its 26 neighbours, so each pair of
+// cells is visited once.
+constexpr int kHalf[13][3] = {{1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},  {-1, -1, 1},
+                              {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},  {1, 0, 1},
+                              {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
+
+// The candidate scan of one owner, with everything it reads in locals (no aliasing with the
+// output), writing partners to a raw buffer sized beforehand.
+struct CandidateSearch {
+  const double *x, *y, *z, *d;
+  const std::uint32_t *cell_start, *cell_of;
+  int nx, ny, nz;
+  double period, half_grow, skin;
+
+  // Visits the cells of i's half stencil: f(first, last) for each particle range.
+  template <bool kP, class F>
+  void for_each_cell(std::size_t i, F&& f) const {
+    const std::uint32_t c = cell_of[i];
+    const int cx = static_cast<int>(c % nx), cy = static_cast<int>((c / nx) % ny),
+              cz = static_cast<int>(c / (static_cast<std::size_t>(nx) * ny));
+    f(static_cast<std::uint32_t>(i + 1), cell_start[c + 1]);  // own cell: partners j > i
+    for (const auto& o : kHalf) {
+      const int ox = cx + o[0], oy = cy + o[1];
+      int oz = cz + o[2];
+      if (ox < 0 || oy < 0 || ox >= nx || oy >= ny) continue;
+      if (oz >= nz) {
+        if (!kP) continue;
+        oz -= nz;
+      }
+      const std::size_t oc = (static_cast<std::size_t>(oz) * ny + oy) * nx + ox;
+      f(cell_start[oc], cell_start[oc + 1]);
+    }
+  }
+
+  std::size_t candidates(std::size_t i) const {
+    std::size_t total = 0;
+    for_each_cell<true>(i, [&](std::uint32_t a, std::uint32_t b) { total += b > a ? b - a : 0; });
+    return total;
+  }
+
+  template <bool kP>
+  std::uint32_t collect(std::size_t i, std::uint32_t* __restrict out) const {
+    const double xi = x[i], yi = y[i], zi = z[i], di = d[i];
+    const double* __restrict px = x;
+    const double* __restrict py = y;
+    const double* __restrict pz = z;
+    const double* __restrict pd = d;
+    const double hg = half_grow, sk = skin, L = period, inv_l = 1.0 / period;
+    std::uint32_t k = 0;
+    for_each_cell<kP>(i, [&](std::uint32_t a, std::uint32_t b) {
+      for (std::uint32_t j = a; j < b; ++j) {
+        const double dx = xi - px[j], dy = yi - py[j];
+        double dz = zi - pz[j];
+        if constexpr (kP) dz -= L * std::nearbyint(dz * inv_l);
+        const double rc = hg * (di + pd[j]) + sk;
+        out[k] = j;  // written always, kept only if within the cutoff (no branch)
+        k += (dx * dx + dy * dy + dz * dz < rc * rc) ? 1u : 0u;
+      }
+    });
+    return k;
+  }
+};
+
+}  // namespace
+
 void NeighbourList::build(const double* px, const double* py, const double* pz, const double* pd,
                           std::size_t n, double grow, int threads) {
   const std::size_t ncell = static_cast<std::size_t>(grid.nx) * grid.ny * grid.nz;
@@ -73,70 +140,40 @@ void NeighbourList::build(const double* px, const double* py, const double* pz, 
   }
   for (std::size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
 
-  const int nx = grid.nx, ny = grid.ny, nz = grid.nz;
-  const bool periodic = grid.periodic_z;
-  const double L = grid.length;
-  const double half_grow = 0.5 * grow;
-  const double sk = skin;
-  // Half stencil: the cell itself (partners j > i) and 13 of its 26 neighbours.
-  static constexpr int kHalf[13][3] = {{1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},  {-1, -1, 1},
-                                       {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},  {1, 0, 1},
-                                       {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
-  auto visit = [&](std::size_t i, auto&& emit) {
-    const std::uint32_t c = cell_of_particle_[i];
-    const int cx = static_cast<int>(c % nx), cy = static_cast<int>((c / nx) % ny),
-              cz = static_cast<int>(c / (static_cast<std::size_t>(nx) * ny));
-    const double xi = px[i], yi = py[i], zi = pz[i], di = pd[i];
-    auto test = [&](std::uint32_t j) {
-      const double dx = xi - px[j], dy = yi - py[j];
-      double dz = zi - pz[j];
-      if (periodic) dz -= L * std::nearbyint(dz / L);
-      const double rc = half_grow * (di + pd[j]) + sk;
-      if (dx * dx + dy * dy + dz * dz < rc * rc) emit(j);
-    };
-    for (std::uint32_t j = cell_start_[c]; j < cell_start_[c + 1]; ++j)
-      if (j > i) test(j);
-    for (const auto& o : kHalf) {
-      const int ox = cx + o[0], oy = cy + o[1];
-      int oz = cz + o[2];
-      if (ox < 0 || oy < 0 || ox >= nx || oy >= ny) continue;
-      if (oz >= nz) {
-        if (!periodic) continue;
-        oz -= nz;
-      }
-      const std::size_t oc = (static_cast<std::size_t>(oz) * ny + oy) * nx + ox;
-      for (std::uint32_t j = cell_start_[oc]; j < cell_start_[oc + 1]; ++j) test(j);
-    }
-  };
-
+  const CandidateSearch search{px, py, pz, pd, cell_start_.data(), cell_of_particle_.data(),
+                               grid.nx, grid.ny, grid.nz, grid.length, 0.5 * grow, skin};
   // One pass: each thread collects the pairs of a contiguous block of owners, then the blocks
   // are concatenated in owner order, so the list does not depend on the thread count.
   start.resize(n + 1);
   if (static_cast<int>(thread_pairs_.size()) < threads) thread_pairs_.resize(threads);
   thread_offset_.assign(threads + 1, 0);
+  const bool periodic = grid.periodic_z;
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
     const std::size_t i0 = n * t / nt, i1 = n * (t + 1) / nt;
     auto& buf = thread_pairs_[t];
-    buf.clear();
+    std::size_t used = 0;
     for (std::size_t i = i0; i < i1; ++i) {
-      start[i] = static_cast<std::uint32_t>(buf.size());
-      visit(i, [&](std::uint32_t j) { buf.push_back(j); });
+      start[i] = static_cast<std::uint32_t>(used);
+      const std::size_t bound = search.candidates(i);
+      if (buf.size() < used + bound) buf.resize(2 * (used + bound));
+      used += periodic ? search.collect<true>(i, buf.data() + used)
+                       : search.collect<false>(i, buf.data() + used);
     }
-    thread_offset_[t + 1] = buf.size();
+    thread_offset_[t + 1] = used;
 #pragma omp barrier
 #pragma omp single
     {
       for (int k = 0; k < nt; ++k) thread_offset_[k + 1] += thread_offset_[k];
       const std::size_t total = thread_offset_[nt];
-      if (partner.capacity() < total) partner.reserve(total + total / 4);
+      if (partner.capacity() < total) partner.reserve(total + total / 8);
       partner.resize(total);
       start[n] = static_cast<std::uint32_t>(total);
     }
     const auto off = static_cast<std::uint32_t>(thread_offset_[t]);
     for (std::size_t i = i0; i < i1; ++i) start[i] += off;
-    std::copy(buf.begin(), buf.end(), partner.begin() + off);
+    std::copy(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(used), partner.begin() + off);
   }
   const std::size_t npairs = partner.size();
 

@@ -53,6 +53,7 @@ struct Simulation::Impl {
   std::vector<double> ref_x, ref_y, ref_z;  // positions at the last rebuild
   std::vector<std::uint32_t> wall_list, cap_list;  // boundary candidates
   std::vector<std::uint32_t> perm, inv_perm, scratch_u32;
+  std::vector<double> top_disp;  // per thread: the two largest squared displacements
   std::vector<double> scratch;
 
   std::int64_t step = 0;
@@ -159,9 +160,9 @@ void Simulation::Impl::build_lists_from(const std::vector<double>& rx, const std
                                         const std::vector<double>& rz) {
   // The list uses full-size cutoffs even while grains grow, so no contact can be missed.
   nl.build(rx.data(), ry.data(), rz.data(), p.diameter.data(), p.size(), 1.0, threads);
-  // Boundary candidates: a grain can move skin/2 before the next rebuild.
+  // Boundary candidates: a grain can move up to a whole skin before the next rebuild.
   const std::size_t n = p.size();
-  const double margin = 0.5 * nl.skin;
+  const double margin = nl.skin;
   wall_list.clear();
   cap_list.clear();
   for (std::size_t i = 0; i < n; ++i) {
@@ -249,26 +250,43 @@ void Simulation::Impl::transfer_history() {
 void Simulation::Impl::kick_drift() {
   const std::size_t n = p.size();
   const double h = 0.5 * dt;
-  double max_d2 = 0.0;
-#pragma omp parallel for schedule(static) num_threads(threads) reduction(max : max_d2)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double im = p.inv_mass[i], ii = p.inv_inertia[i];
-    p.vx[i] += h * p.fx[i] * im;
-    p.vy[i] += h * (p.fy[i] * im - g);
-    p.vz[i] += h * p.fz[i] * im;
-    p.wx[i] += h * p.tx[i] * ii;
-    p.wy[i] += h * p.ty[i] * ii;
-    p.wz[i] += h * p.tz[i] * ii;
-    p.x[i] += dt * p.vx[i];
-    p.y[i] += dt * p.vy[i];
-    p.z[i] += dt * p.vz[i];
-    const double dx = p.x[i] - ref_x[i], dy = p.y[i] - ref_y[i], dz = p.z[i] - ref_z[i];
-    const double d2 = dx * dx + dy * dy + dz * dz;
-    // NaN compares false: count it as an infinite displacement.
-    max_d2 = std::max(max_d2, d2 == d2 ? d2 : INFINITY);
+  // The two largest displacements since the last rebuild: a pair can have closed in by at
+  // most their sum, so the list stays valid while d1 + d2 < skin (rarer rebuilds than
+  // 2 d1 < skin when a few grains fly fast).
+  if (static_cast<int>(top_disp.size()) < 2 * threads) top_disp.resize(2 * threads);
+  std::fill(top_disp.begin(), top_disp.end(), 0.0);
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num();
+    double m1 = 0.0, m2 = 0.0;
+#pragma omp for schedule(static) nowait
+    for (std::size_t i = 0; i < n; ++i) {
+      const double im = p.inv_mass[i], ii = p.inv_inertia[i];
+      p.vx[i] += h * p.fx[i] * im;
+      p.vy[i] += h * (p.fy[i] * im - g);
+      p.vz[i] += h * p.fz[i] * im;
+      p.wx[i] += h * p.tx[i] * ii;
+      p.wy[i] += h * p.ty[i] * ii;
+      p.wz[i] += h * p.tz[i] * ii;
+      p.x[i] += dt * p.vx[i];
+      p.y[i] += dt * p.vy[i];
+      p.z[i] += dt * p.vz[i];
+      const double dx = p.x[i] - ref_x[i], dy = p.y[i] - ref_y[i], dz = p.z[i] - ref_z[i];
+      double d2 = dx * dx + dy * dy + dz * dz;
+      if (!(d2 == d2)) d2 = INFINITY;  // NaN: force a rebuild, which reports it
+      if (d2 > m1) { m2 = m1; m1 = d2; }
+      else if (d2 > m2) m2 = d2;
+    }
+    top_disp[2 * t] = m1;
+    top_disp[2 * t + 1] = m2;
   }
-  const double half_skin = 0.5 * nl.skin;
-  if (max_d2 > half_skin * half_skin) need_rebuild = true;
+  double m1 = 0.0, m2 = 0.0;
+  for (std::size_t t = 0; 2 * t < top_disp.size(); ++t)
+    for (double d2 : {top_disp[2 * t], top_disp[2 * t + 1]}) {
+      if (d2 > m1) { m2 = m1; m1 = d2; }
+      else if (d2 > m2) m2 = d2;
+    }
+  if (std::sqrt(m1) + std::sqrt(m2) >= nl.skin) need_rebuild = true;
 }
 
 void Simulation::Impl::kick() {
