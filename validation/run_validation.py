@@ -184,6 +184,8 @@ def read_timeseries(path):
         n = min(g[k].shape[0] for k in g)  # complete rows only (the writer extends step last)
         d = {k: np.asarray(g[k][:n]) for k in ("step", "time", "revolutions", "s_a", "s_r",
                                                  "kinetic_energy", "bands")}
+        if "particle_steps_per_second" in g:
+            d["psps"] = np.asarray(g["particle_steps_per_second"][:n])
         if "profiles" in f and "axial" in f["profiles"]:
             d["axial"] = np.asarray(f["profiles/axial"][:n])
     return d
@@ -199,12 +201,38 @@ def running_mean(t, y, width):
 
 
 def sr_noise(t, s_r):
-    """Sample-to-sample fluctuation of S_r about its running mean (after SETTLE)."""
+    """Noise of the smoothed S_r: the sample-to-sample fluctuation of S_r about its running
+    mean (after SETTLE), divided by the square root of the samples in one smoothing window."""
     m = t >= SETTLE
     if m.sum() < 5:
         return float("nan")
     sm = running_mean(t[m], s_r[m], SMOOTH)
-    return float(np.std(s_r[m] - sm))
+    per_window = max(1.0, SMOOTH / float(np.median(np.diff(t[m]))) + 1)
+    return float(np.std(s_r[m] - sm) / math.sqrt(per_window))
+
+
+def checkpoint_sr(run_dir):
+    """S_r of the newest checkpoint two ways: the engine's reading of Eq. (7) (2-D spread of
+    each species about its own centre of mass in the x-y plane) recomputed independently, and
+    the formula read literally (variance of the scalar distance r from the axis)."""
+    d = os.path.join(run_dir, "checkpoints")
+    files = sorted(f for f in os.listdir(d) if f.startswith("ckpt-") and f.endswith(".h5")) \
+        if os.path.isdir(d) else []
+    if not files:
+        return None
+    with h5py.File(os.path.join(d, files[-1]), "r") as f:
+        x, y = f["particles/x"][:], f["particles/y"][:]
+        sp = f["particles/species"][:]
+        revs = float(f["state/phase"][()]) / (2 * math.pi)
+    r = np.hypot(x, y)
+    big, small, every = sp == 1, sp == 0, np.ones(len(sp), bool)
+    v2 = lambda m: (x[m] ** 2 + y[m] ** 2).mean() - (x[m].mean() ** 2 + y[m].mean() ** 2)  # noqa: E731
+    v1 = lambda m: (r[m] ** 2).mean() - r[m].mean() ** 2  # noqa: E731
+    if big.sum() == 0 or small.sum() == 0:
+        return None
+    return {"revs": revs, "com2d": float((v2(big) - v2(small)) / v2(every)),
+            "scalar": float((v1(big) - v1(small)) / v1(every)),
+            "r_big": float(r[big].mean()), "r_small": float(r[small].mean())}
 
 
 def classify_radial(t, s_r, seed_spread=float("nan")):
@@ -450,12 +478,17 @@ def write_report(path, results, table, images_dir, overlays, args, notes_text):
              "summed over all sittings (`wall_log.jsonl` in each run directory).\n")
     # Per-run details
     L.append("### S_r details\n")
-    L.append("| run | S_r end value | S_r noise σ | threshold θ | N | steps done |")
-    L.append("|---|---|---|---|---|---|")
+    L.append("| run | S_r end value | noise σ of smoothed S_r | threshold θ | N | steps done "
+             "| engine speed (M particle-steps/s, median) | newest checkpoint: rev, S_r (engine "
+             "reading, recomputed), S_r (literal Eq. 7: variance of r), mean r big / small |")
+    L.append("|---|---|---|---|---|---|---|---|")
     for r in results:
         rad = r["radial"]
         L.append(f"| {r['id']} | {fmt(rad['end'], '{:+.4f}')} | {fmt(rad['noise'], '{:.4f}')} "
-                 f"| {fmt(rad['theta'], '{:.4f}')} | {table[r['ref']]['N']} | {r['steps']} |")
+                 f"| {fmt(rad['theta'], '{:.4f}')} | {table[r['ref']]['N']} | {r['steps']} "
+                 f"| {fmt(r['mpsps'], '{:.2f}')} | " + (
+                     f"{r['ck']['revs']:.2f}, {r['ck']['com2d']:+.4f}, {r['ck']['scalar']:+.4f}, "
+                     f"{r['ck']['r_big']:.2f} / {r['ck']['r_small']:.2f} |" if r["ck"] else "– |"))
     L.append("")
     if any(np.isfinite(r.get("seed_spread", float("nan"))) for r in results):
         s = next(r["seed_spread"] for r in results if np.isfinite(r.get("seed_spread", float("nan"))))
@@ -506,7 +539,8 @@ All quantities come from each run's `timeseries.h5` (`docs/timeseries.md`); S_r 
   S_r there reflects the lattice, about -0.05, not segregation). S_r is smoothed by a running
   mean over {SMOOTH:g} revolutions before any peak or comparison is taken.
 - **Noise and threshold.** σ is the standard deviation of S_r about that running mean (sample-to-
-  sample noise). Where seed repeats of the same parameters were run (E, F, G), the seed-to-seed
+  sample noise) divided by √(samples per smoothing window), i.e. the noise left in the smoothed
+  S_r. Where seed repeats of the same parameters were run (E, F, G), the seed-to-seed
   spread s (standard deviation across seeds at equal revolutions, averaged over time) is also
   computed. The threshold for "clearly non-zero" is θ = max({THETA_MIN:g}, {NOISE_FACTOR:g} σ,
   {NOISE_FACTOR:g} s).
@@ -579,7 +613,8 @@ def seed_spread(data, groups):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--runs", default="E,M,P,D", help="Table I run ids, comma separated")
+    ap.add_argument("--runs", default="E,M,P,D", help="Table I run ids, comma separated; "
+                    "ID:N overrides --revolutions for that run (E:30,M:25)")
     ap.add_argument("--revolutions", type=float, default=40.0, help="total revolutions per run")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--nice", type=int, default=10, help="nice level of the simulations (0: none)")
@@ -620,12 +655,13 @@ def main(argv=None):
         args.report = args.report or os.path.join(REPO, "docs", "validation.md")
         args.images = args.images or os.path.join(REPO, "docs", "images", "validation")
         plan = []
-        for rid in [x.strip() for x in args.runs.split(",") if x.strip()]:
+        for item in [x.strip() for x in args.runs.split(",") if x.strip()]:
+            rid, _, revs = item.partition(":")  # "E:30" runs E to 30 revolutions
             if rid not in table:
                 log(f"unknown run {rid!r}")
                 return 2
             plan.append((rid, rid, os.path.join(REPO, "examples", "table1", f"{rid}.toml"),
-                         [args.revolutions]))
+                         [float(revs) if revs else args.revolutions]))
     args.work = os.path.abspath(args.work)
     os.makedirs(args.work, exist_ok=True)
     os.makedirs(args.images, exist_ok=True)
@@ -677,10 +713,14 @@ def main(argv=None):
         revs = float(t[-1])
         wall, rate = wall_time(os.path.join(args.work, rid))
         v, notes = verdict(rid, table[ref], rad, bands, revs)
+        ck = checkpoint_sr(os.path.join(args.work, rid))
         plots = client_plots(client, os.path.join(args.work, rid, "timeseries.h5"), rid, args.images)
         results.append({"id": rid, "ref": ref, "radial": rad, "bands": bands, "revs": revs,
-                        "wall": wall, "rate": rate, "verdict": v, "notes": notes, "plots": plots,
-                        "steps": int(d["step"][-1]), "seed_spread": spreads.get(rid, float("nan"))})
+                        "wall": wall, "rate": rate, "verdict": v, "notes": notes, "plots": plots, "ck": ck,
+                        "steps": int(d["step"][-1]),
+                        "mpsps": float(np.median(d["psps"][d["psps"] > 0]) / 1e6)
+                        if "psps" in d and np.any(d["psps"] > 0) else float("nan"),
+                        "seed_spread": spreads.get(rid, float("nan"))})
         log(f"{rid}: {revs:.2f} revs, S_r peak {rad['peak']:+.4f} at {rad['peak_rev']:.1f}, "
             f"end {rad['end']:+.4f}, θ {rad['theta']:.4f}, radial {rad['outcome']}, bands {bands}, {v}")
     overlays = overlay_plots(data, args.images, "tiny-" if args.tiny else "all-") if data else {}
