@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 
 #include "grancyl/fill.hpp"
@@ -79,17 +80,20 @@ int main(int argc, char** argv) {
     Simulation sim(st, state);
     const auto rebuilds0 = sim.neighbour_stats().rebuilds;
     const auto a = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();
     sim.run(steps);
+    const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
     const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
     const auto ns = sim.neighbour_stats();
     const double pstep = static_cast<double>(n) * static_cast<double>(steps);
     std::printf("threads %d: %.1f ns/particle-step (wall), %.2f M particle-steps/s, "
                 "%.2f neighbours/particle (half list), %.2f contacts/particle, rebuild every "
-                "%.1f steps, %.0f bytes/particle\n",
+                "%.1f steps, %.0f bytes/particle; CPU %.1f ns/particle-step (all threads: a loaded "
+                "machine inflates wall time, not this)\n",
                 t, sec * 1e9 / pstep, pstep / sec / 1e6, ns.neighbours_per_particle,
                 ns.contacts_per_particle,
                 static_cast<double>(steps) / std::max<std::int64_t>(1, ns.rebuilds - rebuilds0),
-                static_cast<double>(ns.bytes) / static_cast<double>(n));
+                static_cast<double>(ns.bytes) / static_cast<double>(n), cpu * 1e9 / pstep);
   }
   if (features) {
     // Same positions and velocities, different scenes: each variant's kernel skips one part.

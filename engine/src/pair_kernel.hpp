@@ -13,7 +13,7 @@ namespace grancyl::detail {
 struct PairKernelArgs {
   // Particles (engine order).
   const double *x, *y, *z, *vx, *vy, *vz, *wx, *wy, *wz, *d;
-  const std::uint8_t* species;
+  const std::int32_t* species;  // 32-bit so the species lookup vectorises with the doubles
   // Pairs: owner i, partner j.
   const std::uint32_t *owner, *partner;
   // Per-pair outputs and history.

@@ -11,20 +11,49 @@ template <bool kF, bool kH, bool kT, bool kP>
 double pair_kernel(const PairKernelArgs& a, std::size_t q0, std::size_t q1) {
   double worst = 0.0;
   const double k_n = a.k_n, gamma_n = a.gamma_n, k_g = a.k_g, dt = a.dt, hg = a.half_grow;
+  const double u_reset2 = a.u_reset2, period = a.period, inv_period = a.inv_period;
+  // Every array in a restrict-qualified local: stores to the outputs cannot alias the inputs
+  // (or the argument struct), which is what lets the compiler vectorise over pairs.
+  const double* __restrict X = a.x;
+  const double* __restrict Y = a.y;
+  const double* __restrict Z = a.z;
+  const double* __restrict VX = a.vx;
+  const double* __restrict VY = a.vy;
+  const double* __restrict VZ = a.vz;
+  const double* __restrict WX = a.wx;
+  const double* __restrict WY = a.wy;
+  const double* __restrict WZ = a.wz;
+  const double* __restrict D = a.d;
+  const std::int32_t* __restrict SP = a.species;
+  const std::uint32_t* __restrict OWN = a.owner;
+  const std::uint32_t* __restrict PAR = a.partner;
+  double* __restrict PFX = a.pfx;
+  double* __restrict PFY = a.pfy;
+  double* __restrict PFZ = a.pfz;
+  double* __restrict PWX = a.pwx;
+  double* __restrict PWY = a.pwy;
+  double* __restrict PWZ = a.pwz;
+  double* __restrict HUX = a.hux;
+  double* __restrict HUY = a.huy;
+  double* __restrict HUZ = a.huz;
+  // The species table is symmetric: small-small, small-big, big-big by c_i + c_j. Selects
+  // instead of a table lookup keep the loop vectorisable.
+  const double gs_ss = a.gamma_s[0], gs_sb = a.gamma_s[1], gs_bb = a.gamma_s[3];
+  const double mu_ss = a.mu[0], mu_sb = a.mu[1], mu_bb = a.mu[3];
 #pragma omp simd reduction(max : worst)
   for (std::size_t q = q0; q < q1; ++q) {
-    const std::uint32_t i = a.owner[q], j = a.partner[q];
-    const double dx = a.x[i] - a.x[j], dy = a.y[i] - a.y[j];
-    double dz = a.z[i] - a.z[j];
-    if constexpr (kP) dz -= a.period * __builtin_nearbyint(dz * a.inv_period);
+    const std::uint32_t i = OWN[q], j = PAR[q];
+    const double dx = X[i] - X[j], dy = Y[i] - Y[j];
+    double dz = Z[i] - Z[j];
+    if constexpr (kP) dz -= period * __builtin_nearbyint(dz * inv_period);
     const double r2 = dx * dx + dy * dy + dz * dz;
-    const double di = a.d[i], dj = a.d[j];
+    const double di = D[i], dj = D[j];
     const double dij = hg * (di + dj);
     const bool contact = r2 < dij * dij;
     const double dist = __builtin_sqrt(contact ? r2 : dij * dij);
     const double inv = 1.0 / dist;
     const double nx = dx * inv, ny = dy * inv, nz = dz * inv;  // r_hat_ij
-    const double vx = a.vx[i] - a.vx[j], vy = a.vy[i] - a.vy[j], vz = a.vz[i] - a.vz[j];
+    const double vx = VX[i] - VX[j], vy = VY[i] - VY[j], vz = VZ[i] - VZ[j];
     const double vn = nx * vx + ny * vy + nz * vz;
     const double fn = k_n * (dij - dist) - gamma_n * vn;  // Eqs. (1) + (2), along r_hat
     double fx = fn * nx, fy = fn * ny, fz = fn * nz;
@@ -32,21 +61,21 @@ double pair_kernel(const PairKernelArgs& a, std::size_t q0, std::size_t q1) {
     double ux = 0, uy = 0, uz = 0;
     if constexpr (kF || kH) {
       int pair_type = 0;
-      if constexpr (kT) pair_type = 2 * a.species[i] + a.species[j];
-      const double mu = kT ? a.mu[pair_type] : a.mu[0];
+      if constexpr (kT) pair_type = SP[i] + SP[j];
+      const double mu = kT ? (pair_type == 0 ? mu_ss : pair_type == 1 ? mu_sb : mu_bb) : mu_ss;
       const double cap = mu * __builtin_fabs(fn);  // mu |f_n|
       const double inv_dsum = 1.0 / (di + dj);
       // Eq. (4): v_s = v_ij - (r_hat . v_ij) r_hat - wbar x r_ij.
-      const double bx = (di * a.wx[i] + dj * a.wx[j]) * inv_dsum;
-      const double by = (di * a.wy[i] + dj * a.wy[j]) * inv_dsum;
-      const double bz = (di * a.wz[i] + dj * a.wz[j]) * inv_dsum;
+      const double bx = (di * WX[i] + dj * WX[j]) * inv_dsum;
+      const double by = (di * WY[i] + dj * WY[j]) * inv_dsum;
+      const double bz = (di * WZ[i] + dj * WZ[j]) * inv_dsum;
       const double sx = vx - vn * nx - (by * dz - bz * dy);
       const double sy = vy - vn * ny - (bz * dx - bx * dz);
       const double sz = vz - vn * nz - (bx * dy - by * dx);
       double tx = 0, ty = 0, tz = 0;
       if constexpr (kF) {
         // Eq. (3): f_s = -min(gamma_s |v_s|, mu |f_n|) v_hat_s.
-        const double gs = kT ? a.gamma_s[pair_type] : a.gamma_s[0];
+        const double gs = kT ? (pair_type == 0 ? gs_ss : pair_type == 1 ? gs_sb : gs_bb) : gs_ss;
         const double s2 = sx * sx + sy * sy + sz * sz;
         const double sm = __builtin_sqrt(s2);
         const double fs = gs * sm < cap ? gs * sm : cap;
@@ -55,9 +84,9 @@ double pair_kernel(const PairKernelArgs& a, std::size_t q0, std::size_t q1) {
       }
       if constexpr (kH) {
         // Eq. (5): u += v_s dt; reset past u_reset; f_g = -k_g u capped by mu |f_n|.
-        ux = a.hux[q] + dt * sx; uy = a.huy[q] + dt * sy; uz = a.huz[q] + dt * sz;
+        ux = HUX[q] + dt * sx; uy = HUY[q] + dt * sy; uz = HUZ[q] + dt * sz;
         double u2 = ux * ux + uy * uy + uz * uz;
-        const bool reset = u2 > a.u_reset2;
+        const bool reset = u2 > u_reset2;
         ux = reset ? 0.0 : ux; uy = reset ? 0.0 : uy; uz = reset ? 0.0 : uz;
         u2 = reset ? 0.0 : u2;
         const double fg = k_g * __builtin_sqrt(u2);
@@ -70,18 +99,18 @@ double pair_kernel(const PairKernelArgs& a, std::size_t q0, std::size_t q1) {
       wy = (dz * tx - dx * tz) * inv_dsum;
       wz = (dx * ty - dy * tx) * inv_dsum;
     }
-    a.pfx[q] = contact ? fx : 0.0;
-    a.pfy[q] = contact ? fy : 0.0;
-    a.pfz[q] = contact ? fz : 0.0;
+    PFX[q] = contact ? fx : 0.0;
+    PFY[q] = contact ? fy : 0.0;
+    PFZ[q] = contact ? fz : 0.0;
     if constexpr (kF || kH) {
-      a.pwx[q] = contact ? wx : 0.0;
-      a.pwy[q] = contact ? wy : 0.0;
-      a.pwz[q] = contact ? wz : 0.0;
+      PWX[q] = contact ? wx : 0.0;
+      PWY[q] = contact ? wy : 0.0;
+      PWZ[q] = contact ? wz : 0.0;
     }
     if constexpr (kH) {  // separated pairs drop their history
-      a.hux[q] = contact ? ux : 0.0;
-      a.huy[q] = contact ? uy : 0.0;
-      a.huz[q] = contact ? uz : 0.0;
+      HUX[q] = contact ? ux : 0.0;
+      HUY[q] = contact ? uy : 0.0;
+      HUZ[q] = contact ? uz : 0.0;
     }
     const double overlap = contact ? (dij - dist) / dij : 0.0;
     worst = overlap > worst ? overlap : worst;

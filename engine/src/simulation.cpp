@@ -65,6 +65,7 @@ struct Simulation::Impl {
   KernelFeatures features{};
   detail::PairKernelFn pair_kernel = nullptr;  // instantiation for this scene's features
   std::vector<std::uint32_t> owner;            // owner i of each pair (flat pair loop)
+  std::vector<std::int32_t> species32;         // c_i widened, refreshed at every rebuild
   ContactCoefficients pair_coef[2][2];
   ContactCoefficients wall_coef[2];
   double cap_k_n = 0, cap_gamma_n = 0;
@@ -142,6 +143,8 @@ void Simulation::Impl::resize_pair_buffers() {
   if (owner.capacity() < np) owner.reserve(np + np / 8);
   owner.resize(np);
   const std::size_t n = p.size();
+  species32.resize(n);
+  for (std::size_t i = 0; i < n; ++i) species32[i] = p.species[i];
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t q = nl.start[i]; q < nl.start[i + 1]; ++q) owner[q] = static_cast<std::uint32_t>(i);
@@ -310,7 +313,7 @@ void Simulation::Impl::pair_forces() {
   a.vx = p.vx.data(); a.vy = p.vy.data(); a.vz = p.vz.data();
   a.wx = p.wx.data(); a.wy = p.wy.data(); a.wz = p.wz.data();
   a.d = p.diameter.data();
-  a.species = p.species.data();
+  a.species = species32.data();
   a.owner = owner.data();
   a.partner = nl.partner.data();
   a.pfx = pfx.data(); a.pfy = pfy.data(); a.pfz = pfz.data();

@@ -4,7 +4,9 @@
 
 #include <array>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <numbers>
 
 #include "grancyl/fill.hpp"
@@ -368,6 +370,20 @@ TEST(Determinism, SameSeedSameBitsAndIndependentOfThreadCount) {
   Simulation d(other);
   d.run(10);
   EXPECT_FALSE(same_state(a, d));
+}
+
+TEST(Determinism, EveryInstructionSetGivesTheSameBits) {
+  // The pair kernel is compiled for AVX-512, AVX2 and the baseline; no FMA contraction and the
+  // same operation order per pair make them agree to the last bit (GRANCYL_ISA picks one).
+  std::vector<std::unique_ptr<Simulation>> sims;
+  for (const char* isa : {"generic", "avx2", "avx512"}) {
+    ::setenv("GRANCYL_ISA", isa, 1);
+    sims.push_back(std::make_unique<Simulation>(small_drum(1)));
+    sims.back()->run(600);
+  }
+  ::unsetenv("GRANCYL_ISA");
+  EXPECT_TRUE(same_state(*sims[0], *sims[1]));
+  EXPECT_TRUE(same_state(*sims[0], *sims[2]));
 }
 
 TEST(Determinism, RestartFromSavedStateIsBitwiseIdentical) {
