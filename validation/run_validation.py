@@ -224,6 +224,19 @@ def checkpoint_sr(run_dir):
         x, y = f["particles/x"][:], f["particles/y"][:]
         sp = f["particles/species"][:]
         revs = float(f["state/phase"][()]) / (2 * math.pi)
+        vx, vy = f["particles/vx"][:], f["particles/vy"][:]
+        m = 1.0 / f["particles/inv_mass"][:]
+        omega = float(f["state/omega"][()])
+    # Does the bed turn with the wall or slip against it: the grains within 1.5 of the curved
+    # wall (centres at r > R_max - 1.5, R_max the outermost centre) at the bottom of the drum
+    # (azimuth -120 to -60 degrees, away from the flowing layer), their mean tangential velocity
+    # over the wall's speed at their radius (1: carried along; about 0: sliding).
+    rr = np.hypot(x, y)
+    az = np.degrees(np.arctan2(y, x))
+    outer = (rr > rr.max() - 1.5) & (az > -120) & (az < -60)
+    vt = (x[outer] * vy[outer] - y[outer] * vx[outer]) / rr[outer]
+    bed_turn = float(vt.mean() / (omega * rr[outer].mean())) if omega != 0 else float("nan")
+    del m
     r = np.hypot(x, y)
     big, small, every = sp == 1, sp == 0, np.ones(len(sp), bool)
     v2 = lambda m: (x[m] ** 2 + y[m] ** 2).mean() - (x[m].mean() ** 2 + y[m].mean() ** 2)  # noqa: E731
@@ -232,7 +245,8 @@ def checkpoint_sr(run_dir):
         return None
     return {"revs": revs, "com2d": float((v2(big) - v2(small)) / v2(every)),
             "scalar": float((v1(big) - v1(small)) / v1(every)),
-            "r_big": float(r[big].mean()), "r_small": float(r[small].mean())}
+            "r_big": float(r[big].mean()), "r_small": float(r[small].mean()),
+            "bed_turn": bed_turn}
 
 
 def classify_radial(t, s_r, seed_spread=float("nan")):
@@ -331,8 +345,12 @@ def verdict(run_id, ref, radial, bands, revs):
             notes.append(f"radial: {mine_r} instead of {paper_r}")
     elif paper_r == "I":
         # Paper: weak normal radial segregation early, inverted once axial bands appear.
-        if mine_r == "I":
+        if mine_r == "I" and bands[2] >= 2:
             r_ok = True
+        elif radial["sign"] == "-" and bands[2] < 2 and revs >= 5:
+            r_ok = False
+            notes.append("radial: inverted from the start, before any bands (the paper: weakly "
+                         "normal early, inverted when the bands appear)")
         elif long_enough or (bands[2] >= 2 and revs >= 2 * max(bands[1], 1)):
             r_ok = False
             notes.append("radial: not inverted although bands have formed"
@@ -480,15 +498,17 @@ def write_report(path, results, table, images_dir, overlays, args, notes_text):
     L.append("### S_r details\n")
     L.append("| run | S_r end value | noise σ of smoothed S_r | threshold θ | N | steps done "
              "| engine speed (M particle-steps/s, median) | newest checkpoint: rev, S_r (engine "
-             "reading, recomputed), S_r (literal Eq. 7: variance of r), mean r big / small |")
-    L.append("|---|---|---|---|---|---|---|---|")
+             "reading, recomputed), S_r (literal Eq. 7: variance of r), mean r big / small "
+             "| KE per grain (median) | wall-layer speed / wall speed at the bottom, newest checkpoint |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|")
     for r in results:
         rad = r["radial"]
         L.append(f"| {r['id']} | {fmt(rad['end'], '{:+.4f}')} | {fmt(rad['noise'], '{:.4f}')} "
                  f"| {fmt(rad['theta'], '{:.4f}')} | {table[r['ref']]['N']} | {r['steps']} "
                  f"| {fmt(r['mpsps'], '{:.2f}')} | " + (
                      f"{r['ck']['revs']:.2f}, {r['ck']['com2d']:+.4f}, {r['ck']['scalar']:+.4f}, "
-                     f"{r['ck']['r_big']:.2f} / {r['ck']['r_small']:.2f} |" if r["ck"] else "– |"))
+                     f"{r['ck']['r_big']:.2f} / {r['ck']['r_small']:.2f} |" if r["ck"] else "– |")
+                 + f" {r['ke']:.3f} | " + (f"{r['ck']['bed_turn']:.2f} |" if r["ck"] else "– |"))
     L.append("")
     if any(np.isfinite(r.get("seed_spread", float("nan"))) for r in results):
         s = next(r["seed_spread"] for r in results if np.isfinite(r.get("seed_spread", float("nan"))))
@@ -657,11 +677,22 @@ def main(argv=None):
         plan = []
         for item in [x.strip() for x in args.runs.split(",") if x.strip()]:
             rid, _, revs = item.partition(":")  # "E:30" runs E to 30 revolutions
-            if rid not in table:
-                log(f"unknown run {rid!r}")
+            tgt = [float(revs) if revs else args.revolutions]
+            custom = os.path.join(REPO, "validation", "scenes", f"{rid}.toml")
+            if rid in table:
+                plan.append((rid, rid, os.path.join(REPO, "examples", "table1", f"{rid}.toml"), tgt))
+            elif os.path.exists(custom):
+                # A variant of a Table I run; its first line names it: "# ref: M".
+                with open(custom) as f:
+                    first = f.readline()
+                ref = first.split("ref:", 1)[1].strip() if "ref:" in first else ""
+                if ref not in table:
+                    log(f"{custom}: first line must be '# ref: <Table I id>'")
+                    return 2
+                plan.append((rid, ref, custom, tgt))
+            else:
+                log(f"unknown run {rid!r} (neither Table I nor validation/scenes/{rid}.toml)")
                 return 2
-            plan.append((rid, rid, os.path.join(REPO, "examples", "table1", f"{rid}.toml"),
-                         [float(revs) if revs else args.revolutions]))
     args.work = os.path.abspath(args.work)
     os.makedirs(args.work, exist_ok=True)
     os.makedirs(args.images, exist_ok=True)
@@ -718,6 +749,7 @@ def main(argv=None):
         results.append({"id": rid, "ref": ref, "radial": rad, "bands": bands, "revs": revs,
                         "wall": wall, "rate": rate, "verdict": v, "notes": notes, "plots": plots, "ck": ck,
                         "steps": int(d["step"][-1]),
+                        "ke": float(np.median(d["kinetic_energy"][t >= min(SETTLE, t[-1] / 2)])),
                         "mpsps": float(np.median(d["psps"][d["psps"] > 0]) / 1e6)
                         if "psps" in d and np.any(d["psps"] > 0) else float("nan"),
                         "seed_spread": spreads.get(rid, float("nan"))})
