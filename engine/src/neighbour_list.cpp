@@ -24,24 +24,37 @@ void NeighbourList::configure(double drum_diameter, double drum_length, bool per
                               double cutoff_max, double skin_in) {
   skin = skin_in;
   const double R = 0.5 * drum_diameter;
+  // Cells of cutoff / kReach: the stencil reaches kReach cells each way, which scans about
+  // half the volume of a 3 x 3 x 3 stencil of cutoff-sized cells.
+  const double cell = cutoff_max / kReach;
   grid.periodic_z = periodic;
   grid.length = drum_length;
   grid.x0 = grid.y0 = -R;
   grid.z0 = 0;
-  grid.inv_cell = 1.0 / cutoff_max;
-  grid.nx = grid.ny = std::max(1, static_cast<int>(std::ceil(2 * R / cutoff_max)));
+  grid.inv_cell = 1.0 / cell;
+  grid.nx = grid.ny = std::max(1, static_cast<int>(std::ceil(2 * R / cell)));
   if (periodic) {
-    // Whole cells must tile the period, each at least one cutoff long, and three or more of
-    // them so the half stencil never meets the same pair from both sides.
-    grid.nz = static_cast<int>(std::floor(drum_length / cutoff_max));
-    if (grid.nz < 3)
+    // Whole cells must tile the period, and the stencil must not meet a pair from both sides.
+    grid.nz = static_cast<int>(std::floor(drum_length / cell));
+    if (grid.nz < 2 * kReach + 2)
       throw std::invalid_argument("drum.length: a periodic drum must be at least 3 neighbour "
                                   "cutoffs long (" + std::to_string(3 * cutoff_max) + ")");
     grid.inv_cell_z = grid.nz / drum_length;
   } else {
-    grid.nz = std::max(1, static_cast<int>(std::ceil(drum_length / cutoff_max)));
+    grid.nz = std::max(1, static_cast<int>(std::ceil(drum_length / cell)));
     grid.inv_cell_z = grid.inv_cell;
   }
+}
+
+bool NeighbourList::in_cell_order(const double* x, const double* y, const double* z,
+                                  std::size_t n) const {
+  int prev = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const int c = grid.cell_of(x[i], y[i], z[i]);
+    if (c < prev) return false;
+    prev = c;
+  }
+  return true;
 }
 
 void NeighbourList::sort_order(const Particles& p, std::vector<std::uint32_t>& perm) {
@@ -62,37 +75,50 @@ void NeighbourList::sort_order(const Particles& p, std::vector<std::uint32_t>& p
 
 namespace {
 
-// Half stencil: the cell itself (partners j > i) and 13 of its 26 neighbours, so each pair of
-// cells is visited once.
-constexpr int kHalf[13][3] = {{1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},  {-1, -1, 1},
-                              {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},  {1, 0, 1},
-                              {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
-
 // The candidate scan of one owner, with everything it reads in locals (no aliasing with the
-// output), writing partners to a raw buffer sized beforehand.
+// output), writing partners to a raw buffer sized beforehand. Cells are sorted x fastest, so
+// each stencil row of 2 kReach + 1 cells is one contiguous range of particles; the half
+// stencil takes the owner's row from the owner on (partners j > i) plus the rows ahead.
 struct CandidateSearch {
   const double *x, *y, *z, *d;
   const std::uint32_t *cell_start, *cell_of;
   int nx, ny, nz;
   double period, half_grow, skin;
 
-  // Visits the cells of i's half stencil: f(first, last) for each particle range.
+  // f(first, last) for each particle range of i's half stencil.
   template <bool kP, class F>
   void for_each_cell(std::size_t i, F&& f) const {
+    constexpr int r = NeighbourList::kReach;
     const std::uint32_t c = cell_of[i];
     const int cx = static_cast<int>(c % nx), cy = static_cast<int>((c / nx) % ny),
               cz = static_cast<int>(c / (static_cast<std::size_t>(nx) * ny));
-    f(static_cast<std::uint32_t>(i + 1), cell_start[c + 1]);  // own cell: partners j > i
-    for (const auto& o : kHalf) {
-      const int ox = cx + o[0], oy = cy + o[1];
-      int oz = cz + o[2];
-      if (ox < 0 || oy < 0 || ox >= nx || oy >= ny) continue;
+    const int x_lo = std::max(0, cx - r), x_hi = std::min(nx - 1, cx + r);
+    auto row = [&](int oy, int oz, int first_x) {
+      const std::size_t base = (static_cast<std::size_t>(oz) * ny + oy) * nx;
+      return std::pair{cell_start[base + first_x], cell_start[base + x_hi + 1]};
+    };
+    {
+      const auto [a, b] = row(cy, cz, cx);
+      (void)a;
+      f(static_cast<std::uint32_t>(i + 1), b);  // own row: the owner's cell from i on, then +x
+    }
+    for (int dy = 1; dy <= r; ++dy) {
+      if (cy + dy >= ny) break;
+      const auto [a, b] = row(cy + dy, cz, x_lo);
+      f(a, b);
+    }
+    for (int dz = 1; dz <= r; ++dz) {
+      int oz = cz + dz;
       if (oz >= nz) {
-        if (!kP) continue;
+        if (!kP) break;
         oz -= nz;
       }
-      const std::size_t oc = (static_cast<std::size_t>(oz) * ny + oy) * nx + ox;
-      f(cell_start[oc], cell_start[oc + 1]);
+      for (int dy = -r; dy <= r; ++dy) {
+        const int oy = cy + dy;
+        if (oy < 0 || oy >= ny) continue;
+        const auto [a, b] = row(oy, oz, x_lo);
+        f(a, b);
+      }
     }
   }
 

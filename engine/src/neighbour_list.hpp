@@ -24,12 +24,18 @@ struct CellGrid {
 
 class NeighbourList {
  public:
+  static constexpr int kReach = 2;  // stencil half-width in cells (cell edge = cutoff / kReach)
+
   // cutoff_max: the largest d_ij + skin of any pair (sets the cell edge).
   void configure(double drum_diameter, double drum_length, bool periodic, double cutoff_max,
                  double skin);
 
   // Counting sort by cell: perm[new] = old. Stable, so an already sorted set maps to itself.
   void sort_order(const Particles& p, std::vector<std::uint32_t>& perm);
+
+  // True if the particles are in cell order for this grid (a list can be built without a
+  // sort; checkpoints keep that order so a restart rebuilds the very same list).
+  bool in_cell_order(const double* x, const double* y, const double* z, std::size_t n) const;
 
   // Builds the half list for the given (cell-sorted) positions, pair cutoff
   // grow * (d_i + d_j) / 2 + skin.

@@ -526,8 +526,11 @@ Simulation::Simulation(const Scene& scene, SimulationState state) : impl_(std::m
   m.ref_x = std::move(state.ref_x);
   m.ref_y = std::move(state.ref_y);
   m.ref_z = std::move(state.ref_z);
-  if (m.ref_x.size() != m.p.size()) {
-    m.rebuild();  // no reference positions: start a fresh list (history restored below)
+  if (m.ref_x.size() != m.p.size() ||
+      !m.nl.in_cell_order(m.ref_x.data(), m.ref_y.data(), m.ref_z.data(), m.p.size())) {
+    // No reference positions, or a state sorted for another cell grid (another build or
+    // skin): start a fresh list. The history is restored below by particle ids.
+    m.rebuild();
   } else {
     m.build_lists_from(m.ref_x, m.ref_y, m.ref_z);
     m.resize_pair_buffers();
