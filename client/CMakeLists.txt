@@ -20,6 +20,7 @@ add_library(grancyl_client_core STATIC
   src/sample_follow.cpp
   src/run_commands.cpp
   src/events_command.cpp
+  src/health_command.cpp
   src/json_text.cpp
   src/fetch_plan.cpp
   src/fetch_command.cpp

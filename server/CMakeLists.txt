@@ -14,6 +14,7 @@ endif()
 
 add_library(grancyld_core STATIC
   artifacts.cpp
+  auth.cpp
   config.cpp
   frame_filter.cpp
   grpc_service.cpp

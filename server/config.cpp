@@ -10,10 +10,26 @@
 namespace grancyl::server {
 namespace {
 
-constexpr const char* kKeys[] = {"listen",          "data_dir",      "max_concurrent_runs",
-                                 "threads_per_run", "max_queued_runs", "max_particles",
-                                 "max_streams",     "log_level",     "port_file",
-                                 "shutdown_timeout"};
+constexpr const char* kKeys[] = {"listen",
+                                 "data_dir",
+                                 "max_concurrent_runs",
+                                 "threads_per_run",
+                                 "max_queued_runs",
+                                 "max_particles",
+                                 "max_streams",
+                                 "log_level",
+                                 "port_file",
+                                 "shutdown_timeout",
+                                 "max_streams_per_client",
+                                 "max_particle_steps",
+                                 "max_active_runs",
+                                 "max_receive_message_bytes",
+                                 "max_send_message_bytes",
+                                 "max_snapshot_fps",
+                                 "tls_cert",
+                                 "tls_key",
+                                 "tls_client_ca",
+                                 "token_file"};
 
 template <class T>
 T get(const toml::node& n, const std::string& key, const char* want) {
@@ -51,9 +67,19 @@ void apply_config_file(const std::filesystem::path& file, const std::set<std::st
     else if (key == "max_queued_runs") cfg.max_queued_runs = int_of("an integer");
     else if (key == "max_streams") cfg.max_streams = int_of("an integer");
     else if (key == "max_particles") cfg.max_particles = get<std::int64_t>(node, key, "an integer");
-    else if (key == "shutdown_timeout") {
-      if (auto v = node.value<double>()) cfg.shutdown_timeout = *v;
-      else throw ConfigError("config: shutdown_timeout must be a number");
+    else if (key == "max_streams_per_client") cfg.max_streams_per_client = int_of("an integer");
+    else if (key == "max_particle_steps") cfg.max_particle_steps = get<std::int64_t>(node, key, "an integer");
+    else if (key == "max_active_runs") cfg.max_active_runs = int_of("an integer");
+    else if (key == "max_receive_message_bytes") cfg.max_receive_message_bytes = int_of("an integer");
+    else if (key == "max_send_message_bytes") cfg.max_send_message_bytes = int_of("an integer");
+    else if (key == "tls_cert") cfg.tls_cert = get<std::string>(node, key, "a string");
+    else if (key == "tls_key") cfg.tls_key = get<std::string>(node, key, "a string");
+    else if (key == "tls_client_ca") cfg.tls_client_ca = get<std::string>(node, key, "a string");
+    else if (key == "token_file") cfg.token_file = get<std::string>(node, key, "a string");
+    else if (key == "shutdown_timeout" || key == "max_snapshot_fps") {
+      const auto v = node.value<double>();
+      if (!v) throw ConfigError("config: " + key + " must be a number");
+      (key == "shutdown_timeout" ? cfg.shutdown_timeout : cfg.max_snapshot_fps) = *v;
     }
   }
 }
@@ -72,6 +98,19 @@ void finalize_config(ServerConfig& cfg) {
   check(cfg.max_particles >= 0, "max_particles must be >= 0 (0: no limit)");
   check(cfg.max_streams >= 1, "max_streams must be >= 1");
   check(cfg.shutdown_timeout > 0, "shutdown_timeout must be > 0");
+  check(cfg.max_streams_per_client >= 0, "max_streams_per_client must be >= 0 (0: no limit)");
+  check(cfg.max_particle_steps >= 0, "max_particle_steps must be >= 0 (0: no limit)");
+  check(cfg.max_active_runs >= 0, "max_active_runs must be >= 0 (0: no limit)");
+  check(cfg.max_receive_message_bytes >= 4096,
+        "max_receive_message_bytes: allowed range [4096, 2147483647]");
+  check(cfg.max_send_message_bytes >= 65536,
+        "max_send_message_bytes: allowed range [65536, 2147483647]");
+  check(cfg.max_snapshot_fps > 0 && cfg.max_snapshot_fps <= 1000,
+        "max_snapshot_fps: allowed range (0, 1000]");
+  check(cfg.tls_cert.empty() == cfg.tls_key.empty(),
+        "tls_cert and tls_key go together: give both (TLS) or neither (plaintext)");
+  check(cfg.tls_client_ca.empty() || !cfg.tls_cert.empty(),
+        "tls_client_ca needs tls_cert and tls_key (client certificates are checked over TLS)");
   static constexpr const char* kLevels[] = {"trace", "debug", "info", "warn", "error", "critical", "off"};
   check(std::find(std::begin(kLevels), std::end(kLevels), cfg.log_level) != std::end(kLevels),
         "log_level must be one of trace, debug, info, warn, error, critical, off");
@@ -85,6 +124,7 @@ CommandLine parse_command_line(int argc, char** argv) {
   ServerConfig cfg;
   std::string config_file;
   std::string data_dir = cfg.data_dir.string(), port_file;
+  std::string tls_cert, tls_key, tls_client_ca, token_file;
   CLI::App app{"grancyld: granular rotating-drum simulation service (gRPC API grancyl.v1)",
                "grancyld"};
   app.add_option("--config", config_file, "TOML config file (keys as the long flags, with '_')")
@@ -106,6 +146,30 @@ CommandLine parse_command_line(int argc, char** argv) {
   app.add_option("--port-file", port_file, "write the bound port to this file once serving");
   app.add_option("--shutdown-timeout", cfg.shutdown_timeout, "seconds to wait for runs to checkpoint on SIGTERM")
       ->capture_default_str();
+  app.add_option("--max-streams-per-client", cfg.max_streams_per_client,
+                 "concurrent server streams from one client address (0: no limit)")
+      ->capture_default_str();
+  app.add_option("--max-particle-steps", cfg.max_particle_steps,
+                 "longest run accepted: particles x planned steps (0: no limit)")
+      ->capture_default_str();
+  app.add_option("--max-active-runs", cfg.max_active_runs,
+                 "runs that are not finished, cancelled or failed, before SubmitRun is refused (0: no limit)")
+      ->capture_default_str();
+  app.add_option("--max-receive-message-bytes", cfg.max_receive_message_bytes,
+                 "largest request message accepted [bytes]")
+      ->capture_default_str();
+  app.add_option("--max-send-message-bytes", cfg.max_send_message_bytes,
+                 "largest response message sent [bytes]")
+      ->capture_default_str();
+  app.add_option("--max-snapshot-fps", cfg.max_snapshot_fps,
+                 "highest frame rate a snapshot stream may ask for [1/s]")
+      ->capture_default_str();
+  app.add_option("--tls-cert", tls_cert, "server certificate chain, PEM (serve TLS; needs --tls-key)");
+  app.add_option("--tls-key", tls_key, "private key of --tls-cert, PEM");
+  app.add_option("--tls-client-ca", tls_client_ca,
+                 "CA certificates, PEM: require client certificates signed by them");
+  app.add_option("--token-file", token_file,
+                 "bearer tokens, one per line: every call but health checks must carry one");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -113,6 +177,10 @@ CommandLine parse_command_line(int argc, char** argv) {
   }
   cfg.data_dir = data_dir;
   cfg.port_file = port_file;
+  cfg.tls_cert = tls_cert;
+  cfg.tls_key = tls_key;
+  cfg.tls_client_ca = tls_client_ca;
+  cfg.token_file = token_file;
   try {
     if (!config_file.empty()) {
       // Flags given on the command line win over the file.

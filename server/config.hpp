@@ -18,6 +18,17 @@ struct ServerConfig {
   int max_queued_runs = 64;
   std::int64_t max_particles = 0;             // per run; 0: no limit
   int max_streams = 64;                       // concurrent server streams
+  int max_streams_per_client = 16;            // per client address; 0: no per-client limit
+  std::int64_t max_particle_steps = 0;        // N x planned steps per run; 0: no limit
+  int max_active_runs = 256;                  // runs not yet finished/cancelled/failed; 0: no limit
+  int max_receive_message_bytes = 64 << 20;   // largest request message [bytes]
+  int max_send_message_bytes = 64 << 20;      // largest response message [bytes]
+  double max_snapshot_fps = 60;               // highest StreamSnapshots max_frames_per_second
+  // Access control (docs/api.md "Access control").
+  std::filesystem::path tls_cert;             // server certificate chain (PEM); TLS when set
+  std::filesystem::path tls_key;              // its private key (PEM)
+  std::filesystem::path tls_client_ca;        // if set, clients must present a cert it signed
+  std::filesystem::path token_file;           // if set, bearer tokens (one per line) required
   std::string log_level = "info";             // trace, debug, info, warn, error, off
   std::filesystem::path port_file;            // if set, the bound port is written here
   double shutdown_timeout = 120;              // seconds to wait for runs to checkpoint [s]

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <thread>
 
 #include "artifacts.hpp"
@@ -19,20 +20,6 @@ using grpc::Status;
 
 namespace {
 
-// Runs a handler body, mapping domain errors to gRPC status codes.
-template <class F>
-Status guarded(const char* method, F&& body) {
-  try {
-    return body();
-  } catch (const ServiceError& e) {
-    if (e.code() == ErrorCode::kInternal) spdlog::error("{}: {}", method, e.what());
-    return to_status(e);
-  } catch (const std::exception& e) {
-    spdlog::error("{}: {}", method, e.what());
-    return {grpc::StatusCode::INTERNAL, e.what()};
-  }
-}
-
 Deadline deadline_of(const ServerContext* ctx) { return ctx->deadline(); }
 
 // Why a server stream ends early, or OK to go on.
@@ -48,44 +35,91 @@ bool stream_done(RunState s, bool stop_when_idle) {
 
 }  // namespace
 
-// Counts one open server stream for the duration of a handler.
+// Authenticates the call (when tokens are configured), then runs a handler body, mapping
+// domain errors to gRPC status codes.
+template <class F>
+Status GrancylService::guarded(ServerContext* ctx, const char* method, F&& body) {
+  if (options_.auth) {
+    const Status st = options_.auth->authenticate(*ctx, std::string("/grancyl.v1.Grancyl/") + method);
+    if (!st.ok()) return st;
+  }
+  try {
+    return body();
+  } catch (const ServiceError& e) {
+    if (e.code() == ErrorCode::kInternal) spdlog::error("{}: {}", method, e.what());
+    return to_status(e);
+  } catch (const std::exception& e) {
+    spdlog::error("{}: {}", method, e.what());
+    return {grpc::StatusCode::INTERNAL, e.what()};
+  }
+}
+
+void GrancylService::check_send_size(const google::protobuf::Message& m, const std::string& hint) const {
+  const auto bytes = static_cast<std::int64_t>(m.ByteSizeLong());
+  if (bytes > options_.max_send_message_bytes)
+    throw ServiceError(ErrorCode::kResourceExhausted,
+                       "response of " + std::to_string(bytes) + " bytes exceeds the server's limit of " +
+                           std::to_string(options_.max_send_message_bytes) +
+                           " bytes (--max-send-message-bytes); " + hint);
+}
+
+// Counts one open server stream for the duration of a handler: at most --max-streams in all
+// and --max-streams-per-client from one client address.
 class GrancylService::StreamSlot {
  public:
-  explicit StreamSlot(GrancylService& s) : s_(s) {
-    if (s_.streams_.fetch_add(1) >= s_.options_.max_streams) {
-      s_.streams_.fetch_sub(1);
+  StreamSlot(GrancylService& s, const ServerContext* ctx) : s_(s), client_(peer_address(ctx->peer())) {
+    std::lock_guard lk(s_.streams_mu_);
+    if (s_.streams_ >= s_.options_.max_streams)
       throw ServiceError(ErrorCode::kResourceExhausted,
-                         "too many open streams (" + std::to_string(s_.options_.max_streams) +
-                             "; see --max-streams)");
+                         "too many open streams: " + std::to_string(s_.streams_) +
+                             " of at most " + std::to_string(s_.options_.max_streams) +
+                             " (--max-streams)");
+    int& mine = s_.streams_by_client_[client_];
+    if (s_.options_.max_streams_per_client > 0 && mine >= s_.options_.max_streams_per_client) {
+      if (mine == 0) s_.streams_by_client_.erase(client_);
+      throw ServiceError(ErrorCode::kResourceExhausted,
+                         "too many open streams from " + client_ + ": " + std::to_string(mine) +
+                             " of at most " + std::to_string(s_.options_.max_streams_per_client) +
+                             " per client (--max-streams-per-client)");
     }
+    ++mine;
+    ++s_.streams_;
   }
-  ~StreamSlot() { s_.streams_.fetch_sub(1); }
+  ~StreamSlot() {
+    std::lock_guard lk(s_.streams_mu_);
+    --s_.streams_;
+    auto it = s_.streams_by_client_.find(client_);
+    if (it != s_.streams_by_client_.end() && --it->second <= 0) s_.streams_by_client_.erase(it);
+  }
   StreamSlot(const StreamSlot&) = delete;
   StreamSlot& operator=(const StreamSlot&) = delete;
 
  private:
   GrancylService& s_;
+  std::string client_;
 };
 
 GrancylService::GrancylService(RunManager& manager, ServiceOptions options)
     : manager_(manager), options_(std::move(options)) {}
 
-Status GrancylService::SubmitRun(ServerContext*, const v1::SubmitRunRequest* req,
+Status GrancylService::SubmitRun(ServerContext* ctx, const v1::SubmitRunRequest* req,
                                  v1::SubmitRunResponse* resp) {
-  return guarded("SubmitRun", [&] {
+  return guarded(ctx, "SubmitRun", [&] {
     if (req->scene_toml().empty() && !req->has_scene())
       throw ServiceError(ErrorCode::kInvalidArgument,
                          "scene_toml / scene: give the scene as TOML text, a SceneConfig, or both");
     const Scene scene = scene_from_request(*req, options_.runs_dir);
     resp->set_scene_toml(scene_to_toml(scene));
+    check_send_size(*resp, "the canonical scene is too large to send back");
+    manager_.check_limits(scene);
     if (req->validate_only()) return Status::OK;
     to_proto(manager_.submit(req->run_id(), scene, req->start()), false, resp->mutable_run());
     return Status::OK;
   });
 }
 
-Status GrancylService::StartRun(ServerContext*, const v1::StartRunRequest* req, v1::RunInfo* resp) {
-  return guarded("StartRun", [&] {
+Status GrancylService::StartRun(ServerContext* ctx, const v1::StartRunRequest* req, v1::RunInfo* resp) {
+  return guarded(ctx, "StartRun", [&] {
     require_run_id(req->run_id());
     to_proto(manager_.start(req->run_id()), false, resp);
     return Status::OK;
@@ -93,15 +127,15 @@ Status GrancylService::StartRun(ServerContext*, const v1::StartRunRequest* req, 
 }
 
 Status GrancylService::PauseRun(ServerContext* ctx, const v1::PauseRunRequest* req, v1::RunInfo* resp) {
-  return guarded("PauseRun", [&] {
+  return guarded(ctx, "PauseRun", [&] {
     require_run_id(req->run_id());
     to_proto(manager_.pause(req->run_id(), req->wait(), deadline_of(ctx)), false, resp);
     return Status::OK;
   });
 }
 
-Status GrancylService::ResumeRun(ServerContext*, const v1::ResumeRunRequest* req, v1::RunInfo* resp) {
-  return guarded("ResumeRun", [&] {
+Status GrancylService::ResumeRun(ServerContext* ctx, const v1::ResumeRunRequest* req, v1::RunInfo* resp) {
+  return guarded(ctx, "ResumeRun", [&] {
     require_run_id(req->run_id());
     to_proto(manager_.resume(req->run_id()), false, resp);
     return Status::OK;
@@ -110,7 +144,7 @@ Status GrancylService::ResumeRun(ServerContext*, const v1::ResumeRunRequest* req
 
 Status GrancylService::CheckpointRun(ServerContext* ctx, const v1::CheckpointRunRequest* req,
                                      v1::RunInfo* resp) {
-  return guarded("CheckpointRun", [&] {
+  return guarded(ctx, "CheckpointRun", [&] {
     require_run_id(req->run_id());
     to_proto(manager_.checkpoint(req->run_id(), req->wait(), deadline_of(ctx)), false, resp);
     return Status::OK;
@@ -118,32 +152,33 @@ Status GrancylService::CheckpointRun(ServerContext* ctx, const v1::CheckpointRun
 }
 
 Status GrancylService::CancelRun(ServerContext* ctx, const v1::CancelRunRequest* req, v1::RunInfo* resp) {
-  return guarded("CancelRun", [&] {
+  return guarded(ctx, "CancelRun", [&] {
     require_run_id(req->run_id());
     to_proto(manager_.cancel(req->run_id(), deadline_of(ctx)), false, resp);
     return Status::OK;
   });
 }
 
-Status GrancylService::SetOmega(ServerContext*, const v1::SetOmegaRequest* req, v1::RunInfo* resp) {
-  return guarded("SetOmega", [&] {
+Status GrancylService::SetOmega(ServerContext* ctx, const v1::SetOmegaRequest* req, v1::RunInfo* resp) {
+  return guarded(ctx, "SetOmega", [&] {
     require_run_id(req->run_id());
     to_proto(manager_.set_omega(req->run_id(), req->omega()), false, resp);
     return Status::OK;
   });
 }
 
-Status GrancylService::GetRun(ServerContext*, const v1::GetRunRequest* req, v1::RunInfo* resp) {
-  return guarded("GetRun", [&] {
+Status GrancylService::GetRun(ServerContext* ctx, const v1::GetRunRequest* req, v1::RunInfo* resp) {
+  return guarded(ctx, "GetRun", [&] {
     require_run_id(req->run_id());
     to_proto(manager_.get(req->run_id()), req->include_scene(), resp);
+    check_send_size(*resp, "call again without include_scene");
     return Status::OK;
   });
 }
 
-Status GrancylService::ListRuns(ServerContext*, const v1::ListRunsRequest* req,
+Status GrancylService::ListRuns(ServerContext* ctx, const v1::ListRunsRequest* req,
                                 v1::ListRunsResponse* resp) {
-  return guarded("ListRuns", [&] {
+  return guarded(ctx, "ListRuns", [&] {
     std::vector<RunState> states;
     for (int s : req->states()) states.push_back(from_proto(static_cast<v1::RunState>(s)));
     if (req->page_size() < 0) throw ServiceError(ErrorCode::kInvalidArgument, "page_size: must be >= 0");
@@ -165,13 +200,14 @@ Status GrancylService::ListRuns(ServerContext*, const v1::ListRunsRequest* req,
     for (std::size_t i = first; i < runs.size() && i < first + page; ++i)
       to_proto(runs[i], false, resp->add_runs());
     if (first + page < runs.size()) resp->set_next_page_token(std::to_string(first + page));
+    check_send_size(*resp, "ask for a smaller page_size");
     return Status::OK;
   });
 }
 
-Status GrancylService::GetSamples(ServerContext*, const v1::GetSamplesRequest* req,
+Status GrancylService::GetSamples(ServerContext* ctx, const v1::GetSamplesRequest* req,
                                   v1::GetSamplesResponse* resp) {
-  return guarded("GetSamples", [&] {
+  return guarded(ctx, "GetSamples", [&] {
     require_run_id(req->run_id());
     if (req->max_samples() < 0) throw ServiceError(ErrorCode::kInvalidArgument, "max_samples: must be >= 0");
     SampleQuery q;
@@ -183,15 +219,16 @@ Status GrancylService::GetSamples(ServerContext*, const v1::GetSamplesRequest* r
     for (const Sample& s : manager_.samples(req->run_id(), q))
       to_proto(s, q.with_profiles, resp->add_samples());
     resp->set_state(to_proto(c.state));
+    check_send_size(*resp, "ask for fewer samples at a time (max_samples, since_step) or set omit_profiles");
     return Status::OK;
   });
 }
 
 Status GrancylService::WatchSamples(ServerContext* ctx, const v1::WatchSamplesRequest* req,
                                     grpc::ServerWriter<v1::Sample>* writer) {
-  return guarded("WatchSamples", [&]() -> Status {
+  return guarded(ctx, "WatchSamples", [&]() -> Status {
     require_run_id(req->run_id());
-    StreamSlot slot(*this);
+    StreamSlot slot(*this, ctx);
     SampleQuery q;
     q.since_step = req->since_step();
     q.limit = 256;
@@ -217,13 +254,19 @@ Status GrancylService::WatchSamples(ServerContext* ctx, const v1::WatchSamplesRe
 
 Status GrancylService::StreamSnapshots(ServerContext* ctx, const v1::StreamSnapshotsRequest* req,
                                        grpc::ServerWriter<v1::Frame>* writer) {
-  return guarded("StreamSnapshots", [&]() -> Status {
+  return guarded(ctx, "StreamSnapshots", [&]() -> Status {
     require_run_id(req->run_id());
     const FrameSelection sel = selection_from(*req);
-    StreamSlot slot(*this);
-    double fps = req->max_frames_per_second() > 0 ? req->max_frames_per_second()
-                                                   : options_.default_frames_per_second;
-    fps = std::min(fps, options_.max_frames_per_second);
+    const double asked = req->max_frames_per_second();
+    if (!std::isfinite(asked) || asked < 0)
+      throw ServiceError(ErrorCode::kInvalidArgument, "max_frames_per_second: must be >= 0 (0: the server default)");
+    if (asked > options_.max_frames_per_second)
+      throw ServiceError(ErrorCode::kInvalidArgument,
+                         "max_frames_per_second = " + std::to_string(asked) + ": this server allows at most " +
+                             std::to_string(options_.max_frames_per_second) + " frames/s (--max-snapshot-fps)");
+    if (req->max_frames() < 0) throw ServiceError(ErrorCode::kInvalidArgument, "max_frames: must be >= 0");
+    StreamSlot slot(*this, ctx);
+    const double fps = asked > 0 ? asked : std::min(options_.default_frames_per_second, options_.max_frames_per_second);
     const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
         std::chrono::duration<double>(1.0 / fps));
     std::uint64_t sent_version = 0;
@@ -242,6 +285,7 @@ Status GrancylService::StreamSnapshots(ServerContext* ctx, const v1::StreamSnaps
         msg.set_drum_diameter(fv.drum_diameter);
         msg.set_drum_length(fv.drum_length);
         if (sent > 0 && fv.version > sent_version + 1) msg.set_frames_dropped(fv.version - sent_version - 1);
+        check_send_size(msg, "ask for a fraction, a slab, some species or uint16 positions");
         if (!writer->Write(msg)) return Status::CANCELLED;
         sent_version = fv.version;
         sent_step = fv.frame->step;
@@ -264,22 +308,23 @@ Status GrancylService::StreamSnapshots(ServerContext* ctx, const v1::StreamSnaps
   });
 }
 
-Status GrancylService::GetEvents(ServerContext*, const v1::GetEventsRequest* req,
+Status GrancylService::GetEvents(ServerContext* ctx, const v1::GetEventsRequest* req,
                                  v1::GetEventsResponse* resp) {
-  return guarded("GetEvents", [&] {
+  return guarded(ctx, "GetEvents", [&] {
     require_run_id(req->run_id());
     if (req->max_events() < 0) throw ServiceError(ErrorCode::kInvalidArgument, "max_events: must be >= 0");
     for (const EventRecord& e : manager_.events(req->run_id(), req->after_seq(), req->max_events()))
       to_proto(e, resp->add_events());
+    check_send_size(*resp, "ask for fewer events at a time (max_events, after_seq)");
     return Status::OK;
   });
 }
 
 Status GrancylService::WatchEvents(ServerContext* ctx, const v1::WatchEventsRequest* req,
                                    grpc::ServerWriter<v1::Event>* writer) {
-  return guarded("WatchEvents", [&]() -> Status {
+  return guarded(ctx, "WatchEvents", [&]() -> Status {
     require_run_id(req->run_id());
-    StreamSlot slot(*this);
+    StreamSlot slot(*this, ctx);
     std::int64_t after = req->after_seq();
     constexpr std::int64_t kBatch = 256;
     for (;;) {
@@ -300,9 +345,9 @@ Status GrancylService::WatchEvents(ServerContext* ctx, const v1::WatchEventsRequ
   });
 }
 
-Status GrancylService::ListArtifacts(ServerContext*, const v1::ListArtifactsRequest* req,
+Status GrancylService::ListArtifacts(ServerContext* ctx, const v1::ListArtifactsRequest* req,
                                      v1::ListArtifactsResponse* resp) {
-  return guarded("ListArtifacts", [&] {
+  return guarded(ctx, "ListArtifacts", [&] {
     require_run_id(req->run_id());
     for (const ArtifactInfo& a : list_artifacts(manager_.run_dir(req->run_id())))
       to_proto(a, resp->add_artifacts());
@@ -312,7 +357,7 @@ Status GrancylService::ListArtifacts(ServerContext*, const v1::ListArtifactsRequ
 
 Status GrancylService::FetchArtifact(ServerContext* ctx, const v1::FetchArtifactRequest* req,
                                      grpc::ServerWriter<v1::ArtifactChunk>* writer) {
-  return guarded("FetchArtifact", [&]() -> Status {
+  return guarded(ctx, "FetchArtifact", [&]() -> Status {
     require_run_id(req->run_id());
     const std::filesystem::path dir = manager_.run_dir(req->run_id());
     const ArtifactInfo info = stat_artifact(dir, req->name());
@@ -326,10 +371,12 @@ Status GrancylService::FetchArtifact(ServerContext* ctx, const v1::FetchArtifact
       throw ServiceError(ErrorCode::kOutOfRange, "offset " + std::to_string(req->offset()) +
                                                      " is past the end of '" + info.name + "' (" +
                                                      std::to_string(info.size) + " bytes)");
-    StreamSlot slot(*this);
-    const std::int64_t chunk = req->chunk_size() > 0
-                                   ? std::min(req->chunk_size(), options_.max_chunk_bytes)
-                                   : options_.default_chunk_bytes;
+    StreamSlot slot(*this, ctx);
+    // A chunk plus its few header fields always fits the send limit.
+    const std::int64_t chunk = std::min<std::int64_t>(
+        req->chunk_size() > 0 ? std::min(req->chunk_size(), options_.max_chunk_bytes)
+                              : options_.default_chunk_bytes,
+        options_.max_send_message_bytes - 1024);
     const std::int64_t end =
         req->length() > 0 ? std::min(info.size, req->offset() + req->length()) : info.size;
     std::int64_t pos = req->offset();

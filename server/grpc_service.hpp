@@ -7,7 +7,12 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
 
+#include "auth.hpp"
 #include "grancyl/v1/grancyl.grpc.pb.h"
 #include "run_manager.hpp"
 
@@ -16,8 +21,11 @@ namespace grancyl::server {
 struct ServiceOptions {
   std::filesystem::path runs_dir;        // for fill.from_file references
   int max_streams = 64;                  // concurrent server streams; RESOURCE_EXHAUSTED beyond
+  int max_streams_per_client = 16;       // per client address (peer without port); 0: no limit
   double default_frames_per_second = 10; // StreamSnapshots without max_frames_per_second
-  double max_frames_per_second = 60;     // cap on a client's request
+  double max_frames_per_second = 60;     // highest rate a client may ask for (INVALID_ARGUMENT beyond)
+  std::int64_t max_send_message_bytes = 64 << 20;  // responses larger than this are refused
+  std::shared_ptr<const TokenAuth> auth; // null: no token required
   int default_chunk_bytes = 1 << 20;
   int max_chunk_bytes = 4 << 20;
   int default_page_size = 100;
@@ -63,9 +71,16 @@ class GrancylService final : public grancyl::v1::Grancyl::Service {
 
  private:
   class StreamSlot;
+  template <class F>
+  grpc::Status guarded(grpc::ServerContext* ctx, const char* method, F&& body);
+  // RESOURCE_EXHAUSTED if `m` is larger than --max-send-message-bytes.
+  void check_send_size(const google::protobuf::Message& m, const std::string& hint) const;
+
   RunManager& manager_;
   ServiceOptions options_;
-  std::atomic<int> streams_{0};
+  std::mutex streams_mu_;
+  int streams_ = 0;                              // open server streams
+  std::map<std::string, int> streams_by_client_; // by peer address without port
 };
 
 }  // namespace grancyl::server

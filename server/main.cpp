@@ -17,6 +17,7 @@
 #include <mutex>
 #include <thread>
 
+#include "auth.hpp"
 #include "config.hpp"
 #include "grpc_service.hpp"
 #include "run_manager.hpp"
@@ -67,30 +68,58 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
   mo.threads_per_run = cfg.threads_per_run;
   mo.max_queued_runs = cfg.max_queued_runs;
   mo.max_particles = cfg.max_particles;
+  mo.max_particle_steps = cfg.max_particle_steps;
+  mo.max_active_runs = cfg.max_active_runs;
+
+  // Access control first: a bad certificate or token file stops the daemon before it serves.
+  std::shared_ptr<gs::TokenAuth> auth;
+  if (!cfg.token_file.empty()) auth = gs::TokenAuth::from_file(cfg.token_file);
+  const std::shared_ptr<grpc::ServerCredentials> creds =
+      gs::server_credentials({cfg.tls_cert, cfg.tls_key, cfg.tls_client_ca});
+  const bool loopback = cfg.listen.starts_with("127.") || cfg.listen.starts_with("localhost:") ||
+                        cfg.listen.starts_with("[::1]:");
+  if (!loopback && cfg.tls_cert.empty())
+    spdlog::warn("serving plaintext on {}: anyone on the network can read the traffic{}", cfg.listen,
+                 auth ? " and the bearer tokens" : " and control every run (see --tls-cert, --token-file)");
+
   gs::RunManager manager(registry, mo);
   manager.recover();
 
   gs::ServiceOptions so;
   so.runs_dir = cfg.data_dir / "runs";
   so.max_streams = cfg.max_streams;
+  so.max_streams_per_client = cfg.max_streams_per_client;
+  so.max_frames_per_second = cfg.max_snapshot_fps;
+  so.max_send_message_bytes = cfg.max_send_message_bytes;
+  so.auth = auth;
   gs::GrancylService service(manager, so);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int port = 0;
-  builder.AddListeningPort(cfg.listen, grpc::InsecureServerCredentials(), &port);
+  builder.AddListeningPort(cfg.listen, creds, &port);
   builder.RegisterService(&service);
-  builder.SetMaxReceiveMessageSize(64 << 20);  // scenes with explicit particle lists
+  builder.SetMaxReceiveMessageSize(cfg.max_receive_message_bytes);  // scenes with particle lists
+  builder.SetMaxSendMessageSize(cfg.max_send_message_bytes);
+  if (auth) {
+    std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+    interceptors.push_back(std::make_unique<gs::AuthInterceptorFactory>(auth));
+    builder.experimental().SetInterceptorCreators(std::move(interceptors));
+  }
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (!server || port == 0) {
-    spdlog::critical("cannot listen on {}", cfg.listen);
+    spdlog::critical("cannot listen on {}{}", cfg.listen,
+                     cfg.tls_cert.empty() ? "" : " (check --tls-cert / --tls-key: a valid PEM pair?)");
     return 1;
   }
   server->GetHealthCheckService()->SetServingStatus(grancyl::v1::Grancyl::service_full_name(), true);
   if (!cfg.port_file.empty()) write_port_file(cfg.port_file, port);
-  spdlog::info("grancyld listening on {} (port {}), data in {}, {} concurrent run(s) x {} thread(s)",
-               cfg.listen, port, cfg.data_dir.string(), cfg.max_concurrent_runs, cfg.threads_per_run);
+  spdlog::info("grancyld listening on {} (port {}, {}{}), data in {}, {} concurrent run(s) x {} thread(s)",
+               cfg.listen, port, cfg.tls_cert.empty() ? "plaintext" : "TLS",
+               cfg.tls_client_ca.empty() ? "" : " with client certificates",
+               cfg.data_dir.string(), cfg.max_concurrent_runs, cfg.threads_per_run);
+  if (auth) spdlog::info("bearer tokens required ({} accepted); health checks need none", auth->size());
 
   int sig = 0;
   sigwait(&signals, &sig);

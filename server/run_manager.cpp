@@ -5,12 +5,17 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <numbers>
+#include <set>
+#include <tuple>
 
 #include "artifacts.hpp"
 #include "errors.hpp"
 #include "frame_filter.hpp"
 #include "grancyl/fill.hpp"
+#include "grancyl/io/checkpoint.hpp"
+#include "grancyl/io/h5md.hpp"
 #include "grancyl/scene_file.hpp"
 #include "ids.hpp"
 
@@ -32,6 +37,9 @@ struct RunManager::Entry {
   std::int64_t last_seq = 0;
   std::int64_t checkpoints = 0;       // checkpoint events seen by this process
   double psps = 0;
+  // Deterministic engine events already in the log at or after the step the driver resumed
+  // from: the replay after a crash emits them again, and they are not logged twice.
+  std::multiset<std::tuple<int, std::int64_t, std::string>> replay;
 };
 
 namespace {
@@ -55,6 +63,33 @@ Readout read_driver(const RunDriver& d) {
   r.error = d.last_error();
   r.checkpoint = d.latest_checkpoint();
   return r;
+}
+
+// Engine events that a deterministic replay from a checkpoint emits again, identically:
+// interval and final checkpoints, snapshots, revolution milestones, the end of the run.
+bool replayable(EventType type, const std::string& message) {
+  switch (type) {
+    case EventType::kCheckpoint: return message.ends_with(" (interval)") || message.ends_with(" (finished)");
+    case EventType::kSnapshot:
+    case EventType::kFinished: return true;
+    case EventType::kMilestone: return message.starts_with("revolution ");
+    default: return false;
+  }
+}
+
+// Planned steps of a scene: revolutions / (|omega| dt / 2 pi), rounded up.
+long double planned_steps(double revolutions, double omega, double dt) {
+  if (omega == 0 || dt <= 0) return std::numeric_limits<long double>::infinity();  // never ends
+  return std::ceil(static_cast<long double>(revolutions) * 2 * std::numbers::pi_v<long double> /
+                   (std::abs(static_cast<long double>(omega)) * dt));
+}
+
+// A Frame of the state in a checkpoint (a run that finished right after a restart has taken
+// no sample of its own).
+std::shared_ptr<const Frame> frame_from_checkpoint(const fs::path& file) {
+  const SimulationState st = io::read_checkpoint_unchecked(file);
+  return std::make_shared<Frame>(
+      io::make_frame(st.particles, st.step, st.time, st.phase / (2 * std::numbers::pi)));
 }
 
 std::string format_double(double v) {
@@ -247,19 +282,52 @@ void RunManager::on_event(const std::string& id, const RunEvent& ev) {
     case EventKind::kCancelled: r.state = RunState::kCancelled; break;
     default: break;
   }
+  // The replay after a crash repeats what the log already holds: log it once.
+  bool repeat = false;
+  if (!e.replay.empty() && replayable(r.type, r.message)) {
+    auto it = e.replay.find({static_cast<int>(r.type), r.step, r.message});
+    if (it != e.replay.end()) {
+      e.replay.erase(it);
+      repeat = true;
+    }
+  }
   try {
     if (ev.step > e.rec.step) {
       e.rec.step = ev.step;
       e.rec.revolutions_done = ev.revolutions;
     }
     registry_.update_run(e.rec);
-    e.last_seq = registry_.append_event(id, r).seq;
+    if (!repeat) e.last_seq = registry_.append_event(id, r).seq;
   } catch (const std::exception& err) {
     spdlog::error("run {}: cannot record event: {}", id, err.what());
   }
   if (ev.kind == EventKind::kError || ev.kind == EventKind::kWarning)
     spdlog::warn("run {}: {}", id, ev.message);
   change_cv_.notify_all();
+}
+
+void RunManager::prepare_replay(Entry& e, const RunDriver& d) {
+  e.replay.clear();
+  const std::int64_t from = d.step();
+  try {
+    for (const EventRecord& r : registry_.events_from_step(e.rec.run_id, from))
+      if (replayable(r.type, r.message)) e.replay.insert({static_cast<int>(r.type), r.step, r.message});
+    // A checkpoint written just before a crash may have missed its event; log it now, so the
+    // log names every checkpoint the run continued from.
+    const fs::path ckpt = d.latest_checkpoint();
+    if (!ckpt.empty() && from > 0 && !registry_.has_event(e.rec.run_id, EventType::kCheckpoint, from)) {
+      std::string name = artifact_name_of(runs_dir_ / e.rec.run_id, ckpt);
+      EventRecord r;
+      r.type = EventType::kCheckpoint;
+      r.step = from;
+      r.revolutions = d.revolutions_done();
+      r.message = (name.empty() ? ckpt.filename().string() : name) + " (found on recovery)";
+      r.state = e.rec.state;
+      e.last_seq = registry_.append_event(e.rec.run_id, r).seq;
+    }
+  } catch (const std::exception& err) {
+    spdlog::error("run {}: cannot read the event log: {}", e.rec.run_id, err.what());
+  }
 }
 
 void RunManager::worker_loop() {
@@ -299,6 +367,7 @@ void RunManager::worker_loop() {
       }
       e.driver = d;
       e.rec.particle_count = static_cast<std::int64_t>(d->particle_count());
+      prepare_replay(e, *d);
       // A steer recorded in the registry outlives a restart.
       if (!e.pending_omega && e.rec.omega != e.scene.drum.omega) e.pending_omega = e.rec.omega;
     }
@@ -314,7 +383,14 @@ void RunManager::worker_loop() {
     if (cancel) d->request_cancel();
     spdlog::info("run {}: stepping ({} particles)", id, d->particle_count());
     const RunOutcome outcome = d->run();
-    const Readout r = read_driver(*d);
+    Readout r = read_driver(*d);
+    if (outcome == RunOutcome::kFinished && !r.frame && !r.checkpoint.empty()) {
+      try {
+        r.frame = frame_from_checkpoint(r.checkpoint);
+      } catch (const std::exception& err) {
+        spdlog::error("run {}: cannot read the final checkpoint {}: {}", id, r.checkpoint.string(), err.what());
+      }
+    }
     std::string digest;
     if (outcome == RunOutcome::kFinished && r.frame) digest = frame_digest(*r.frame);
 
@@ -399,18 +475,45 @@ bool RunManager::stopping() const {
 
 // ---------------------------------------------------------------- commands
 
-RunView RunManager::submit(std::string run_id, const Scene& scene, bool start) {
-  if (!run_id.empty())
-    if (auto why = check_run_id(run_id)) throw ServiceError(ErrorCode::kInvalidArgument, "run_id: " + *why);
+void RunManager::check_limits(const Scene& scene) const {
   const std::int64_t n = resolved_particle_count(scene);
   if (options_.max_particles > 0 && n > options_.max_particles)
     throw ServiceError(ErrorCode::kResourceExhausted,
                        "scene has " + std::to_string(n) + " particles; this server allows at most " +
                            std::to_string(options_.max_particles) + " (--max-particles)");
+  if (options_.max_particle_steps > 0) {
+    const long double steps = planned_steps(scene.revolutions, scene.drum.omega, scene.dt);
+    const long double work = steps * static_cast<long double>(n);
+    if (work > static_cast<long double>(options_.max_particle_steps))
+      throw ServiceError(ErrorCode::kResourceExhausted,
+                         "run too long: " + std::to_string(n) + " particles x " +
+                             format_double(static_cast<double>(steps)) + " steps (" +
+                             format_double(scene.revolutions) + " revolutions at omega " +
+                             format_double(scene.drum.omega) + ", dt " + format_double(scene.dt) +
+                             ") = " + format_double(static_cast<double>(work)) +
+                             " particle-steps; this server allows at most " +
+                             std::to_string(options_.max_particle_steps) + " (--max-particle-steps)");
+  }
+}
+
+RunView RunManager::submit(std::string run_id, const Scene& scene, bool start) {
+  if (!run_id.empty())
+    if (auto why = check_run_id(run_id)) throw ServiceError(ErrorCode::kInvalidArgument, "run_id: " + *why);
+  check_limits(scene);
+  const std::int64_t n = resolved_particle_count(scene);
   const std::string toml = scene_to_toml(scene);
 
   std::unique_lock lk(mu_);
   if (stopping_) throw ServiceError(ErrorCode::kUnavailable, "server is shutting down");
+  if (options_.max_active_runs > 0) {
+    const auto active = std::count_if(runs_.begin(), runs_.end(),
+                                      [](const auto& kv) { return !is_terminal(kv.second->rec.state); });
+    if (active >= options_.max_active_runs)
+      throw ServiceError(ErrorCode::kResourceExhausted,
+                         std::to_string(active) + " runs are not finished yet; this server holds at most " +
+                             std::to_string(options_.max_active_runs) +
+                             " unfinished runs (--max-active-runs): cancel some or wait for them");
+  }
   if (run_id.empty()) {
     do run_id = make_run_id(scene.name);
     while (runs_.count(run_id) > 0);
@@ -584,6 +687,19 @@ RunView RunManager::set_omega(const std::string& id, double omega) {
     Entry& e = find(id);
     if (auto why = check_command(e.rec.state, Command::kSteer))
       throw ServiceError(ErrorCode::kFailedPrecondition, *why);
+    if (options_.max_particle_steps > 0) {
+      // A slower drum needs more steps for the revolutions still to go.
+      const double left = std::max(0.0, e.rec.revolutions_planned - e.rec.revolutions_done);
+      const long double work =
+          (static_cast<long double>(e.rec.step) + planned_steps(left, omega, e.scene.dt)) *
+          static_cast<long double>(std::max<std::int64_t>(1, e.rec.particle_count));
+      if (work > static_cast<long double>(options_.max_particle_steps))
+        throw ServiceError(ErrorCode::kResourceExhausted,
+                           "omega = " + format_double(omega) + " would make the run " +
+                               format_double(static_cast<double>(work)) +
+                               " particle-steps long; this server allows at most " +
+                               std::to_string(options_.max_particle_steps) + " (--max-particle-steps)");
+    }
     e.rec.omega = omega;
     registry_.update_run(e.rec);
     log_event(e, EventType::kSteered, "omega = " + format_double(omega));

@@ -31,6 +31,8 @@ struct ManagerOptions {
   int threads_per_run = 1;          // engine threads per run (upper bound)
   int max_queued_runs = 64;         // RESOURCE_EXHAUSTED beyond this
   std::int64_t max_particles = 0;   // per run; 0: no limit
+  std::int64_t max_particle_steps = 0;  // N x planned steps per run; 0: no limit
+  int max_active_runs = 0;          // runs not in a terminal state; 0: no limit
 };
 
 // What GetRun / ListRuns report about one run.
@@ -74,6 +76,10 @@ class RunManager {
   // and starts the workers. Call once.
   void recover();
 
+  // The per-run limits of the options (particles, particle-steps): RESOURCE_EXHAUSTED naming
+  // the limit and its flag. submit() applies it too.
+  void check_limits(const Scene& scene) const;
+
   // Errors are ServiceError (errors.hpp).
   RunView submit(std::string run_id, const Scene& scene, bool start);
   RunView start(const std::string& id);
@@ -109,6 +115,7 @@ class RunManager {
   RunObserver make_observer(const std::string& id);
   void on_sample(const std::string& id, const Sample& s);
   void on_event(const std::string& id, const RunEvent& ev);
+  void prepare_replay(Entry& e, const RunDriver& d);  // mu_ held; after a driver is built
   void enqueue(Entry& e);                          // mu_ held
   void remove_from_queue(const std::string& id);   // mu_ held
   void set_state(Entry& e, RunState s);            // mu_ held; persists

@@ -256,6 +256,35 @@ std::vector<EventRecord> RunRegistry::events(const std::string& run_id, std::int
   return out;
 }
 
+std::vector<EventRecord> RunRegistry::events_from_step(const std::string& run_id,
+                                                       std::int64_t min_step) const {
+  std::lock_guard lk(mu_);
+  Stmt s(db_,
+         "SELECT seq, kind, step, revolutions, message, time_ms, state FROM events"
+         " WHERE run_id=? AND step>=? ORDER BY seq");
+  s.bind(1, run_id).bind(2, min_step);
+  std::vector<EventRecord> out;
+  while (s.step()) {
+    EventRecord e;
+    e.seq = s.i64(0);
+    e.type = static_cast<EventType>(s.i64(1));
+    e.step = s.i64(2);
+    e.revolutions = s.f64(3);
+    e.message = s.text(4);
+    e.time_ms = s.i64(5);
+    e.state = run_state_from_int(static_cast<int>(s.i64(6))).value_or(RunState::kFailed);
+    out.push_back(std::move(e));
+  }
+  return out;
+}
+
+bool RunRegistry::has_event(const std::string& run_id, EventType type, std::int64_t step) const {
+  std::lock_guard lk(mu_);
+  Stmt s(db_, "SELECT 1 FROM events WHERE run_id=? AND kind=? AND step=? LIMIT 1");
+  s.bind(1, run_id).bind(2, static_cast<int>(type)).bind(3, step);
+  return s.step();
+}
+
 std::int64_t RunRegistry::last_event_seq(const std::string& run_id) const {
   std::lock_guard lk(mu_);
   Stmt s(db_, "SELECT COALESCE(MAX(seq), 0) FROM events WHERE run_id=?");

@@ -82,6 +82,10 @@ class RunRegistry {
   std::vector<EventRecord> events(const std::string& run_id, std::int64_t after_seq,
                                   std::int64_t limit = 0) const;
   std::int64_t last_event_seq(const std::string& run_id) const;
+  // Events of the run with step >= min_step, in seq order.
+  std::vector<EventRecord> events_from_step(const std::string& run_id, std::int64_t min_step) const;
+  // Whether the run has an event of this type at this step.
+  bool has_event(const std::string& run_id, EventType type, std::int64_t step) const;
 
   // Insert or replace by (run, step): a sample re-taken after a crash recovery replaces the
   // first copy (deterministic restarts make them equal but for the throughput figure).

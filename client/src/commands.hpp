@@ -62,6 +62,9 @@ struct SnapshotArgs {
 };
 int snapshot_command(Connection& c, const SnapshotArgs& a);
 
+// health [--service NAME]: grpc.health.v1 Check; 0 when SERVING, 3 otherwise, 4 unreachable.
+int health_command(Connection& c, const std::string& service);
+
 struct PlotArgs {
   std::string run_id;               // either a run on the server ...
   std::string file;                 // ... or a time-series file

@@ -16,16 +16,30 @@ std::chrono::system_clock::time_point deadline_after(double seconds) {
              std::chrono::duration<double>(seconds));
 }
 
-std::shared_ptr<grpc::ChannelCredentials> credentials_for(const GlobalOptions& o) {
-  if (o.tls_ca.empty()) return grpc::InsecureChannelCredentials();
-  std::ifstream in(o.tls_ca, std::ios::binary);
+std::string read_pem(const std::string& file, const char* option, const char* what) {
+  std::ifstream in(file, std::ios::binary);
   std::ostringstream pem;
   pem << in.rdbuf();
   if (!in || pem.str().empty())
-    throw ClientError(ExitCode::kUsage, "cannot read --tls-ca " + o.tls_ca +
-                                            ": give a PEM file with the server's CA certificate");
+    throw ClientError(ExitCode::kUsage, std::string("cannot read ") + option + " " + file +
+                                            ": give a PEM file with " + what);
+  return pem.str();
+}
+
+std::shared_ptr<grpc::ChannelCredentials> credentials_for(const GlobalOptions& o) {
+  if (o.tls_cert.empty() != o.tls_key.empty())
+    throw ClientError(ExitCode::kUsage, "--tls-cert and --tls-key go together (a client certificate and its key)");
+  if (o.tls_ca.empty()) {
+    if (!o.tls_cert.empty())
+      throw ClientError(ExitCode::kUsage, "--tls-cert needs --tls-ca (client certificates are sent over TLS)");
+    return grpc::InsecureChannelCredentials();
+  }
   grpc::SslCredentialsOptions ssl;
-  ssl.pem_root_certs = pem.str();
+  ssl.pem_root_certs = read_pem(o.tls_ca, "--tls-ca", "the server's CA certificate");
+  if (!o.tls_cert.empty()) {
+    ssl.pem_cert_chain = read_pem(o.tls_cert, "--tls-cert", "the client certificate");
+    ssl.pem_private_key = read_pem(o.tls_key, "--tls-key", "the client certificate's private key");
+  }
   return grpc::SslCredentials(ssl);
 }
 
@@ -35,6 +49,8 @@ Connection::Connection(const GlobalOptions& options) : options_(options) {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(256 * 1024 * 1024);   // big sample pages and frames
   args.SetInt(GRPC_ARG_ENABLE_RETRIES, 0);            // fail fast when nobody listens
+  if (!options_.tls_server_name.empty())
+    args.SetSslTargetNameOverride(options_.tls_server_name);
   channel_ = grpc::CreateCustomChannel(options_.server, credentials_for(options_), args);
   stub_ = grancyl::v1::Grancyl::NewStub(channel_);
 }

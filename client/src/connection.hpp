@@ -14,10 +14,12 @@ namespace grancyl::client {
 
 class Connection {
  public:
-  // Throws ClientError(kUsage) if the TLS roots cannot be read.
+  // Throws ClientError(kUsage) if a TLS file cannot be read, or --tls-cert / --tls-key come
+  // without --tls-ca or without each other.
   explicit Connection(const GlobalOptions& options);
 
   grancyl::v1::Grancyl::Stub& stub() { return *stub_; }
+  const std::shared_ptr<grpc::Channel>& channel() const { return channel_; }
   const GlobalOptions& options() const { return options_; }
 
   // For a unary call: deadline --timeout from now, plus the token.

@@ -40,6 +40,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--tls-ca", g.tls_ca, "PEM file of the CA that signed the server's certificate "
                                        "(enables TLS)");
+  app.add_option("--tls-cert", g.tls_cert, "PEM client certificate, for servers that require one "
+                                           "(with --tls-key and --tls-ca)");
+  app.add_option("--tls-key", g.tls_key, "PEM private key of --tls-cert");
+  app.add_option("--tls-server-name", g.tls_server_name,
+                 "name to check the server's certificate against (default: the --server host)");
   app.add_option("--token", g.token, "bearer token sent with every call")
       ->envname("GRANCYL_TOKEN");
   app.add_flag("--json", g.json, "machine-readable output: one JSON object per line");
@@ -134,6 +139,15 @@ int main(int argc, char** argv) {
   cmd->add_option("--slab", snapshot.slab, "only particles with z0 <= z <= z1, as z0:z1");
   on_run(cmd, action, g,
          [&snapshot](gc::Connection& c) { return gc::snapshot_command(c, snapshot); });
+
+  std::string health_service;
+  cmd = app.add_subcommand("health", "ask grancyld whether it is serving (grpc.health.v1); exit 0 "
+                                     "if it is (for container health checks)");
+  cmd->add_option("--service", health_service, "a service's status instead of the server's, "
+                                               "e.g. grancyl.v1.Grancyl");
+  on_run(cmd, action, g, [&health_service](gc::Connection& c) {
+    return gc::health_command(c, health_service);
+  });
 
   gc::PlotArgs plot;
   cmd = app.add_subcommand("plot", "draw the paper's pictures as PNG files: axial and radial "

@@ -34,3 +34,17 @@ target_link_libraries(test_grancyld PRIVATE grancyl_proto test_reflection_proto 
 target_compile_definitions(test_grancyld PRIVATE GRANCYLD_PATH="$<TARGET_FILE:grancyld>")
 add_dependencies(test_grancyld grancyld)
 gtest_discover_tests(test_grancyld PROPERTIES LABELS integration TIMEOUT 300 DISCOVERY_TIMEOUT 60)
+
+# Hardening (docs/reliability.md): access control and names, limits, faults, load. Each is its
+# own executable so that ctest can run them in parallel and time them separately.
+foreach(t security limits faults load)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.cpp)
+    add_executable(test_grancyld_${t} test_${t}.cpp daemon_harness.cpp)
+    target_link_libraries(test_grancyld_${t} PRIVATE grancyl_proto test_reflection_proto
+      GTest::gtest_main Threads::Threads)
+    target_compile_definitions(test_grancyld_${t} PRIVATE GRANCYLD_PATH="$<TARGET_FILE:grancyld>")
+    add_dependencies(test_grancyld_${t} grancyld)
+    gtest_discover_tests(test_grancyld_${t} PROPERTIES LABELS "integration;hardening" TIMEOUT 300
+      DISCOVERY_TIMEOUT 60)
+  endif()
+endforeach()

@@ -38,7 +38,8 @@ std::unique_ptr<grpc::ClientContext> context(double seconds) {
   return ctx;
 }
 
-Daemon::Daemon(const fs::path& data_dir, std::vector<std::string> args) {
+Daemon::Daemon(const fs::path& data_dir, std::vector<std::string> args,
+               std::shared_ptr<grpc::ChannelCredentials> creds) {
   static int counter = 0;  // distinct log and port files within one test process
   const int n = ++counter;
   fs::create_directories(data_dir);
@@ -78,7 +79,8 @@ Daemon::Daemon(const fs::path& data_dir, std::vector<std::string> args) {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  channel_ = grpc::CreateChannel("127.0.0.1:" + std::to_string(port_), grpc::InsecureChannelCredentials());
+  channel_ = grpc::CreateChannel("127.0.0.1:" + std::to_string(port_),
+                                 creds ? creds : grpc::InsecureChannelCredentials());
   auto health = grpc::health::v1::Health::NewStub(channel_);
   for (;;) {
     grpc::health::v1::HealthCheckRequest req;
@@ -121,6 +123,54 @@ int Daemon::terminate() {
   }
   pid_ = -1;
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+long Daemon::rss_kib() const {
+  if (pid_ <= 0) return -1;
+  std::ifstream in("/proc/" + std::to_string(pid_) + "/status");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
+  return -1;
+}
+
+int run_grancyld_to_exit(const std::vector<std::string>& args, std::string& log, double seconds) {
+  static int counter = 0;
+  const fs::path out = fs::temp_directory_path() /
+                       ("grancyld-exit-" + std::to_string(::getpid()) + "-" + std::to_string(++counter) + ".log");
+  std::vector<std::string> argv_s = {GRANCYLD_PATH};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, GRANCYLD_PATH, &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) throw std::runtime_error("cannot start " + std::string(GRANCYLD_PATH));
+  int status = 0;
+  const auto give_up = std::chrono::steady_clock::now() +
+                       std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                           std::chrono::duration<double>(seconds));
+  bool exited = false;
+  while (!(exited = ::waitpid(pid, &status, WNOHANG) == pid)) {
+    if (std::chrono::steady_clock::now() > give_up) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (!exited) {
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, &status, 0);
+  }
+  std::ifstream in(out);
+  std::stringstream text;
+  text << in.rdbuf();
+  log = text.str();
+  std::error_code ec;
+  fs::remove(out, ec);
+  return exited && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 std::string Daemon::log() const {

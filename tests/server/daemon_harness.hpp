@@ -29,17 +29,23 @@ class TempDir {
 
 class Daemon {
  public:
-  // Starts grancyld with --data-dir data_dir plus `args`, waits until it serves (health check).
-  Daemon(const std::filesystem::path& data_dir, std::vector<std::string> args = {});
+  // Starts grancyld with --data-dir data_dir plus `args`, waits until it serves (health check
+  // over `creds`; plaintext if null).
+  Daemon(const std::filesystem::path& data_dir, std::vector<std::string> args = {},
+         std::shared_ptr<grpc::ChannelCredentials> creds = nullptr);
   ~Daemon();  // SIGTERM and wait, if still running
   Daemon(const Daemon&) = delete;
   Daemon& operator=(const Daemon&) = delete;
 
   int port() const { return port_; }
+  std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
+  pid_t pid() const { return pid_; }
   std::shared_ptr<grpc::Channel> channel() const { return channel_; }
   void kill9();             // SIGKILL and reap
   int terminate();          // SIGTERM, wait; the exit status (-1: killed by a signal)
   std::string log() const;  // the daemon's output so far
+  const std::filesystem::path& log_file() const { return log_file_; }
+  long rss_kib() const;     // resident set size from /proc (-1 if unknown)
 
  private:
   pid_t pid_ = -1;
@@ -47,6 +53,10 @@ class Daemon {
   std::filesystem::path log_file_;
   std::shared_ptr<grpc::Channel> channel_;
 };
+
+// Runs grancyld with `args` (nothing added) until it exits, at most `seconds`. Returns the
+// exit status (-1: killed or timed out) and its output in `log`.
+int run_grancyld_to_exit(const std::vector<std::string>& args, std::string& log, double seconds = 30);
 
 // A client context whose deadline is `seconds` from now.
 std::unique_ptr<grpc::ClientContext> context(double seconds = 10);
