@@ -9,6 +9,8 @@
 
 #include "grancyl/fill.hpp"
 #include "grancyl/io/checkpoint.hpp"
+#include "grancyl/io/h5md.hpp"
+#include "grancyl/observables.hpp"
 #include "grancyl/scene_file.hpp"
 #include "grancyl/simulation.hpp"
 
@@ -74,6 +76,7 @@ int main(int argc, char** argv) {
     state = settled.save_state();
     if (!state_file.empty()) io::write_checkpoint(state_file, state, s, scene_to_toml(s));
   }
+  double last_ns = 0;  // wall ns per particle-step of the last timed thread count
   for (int t : threads) {
     Scene st = s;
     st.threads = t;
@@ -86,6 +89,7 @@ int main(int argc, char** argv) {
     const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
     const auto ns = sim.neighbour_stats();
     const double pstep = static_cast<double>(n) * static_cast<double>(steps);
+    last_ns = sec * 1e9 / pstep;
     std::printf("threads %d: %.1f ns/particle-step (wall), %.2f M particle-steps/s, "
                 "%.2f neighbours/particle (half list), %.2f contacts/particle, rebuild every "
                 "%.1f steps, %.0f bytes/particle; CPU %.1f ns/particle-step (all threads: a loaded "
@@ -94,6 +98,29 @@ int main(int argc, char** argv) {
                 ns.contacts_per_particle,
                 static_cast<double>(steps) / std::max<std::int64_t>(1, ns.rebuilds - rebuilds0),
                 static_cast<double>(ns.bytes) / static_cast<double>(n), cpu * 1e9 / pstep);
+  }
+  {
+    // What one sample costs (observables + the frame copy a snapshot stream reads), against
+    // the steps between samples at the default interval (0.5 revolutions).
+    const Particles& p = state.particles;
+    const ConfigView v{p.x, p.y, p.z, p.diameter, p.species, D, L, s.fill.b};
+    const auto a = std::chrono::steady_clock::now();
+    const int reps = 20;
+    double sink = 0;
+    for (int r = 0; r < reps; ++r) {
+      sink += axial_segregation(v) + radial_segregation(v);
+      sink += axial_profile(v).size() + radial_profile(v).size();
+      sink += count_bands(axial_profile(v));
+      sink += io::make_frame(p, 0, 0, 0).x.size();
+    }
+    const double per_sample =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count() / reps;
+    const double steps_per_sample = 0.5 * 2 * 3.141592653589793 / (s.drum.omega * s.dt);
+    std::printf("one sample (S_a, S_r, profiles, bands, frame copy): %.2f ms; at one sample per "
+                "0.5 revolutions (%.0f steps) that is %.3f%% of the step time at %.0f ns/particle-step%s\n",
+                per_sample * 1e3, steps_per_sample,
+                100 * per_sample / (steps_per_sample * static_cast<double>(n) * last_ns * 1e-9), last_ns,
+                sink < 0 ? "!" : "");
   }
   if (features) {
     // Same positions and velocities, different scenes: each variant's kernel skips one part.

@@ -4,7 +4,7 @@
 #   bench/compare_lammps.sh [BUILD_DIR]      (NRUN=steps timed, default 3000)
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
-BUILD=${1:-$ROOT/build}
+BUILD=$(cd "${1:-$ROOT/build}" && pwd)
 PEER=${PEER:-$ROOT/../shared/peers/lammps}
 NRUN=${NRUN:-3000}
 WORK=${WORK:-/tmp/lammps-work}

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "grancyl/fill.hpp"
 #include "grancyl/simulation.hpp"
@@ -63,19 +64,21 @@ int main(int argc, char** argv) {
   app.add_option("--long-steps", long_steps, "steps of the long quick-scene run (0: skip)");
   app.add_option("--threads", threads, "threads for the long run (0: all)");
   CLI11_PARSE(app, argc, argv);
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress shows line by line even into a file
 
-  std::printf("1. largest stable dt (300 grains, D = 14, lively start, 40 time units)\n");
+  std::printf("1. largest stable dt (300 grains, D = 14, lively start, 400 collision times)\n");
   std::printf("%10s %12s %12s %14s %12s\n", "k_n", "t_c", "dt_max", "t_c / dt_max", "0.1 t_c");
   for (double k_n : {1000.0, 2000.0, 1e4, 1e5}) {
     const double t_c = spring_dashpot(k_n, 5, 0.5 * std::pow(kSmallDiameter - 0.2, 3)).duration;
-    double lo = t_c / 200, hi = t_c;  // lo assumed stable, hi unstable
-    if (!try_run(small_drum(k_n, lo), 40).stable) {
+    double lo = t_c / 50, hi = t_c;  // lo assumed stable, hi unstable
+    const double span = 400 * t_c;
+    if (!try_run(small_drum(k_n, lo), span).stable) {
       std::printf("%10g: unstable even at dt = %g\n", k_n, lo);
       continue;
     }
-    for (int it = 0; it < 12; ++it) {
+    for (int it = 0; it < 8; ++it) {
       const double mid = std::sqrt(lo * hi);
-      (try_run(small_drum(k_n, mid), 40).stable ? lo : hi) = mid;
+      (try_run(small_drum(k_n, mid), span).stable ? lo : hi) = mid;
     }
     std::printf("%10g %12.5f %12.5f %14.1f %12.5f\n", k_n, t_c, lo, t_c / lo, 0.1 * t_c);
   }
