@@ -123,40 +123,41 @@ bool assign_sites(const Scene& scene, const Lattice& lat, double d_big, double a
     }
     return placed_big == n_big && placed_small == n_small;
   }
-  // Mixed: bigs at random among the lowest M sites, smalls in the lowest remaining sites; M
-  // grows until both species fit, so the bigs are spread through the whole bed.
+  // Mixed: bigs at random among the sites of one simple-cubic sublattice (all three cell
+  // indices even: no two such sites are FCC neighbours) within the lowest M sites, smalls at
+  // random among the other sites there; M grows until both fit. Drawing bigs from a fixed sublattice
+  // (a quarter of the sites) instead of excluding neighbours of random picks avoids jamming,
+  // so even b = 1.3 at equal volumes (31 % bigs by number) starts mixed throughout the bed.
+  auto on_sublattice = [&](int s) {
+    const auto& c = lat.cell[s];
+    return ((c[0] + lat.i0) % 2 == 0) && ((c[1] + lat.j0) % 2 == 0) && (c[2] % 2 == 0);
+  };
   std::size_t m = n;
-  for (int attempt = 0; attempt < 64 && m <= n_sites; ++attempt) {
-    std::fill(big.begin(), big.end(), 0);
-    std::vector<int> cand(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(m));
-    shuffle(cand, rng);
-    std::int64_t placed_big = 0;
-    for (int s : cand) {
-      if (placed_big == n_big) break;
-      if (big_fits(scene.drum, lat.pos[s], d_big, a) && !has_big_neighbour(lat, s, big)) {
-        big[s] = 1;
-        ++placed_big;
-      }
+  for (int attempt = 0; attempt < 200 && m <= n_sites; ++attempt) {
+    std::vector<int> cand;
+    for (std::size_t q = 0; q < m; ++q) {
+      const int s = order[q];
+      if (on_sublattice(s) && big_fits(scene.drum, lat.pos[s], d_big, a)) cand.push_back(s);
     }
-    std::int64_t free_small = 0;
-    for (std::size_t q = 0; q < m; ++q) free_small += !big[order[q]];
-    if (placed_big == n_big && free_small >= n_small) {
-      std::int64_t placed_small = 0;
-      for (std::size_t q = 0; q < m; ++q) {
-        const int s = order[q];
-        used[s] = big[s];
-        if (!big[s] && placed_small < n_small) {
-          used[s] = 1;
-          ++placed_small;
-        }
-      }
+    const std::int64_t free_small = static_cast<std::int64_t>(m) - n_big;
+    if (static_cast<std::int64_t>(cand.size()) >= n_big && free_small >= n_small) {
+      shuffle(cand, rng);
+      std::fill(big.begin(), big.end(), 0);
+      for (std::int64_t k = 0; k < n_big; ++k) big[cand[static_cast<std::size_t>(k)]] = 1;
+      // Smalls at random among the other sites of the region, so that any sites left empty
+      // (when M had to exceed N) are spread through the bed, not stacked on top.
+      std::vector<int> rest;
+      for (std::size_t q = 0; q < m; ++q)
+        if (!big[order[q]]) rest.push_back(order[q]);
+      shuffle(rest, rng);
+      for (std::size_t q = 0; q < m; ++q) used[order[q]] = big[order[q]];
+      for (std::int64_t k = 0; k < n_small; ++k) used[rest[static_cast<std::size_t>(k)]] = 1;
       return true;
     }
-    const std::size_t deficit =
-        static_cast<std::size_t>(std::max<std::int64_t>(n_small - free_small, 0)) +
-        static_cast<std::size_t>(n_big - placed_big) * 4 + n / 100 + 1;
-    m = std::min(n_sites, m + deficit);
-    if (m == n_sites && attempt > 32) break;
+    if (m == n_sites) break;
+    const std::size_t shortfall =
+        static_cast<std::size_t>(std::max<std::int64_t>(n_big - static_cast<std::int64_t>(cand.size()), 0));
+    m = std::min(n_sites, m + 4 * shortfall + n / 100 + 1);
   }
   return false;
 }

@@ -63,6 +63,7 @@ struct Simulation::Impl {
   bool need_rebuild = true;
 
   KernelFeatures features{};
+  bool wall_history = false;  // the wall's spring (k_g_wall), independent of the pairs' k_g
   detail::PairKernelFn pair_kernel = nullptr;  // instantiation for this scene's features
   std::vector<std::uint32_t> owner;            // owner i of each pair (flat pair loop)
   std::vector<std::int32_t> species32;         // c_i widened, refreshed at every rebuild
@@ -117,13 +118,15 @@ void Simulation::Impl::configure(const Scene& s) {
     w.gamma_n = gamma_n;
     w.gamma_s = (f.sliding_friction && f.wall_friction) ? f.gamma_s_wall[a] : 0.0;
     w.mu = f.wall_friction ? f.mu_wall[a] : 0.0;
-    w.k_g = (spring && f.wall_friction && f.k_g_wall > 0) ? f.k_g_wall : 0.0;
+    // The wall's spring is its own setting: k_g_wall > 0 works even when k_g = 0.
+    w.k_g = (f.tangential_spring && f.wall_friction && f.k_g_wall > 0) ? f.k_g_wall : 0.0;
     w.u_reset = f.u_reset;
   }
   cap_k_n = f.k_n;
   cap_gamma_n = gamma_n;
   features.friction = f.sliding_friction;
   features.history = spring;
+  wall_history = wall_coef[0].k_g > 0 || wall_coef[1].k_g > 0;
   const auto& gs = f.gamma_s;
   const auto& mu = f.mu;
   features.table = !(gs[0][0] == gs[0][1] && gs[0][0] == gs[1][1] && mu[0][0] == mu[0][1] &&
@@ -465,7 +468,7 @@ void Simulation::Impl::compute_forces() {
   pair_forces();
   gather_partner_forces();
   const bool wall_tangential = scene.force.wall_friction;
-  if (f.history && wall_tangential) wall_forces<true, true>();
+  if (wall_history && wall_tangential) wall_forces<true, true>();
   else if (wall_tangential && f.friction) wall_forces<true, false>();
   else wall_forces<false, false>();
   if (!f.periodic) cap_forces();

@@ -2,6 +2,7 @@
 // contact history across rebuilds, determinism and restart.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdlib>
@@ -262,7 +263,7 @@ TEST(ReferenceKernel, CellListForcesMatchAllPairs) {
   const auto& lp = lattice.particles();
   for (std::size_t k = 0; k < lp.size(); ++k) {
     ParticleSpec q;
-    q.r = {lp.x[k] + 0.3 * rnd(), lp.y[k] + 0.3 * rnd() - 0.3, lp.z[k] + 0.3 * rnd()};
+    q.r = {lp.x[k] + 0.2 * rnd(), lp.y[k] + 0.2 * rnd() - 0.15, lp.z[k] + 0.2 * rnd()};
     q.v = {rnd(), rnd(), rnd()};
     q.w = {3 * rnd(), 3 * rnd(), 3 * rnd()};
     q.diameter = lp.diameter[k];
@@ -460,4 +461,51 @@ TEST(InitialState, LatticeHasNoOverlapsAndRequestedComposition) {
         EXPECT_EQ(p.species[i] == kBig, p.z[i] >= 6.0) << p.z[i];
     }
   }
+}
+
+TEST(InitialState, MixedStartIsMixedAtEveryHeightEvenForSmallSizeRatio) {
+  // Equal volumes at b = 1.3 means 31 % bigs by number; the start must not layer them.
+  for (double b : {1.8, 1.5, 1.3}) {
+    Scene s = default_scene();
+    s.drum.diameter = 16;
+    s.drum.length = 12;
+    s.fill.b = b;
+    s.fill.n = 900;
+    Simulation sim(s);
+    const auto& p = sim.particles();
+    std::vector<std::pair<double, int>> by_height;
+    for (std::size_t i = 0; i < p.size(); ++i) by_height.push_back({p.y[i], p.species[i]});
+    std::sort(by_height.begin(), by_height.end());
+    const double f = big_number_fraction(s.fill);
+    // Fraction of bigs in the lowest, middle and highest thirds of the grains.
+    for (int third = 0; third < 3; ++third) {
+      int big = 0, count = 0;
+      for (std::size_t k = third * p.size() / 3; k < (third + 1) * p.size() / 3; ++k) {
+        big += by_height[k].second;
+        ++count;
+      }
+      // Binomial spread for 300 grains is about 0.027; allow 4 sigma plus lattice layering.
+      EXPECT_NEAR(static_cast<double>(big) / count, f, 0.12) << "b = " << b << ", third " << third;
+    }
+    EXPECT_LT(sim.neighbour_stats().contacts_per_particle, 1e-9);
+  }
+}
+
+TEST(WallSpring, WallKgWorksWithoutPairSpring) {
+  // k_g = 0 between grains but k_g_wall > 0: the wall still keeps its slip history.
+  auto g = grain(0, -14.0, 15, 1.0);
+  Scene s = particle_scene({g});
+  s.gravity = 5;
+  s.drum.omega = 0.2;
+  s.force.k_g = 0;
+  s.force.k_g_wall = 500;
+  Simulation sim(s);
+  sim.run(50);
+  const auto& p = sim.particles();
+  EXPECT_NE(p.uwx[0] * p.uwx[0] + p.uwy[0] * p.uwy[0] + p.uwz[0] * p.uwz[0], 0.0);
+  Scene none = s;
+  none.force.k_g_wall = 0;
+  Simulation sim2(none);
+  sim2.run(50);
+  EXPECT_EQ(sim2.particles().uwx[0], 0.0);
 }
