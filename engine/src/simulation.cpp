@@ -34,6 +34,17 @@ struct KernelFeatures {
   bool periodic;   // minimum image along the axis, no end caps
 };
 
+// Leapfrog half kick of translation and rotation; gravity g acts along -y.
+inline void half_kick(Particles& p, std::size_t i, double h, double g) {
+  const double im = p.inv_mass[i], ii = p.inv_inertia[i];
+  p.vx[i] += h * p.fx[i] * im;
+  p.vy[i] += h * (p.fy[i] * im - g);
+  p.vz[i] += h * p.fz[i] * im;
+  p.wx[i] += h * p.tx[i] * ii;
+  p.wy[i] += h * p.ty[i] * ii;
+  p.wz[i] += h * p.tz[i] * ii;
+}
+
 }  // namespace
 
 struct Simulation::Impl {
@@ -267,13 +278,7 @@ void Simulation::Impl::kick_drift() {
     double m1 = 0.0, m2 = 0.0;
 #pragma omp for schedule(static) nowait
     for (std::size_t i = 0; i < n; ++i) {
-      const double im = p.inv_mass[i], ii = p.inv_inertia[i];
-      p.vx[i] += h * p.fx[i] * im;
-      p.vy[i] += h * (p.fy[i] * im - g);
-      p.vz[i] += h * p.fz[i] * im;
-      p.wx[i] += h * p.tx[i] * ii;
-      p.wy[i] += h * p.ty[i] * ii;
-      p.wz[i] += h * p.tz[i] * ii;
+      half_kick(p, i, h, g);
       p.x[i] += dt * p.vx[i];
       p.y[i] += dt * p.vy[i];
       p.z[i] += dt * p.vz[i];
@@ -300,13 +305,7 @@ void Simulation::Impl::kick() {
   const double h = 0.5 * dt;
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (std::size_t i = 0; i < n; ++i) {
-    const double im = p.inv_mass[i], ii = p.inv_inertia[i];
-    p.vx[i] += h * p.fx[i] * im;
-    p.vy[i] += h * (p.fy[i] * im - g);
-    p.vz[i] += h * p.fz[i] * im;
-    p.wx[i] += h * p.tx[i] * ii;
-    p.wy[i] += h * p.ty[i] * ii;
-    p.wz[i] += h * p.tz[i] * ii;
+    half_kick(p, i, h, g);
   }
 }
 
