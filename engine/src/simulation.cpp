@@ -483,7 +483,7 @@ void Simulation::Impl::do_step() {
   kick();
   ++step;
   time += dt;
-  phase += omega * dt;
+  phase += std::abs(omega) * dt;  // angle turned, whatever the direction
 }
 
 // ---- Simulation ----

@@ -164,3 +164,14 @@ TEST(RunDriver, BlowUpStopsWithErrorAndLeavesLastCheckpoint) {
   }
   fs::remove_all(dir);
 }
+
+TEST(RunDriver, ClockwiseDrumCountsRevolutionsToo) {
+  const auto dir = fresh_dir("clockwise");
+  Scene s = tiny();
+  s.drum.omega = -0.5;
+  s.revolutions = 0.2;
+  RunDriver d(s, dir);
+  EXPECT_EQ(d.run(), RunOutcome::kFinished);
+  EXPECT_NEAR(d.revolutions_done(), 0.2, 0.01);
+  fs::remove_all(dir);
+}

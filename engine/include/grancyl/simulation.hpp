@@ -44,7 +44,7 @@ struct SimulationState {
   std::int64_t step = 0;
   double time = 0.0;
   double omega = 0.0;                      // current wall angular velocity (steerable)
-  double phase = 0.0;                      // wall rotation angle, integral of Omega dt
+  double phase = 0.0;                      // angle the wall has turned, integral of |Omega| dt
   double grow = 1.0;                       // diameter scale of the initial growth stage
 };
 
@@ -73,7 +73,7 @@ class Simulation {
 
   std::int64_t step_count() const;
   double time() const;
-  double revolutions() const;        // n_R = integral of Omega dt / 2 pi
+  double revolutions() const;        // n_R = integral of |Omega| dt / 2 pi (turns, either way)
   double omega() const;
   void set_omega(double omega);      // steer the drum speed between steps
   const Scene& scene() const;
