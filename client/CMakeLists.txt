@@ -50,4 +50,8 @@ endif()
 
 add_executable(grancyl-client src/main.cpp)
 target_link_libraries(grancyl-client PRIVATE grancyl_client_core CLI11::CLI11)
+if(TARGET grancyl_render)
+  target_link_libraries(grancyl-client PRIVATE grancyl_render)
+  target_compile_definitions(grancyl-client PRIVATE GRANCYL_HAVE_RENDER)
+endif()
 install(TARGETS grancyl-client RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

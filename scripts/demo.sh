@@ -26,7 +26,8 @@ mkdir -p "$OUT"
 "${CLIENT[@]}" plot "$ID" --out "$OUT"
 "${CLIENT[@]}" fetch "$ID" --out "$OUT/files"
 if "${CLIENT[@]}" render --help >/dev/null 2>&1; then
-  "${CLIENT[@]}" render --file "$OUT/files/snapshots.h5" --view oblique --out "$OUT/oblique.png" || true
+  "${CLIENT[@]}" render "$OUT/files/snapshots.h5" --view oblique --out "$OUT/oblique.png"
+  "${CLIENT[@]}" render "$OUT/files/snapshots.h5" --view axial --trim-ends 0.1 --out "$OUT/axial-view.png"
 fi
 echo "plots and files in $OUT/:"
 ls "$OUT"

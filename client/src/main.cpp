@@ -1,4 +1,7 @@
 // grancyl-client: a thin command-line client over grancyld's gRPC API (grancyl.v1).
+#ifdef GRANCYL_HAVE_RENDER
+#include "grancyl/render/cli.hpp"
+#endif
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -158,6 +161,12 @@ int main(int argc, char** argv) {
                   "with --file: H5MD snapshots for the surface profile (last 10 frames averaged)");
   cmd->add_option("-o,--out", plot.out_dir, "directory for the PNG files")->required();
   cmd->callback([&] { action = [&] { return gc::plot_command(g, plot); }; });
+
+#ifdef GRANCYL_HAVE_RENDER
+  // Offline pictures of H5MD snapshot files (`grancyl-client snapshot ID --out FILE` grabs one
+  // from a live run); no server needed.
+  grancyl::render::add_render_subcommand(app, action);
+#endif
 
   try {
     app.parse(argc, argv);
