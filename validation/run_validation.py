@@ -184,6 +184,8 @@ def read_timeseries(path):
         n = min(g[k].shape[0] for k in g)  # complete rows only (the writer extends step last)
         d = {k: np.asarray(g[k][:n]) for k in ("step", "time", "revolutions", "s_a", "s_r",
                                                  "kinetic_energy", "bands")}
+        bid = f.attrs.get("build_id", "")
+        d["build_id"] = bid.decode() if isinstance(bid, bytes) else str(bid)
         if "particle_steps_per_second" in g:
             d["psps"] = np.asarray(g["particle_steps_per_second"][:n])
         if "profiles" in f and "axial" in f["profiles"]:
@@ -340,6 +342,9 @@ def verdict(run_id, ref, radial, bands, revs):
             notes.append("radial: inverted")
         elif not radial["decided"] or not long_enough:
             r_ok = None
+            if radial["sign"] == "+":
+                notes.append(f"early phase agrees: S_r peak {radial['peak']:+.3f} at revolution "
+                             f"{radial['peak_rev']:.1f} (the paper's peak at 10-20 revolutions)")
         else:
             r_ok = False
             notes.append(f"radial: {mine_r} instead of {paper_r}")
@@ -510,6 +515,9 @@ def write_report(path, results, table, images_dir, overlays, args, notes_text):
                      f"{r['ck']['r_big']:.2f} / {r['ck']['r_small']:.2f} |" if r["ck"] else "– |")
                  + f" {r['ke']:.3f} | " + (f"{r['ck']['bed_turn']:.2f} |" if r["ck"] else "– |"))
     L.append("")
+    bids = sorted({r["build_id"] for r in results if r.get("build_id")})
+    if bids:
+        L.append("Builds that wrote the time series: " + "; ".join(f"`{b}`" for b in bids) + ".\n")
     if any(np.isfinite(r.get("seed_spread", float("nan"))) for r in results):
         s = next(r["seed_spread"] for r in results if np.isfinite(r.get("seed_spread", float("nan"))))
         L.append(f"Seed-to-seed spread of S_r (standard deviation across the runs of one "
@@ -527,6 +535,9 @@ def write_report(path, results, table, images_dir, overlays, args, notes_text):
         L.append(f"| {r['id']} | {float(ref['revolutions']):.0f} | {r['revs']:.1f} "
                  f"| {fmt(r['rate'], '{:.2f}')} | {hms(est) if need > 0 else 'done'} |")
     L.append("")
+    others = [k for k in table if k not in {r["ref"] for r in results}]
+    if others and not args.tiny:
+        L.append("Table I runs not run in this sitting: " + ", ".join(others) + ".\n")
     if notes_text:
         L.append(notes_text.rstrip() + "\n")
     # Plots
@@ -748,7 +759,7 @@ def main(argv=None):
         plots = client_plots(client, os.path.join(args.work, rid, "timeseries.h5"), rid, args.images)
         results.append({"id": rid, "ref": ref, "radial": rad, "bands": bands, "revs": revs,
                         "wall": wall, "rate": rate, "verdict": v, "notes": notes, "plots": plots, "ck": ck,
-                        "steps": int(d["step"][-1]),
+                        "steps": int(d["step"][-1]), "build_id": d.get("build_id", ""),
                         "ke": float(np.median(d["kinetic_energy"][t >= min(SETTLE, t[-1] / 2)])),
                         "mpsps": float(np.median(d["psps"][d["psps"] > 0]) / 1e6)
                         if "psps" in d and np.any(d["psps"] > 0) else float("nan"),
