@@ -32,12 +32,15 @@ set_property(SOURCE src/pair_kernel_avx2.cpp APPEND PROPERTY COMPILE_OPTIONS -ma
 set_property(SOURCE src/pair_kernel_avx512.cpp APPEND PROPERTY COMPILE_OPTIONS
   -mavx512f -mavx512dq -mavx512vl -mprefer-vector-width=512)
 
+set_target_properties(grancyl_analysis PROPERTIES EXPORT_NAME analysis)
+set_target_properties(grancyl_engine PROPERTIES EXPORT_NAME engine)
 set(GRANCYL_ENGINE_TARGETS grancyl_analysis grancyl_engine)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/scene_file.cpp)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
   add_library(grancyl_scene_file src/scene_file.cpp)
   add_library(grancyl::scene_file ALIAS grancyl_scene_file)
+  set_target_properties(grancyl_scene_file PROPERTIES EXPORT_NAME scene_file)
   target_link_libraries(grancyl_scene_file PUBLIC grancyl_engine PRIVATE PkgConfig::TOMLPP)
   list(APPEND GRANCYL_ENGINE_TARGETS grancyl_scene_file)
 endif()

@@ -16,6 +16,7 @@ add_library(grancyl_io
   src/timeseries.cpp
   src/analyze.cpp)
 add_library(grancyl::io ALIAS grancyl_io)
+set_target_properties(grancyl_io PROPERTIES EXPORT_NAME io)
 target_include_directories(grancyl_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(grancyl_io PUBLIC grancyl_engine PRIVATE HDF5::HDF5)
 if(TARGET grancyl_scene_file)
