@@ -8,6 +8,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 
 #include "grancyl/fill.hpp"
@@ -138,6 +139,13 @@ int cmd_analyze(const std::string& file, const std::string& profiles) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // OpenMP reads its wait policy when the process starts. Spinning waits make a run 10x slower
+  // when the cores are shared (measured: validation/notes.md), so unless the user chose a
+  // policy, start again with sleeping waits.
+  if (std::getenv("OMP_WAIT_POLICY") == nullptr && std::getenv("GOMP_SPINCOUNT") == nullptr) {
+    ::setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
+    ::execv("/proc/self/exe", argv);  // returns only on failure: carry on with the default
+  }
   CLI::App app{"grancyl: granular segregation in a rotating cylinder (Rapaport 2007 model)"};
   app.require_subcommand(1);
   std::string scene_file, out = "grancyl-out", analyze_file, profiles;

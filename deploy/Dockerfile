@@ -36,7 +36,8 @@ COPY --from=build /opt/grancyl/bin/ /opt/grancyl/bin/
 COPY --from=build /opt/grancyl/share/grancyl/ /opt/grancyl/share/grancyl/
 COPY examples/ /opt/grancyl/share/grancyl/examples/
 COPY deploy/grancyld.example.toml /opt/grancyl/share/grancyl/grancyld.example.toml
-ENV PATH=/opt/grancyl/bin:$PATH
+ENV PATH=/opt/grancyl/bin:$PATH \
+    OMP_WAIT_POLICY=PASSIVE
 USER grancyl
 WORKDIR /var/lib/grancyl
 # Run registry, run directories, checkpoints: keep them in a volume across containers.
