@@ -33,17 +33,21 @@ void Particles::push_back(const ParticleSpec& p, std::uint32_t particle_id) {
 }
 
 void Particles::permute(const std::vector<std::uint32_t>& perm, std::vector<double>& scratch,
-                        std::vector<std::uint32_t>& scratch_u32) {
+                        std::vector<std::uint32_t>& scratch_u32, int threads) {
   const std::size_t n = size();
   scratch.resize(n);
   scratch_u32.resize(n);
   for_each_double_array(*this, [&](std::vector<double>& a) {
+#pragma omp parallel for schedule(static) num_threads(threads)
     for (std::size_t k = 0; k < n; ++k) scratch[k] = a[perm[k]];
     a.swap(scratch);
   });
+#pragma omp parallel for schedule(static) num_threads(threads)
   for (std::size_t k = 0; k < n; ++k) scratch_u32[k] = id[perm[k]];
   id.swap(scratch_u32);
+#pragma omp parallel for schedule(static) num_threads(threads)
   for (std::size_t k = 0; k < n; ++k) scratch_u32[k] = species[perm[k]];
+#pragma omp parallel for schedule(static) num_threads(threads)
   for (std::size_t k = 0; k < n; ++k) species[k] = static_cast<std::uint8_t>(scratch_u32[k]);
 }
 

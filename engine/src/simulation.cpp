@@ -197,17 +197,21 @@ void Simulation::Impl::build_lists_from(const std::vector<double>& rx, const std
 
 void Simulation::Impl::check_contained() {
   const std::size_t n = p.size();
+  // First offender by index (a min-reduction keeps the report independent of threads).
+  std::size_t bad = n;
+#pragma omp parallel for schedule(static) num_threads(threads) reduction(min : bad)
   for (std::size_t i = 0; i < n; ++i) {
     const double rho2 = p.x[i] * p.x[i] + p.y[i] * p.y[i];
     const bool bad_z = !features.periodic && !(p.z[i] >= 0.0 && p.z[i] <= L);
-    if (!(rho2 <= R * R) || bad_z || !std::isfinite(p.z[i])) {
-      std::ostringstream msg;
-      msg << "particle " << p.id[i] << " left the drum at step " << step << " (r = ("
-          << p.x[i] << ", " << p.y[i] << ", " << p.z[i] << ")); dt = " << dt
-          << " is probably too large for k_n = " << scene.force.k_n;
-      throw SimulationError(msg.str(), step, p.id[i], NAN);
-    }
+    if (!(rho2 <= R * R) || bad_z || !std::isfinite(p.z[i])) bad = std::min(bad, i);
   }
+  if (bad == n) return;
+  const std::size_t i = bad;
+  std::ostringstream msg;
+  msg << "particle " << p.id[i] << " left the drum at step " << step << " (r = (" << p.x[i]
+      << ", " << p.y[i] << ", " << p.z[i] << ")); dt = " << dt
+      << " is probably too large for k_n = " << scene.force.k_n;
+  throw SimulationError(msg.str(), step, p.id[i], NAN);
 }
 
 void Simulation::Impl::rebuild() {
@@ -216,7 +220,7 @@ void Simulation::Impl::rebuild() {
   if (features.periodic)
     for (std::size_t i = 0; i < n; ++i) p.z[i] -= L * std::floor(p.z[i] / L);
   nl.sort_order(p, perm);
-  p.permute(perm, scratch, scratch_u32);
+  p.permute(perm, scratch, scratch_u32, threads);
   if (features.history) {
     old_start.swap(nl.start);
     old_partner.swap(nl.partner);

@@ -29,7 +29,7 @@ struct Particles {
   void push_back(const ParticleSpec& p, std::uint32_t particle_id);
   // Apply a permutation: new index k takes old index perm[k]. `scratch` avoids allocation.
   void permute(const std::vector<std::uint32_t>& perm, std::vector<double>& scratch,
-               std::vector<std::uint32_t>& scratch_u32);
+               std::vector<std::uint32_t>& scratch_u32, int threads = 1);
 };
 
 inline double mass_of_diameter(double d) { return d * d * d; }
