@@ -3,6 +3,8 @@
 #include "grancyl/render/cli.hpp"
 #endif
 #include <CLI/CLI.hpp>
+#include <filesystem>
+#include <unistd.h>
 
 #include <cstdio>
 #include <functional>
@@ -163,9 +165,41 @@ int main(int argc, char** argv) {
   cmd->callback([&] { action = [&] { return gc::plot_command(g, plot); }; });
 
 #ifdef GRANCYL_HAVE_RENDER
-  // Offline pictures of H5MD snapshot files (`grancyl-client snapshot ID --out FILE` grabs one
-  // from a live run); no server needed.
-  grancyl::render::add_render_subcommand(app, action);
+  // Pictures of the drum: of an H5MD snapshot file (offline, no server), or of a live run,
+  // whose newest frame comes through the snapshot stream into a temporary H5MD file first.
+  grancyl::render::RenderArgs render_args;
+  gc::SnapshotArgs render_live;
+  cmd = app.add_subcommand("render", "draw particle pictures (PNG) of an H5MD snapshot file, or "
+                                     "of a live run with --run ID: oblique, top, axial and slice "
+                                     "views, filters, tracked selections, frame sequences");
+  grancyl::render::define_render_options(*cmd, render_args);
+  cmd->get_option("file")->required(false);
+  cmd->add_option("--run", render_live.run_id,
+                  "render the newest frame of this run on the server (instead of a file)");
+  cmd->callback([&] {
+    action = [&]() -> int {
+      if (render_live.run_id.empty() == render_args.file.empty())
+        throw gc::ClientError(gc::ExitCode::kUsage,
+                              "render: give either an H5MD file or --run ID (see --help)");
+      std::filesystem::path tmp;
+      if (!render_live.run_id.empty()) {
+        tmp = std::filesystem::temp_directory_path() /
+              ("grancyl-render-" + std::to_string(::getpid()) + ".h5");
+        render_live.out_file = tmp.string();
+        gc::Connection c(g);
+        if (const int rc = gc::snapshot_command(c, render_live); rc != 0) return rc;
+        render_args.file = render_live.out_file;
+      }
+      const int rc = grancyl::render::run_render(render_args, "grancyl-client render");
+      if (!tmp.empty()) {
+        std::error_code ec;
+        std::filesystem::remove(tmp, ec);
+        std::filesystem::remove(std::filesystem::path(tmp.string() + ".xmf"), ec);
+        std::filesystem::remove(std::filesystem::path(tmp).replace_extension(".xmf"), ec);
+      }
+      return rc;
+    };
+  });
 #endif
 
   try {

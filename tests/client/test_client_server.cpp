@@ -346,3 +346,24 @@ TEST_F(ClientServer, SubmitWaitAndServerErrors) {
   EXPECT_EQ(list_json.exit_code, 0);
   EXPECT_EQ(list_json.out.rfind("{\"runs\":[", 0), 0u) << list_json.out;
 }
+
+TEST_F(ClientServer, RenderLiveRunAndFile) {
+  const std::string id = submit(tiny_scene(1.0), {"--start"});
+  ASSERT_FALSE(id.empty());
+  ASSERT_TRUE(wait_for_state(id, "finished"));
+  // A live run through the snapshot stream: a picture of the drum.
+  const fs::path live = dir_ / "live.png";
+  const auto r = client({"render", "--run", id, "--view", "axial", "--size", "320x240",
+                         "-o", live.string()});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  Png png;
+  ASSERT_TRUE(read_png(live, png));
+  EXPECT_EQ(png.width, 320);
+  // Lit grains: some pixels far from the dark background.
+  int bright = 0;
+  for (std::size_t k = 0; k + 2 < png.rgb.size(); k += 3)
+    bright += png.rgb[k] + png.rgb[k + 1] + png.rgb[k + 2] > 300;
+  EXPECT_GT(bright, 100);
+  // Neither a file nor --run: a usage error.
+  EXPECT_EQ(client({"render", "-o", live.string()}).exit_code, 2);
+}
