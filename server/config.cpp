@@ -48,9 +48,8 @@ void apply_config_file(const std::filesystem::path& file, const std::set<std::st
     throw ConfigError(file.string() + ":" + std::to_string(e.source().begin.line) + ": " +
                       std::string(e.description()));
   }
-  for (const auto& [k, value] : root) {
+  for (const auto& [k, node] : root) {
     const std::string key(k.str());
-    const toml::node& node = value;  // a plain reference: lambdas may capture it
     if (std::find(std::begin(kKeys), std::end(kKeys), key) == std::end(kKeys))
       throw ConfigError(file.string() + ": unknown key '" + key + "'");
     if (keep.count(key)) continue;
