@@ -86,6 +86,7 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "threads (0: all)");
   app.add_option("--out", out, "output prefix (.csv, .png)");
   CLI11_PARSE(app, argc, argv);
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // a long run shows (and keeps) its lines as it goes
 
   Scene base = default_scene();
   base.drum.diameter = D;
@@ -127,7 +128,8 @@ int main(int argc, char** argv) {
     std::printf("%8g %10.3f %12.4g %12.4g %9.2f +- %4.2f %10.2f %9.4f +- %5.4f %10.4f\n", dt,
                 d[2].mean, rest_err, drift, d[0].mean, d[0].spread, da, d[1].mean, d[1].spread, ds);
     csv << dt << ',' << d[2].mean << ',' << rest_err << ',' << drift << ',' << d[0].mean << ','
-        << d[0].spread << ',' << da << ',' << d[1].mean << ',' << d[1].spread << ',' << ds << '\n';
+        << d[0].spread << ',' << da << ',' << d[1].mean << ',' << d[1].spread << ',' << ds
+        << std::endl;  // flushed per row
     // Within the seed-to-seed spread of the reference and of this dt combined.
     const double tol_a = std::hypot(ref[0].spread, d[0].spread);
     const double tol_s = std::hypot(ref[1].spread, d[1].spread);
