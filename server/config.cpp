@@ -26,6 +26,7 @@ constexpr const char* kKeys[] = {"listen",
                                  "max_receive_message_bytes",
                                  "max_send_message_bytes",
                                  "max_snapshot_fps",
+                                 "stream_stall_timeout",
                                  "tls_cert",
                                  "tls_key",
                                  "tls_client_ca",
@@ -48,8 +49,9 @@ void apply_config_file(const std::filesystem::path& file, const std::set<std::st
     throw ConfigError(file.string() + ":" + std::to_string(e.source().begin.line) + ": " +
                       std::string(e.description()));
   }
-  for (const auto& [k, node] : root) {
+  for (const auto& [k, value] : root) {
     const std::string key(k.str());
+    const toml::node& node = value;  // a plain reference: lambdas may capture it
     if (std::find(std::begin(kKeys), std::end(kKeys), key) == std::end(kKeys))
       throw ConfigError(file.string() + ": unknown key '" + key + "'");
     if (keep.count(key)) continue;
@@ -76,10 +78,12 @@ void apply_config_file(const std::filesystem::path& file, const std::set<std::st
     else if (key == "tls_key") cfg.tls_key = get<std::string>(node, key, "a string");
     else if (key == "tls_client_ca") cfg.tls_client_ca = get<std::string>(node, key, "a string");
     else if (key == "token_file") cfg.token_file = get<std::string>(node, key, "a string");
-    else if (key == "shutdown_timeout" || key == "max_snapshot_fps") {
+    else if (key == "shutdown_timeout" || key == "max_snapshot_fps" || key == "stream_stall_timeout") {
       const auto v = node.value<double>();
       if (!v) throw ConfigError("config: " + key + " must be a number");
-      (key == "shutdown_timeout" ? cfg.shutdown_timeout : cfg.max_snapshot_fps) = *v;
+      (key == "shutdown_timeout" ? cfg.shutdown_timeout
+       : key == "max_snapshot_fps" ? cfg.max_snapshot_fps
+                                   : cfg.stream_stall_timeout) = *v;
     }
   }
 }
@@ -105,6 +109,7 @@ void finalize_config(ServerConfig& cfg) {
         "max_receive_message_bytes: allowed range [4096, 2147483647]");
   check(cfg.max_send_message_bytes >= 65536,
         "max_send_message_bytes: allowed range [65536, 2147483647]");
+  check(cfg.stream_stall_timeout >= 0, "stream_stall_timeout must be >= 0 (0: never)");
   check(cfg.max_snapshot_fps > 0 && cfg.max_snapshot_fps <= 1000,
         "max_snapshot_fps: allowed range (0, 1000]");
   check(cfg.tls_cert.empty() == cfg.tls_key.empty(),
@@ -163,6 +168,9 @@ CommandLine parse_command_line(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--max-snapshot-fps", cfg.max_snapshot_fps,
                  "highest frame rate a snapshot stream may ask for [1/s]")
+      ->capture_default_str();
+  app.add_option("--stream-stall-timeout", cfg.stream_stall_timeout,
+                 "cancel a stream whose client has taken nothing for this long [s] (0: never)")
       ->capture_default_str();
   app.add_option("--tls-cert", tls_cert, "server certificate chain, PEM (serve TLS; needs --tls-key)");
   app.add_option("--tls-key", tls_key, "private key of --tls-cert, PEM");

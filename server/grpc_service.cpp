@@ -63,11 +63,27 @@ void GrancylService::check_send_size(const google::protobuf::Message& m, const s
                            " bytes (--max-send-message-bytes); " + hint);
 }
 
+std::shared_ptr<const v1::Frame> GrancylService::encoded_frame(const std::string& key,
+                                                               const std::shared_ptr<const Frame>& frame,
+                                                               const std::function<v1::Frame()>& encode) {
+  {
+    std::lock_guard lk(frames_mu_);
+    for (const EncodedFrame& f : frames_)
+      if (f.frame == frame && f.key == key) return f.msg;
+  }
+  auto msg = std::make_shared<const v1::Frame>(encode());  // outside the lock
+  std::lock_guard lk(frames_mu_);
+  frames_.push_front({key, frame, msg});
+  if (frames_.size() > 32) frames_.pop_back();
+  return msg;
+}
+
 // Counts one open server stream for the duration of a handler: at most --max-streams in all
 // and --max-streams-per-client from one client address.
 class GrancylService::StreamSlot {
  public:
-  StreamSlot(GrancylService& s, const ServerContext* ctx) : s_(s), client_(peer_address(ctx->peer())) {
+  StreamSlot(GrancylService& s, ServerContext* ctx, const char* method)
+      : s_(s), ctx_(ctx), method_(method), client_(peer_address(ctx->peer())) {
     std::lock_guard lk(s_.streams_mu_);
     if (s_.streams_ >= s_.options_.max_streams)
       throw ServiceError(ErrorCode::kResourceExhausted,
@@ -84,9 +100,11 @@ class GrancylService::StreamSlot {
     }
     ++mine;
     ++s_.streams_;
+    s_.slots_.insert(this);
   }
   ~StreamSlot() {
     std::lock_guard lk(s_.streams_mu_);
+    s_.slots_.erase(this);
     --s_.streams_;
     auto it = s_.streams_by_client_.find(client_);
     if (it != s_.streams_by_client_.end() && --it->second <= 0) s_.streams_by_client_.erase(it);
@@ -94,13 +112,60 @@ class GrancylService::StreamSlot {
   StreamSlot(const StreamSlot&) = delete;
   StreamSlot& operator=(const StreamSlot&) = delete;
 
+  // writer->Write(msg), watched: a write the client does not take within --stream-stall-timeout
+  // gets the stream cancelled (see the monitor in the constructor of GrancylService).
+  template <class Writer, class Message>
+  bool write(Writer* writer, const Message& msg) {
+    writing_since_.store(std::chrono::steady_clock::now().time_since_epoch().count());
+    const bool ok = writer->Write(msg);
+    writing_since_.store(0);
+    return ok;
+  }
+
+  // Called by the monitor with streams_mu_ held: cancels the stream if its current write has
+  // been waiting for longer than `limit`. True if it did.
+  bool drop_if_stalled(std::chrono::steady_clock::time_point now, std::chrono::steady_clock::duration limit) {
+    const auto since = writing_since_.load();
+    if (since == 0 || dropped_) return false;
+    const auto waited = now - std::chrono::steady_clock::time_point(std::chrono::steady_clock::duration(since));
+    if (waited < limit) return false;
+    dropped_ = true;
+    spdlog::warn("{} from {}: the client has not read for {:.0f} s; dropping the stream (--stream-stall-timeout)",
+                 method_, ctx_->peer(), std::chrono::duration<double>(waited).count());
+    ctx_->TryCancel();
+    return true;
+  }
+
  private:
   GrancylService& s_;
+  ServerContext* ctx_;
+  const char* method_;
   std::string client_;
+  std::atomic<std::chrono::steady_clock::rep> writing_since_{0};
+  bool dropped_ = false;  // streams_mu_
 };
 
 GrancylService::GrancylService(RunManager& manager, ServiceOptions options)
-    : manager_(manager), options_(std::move(options)) {}
+    : manager_(manager), options_(std::move(options)) {
+  if (options_.stream_stall_timeout.count() > 0)
+    monitor_ = std::thread([this] {
+      std::unique_lock lk(streams_mu_);
+      while (!stop_monitor_) {
+        monitor_cv_.wait_for(lk, std::chrono::milliseconds(250));
+        const auto now = std::chrono::steady_clock::now();
+        for (StreamSlot* slot : slots_) dropped_streams_ += slot->drop_if_stalled(now, options_.stream_stall_timeout);
+      }
+    });
+}
+
+GrancylService::~GrancylService() {
+  {
+    std::lock_guard lk(streams_mu_);
+    stop_monitor_ = true;
+  }
+  monitor_cv_.notify_all();
+  if (monitor_.joinable()) monitor_.join();
+}
 
 Status GrancylService::SubmitRun(ServerContext* ctx, const v1::SubmitRunRequest* req,
                                  v1::SubmitRunResponse* resp) {
@@ -228,7 +293,7 @@ Status GrancylService::WatchSamples(ServerContext* ctx, const v1::WatchSamplesRe
                                     grpc::ServerWriter<v1::Sample>* writer) {
   return guarded(ctx, "WatchSamples", [&]() -> Status {
     require_run_id(req->run_id());
-    StreamSlot slot(*this, ctx);
+    StreamSlot slot(*this, ctx, "WatchSamples");
     SampleQuery q;
     q.since_step = req->since_step();
     q.limit = 256;
@@ -242,7 +307,7 @@ Status GrancylService::WatchSamples(ServerContext* ctx, const v1::WatchSamplesRe
       for (const Sample& s : batch) {
         v1::Sample msg;
         to_proto(s, q.with_profiles, &msg);
-        if (!writer->Write(msg)) return Status::CANCELLED;
+        if (!slot.write(writer, msg)) return Status::CANCELLED;
         q.since_step = s.step;
       }
       if (static_cast<std::int64_t>(batch.size()) == q.limit) continue;
@@ -265,10 +330,16 @@ Status GrancylService::StreamSnapshots(ServerContext* ctx, const v1::StreamSnaps
                          "max_frames_per_second = " + std::to_string(asked) + ": this server allows at most " +
                              std::to_string(options_.max_frames_per_second) + " frames/s (--max-snapshot-fps)");
     if (req->max_frames() < 0) throw ServiceError(ErrorCode::kInvalidArgument, "max_frames: must be >= 0");
-    StreamSlot slot(*this, ctx);
+    StreamSlot slot(*this, ctx, "StreamSnapshots");
     const double fps = asked > 0 ? asked : std::min(options_.default_frames_per_second, options_.max_frames_per_second);
     const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
         std::chrono::duration<double>(1.0 / fps));
+    // Streams with the same selection and encoding share their encoded frames.
+    v1::StreamSnapshotsRequest shape = *req;
+    shape.clear_max_frames_per_second();
+    shape.clear_max_frames();
+    shape.clear_stop_when_idle();
+    const std::string cache_key = shape.SerializeAsString();
     std::uint64_t sent_version = 0;
     std::int64_t sent_step = -1;
     int sent = 0;
@@ -279,14 +350,18 @@ Status GrancylService::StreamSnapshots(ServerContext* ctx, const v1::StreamSnaps
       const bool fresh = fv.frame && fv.frame->step != sent_step;
       if (fresh) {
         // Only the newest frame is ever sent; the ones in between are dropped and counted.
-        const std::vector<std::uint32_t> idx = select_particles(*fv.frame, sel, {fv.periodic});
-        v1::Frame msg;
-        encode_frame(*fv.frame, idx, req->encoding(), req->include_velocities(), &msg);
-        msg.set_drum_diameter(fv.drum_diameter);
-        msg.set_drum_length(fv.drum_length);
+        const auto shared = encoded_frame(cache_key, fv.frame, [&] {
+          const std::vector<std::uint32_t> idx = select_particles(*fv.frame, sel, {fv.periodic});
+          v1::Frame m;
+          encode_frame(*fv.frame, idx, req->encoding(), req->include_velocities(), &m);
+          m.set_drum_diameter(fv.drum_diameter);
+          m.set_drum_length(fv.drum_length);
+          return m;
+        });
+        v1::Frame msg = *shared;
         if (sent > 0 && fv.version > sent_version + 1) msg.set_frames_dropped(fv.version - sent_version - 1);
         check_send_size(msg, "ask for a fraction, a slab, some species or uint16 positions");
-        if (!writer->Write(msg)) return Status::CANCELLED;
+        if (!slot.write(writer, msg)) return Status::CANCELLED;
         sent_version = fv.version;
         sent_step = fv.frame->step;
         ++sent;
@@ -324,7 +399,7 @@ Status GrancylService::WatchEvents(ServerContext* ctx, const v1::WatchEventsRequ
                                    grpc::ServerWriter<v1::Event>* writer) {
   return guarded(ctx, "WatchEvents", [&]() -> Status {
     require_run_id(req->run_id());
-    StreamSlot slot(*this, ctx);
+    StreamSlot slot(*this, ctx, "WatchEvents");
     std::int64_t after = req->after_seq();
     constexpr std::int64_t kBatch = 256;
     for (;;) {
@@ -334,7 +409,7 @@ Status GrancylService::WatchEvents(ServerContext* ctx, const v1::WatchEventsRequ
       for (const EventRecord& e : batch) {
         v1::Event msg;
         to_proto(e, &msg);
-        if (!writer->Write(msg)) return Status::CANCELLED;
+        if (!slot.write(writer, msg)) return Status::CANCELLED;
         after = e.seq;
       }
       if (static_cast<std::int64_t>(batch.size()) == kBatch) continue;
@@ -371,7 +446,7 @@ Status GrancylService::FetchArtifact(ServerContext* ctx, const v1::FetchArtifact
       throw ServiceError(ErrorCode::kOutOfRange, "offset " + std::to_string(req->offset()) +
                                                      " is past the end of '" + info.name + "' (" +
                                                      std::to_string(info.size) + " bytes)");
-    StreamSlot slot(*this, ctx);
+    StreamSlot slot(*this, ctx, "FetchArtifact");
     // A chunk plus its few header fields always fits the send limit.
     const std::int64_t chunk = std::min<std::int64_t>(
         req->chunk_size() > 0 ? std::min(req->chunk_size(), options_.max_chunk_bytes)
@@ -391,7 +466,7 @@ Status GrancylService::FetchArtifact(ServerContext* ctx, const v1::FetchArtifact
       const bool last = data.empty() || pos >= end;
       msg.set_data(std::move(data));
       msg.set_last(last);
-      if (!writer->Write(msg)) return Status::CANCELLED;
+      if (!slot.write(writer, msg)) return Status::CANCELLED;
       if (last) break;
     } while (true);
     return Status::OK;

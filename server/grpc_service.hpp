@@ -6,11 +6,16 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <deque>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
+#include <thread>
 
 #include "auth.hpp"
 #include "grancyl/v1/grancyl.grpc.pb.h"
@@ -26,6 +31,9 @@ struct ServiceOptions {
   double max_frames_per_second = 60;     // highest rate a client may ask for (INVALID_ARGUMENT beyond)
   std::int64_t max_send_message_bytes = 64 << 20;  // responses larger than this are refused
   std::shared_ptr<const TokenAuth> auth; // null: no token required
+  // A stream whose client takes no message for this long is cancelled (its thread and slot
+  // freed); 0: never.
+  std::chrono::milliseconds stream_stall_timeout{std::chrono::seconds(120)};
   int default_chunk_bytes = 1 << 20;
   int max_chunk_bytes = 4 << 20;
   int default_page_size = 100;
@@ -35,6 +43,9 @@ struct ServiceOptions {
 class GrancylService final : public grancyl::v1::Grancyl::Service {
  public:
   GrancylService(RunManager& manager, ServiceOptions options);
+  ~GrancylService() override;
+  GrancylService(const GrancylService&) = delete;
+  GrancylService& operator=(const GrancylService&) = delete;
 
   grpc::Status SubmitRun(grpc::ServerContext*, const grancyl::v1::SubmitRunRequest*,
                          grancyl::v1::SubmitRunResponse*) override;
@@ -76,11 +87,29 @@ class GrancylService final : public grancyl::v1::Grancyl::Service {
   // RESOURCE_EXHAUSTED if `m` is larger than --max-send-message-bytes.
   void check_send_size(const google::protobuf::Message& m, const std::string& hint) const;
 
+  // Encoded frames shared by snapshot streams that ask for the same selection of the same
+  // frame (a hundred viewers of one run cost one encoding a frame).
+  std::shared_ptr<const grancyl::v1::Frame> encoded_frame(const std::string& key,
+                                                          const std::shared_ptr<const Frame>& frame,
+                                                          const std::function<grancyl::v1::Frame()>& encode);
+  struct EncodedFrame {
+    std::string key;
+    std::shared_ptr<const Frame> frame;  // held, so that the pointer is never reused meanwhile
+    std::shared_ptr<const grancyl::v1::Frame> msg;
+  };
+
   RunManager& manager_;
   ServiceOptions options_;
+  std::mutex frames_mu_;
+  std::deque<EncodedFrame> frames_;  // newest first, a few dozen at most
   std::mutex streams_mu_;
   int streams_ = 0;                              // open server streams
   std::map<std::string, int> streams_by_client_; // by peer address without port
+  std::set<StreamSlot*> slots_;                  // open streams, for the stall monitor
+  long dropped_streams_ = 0;
+  bool stop_monitor_ = false;
+  std::condition_variable monitor_cv_;
+  std::thread monitor_;
 };
 
 }  // namespace grancyl::server

@@ -91,6 +91,7 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
   so.max_streams_per_client = cfg.max_streams_per_client;
   so.max_frames_per_second = cfg.max_snapshot_fps;
   so.max_send_message_bytes = cfg.max_send_message_bytes;
+  so.stream_stall_timeout = std::chrono::milliseconds(static_cast<long long>(cfg.stream_stall_timeout * 1000));
   so.auth = auth;
   gs::GrancylService service(manager, so);
 

@@ -15,6 +15,7 @@
 #include "frame_filter.hpp"
 #include "grancyl/fill.hpp"
 #include "grancyl/io/checkpoint.hpp"
+#include "grancyl/io/errors.hpp"
 #include "grancyl/io/h5md.hpp"
 #include "grancyl/scene_file.hpp"
 #include "ids.hpp"
@@ -40,6 +41,7 @@ struct RunManager::Entry {
   // Deterministic engine events already in the log at or after the step the driver resumed
   // from: the replay after a crash emits them again, and they are not logged twice.
   std::multiset<std::tuple<int, std::int64_t, std::string>> replay;
+  std::deque<Sample> recent;          // the newest samples, contiguous, oldest first
 };
 
 namespace {
@@ -90,6 +92,39 @@ std::shared_ptr<const Frame> frame_from_checkpoint(const fs::path& file) {
   const SimulationState st = io::read_checkpoint_unchecked(file);
   return std::make_shared<Frame>(
       io::make_frame(st.particles, st.step, st.time, st.phase / (2 * std::numbers::pi)));
+}
+
+// A run without a checkpoint starts again from step 0. Whatever an earlier attempt that was
+// killed before its first checkpoint appended to the time series and the snapshots must go,
+// or its rows at step 0 would stay in front of the new ones.
+void discard_outputs_without_checkpoint(const fs::path& dir) {
+  std::error_code ec;
+  for (const auto& f : fs::directory_iterator(dir / "checkpoints", ec)) {
+    const std::string name = f.path().filename().string();
+    if (name.starts_with("ckpt-") && name.ends_with(".h5")) return;
+  }
+  for (const char* name : {"timeseries.h5", "snapshots.h5", "snapshots.h5.xmf"}) {
+    if (fs::remove(dir / name, ec)) spdlog::info("{}: removed {} of an attempt without a checkpoint", dir.string(), name);
+  }
+}
+
+// An output file a crash left damaged, so that RunDriver cannot reopen it, is moved to
+// "<file>.damaged" (as the time series writer does with its own file) and the run continues
+// with a new one; checkpoints and the scene are never touched. Returns what was done, or
+// nullopt if `file` is not such an output.
+std::optional<std::string> set_aside_damaged_output(const fs::path& dir, const fs::path& file) {
+  const std::string name = file.filename().string();
+  if (file.parent_path().lexically_normal() != dir.lexically_normal() ||
+      (name != "snapshots.h5" && name != "timeseries.h5"))
+    return std::nullopt;
+  std::error_code ec;
+  fs::path aside = file;
+  aside += ".damaged";
+  fs::rename(file, aside, ec);
+  if (ec) return std::nullopt;
+  fs::remove(fs::path(file.string() + ".xmf"), ec);
+  return name + " could not be reopened after the daemon stopped; moved to " + aside.filename().string() +
+         " (the frames and rows written before are in it), continuing with a new file";
 }
 
 std::string format_double(double v) {
@@ -165,6 +200,19 @@ void RunManager::remove_from_queue(const std::string& id) {
 
 // ---------------------------------------------------------------- recovery and workers
 
+// RECOVERED events at the run's current step since it last got further: restarts that found it
+// running and saw it make no progress before the next one.
+int RunManager::restarts_without_progress(const RunRecord& r) const {
+  const std::int64_t last = registry_.last_event_seq(r.run_id);
+  const std::vector<EventRecord> tail = registry_.events(r.run_id, std::max<std::int64_t>(0, last - 64), 64);
+  int n = 0;
+  for (auto it = tail.rbegin(); it != tail.rend(); ++it) {
+    if (it->step != r.step) break;
+    if (it->type == EventType::kRecovered && it->message.find("while the run was running") != std::string::npos) ++n;
+  }
+  return n;
+}
+
 void RunManager::recover() {
   std::unique_lock lk(mu_);
   if (recovered_) return;
@@ -187,7 +235,19 @@ void RunManager::recover() {
       runs_.emplace(e->rec.run_id, std::move(e));
       continue;
     }
-    const RunState after = state_after_restart(before);
+    RunState after = state_after_restart(before);
+    // A run that took the daemon down again and again without getting anywhere (a crash in
+    // the engine, say) is not started once more: without this it would crash every restart.
+    if (after == RunState::kQueued && is_active(before) && restarts_without_progress(e->rec) >= kMaxFruitlessRestarts) {
+      e->rec.last_error = "the daemon stopped " + std::to_string(kMaxFruitlessRestarts + 1) +
+                          " times while this run was running, without the run making progress in between; "
+                          "not resumed again (ResumeRun tries once more)";
+      set_state(*e, RunState::kPaused);
+      log_event(*e, EventType::kError, e->rec.last_error);
+      spdlog::error("run {}: {}", e->rec.run_id, e->rec.last_error);
+      runs_.emplace(e->rec.run_id, std::move(e));
+      continue;
+    }
     if (is_active(before) || before == RunState::kInterrupted) {
       log_event(*e, EventType::kRecovered,
                 std::string("daemon restarted while the run was ") + std::string(to_string(before)) +
@@ -224,12 +284,17 @@ RunObserver RunManager::make_observer(const std::string& id) {
 void RunManager::on_sample(const std::string& id, const Sample& s) {
   std::lock_guard lk(mu_);
   Entry& e = find(id);
+  e.rec.step = s.step;
+  e.rec.revolutions_done = s.revolutions;
+  e.psps = s.particle_steps_per_second;
+  ++e.sample_version;
+  // The newest samples stay in memory for watchers (a replay from an older checkpoint
+  // replaces the ones it takes again, as the registry does).
+  while (!e.recent.empty() && e.recent.back().step >= s.step) e.recent.pop_back();
+  e.recent.push_back(s);
+  if (e.recent.size() > kRecentSamples) e.recent.pop_front();
   try {
     registry_.put_sample(id, s);
-    e.rec.step = s.step;
-    e.rec.revolutions_done = s.revolutions;
-    e.psps = s.particle_steps_per_second;
-    ++e.sample_version;
     registry_.update_run(e.rec);
   } catch (const std::exception& err) {
     spdlog::error("run {}: cannot record sample at step {}: {}", id, s.step, err.what());
@@ -347,14 +412,26 @@ void RunManager::worker_loop() {
       const int threads = e.rec.threads;
       lk.unlock();
       std::string error;
-      try {
-        // Resumes from the newest valid checkpoint in the run directory, if there is one.
-        d = std::make_shared<RunDriver>(scene, runs_dir_ / id, make_observer(id));
-        d->set_checkpoint_on_pause(true);
-        d->set_threads(threads);
-      } catch (const std::exception& err) {
-        error = err.what();
-        d.reset();
+      std::vector<std::string> set_aside;
+      discard_outputs_without_checkpoint(runs_dir_ / id);
+      for (int attempt = 0; !d && attempt < 3; ++attempt) {
+        try {
+          // Resumes from the newest valid checkpoint in the run directory, if there is one.
+          d = std::make_shared<RunDriver>(scene, runs_dir_ / id, make_observer(id));
+          d->set_checkpoint_on_pause(true);
+          d->set_threads(threads);
+        } catch (const io::FileFormatError& err) {
+          error = err.what();
+          if (auto aside = set_aside_damaged_output(runs_dir_ / id, err.file())) set_aside.push_back(*aside + ": " + error);
+          else break;
+        } catch (const io::WriteError& err) {
+          error = err.what();
+          if (auto aside = set_aside_damaged_output(runs_dir_ / id, err.file())) set_aside.push_back(*aside + ": " + error);
+          else break;
+        } catch (const std::exception& err) {
+          error = err.what();
+          break;
+        }
       }
       lk.lock();
       e.constructing = false;
@@ -367,6 +444,10 @@ void RunManager::worker_loop() {
       }
       e.driver = d;
       e.rec.particle_count = static_cast<std::int64_t>(d->particle_count());
+      for (const std::string& why : set_aside) {
+        log_event(e, EventType::kWarning, why);
+        spdlog::warn("run {}: {}", id, why);
+      }
       prepare_replay(e, *d);
       // A steer recorded in the registry outlives a restart.
       if (!e.pending_omega && e.rec.omega != e.scene.drum.omega) e.pending_omega = e.rec.omega;
@@ -414,14 +495,24 @@ void RunManager::worker_loop() {
         spdlog::info("run {}: finished at step {} ({:.3f} revolutions)", id, r.step, r.revolutions);
         break;
       case RunOutcome::kPaused:
-        if (!r.error.empty()) e.rec.last_error = r.error;  // e.g. a failed write pauses the run
+        if (!r.error.empty()) {
+          // A failed write (disk full, unwritable directory) paused the run. The write may
+          // have left an output file half-appended, and the driver's writers with it: drop
+          // the driver, so that ResumeRun continues from the newest checkpoint and reopens
+          // (or sets aside) the files, as after a restart.
+          e.rec.last_error = r.error;
+          e.final_frame = r.frame;  // still shown to snapshot streams while paused
+          release = std::move(e.driver);
+          log_event(e, EventType::kWarning,
+                    "paused by a failed write; ResumeRun continues from the newest checkpoint");
+        }
         if (e.pause_requested || !stopping_) {
           e.pause_requested = false;
           set_state(e, RunState::kPaused);
           spdlog::info("run {}: paused at step {}", id, r.step);
         } else {
           // Daemon shutdown: resumes on the next start. The driver goes with the daemon.
-          release = std::move(e.driver);
+          if (e.driver) release = std::move(e.driver);
           set_state(e, RunState::kInterrupted);
           log_event(e, EventType::kInterrupted, "daemon shutting down; resumes on restart");
           spdlog::info("run {}: interrupted at step {}", id, r.step);
@@ -784,8 +875,30 @@ std::vector<RunView> RunManager::list() const {
 
 std::vector<Sample> RunManager::samples(const std::string& id, const SampleQuery& q) const {
   {
+    // From memory when the recent samples hold every sample the query asks for: watchers
+    // following a live run never touch the registry (whose lock the run's own writes need).
     std::lock_guard lk(mu_);
-    find(id);
+    const Entry& e = find(id);
+    if (!e.recent.empty() && (q.latest_only ? q.since_step < e.recent.back().step
+                                            : q.since_step >= e.recent.front().step)) {
+      std::vector<Sample> out;
+      auto copy = [&](const Sample& x) {
+        out.push_back(x);
+        if (!q.with_profiles) {
+          out.back().axial_profile.clear();
+          out.back().radial_profile.clear();
+        }
+      };
+      if (q.latest_only) {
+        copy(e.recent.back());
+        return out;
+      }
+      auto it = std::upper_bound(e.recent.begin(), e.recent.end(), q.since_step,
+                                 [](std::int64_t step, const Sample& x) { return step < x.step; });
+      for (; it != e.recent.end() && (q.limit <= 0 || static_cast<std::int64_t>(out.size()) < q.limit); ++it)
+        copy(*it);
+      return out;
+    }
   }
   return registry_.samples(id, q);
 }

@@ -116,6 +116,9 @@ class RunManager {
   void on_sample(const std::string& id, const Sample& s);
   void on_event(const std::string& id, const RunEvent& ev);
   void prepare_replay(Entry& e, const RunDriver& d);  // mu_ held; after a driver is built
+  int restarts_without_progress(const RunRecord& r) const;
+  static constexpr int kMaxFruitlessRestarts = 5;
+  static constexpr std::size_t kRecentSamples = 512;  // kept in memory per run
   void enqueue(Entry& e);                          // mu_ held
   void remove_from_queue(const std::string& id);   // mu_ held
   void set_state(Entry& e, RunState s);            // mu_ held; persists

@@ -1,5 +1,8 @@
 #include "scene_convert.hpp"
 
+#include <cmath>
+#include <cstdio>
+#include <numbers>
 #include <utility>
 
 #include "artifacts.hpp"
@@ -87,6 +90,14 @@ void apply_fill(const v1::FillConfig& c, FillParams& f) {
 }
 
 // "<key>..." -> "<field>...": the message with its leading key replaced.
+constexpr int kMaxProfileBins = 4096;
+
+std::string format_number(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
 std::string rename_key(const std::string& what, const std::string& key, const std::string& field) {
   if (!key.empty() && what.starts_with(key)) return field + what.substr(key.size());
   return key.empty() ? what : field + ": " + what;
@@ -163,6 +174,26 @@ Scene scene_from_request(const v1::SubmitRunRequest& req, const std::filesystem:
   // Run length is measured in revolutions: a drum that does not turn never finishes.
   if (scene.drum.omega == 0.0)
     throw invalid("drum.omega", "drum.omega = 0: must be non-zero (the run length is in revolutions)");
+  // Profile widths: the engine accepts any positive bin, but sizes its profiles by
+  // extent / bin, and a tiny bin overflows them (a bin of 1e-300 crashed the daemon). Every
+  // sample stores both profiles, so keep them to a sane size.
+  if (scene.drum.length / scene.output.axial_bin > kMaxProfileBins)
+    throw invalid("output.axial_bin", "output.axial_bin = " + format_number(scene.output.axial_bin) +
+                                          ": allowed range [L / " + std::to_string(kMaxProfileBins) +
+                                          ", L] (at most " + std::to_string(kMaxProfileBins) +
+                                          " axial slices on this server)");
+  if (scene.drum.diameter / scene.output.radial_bin > kMaxProfileBins)
+    throw invalid("output.radial_bin", "output.radial_bin = " + format_number(scene.output.radial_bin) +
+                                           ": allowed range [D / " + std::to_string(kMaxProfileBins) +
+                                           ", D / 2] (at most " + std::to_string(kMaxProfileBins) +
+                                           " radial bins on this server)");
+  // The number of steps must be representable (revolutions up to 1e308 pass the scene checks).
+  {
+    const double steps = scene.revolutions * 2 * std::numbers::pi / (std::abs(scene.drum.omega) * scene.dt);
+    if (!(steps < 4.0e18))
+      throw invalid("revolutions", "revolutions = " + format_number(scene.revolutions) +
+                                       ": the run would take more than 4e18 steps at this omega and dt");
+  }
   // A file to start from must be an artifact of a run on this server.
   if (!scene.fill.from_file.empty()) {
     const std::string ref = scene.fill.from_file;

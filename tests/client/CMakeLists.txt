@@ -40,5 +40,16 @@ if(TARGET grancyl_client_core)
     add_dependencies(test_client_server grancyl-client grancyld)
     gtest_discover_tests(test_client_server PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60
       TIMEOUT 300)
+
+    # --tls-ca / --tls-cert / --token and `health` against a real daemon with TLS and tokens.
+    add_executable(test_client_security test_client_security.cpp)
+    target_include_directories(test_client_security PRIVATE ${PROJECT_SOURCE_DIR}/tests/server)
+    target_link_libraries(test_client_security PRIVATE grancyl_test_process GTest::gtest_main)
+    target_compile_definitions(test_client_security PRIVATE
+      GRANCYL_CLIENT_BIN="$<TARGET_FILE:grancyl-client>"
+      GRANCYLD_BIN="$<TARGET_FILE:grancyld>")
+    add_dependencies(test_client_security grancyl-client grancyld)
+    gtest_discover_tests(test_client_security PROPERTIES LABELS integration
+      DISCOVERY_TIMEOUT 60 TIMEOUT 300)
   endif()
 endif()

@@ -1,5 +1,10 @@
 # grancyld tests: unit tests of the daemon's domain code, and integration tests that start a
 # real grancyld on a loopback port and drive it through the generated stubs.
+
+# The libFuzzer targets (fuzz/, GRANCYL_FUZZ=ON, clang) until the top level adds fuzz/ itself.
+if(GRANCYL_FUZZ AND EXISTS ${PROJECT_SOURCE_DIR}/fuzz/CMakeLists.txt)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/fuzz ${CMAKE_BINARY_DIR}/fuzz-from-tests)
+endif()
 if(NOT TARGET grancyld)
   return()
 endif()
@@ -44,7 +49,25 @@ foreach(t security limits faults load)
       GTest::gtest_main Threads::Threads)
     target_compile_definitions(test_grancyld_${t} PRIVATE GRANCYLD_PATH="$<TARGET_FILE:grancyld>")
     add_dependencies(test_grancyld_${t} grancyld)
-    gtest_discover_tests(test_grancyld_${t} PROPERTIES LABELS "integration;hardening" TIMEOUT 300
+    if(t STREQUAL "faults")
+      target_link_libraries(test_grancyld_${t} PRIVATE grancyl_io)  # reads the files back
+    endif()
+    gtest_discover_tests(test_grancyld_${t} PROPERTIES LABELS integration TIMEOUT 300
       DISCOVERY_TIMEOUT 60)
   endif()
 endforeach()
+
+# The bad-input corpus replayed in CI (tests/fuzz/, docs/reliability.md): scene files, damaged
+# checkpoints / snapshots / time series and SubmitRun requests through a real daemon.
+if(TARGET grancyl_io AND EXISTS ${PROJECT_SOURCE_DIR}/tests/fuzz/test_corpus_replay.cpp)
+  find_package(HDF5 REQUIRED COMPONENTS C)
+  add_executable(test_fuzz_corpus ${PROJECT_SOURCE_DIR}/tests/fuzz/test_corpus_replay.cpp daemon_harness.cpp)
+  target_include_directories(test_fuzz_corpus PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(test_fuzz_corpus PRIVATE grancyl_io grancyl_scene_file grancyl_proto HDF5::HDF5
+    GTest::gtest_main Threads::Threads)
+  target_compile_definitions(test_fuzz_corpus PRIVATE GRANCYLD_PATH="$<TARGET_FILE:grancyld>"
+    GRANCYL_FUZZ_CORPUS="${PROJECT_SOURCE_DIR}/tests/fuzz/corpus")
+  add_dependencies(test_fuzz_corpus grancyld)
+  gtest_discover_tests(test_fuzz_corpus PROPERTIES LABELS integration TIMEOUT 300
+    DISCOVERY_TIMEOUT 60)
+endif()

@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -17,6 +18,15 @@ extern char** environ;
 
 namespace grancyl::test {
 namespace fs = std::filesystem;
+
+namespace {
+// $GRANCYLD_UNDER_TEST overrides the daemon built with the tests (long runs use a copy, so that
+// a rebuild meanwhile does not pull the binary from under them).
+std::string daemon_path() {
+  const char* p = std::getenv("GRANCYLD_UNDER_TEST");
+  return p && *p ? p : GRANCYLD_PATH;
+}
+}  // namespace
 
 TempDir::TempDir() {
   std::string tmpl = (fs::temp_directory_path() / "grancyld-test-XXXXXX").string();
@@ -39,7 +49,7 @@ std::unique_ptr<grpc::ClientContext> context(double seconds) {
 }
 
 Daemon::Daemon(const fs::path& data_dir, std::vector<std::string> args,
-               std::shared_ptr<grpc::ChannelCredentials> creds) {
+               std::shared_ptr<grpc::ChannelCredentials> creds, std::vector<std::string> launcher) {
   static int counter = 0;  // distinct log and port files within one test process
   const int n = ++counter;
   fs::create_directories(data_dir);
@@ -47,10 +57,12 @@ Daemon::Daemon(const fs::path& data_dir, std::vector<std::string> args,
   fs::remove(port_file);
   log_file_ = data_dir.parent_path() / ("grancyld-" + std::to_string(n) + ".log");
 
-  std::vector<std::string> argv_s = {GRANCYLD_PATH, "--listen", "127.0.0.1:0", "--data-dir",
+  const std::string bin = daemon_path();
+  std::vector<std::string> argv_s = {bin, "--listen", "127.0.0.1:0", "--data-dir",
                                      data_dir.string(), "--port-file", port_file.string(),
                                      "--log-level", "debug"};
   argv_s.insert(argv_s.end(), args.begin(), args.end());
+  argv_s.insert(argv_s.begin(), launcher.begin(), launcher.end());
   std::vector<char*> argv;
   for (auto& a : argv_s) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -59,9 +71,10 @@ Daemon::Daemon(const fs::path& data_dir, std::vector<std::string> args,
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, 1, log_file_.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
   posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  const int rc = posix_spawn(&pid_, GRANCYLD_PATH, &fa, nullptr, argv.data(), environ);
+  const int rc = launcher.empty() ? posix_spawn(&pid_, bin.c_str(), &fa, nullptr, argv.data(), environ)
+                                  : posix_spawnp(&pid_, argv[0], &fa, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0) throw std::runtime_error("cannot start " + std::string(GRANCYLD_PATH));
+  if (rc != 0) throw std::runtime_error("cannot start " + bin + ": " + std::strerror(rc));
 
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   while (port_ == 0) {
@@ -134,11 +147,28 @@ long Daemon::rss_kib() const {
   return -1;
 }
 
+double Daemon::cpu_seconds() const {
+  if (pid_ <= 0) return -1;
+  std::ifstream in("/proc/" + std::to_string(pid_) + "/stat");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto close = text.rfind(')');
+  if (close == std::string::npos) return -1;
+  std::istringstream rest(text.substr(close + 2));
+  std::string field;
+  double utime = 0, stime = 0;
+  for (int i = 3; i <= 15 && rest >> field; ++i) {
+    if (i == 14) utime = std::stod(field);
+    if (i == 15) stime = std::stod(field);
+  }
+  return (utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
+}
+
 int run_grancyld_to_exit(const std::vector<std::string>& args, std::string& log, double seconds) {
   static int counter = 0;
   const fs::path out = fs::temp_directory_path() /
                        ("grancyld-exit-" + std::to_string(::getpid()) + "-" + std::to_string(++counter) + ".log");
-  std::vector<std::string> argv_s = {GRANCYLD_PATH};
+  const std::string bin = daemon_path();
+  std::vector<std::string> argv_s = {bin};
   argv_s.insert(argv_s.end(), args.begin(), args.end());
   std::vector<char*> argv;
   for (auto& a : argv_s) argv.push_back(a.data());
@@ -148,9 +178,9 @@ int run_grancyld_to_exit(const std::vector<std::string>& args, std::string& log,
   posix_spawn_file_actions_addopen(&fa, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&fa, 1, 2);
   pid_t pid = -1;
-  const int rc = posix_spawn(&pid, GRANCYLD_PATH, &fa, nullptr, argv.data(), environ);
+  const int rc = posix_spawn(&pid, bin.c_str(), &fa, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0) throw std::runtime_error("cannot start " + std::string(GRANCYLD_PATH));
+  if (rc != 0) throw std::runtime_error("cannot start " + bin + ": " + std::strerror(rc));
   int status = 0;
   const auto give_up = std::chrono::steady_clock::now() +
                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(

@@ -30,9 +30,11 @@ class TempDir {
 class Daemon {
  public:
   // Starts grancyld with --data-dir data_dir plus `args`, waits until it serves (health check
-  // over `creds`; plaintext if null).
+  // over `creds`; plaintext if null). A non-empty `launcher` runs it through that command
+  // (e.g. setpriv ... --), looked up in PATH.
   Daemon(const std::filesystem::path& data_dir, std::vector<std::string> args = {},
-         std::shared_ptr<grpc::ChannelCredentials> creds = nullptr);
+         std::shared_ptr<grpc::ChannelCredentials> creds = nullptr,
+         std::vector<std::string> launcher = {});
   ~Daemon();  // SIGTERM and wait, if still running
   Daemon(const Daemon&) = delete;
   Daemon& operator=(const Daemon&) = delete;
@@ -46,6 +48,7 @@ class Daemon {
   std::string log() const;  // the daemon's output so far
   const std::filesystem::path& log_file() const { return log_file_; }
   long rss_kib() const;     // resident set size from /proc (-1 if unknown)
+  double cpu_seconds() const;  // user + system CPU time so far, all threads (-1 if unknown)
 
  private:
   pid_t pid_ = -1;

@@ -1,0 +1,486 @@
+// Faults of a real grancyld: SIGKILL at random moments (while stepping, right after a
+// checkpoint or snapshot was announced, with streams open) again and again, a full disk and an
+// unwritable run directory. After each restart every run must resume and end in exactly the
+// state of an uninterrupted run, with the same samples, valid files and an event log without
+// gaps or repeats.
+//
+// GRANCYL_KILL_ROUNDS (default 20) and GRANCYL_KILL_SECONDS (default 60) size the kill loop;
+// GRANCYL_KILL_SEED repeats a sequence of kill moments.
+#include <gtest/gtest.h>
+#include <grpcpp/grpcpp.h>
+#include <sys/mount.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <thread>
+#include <tuple>
+
+#include "grancyl/io/checkpoint.hpp"
+#include "grancyl/io/h5md.hpp"
+#include "grancyl/io/timeseries.hpp"
+#include "grancyld_fixture.hpp"
+#include "grpc/health/v1/health.grpc.pb.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace v1 = grancyl::v1;
+using grancyl::test::context;
+using grancyl::test::DaemonFixture;
+using grancyl::test::tiny_scene;
+
+double env_number(const char* name, double fallback) {
+  const char* v = std::getenv(name);
+  return v && *v ? std::atof(v) : fallback;
+}
+
+using EventKey = std::tuple<int, std::int64_t, std::string>;
+
+// The engine events a deterministic run logs (checkpoints at intervals and at the end,
+// snapshots, revolution milestones, the end), sorted. A checkpoint logged on recovery stands
+// for the interval checkpoint whose event the crash lost.
+std::vector<EventKey> replayable(const std::vector<v1::Event>& evs) {
+  std::vector<EventKey> out;
+  for (const auto& e : evs) {
+    std::string m = e.message();
+    switch (e.kind()) {
+      case v1::EVENT_KIND_CHECKPOINT:
+        if (m.ends_with(" (found on recovery)")) m = m.substr(0, m.size() - 20) + " (interval)";
+        if (!m.ends_with(" (interval)") && !m.ends_with(" (finished)")) continue;
+        break;
+      case v1::EVENT_KIND_SNAPSHOT:
+      case v1::EVENT_KIND_FINISHED: break;
+      case v1::EVENT_KIND_MILESTONE:
+        if (!m.starts_with("revolution ")) continue;
+        break;
+      default: continue;
+    }
+    out.emplace_back(e.kind(), e.step(), m);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+std::string describe(const std::vector<EventKey>& v) {
+  std::string s;
+  for (const auto& [k, step, m] : v)
+    s += "  " + v1::EventKind_Name(static_cast<v1::EventKind>(k)) + " @" + std::to_string(step) + " " + m + "\n";
+  return s;
+}
+
+// What an uninterrupted run leaves, to compare a crashed one with.
+struct Outcome {
+  v1::RunInfo info;
+  std::vector<v1::Sample> samples;
+  std::vector<EventKey> events;
+  std::vector<std::int64_t> series_steps, snapshot_steps;
+  bool file_set_aside = false;  // grancyld moved a damaged snapshots.h5 / timeseries.h5 aside
+};
+
+// `got` is the end of `ref`: what a file started anew after a crash holds.
+bool is_tail_of(const std::vector<std::int64_t>& got, const std::vector<std::int64_t>& ref) {
+  return got.size() <= ref.size() && std::equal(got.begin(), got.end(), ref.end() - static_cast<std::ptrdiff_t>(got.size()));
+}
+
+class FaultTest : public DaemonFixture {
+ protected:
+  Outcome outcome(const std::string& id) {
+    Outcome o;
+    o.info = get(id);
+    o.samples = samples(id);
+    const std::vector<v1::Event> evs = events(id);
+    // seq: 1, 2, 3, ... without a gap or a repeat.
+    for (std::size_t i = 0; i < evs.size(); ++i)
+      EXPECT_EQ(evs[i].seq(), static_cast<std::int64_t>(i + 1)) << id;
+    o.events = replayable(evs);
+    // A damaged output that grancyld set aside: keep it for the engine's post-mortem.
+    if (const char* keep = std::getenv("GRANCYL_FAULT_ARTIFACTS"))
+      for (const char* name : {"snapshots.h5.damaged", "timeseries.h5.damaged"})
+        if (std::error_code ec; fs::exists(data_dir() / "runs" / id / name, ec))
+          fs::copy_file(data_dir() / "runs" / id / name, fs::path(keep) / (id + "-" + name),
+                        fs::copy_options::overwrite_existing, ec);
+    for (const auto& e : evs)
+      if (e.kind() == v1::EVENT_KIND_WARNING && e.message().find(".damaged") != std::string::npos) o.file_set_aside = true;
+    const fs::path dir = data_dir() / "runs" / id;
+    try {
+      const auto ts = grancyl::io::read_timeseries(dir / "timeseries.h5");
+      o.series_steps.assign(ts.step.begin(), ts.step.end());
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << id << ": timeseries.h5 unreadable: " << e.what();
+    }
+    if (fs::exists(dir / "snapshots.h5")) {
+      try {
+        grancyl::io::H5mdReader r(dir / "snapshots.h5");
+        for (std::size_t i = 0; i < r.info().frames; ++i) o.snapshot_steps.push_back(r.frame(i).step);
+      } catch (const std::exception& e) {
+        ADD_FAILURE() << id << ": snapshots.h5 unreadable: " << e.what();
+      }
+    }
+    for (const auto& f : fs::directory_iterator(dir / "checkpoints")) {
+      if (f.path().extension() != ".h5") continue;
+      try {
+        grancyl::io::read_checkpoint_info(f.path());
+      } catch (const std::exception& e) {
+        ADD_FAILURE() << id << ": " << f.path().filename() << " unreadable: " << e.what();
+      }
+    }
+    return o;
+  }
+
+  void expect_same(const Outcome& got, const Outcome& ref, const std::string& id) {
+    EXPECT_EQ(got.info.state(), v1::RUN_STATE_FINISHED) << id << ": " << got.info.last_error();
+    EXPECT_EQ(got.info.step(), ref.info.step()) << id;
+    EXPECT_EQ(got.info.final_state_digest(), ref.info.final_state_digest()) << id;
+    ASSERT_EQ(got.samples.size(), ref.samples.size()) << id;
+    for (std::size_t i = 0; i < got.samples.size(); ++i) {
+      EXPECT_EQ(got.samples[i].step(), ref.samples[i].step()) << id << " sample " << i;
+      EXPECT_EQ(got.samples[i].s_a(), ref.samples[i].s_a()) << id << " sample " << i;
+      EXPECT_EQ(got.samples[i].s_r(), ref.samples[i].s_r()) << id << " sample " << i;
+      EXPECT_EQ(got.samples[i].kinetic_energy(), ref.samples[i].kinetic_energy()) << id << " sample " << i;
+    }
+    EXPECT_EQ(got.events, ref.events) << id << ": engine events differ from the uninterrupted run\n got:\n"
+                                      << describe(got.events) << " want:\n" << describe(ref.events);
+    if (got.file_set_aside) {
+      // The file begun anew holds the frames / rows from the restart on.
+      EXPECT_TRUE(is_tail_of(got.series_steps, ref.series_steps)) << id << ": timeseries.h5 rows";
+      EXPECT_TRUE(is_tail_of(got.snapshot_steps, ref.snapshot_steps)) << id << ": snapshots.h5 frames";
+    } else {
+      EXPECT_EQ(got.series_steps, ref.series_steps) << id << ": timeseries.h5 rows";
+      EXPECT_EQ(got.snapshot_steps, ref.snapshot_steps) << id << ": snapshots.h5 frames";
+    }
+  }
+};
+
+// Readers that keep streams open on a run until the daemon dies.
+class Watchers {
+ public:
+  Watchers(std::shared_ptr<grpc::Channel> ch, const std::string& id) {
+    auto start = [&](auto body) {
+      auto ctx = std::make_shared<grpc::ClientContext>();
+      ctxs_.push_back(ctx);
+      threads_.emplace_back([this, ch, id, ctx, body] { body(*v1::Grancyl::NewStub(ch), ctx.get(), id); });
+    };
+    start([this](v1::Grancyl::Stub& s, grpc::ClientContext* ctx, const std::string& id) {
+      v1::WatchSamplesRequest req;
+      req.set_run_id(id);
+      req.set_since_step(-1);
+      auto r = s.WatchSamples(ctx, req);
+      v1::Sample m;
+      while (r->Read(&m)) ++messages;
+      r->Finish();
+    });
+    start([this](v1::Grancyl::Stub& s, grpc::ClientContext* ctx, const std::string& id) {
+      v1::StreamSnapshotsRequest req;
+      req.set_run_id(id);
+      req.set_fraction(0.3);
+      req.set_max_frames_per_second(60);
+      auto r = s.StreamSnapshots(ctx, req);
+      v1::Frame m;
+      while (r->Read(&m)) ++messages;
+      r->Finish();
+    });
+    start([this](v1::Grancyl::Stub& s, grpc::ClientContext* ctx, const std::string& id) {
+      v1::WatchEventsRequest req;
+      req.set_run_id(id);
+      auto r = s.WatchEvents(ctx, req);
+      v1::Event m;
+      while (r->Read(&m)) ++messages;
+      r->Finish();
+    });
+  }
+  ~Watchers() {
+    for (auto& c : ctxs_) c->TryCancel();
+    for (auto& t : threads_) t.join();
+  }
+  std::atomic<long> messages{0};
+
+ private:
+  std::vector<std::shared_ptr<grpc::ClientContext>> ctxs_;
+  std::vector<std::thread> threads_;
+};
+
+TEST_F(FaultTest, RandomKillsResumeExactly) {
+  const int target = static_cast<int>(env_number("GRANCYL_KILL_ROUNDS", 20));
+  const double budget = env_number("GRANCYL_KILL_SECONDS", 60);
+  const unsigned seed = static_cast<unsigned>(env_number("GRANCYL_KILL_SEED", std::random_device{}()));
+  std::mt19937 rng(seed);
+  std::cerr << "kill seed " << seed << " (GRANCYL_KILL_SEED repeats it)\n";
+  const std::vector<std::string> args = {"--max-concurrent-runs", "1", "--threads-per-run", "1"};
+  // Checkpoints every 0.05 revolutions (about 125 steps), a snapshot every other sample.
+  const std::string scene = tiny_scene(2.0, 0.05, 2, "kill", 0.025);
+
+  start_daemon(args);
+  submit("reference", scene, true);
+  ASSERT_EQ(wait_for("reference", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED}).state(),
+            v1::RUN_STATE_FINISHED);
+  const Outcome ref = outcome("reference");
+  ASSERT_FALSE(ref.events.empty());
+
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  std::vector<std::string> in_flight;
+  int next = 0, kills = 0, in_checkpoint_write = 0, verified = 0, set_aside = 0;
+  long streamed = 0;
+  std::map<int, int> modes;
+  auto top_up = [&] {
+    while (in_flight.size() < 2) {
+      const std::string id = "kill-" + std::to_string(next++);
+      submit(id, scene, true);
+      in_flight.push_back(id);
+    }
+  };
+  auto collect_finished = [&] {
+    for (auto it = in_flight.begin(); it != in_flight.end();) {
+      const v1::RunInfo info = get(*it);
+      if (info.state() == v1::RUN_STATE_FAILED) {
+        ADD_FAILURE() << *it << " failed: " << info.last_error();
+        if (const char* keep = std::getenv("GRANCYL_FAULT_ARTIFACTS")) {  // for a post-mortem
+          std::error_code ec;
+          fs::copy(data_dir() / "runs" / *it, fs::path(keep) / *it, fs::copy_options::recursive, ec);
+        }
+        it = in_flight.erase(it);
+      } else if (info.state() == v1::RUN_STATE_FINISHED) {
+        const Outcome got = outcome(*it);
+        expect_same(got, ref, *it);
+        set_aside += got.file_set_aside;
+        ++verified;
+        it = in_flight.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  };
+  top_up();
+  while (kills < target && elapsed() < budget && !HasFatalFailure()) {
+    std::string running;
+    for (int i = 0; i < 200 && running.empty(); ++i) {
+      for (const auto& id : in_flight)
+        if (get(id).state() == v1::RUN_STATE_RUNNING) running = id;
+      if (running.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    if (running.empty()) {  // both finished meanwhile
+      collect_finished();
+      top_up();
+      continue;
+    }
+    {
+      Watchers watchers(daemon_->channel(), running);
+      const int mode = static_cast<int>(rng() % 3);
+      ++modes[mode];
+      if (mode == 0) {
+        // Any moment: mostly stepping, sometimes a checkpoint or sample write.
+        std::this_thread::sleep_for(std::chrono::milliseconds(5 + rng() % 250));
+      } else {
+        // Aimed at a checkpoint (mode 1) or snapshot (mode 2) write: time two announcements
+        // of that kind, then kill a little before the next one is due, while it is written.
+        const v1::EventKind want = mode == 1 ? v1::EVENT_KIND_CHECKPOINT : v1::EVENT_KIND_SNAPSHOT;
+        v1::WatchEventsRequest req;
+        req.set_run_id(running);
+        req.set_after_seq(get(running).last_event_seq());
+        auto ctx = context(3);
+        auto reader = stub_->WatchEvents(ctx.get(), req);
+        v1::Event e;
+        std::vector<std::chrono::steady_clock::time_point> seen;
+        while (seen.size() < 2 && reader->Read(&e))
+          if (e.kind() == want) seen.push_back(std::chrono::steady_clock::now());
+        if (seen.size() == 2) {
+          const auto period = seen[1] - seen[0];
+          const auto early = std::chrono::microseconds(rng() % 4000);
+          std::this_thread::sleep_until(seen[1] + period - std::min<std::chrono::steady_clock::duration>(early, period));
+        }
+        daemon_->kill9();
+        ctx->TryCancel();
+        reader->Finish();
+      }
+      daemon_->kill9();
+      ++kills;
+      streamed += watchers.messages;
+    }
+    for (const auto& id : in_flight) {
+      std::error_code ec;
+      for (const auto& f : fs::directory_iterator(data_dir() / "runs" / id / "checkpoints", ec))
+        if (f.path().extension() == ".tmp") {
+          ++in_checkpoint_write;
+          break;
+        }
+    }
+    start_daemon(args);
+    collect_finished();
+    top_up();
+  }
+  // The runs still going finish by themselves.
+  for (const auto& id : in_flight) {
+    const v1::RunInfo info = wait_for(id, {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED}, 60);
+    if (info.state() != v1::RUN_STATE_FINISHED) {
+      for (const auto& e : events(id))
+        if (e.kind() == v1::EVENT_KIND_ERROR || e.kind() == v1::EVENT_KIND_WARNING || e.kind() == v1::EVENT_KIND_PAUSED)
+          std::cerr << id << " event " << e.seq() << " " << v1::EventKind_Name(e.kind()) << " @" << e.step() << ": "
+                    << e.message() << "\n";
+      if (const char* keep = std::getenv("GRANCYL_FAULT_ARTIFACTS")) {
+        std::error_code ec;
+        fs::copy(data_dir() / "runs" / id, fs::path(keep) / id, fs::copy_options::recursive, ec);
+      }
+    }
+  }
+  collect_finished();
+  EXPECT_TRUE(in_flight.empty());
+  std::cerr << "kills: " << kills << " (any moment " << modes[0] << ", aimed at a checkpoint write "
+            << modes[1] << ", at a snapshot write " << modes[2] << "); " << in_checkpoint_write
+            << " left a checkpoint half-written; " << verified << " runs verified against the reference; "
+            << streamed << " stream messages read; " << set_aside
+            << " runs had a damaged output file set aside; " << elapsed() << " s\n";
+  EXPECT_GE(kills, std::min(target, 10));
+  EXPECT_GE(verified, 1);
+}
+
+// ---------------------------------------------------------------- disk full, unwritable
+
+// Mounts a small tmpfs (root only); unmounted on destruction.
+class Tmpfs {
+ public:
+  Tmpfs(const fs::path& at, const std::string& size) : at_(at) {
+    fs::create_directories(at);
+    mounted_ = ::geteuid() == 0 &&
+               ::mount("tmpfs", at.c_str(), "tmpfs", 0, ("size=" + size + ",mode=0755").c_str()) == 0;
+  }
+  ~Tmpfs() {
+    if (mounted_) ::umount2(at_.c_str(), MNT_DETACH);
+  }
+  bool mounted() const { return mounted_; }
+
+ private:
+  fs::path at_;
+  bool mounted_ = false;
+};
+
+// Fills the file system holding `dir` until a write fails; returns the filler's path.
+fs::path fill_up(const fs::path& dir) {
+  const fs::path filler = dir / "filler.bin";
+  std::ofstream out(filler, std::ios::binary);
+  const std::string block(1 << 16, 'x');
+  for (int i = 0; i < 1 << 14 && out; ++i) out.write(block.data(), block.size()), out.flush();
+  // A few small writes take the last partial block.
+  for (int i = 0; i < 64 && out; ++i) out.write(block.data(), 512), out.flush();
+  return filler;
+}
+
+bool has_event(const std::vector<v1::Event>& evs, v1::EventKind kind, const std::string& text) {
+  for (const auto& e : evs)
+    if (e.kind() == kind && e.message().find(text) != std::string::npos) return true;
+  return false;
+}
+
+TEST_F(FaultTest, DiskFullPausesAndResumes) {
+  Tmpfs runs(data_dir() / "runs", "24m");
+  if (!runs.mounted()) GTEST_SKIP() << "cannot mount a tmpfs (needs root)";
+  start_daemon();
+  const std::string scene = tiny_scene(8.0, 0.1, 1, "full", 0.05);
+  submit("reference", scene, true);
+  ASSERT_EQ(wait_for("reference", {v1::RUN_STATE_FINISHED}).state(), v1::RUN_STATE_FINISHED);
+  const Outcome ref = outcome("reference");
+
+  submit("full", scene, true);
+  for (int i = 0; i < 1000 && get("full").latest_checkpoint().empty(); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  const fs::path filler = fill_up(data_dir() / "runs");
+  const v1::RunInfo paused = wait_for("full", {v1::RUN_STATE_PAUSED, v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED}, 60);
+  ASSERT_EQ(paused.state(), v1::RUN_STATE_PAUSED) << paused.last_error();
+  // The engine's free-space guard ("disk full: N bytes free") or the failed write itself.
+  const std::string& why = paused.last_error();
+  EXPECT_TRUE(why.find("disk full") != std::string::npos || why.find("No space left") != std::string::npos)
+      << why;
+  const std::vector<v1::Event> evs = events("full");
+  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_ERROR, "write failed, run paused")) << describe(replayable(evs));
+  // The daemon goes on serving.
+  EXPECT_EQ(get("reference").state(), v1::RUN_STATE_FINISHED);
+  // Room again: the run continues from memory and ends as the uninterrupted one did.
+  fs::remove(filler);
+  v1::ResumeRunRequest req;
+  req.set_run_id("full");
+  v1::RunInfo info;
+  auto ctx = context();
+  ASSERT_TRUE(stub_->ResumeRun(ctx.get(), req, &info).ok());
+  const v1::RunInfo done = wait_for("full", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED, v1::RUN_STATE_PAUSED});
+  ASSERT_EQ(done.state(), v1::RUN_STATE_FINISHED) << done.last_error();
+  EXPECT_EQ(done.final_state_digest(), ref.info.final_state_digest());
+  EXPECT_EQ(done.step(), ref.info.step());
+  const Outcome got = outcome("full");  // every file still reads
+  // The write that failed is missing from the outputs (documented); nothing else is.
+  EXPECT_LE(got.samples.size(), ref.samples.size());
+  EXPECT_GE(got.samples.size() + 2, ref.samples.size());
+  // And after a restart it is all still there.
+  daemon_->kill9();
+  start_daemon();
+  EXPECT_EQ(get("full").final_state_digest(), ref.info.final_state_digest());
+}
+
+TEST_F(FaultTest, UnwritableRunDirectoryPauses) {
+  // Root ignores permission bits; run the daemon without CAP_DAC_OVERRIDE then.
+  const bool root = ::geteuid() == 0;
+  if (root && std::system("setpriv --bounding-set=-dac_override,-dac_read_search true >/dev/null 2>&1") != 0)
+    GTEST_SKIP() << "running as root and setpriv cannot drop CAP_DAC_OVERRIDE";
+  auto start = [&] {
+    daemon_.reset();
+    std::vector<std::string> launcher;
+    if (root) launcher = {"setpriv", "--bounding-set=-dac_override,-dac_read_search", "--"};
+    daemon_ = std::make_unique<grancyl::test::Daemon>(
+        data_dir(), std::vector<std::string>{"--max-concurrent-runs", "1", "--threads-per-run", "1"}, nullptr,
+        launcher);
+    stub_ = v1::Grancyl::NewStub(daemon_->channel());
+  };
+  start();
+  const std::string scene = tiny_scene(8.0, 0.1, 0, "ro", 0.05);
+  submit("reference", scene, true);
+  ASSERT_EQ(wait_for("reference", {v1::RUN_STATE_FINISHED}).state(), v1::RUN_STATE_FINISHED);
+  const std::string ref_digest = get("reference").final_state_digest();
+
+  submit("ro", scene, true);
+  for (int i = 0; i < 1000 && get("ro").latest_checkpoint().empty(); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  const fs::path ckpts = data_dir() / "runs" / "ro" / "checkpoints";
+  fs::permissions(ckpts, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
+                             fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
+  const v1::RunInfo paused = wait_for("ro", {v1::RUN_STATE_PAUSED, v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED}, 60);
+  fs::permissions(ckpts, fs::perms::owner_all, fs::perm_options::add);
+  ASSERT_EQ(paused.state(), v1::RUN_STATE_PAUSED) << paused.last_error();
+  EXPECT_NE(paused.last_error().find("ermission denied"), std::string::npos) << paused.last_error();
+  EXPECT_TRUE(has_event(events("ro"), v1::EVENT_KIND_ERROR, "write failed, run paused"));
+  v1::ResumeRunRequest req;
+  req.set_run_id("ro");
+  v1::RunInfo info;
+  auto ctx = context();
+  ASSERT_TRUE(stub_->ResumeRun(ctx.get(), req, &info).ok());
+  const v1::RunInfo done = wait_for("ro", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED, v1::RUN_STATE_PAUSED});
+  ASSERT_EQ(done.state(), v1::RUN_STATE_FINISHED) << done.last_error();
+  EXPECT_EQ(done.final_state_digest(), ref_digest);
+  outcome("ro");  // every file still reads
+}
+
+TEST_F(FaultTest, UnusableDataDirectoryStopsTheDaemonCleanly) {
+  std::string log;
+  // A data directory that is a file.
+  std::ofstream(tmp_.path() / "file") << "x";
+  EXPECT_EQ(grancyl::test::run_grancyld_to_exit(
+                {"--listen", "127.0.0.1:0", "--data-dir", (tmp_.path() / "file").string()}, log),
+            1);
+  EXPECT_FALSE(log.empty());
+  // A registry that is not a database.
+  fs::create_directories(tmp_.path() / "d");
+  std::ofstream(tmp_.path() / "d" / "registry.sqlite3") << std::string(4096, 'z');
+  EXPECT_EQ(grancyl::test::run_grancyld_to_exit(
+                {"--listen", "127.0.0.1:0", "--data-dir", (tmp_.path() / "d").string()}, log),
+            1);
+  EXPECT_NE(log.find("registry"), std::string::npos) << log;
+  // Two daemons on one data directory: the second refuses.
+  start_daemon();
+  EXPECT_EQ(grancyl::test::run_grancyld_to_exit({"--listen", "127.0.0.1:0", "--data-dir", data_dir().string()}, log),
+            1);
+  EXPECT_NE(log.find("another grancyld"), std::string::npos) << log;
+}
+
+}  // namespace

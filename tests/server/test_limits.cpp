@@ -1,0 +1,333 @@
+// Server limits of a real grancyld: every breach is a clear RESOURCE_EXHAUSTED or
+// INVALID_ARGUMENT that names the limit (its flag), and nothing is created by a refused call.
+#include <gtest/gtest.h>
+#include <grpcpp/grpcpp.h>
+
+#include <chrono>
+#include <thread>
+
+#include "grancyld_fixture.hpp"
+
+namespace {
+
+namespace v1 = grancyl::v1;
+using grancyl::test::context;
+using grancyl::test::DaemonFixture;
+using grancyl::test::tiny_scene;
+
+bool mentions(const grpc::Status& st, const std::string& what) {
+  return st.error_message().find(what) != std::string::npos;
+}
+
+class LimitsTest : public DaemonFixture {};
+
+TEST_F(LimitsTest, RunSizeAndLength) {
+  // tiny_scene: 200 particles, omega 0.5, dt 0.005 -> 1257 steps per 0.5 revolution.
+  start_daemon({"--max-particles", "1000", "--max-particle-steps", "300000", "--max-concurrent-runs", "1",
+                "--threads-per-run", "1"});
+  EXPECT_TRUE(try_submit("short", tiny_scene(0.5), false).ok());
+  grpc::Status st = try_submit("long", tiny_scene(1.0), false);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_TRUE(mentions(st, "--max-particle-steps")) << st.error_message();
+  EXPECT_TRUE(mentions(st, "200 particles x 2514 steps")) << st.error_message();
+  {  // validate_only says so too, before anything is stored.
+    v1::SubmitRunRequest req;
+    req.set_scene_toml(tiny_scene(1.0));
+    req.set_validate_only(true);
+    v1::SubmitRunResponse resp;
+    auto ctx = context();
+    st = stub_->SubmitRun(ctx.get(), req, &resp);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+    EXPECT_TRUE(mentions(st, "--max-particle-steps")) << st.error_message();
+  }
+  {  // Too many particles.
+    v1::SubmitRunRequest req;
+    req.set_scene_toml(tiny_scene(0.01));
+    req.mutable_scene()->mutable_fill()->set_n(5000);
+    req.mutable_scene()->mutable_drum()->set_diameter(30);
+    req.mutable_scene()->mutable_drum()->set_length(30);
+    v1::SubmitRunResponse resp;
+    auto ctx = context();
+    st = stub_->SubmitRun(ctx.get(), req, &resp);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+    EXPECT_TRUE(mentions(st, "--max-particles")) << st.error_message();
+  }
+  // Steering: a slower drum makes the remaining run longer; past the limit it is refused.
+  v1::RunInfo info;
+  for (double omega : {0.2, 0.0, -0.1}) {
+    v1::SetOmegaRequest req;
+    req.set_run_id("short");
+    req.set_omega(omega);
+    auto ctx = context();
+    st = stub_->SetOmega(ctx.get(), req, &info);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << omega;
+    EXPECT_TRUE(mentions(st, "--max-particle-steps")) << st.error_message();
+  }
+  {
+    v1::SetOmegaRequest req;
+    req.set_run_id("short");
+    req.set_omega(-0.6);  // faster (either way round) is fine
+    auto ctx = context();
+    EXPECT_TRUE(stub_->SetOmega(ctx.get(), req, &info).ok());
+  }
+  v1::ListRunsRequest lr;
+  v1::ListRunsResponse lresp;
+  auto ctx = context();
+  ASSERT_TRUE(stub_->ListRuns(ctx.get(), lr, &lresp).ok());
+  EXPECT_EQ(lresp.runs_size(), 1);
+}
+
+TEST_F(LimitsTest, ConcurrentQueuedAndActiveRuns) {
+  start_daemon({"--max-concurrent-runs", "1", "--threads-per-run", "1", "--max-queued-runs", "1",
+                "--max-active-runs", "3"});
+  submit("a", tiny_scene(30.0), true);  // holds the only worker
+  wait_for("a", {v1::RUN_STATE_RUNNING});
+  EXPECT_EQ(submit("b", tiny_scene(0.1), true).state(), v1::RUN_STATE_QUEUED);  // one runs at a time
+  EXPECT_EQ(get("a").state(), v1::RUN_STATE_RUNNING);
+  grpc::Status st = try_submit("c", tiny_scene(0.1), true);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_TRUE(mentions(st, "--max-queued-runs")) << st.error_message();
+  EXPECT_TRUE(try_submit("c", tiny_scene(0.1), false).ok());  // stored, not queued
+  v1::RunInfo info;
+  {
+    v1::StartRunRequest req;
+    req.set_run_id("c");
+    auto ctx = context();
+    st = stub_->StartRun(ctx.get(), req, &info);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+    EXPECT_TRUE(mentions(st, "--max-queued-runs")) << st.error_message();
+  }
+  // Three unfinished runs (a running, b queued, c submitted): a fourth is refused.
+  st = try_submit("d", tiny_scene(0.1), false);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_TRUE(mentions(st, "--max-active-runs")) << st.error_message();
+  {
+    v1::CancelRunRequest req;
+    req.set_run_id("c");
+    auto ctx = context(30);
+    ASSERT_TRUE(stub_->CancelRun(ctx.get(), req, &info).ok());
+  }
+  EXPECT_TRUE(try_submit("d", tiny_scene(0.1), false).ok());
+  v1::CancelRunRequest req;
+  req.set_run_id("a");
+  auto ctx = context(30);
+  ASSERT_TRUE(stub_->CancelRun(ctx.get(), req, &info).ok());
+  EXPECT_EQ(wait_for("b", {v1::RUN_STATE_FINISHED}).state(), v1::RUN_STATE_FINISHED);
+}
+
+// Opens WatchEvents streams on a run that never ends; each is open on the server once its
+// first event (the backlog) has arrived.
+struct OpenStream {
+  std::unique_ptr<grpc::ClientContext> ctx;
+  std::unique_ptr<grpc::ClientReader<v1::Event>> reader;
+  grpc::Status close() {
+    ctx->TryCancel();
+    return reader->Finish();
+  }
+};
+
+OpenStream open_watch(v1::Grancyl::Stub& stub, const std::string& id, bool* opened) {
+  OpenStream s;
+  s.ctx = context(60);
+  v1::WatchEventsRequest req;
+  req.set_run_id(id);
+  s.reader = stub.WatchEvents(s.ctx.get(), req);
+  v1::Event e;
+  *opened = s.reader->Read(&e);
+  return s;
+}
+
+TEST_F(LimitsTest, StreamsInAllAndPerClient) {
+  start_daemon({"--max-streams", "3", "--max-streams-per-client", "0"});
+  submit("idle", tiny_scene(0.1), false);
+  std::vector<OpenStream> open;
+  for (int i = 0; i < 3; ++i) {
+    bool ok = false;
+    open.push_back(open_watch(*stub_, "idle", &ok));
+    ASSERT_TRUE(ok) << i;
+  }
+  bool ok = true;
+  OpenStream extra = open_watch(*stub_, "idle", &ok);
+  EXPECT_FALSE(ok);
+  const grpc::Status st = extra.reader->Finish();
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_TRUE(mentions(st, "--max-streams)")) << st.error_message();
+  open.back().close();
+  open.pop_back();
+  // The slot is given back when a stream ends.
+  for (int tries = 0; tries < 50; ++tries) {
+    OpenStream again = open_watch(*stub_, "idle", &ok);
+    if (ok) {
+      again.close();
+      break;
+    }
+    again.reader->Finish();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_TRUE(ok);
+  for (auto& s : open) s.close();
+}
+
+TEST_F(LimitsTest, StreamsPerClient) {
+  start_daemon({"--max-streams", "10", "--max-streams-per-client", "2"});
+  submit("idle", tiny_scene(0.1), false);
+  // Separate channels from the same address count together.
+  auto other = v1::Grancyl::NewStub(grpc::CreateChannel(daemon_->address(), grpc::InsecureChannelCredentials()));
+  bool ok1 = false, ok2 = false, ok3 = true;
+  OpenStream a = open_watch(*stub_, "idle", &ok1);
+  OpenStream b = open_watch(*other, "idle", &ok2);
+  ASSERT_TRUE(ok1 && ok2);
+  OpenStream c = open_watch(*stub_, "idle", &ok3);
+  EXPECT_FALSE(ok3);
+  const grpc::Status st = c.reader->Finish();
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_TRUE(mentions(st, "--max-streams-per-client")) << st.error_message();
+  EXPECT_TRUE(mentions(st, "ipv4:127.0.0.1")) << st.error_message();
+  // Unary calls are not streams.
+  EXPECT_EQ(get("idle").state(), v1::RUN_STATE_SUBMITTED);
+  a.close();
+  b.close();
+}
+
+TEST_F(LimitsTest, MessageSizes) {
+  start_daemon({"--max-receive-message-bytes", "65536", "--max-send-message-bytes", "65536",
+                "--max-concurrent-runs", "1", "--threads-per-run", "1"});
+  {  // A request over the receive limit is refused by gRPC before the handler sees it.
+    std::string toml = tiny_scene(0.05);
+    toml += "# " + std::string(100000, 'x') + "\n";
+    const grpc::Status st = try_submit("huge", toml, false);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << st.error_message();
+    EXPECT_TRUE(mentions(st, "65536")) << st.error_message();
+  }
+  // 3000 particles: a full frame with velocities is about 100 kB.
+  std::string big = tiny_scene(0.4, 0.2, 0, "big", 0.002);
+  big.replace(big.find("n = 200"), 7, "n = 3000");
+  big.replace(big.find("diameter = 10.0"), 15, "diameter = 24.0");
+  big.replace(big.find("length = 8.0"), 12, "length = 24.0");
+  submit("big", big, true);
+  {
+    v1::StreamSnapshotsRequest req;
+    req.set_run_id("big");
+    req.set_include_velocities(true);
+    req.set_max_frames(1);
+    auto ctx = context(60);
+    auto reader = stub_->StreamSnapshots(ctx.get(), req);
+    v1::Frame f;
+    EXPECT_FALSE(reader->Read(&f));
+    const grpc::Status st = reader->Finish();
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+    EXPECT_TRUE(mentions(st, "--max-send-message-bytes")) << st.error_message();
+    EXPECT_TRUE(mentions(st, "fraction")) << st.error_message();
+  }
+  {  // A fifth of the particles fits.
+    v1::StreamSnapshotsRequest req;
+    req.set_run_id("big");
+    req.set_fraction(0.2);
+    req.set_max_frames(1);
+    auto ctx = context(60);
+    auto reader = stub_->StreamSnapshots(ctx.get(), req);
+    v1::Frame f;
+    EXPECT_TRUE(reader->Read(&f));
+    EXPECT_TRUE(reader->Finish().ok());
+  }
+  {  // Cancel the long run; then its samples in one response are too many, in pages fine.
+    v1::CancelRunRequest req;
+    req.set_run_id("big");
+    v1::RunInfo info;
+    auto ctx = context(60);
+    ASSERT_TRUE(stub_->CancelRun(ctx.get(), req, &info).ok());
+  }
+  submit("many", tiny_scene(1.0, 0.5, 0, "many", 0.002), true);  // 500 samples with profiles
+  wait_for("many", {v1::RUN_STATE_FINISHED});
+  {
+    v1::GetSamplesRequest req;
+    req.set_run_id("many");
+    req.set_since_step(-1);
+    v1::GetSamplesResponse resp;
+    auto ctx = context();
+    const grpc::Status st = stub_->GetSamples(ctx.get(), req, &resp);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+    EXPECT_TRUE(mentions(st, "--max-send-message-bytes")) << st.error_message();
+    EXPECT_TRUE(mentions(st, "max_samples")) << st.error_message();
+    req.set_max_samples(20);
+    v1::GetSamplesResponse page;
+    auto ctx2 = context();
+    EXPECT_TRUE(stub_->GetSamples(ctx2.get(), req, &page).ok());
+    EXPECT_EQ(page.samples_size(), 20);
+  }
+  {  // Artifact chunks are cut to fit the send limit whatever chunk_size asks for.
+    v1::ListArtifactsRequest lreq;
+    lreq.set_run_id("many");
+    v1::ListArtifactsResponse arts;
+    auto ctx = context();
+    ASSERT_TRUE(stub_->ListArtifacts(ctx.get(), lreq, &arts).ok());
+    std::string name;
+    std::int64_t size = 0;
+    for (const auto& a : arts.artifacts())
+      if (a.size_bytes() > size) {
+        size = a.size_bytes();
+        name = a.name();
+      }
+    ASSERT_GT(size, 65536) << name;
+    v1::FetchArtifactRequest req;
+    req.set_run_id("many");
+    req.set_name(name);
+    req.set_chunk_size(4 << 20);
+    auto ctx2 = context(60);
+    auto reader = stub_->FetchArtifact(ctx2.get(), req);
+    v1::ArtifactChunk chunk;
+    std::int64_t got = 0;
+    while (reader->Read(&chunk)) got += static_cast<std::int64_t>(chunk.data().size());
+    EXPECT_TRUE(reader->Finish().ok());
+    EXPECT_EQ(got, size);
+  }
+}
+
+TEST_F(LimitsTest, SnapshotRateCap) {
+  start_daemon({"--max-snapshot-fps", "5", "--max-concurrent-runs", "1", "--threads-per-run", "1"});
+  submit("frames", tiny_scene(40.0, 10.0, 0, "frames", 0.01), true);
+  for (double fps : {6.0, 1000.0, -1.0}) {
+    v1::StreamSnapshotsRequest req;
+    req.set_run_id("frames");
+    req.set_max_frames_per_second(fps);
+    auto ctx = context(30);
+    auto reader = stub_->StreamSnapshots(ctx.get(), req);
+    v1::Frame f;
+    EXPECT_FALSE(reader->Read(&f));
+    const grpc::Status st = reader->Finish();
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << fps;
+    if (fps > 0) {
+      EXPECT_TRUE(mentions(st, "--max-snapshot-fps")) << st.error_message();
+    }
+  }
+  // At the cap: no more than 5 frames a second however fast the run samples (100 a second).
+  v1::StreamSnapshotsRequest req;
+  req.set_run_id("frames");
+  req.set_max_frames_per_second(5);
+  req.set_fraction(0.1);
+  auto ctx = context(30);
+  auto reader = stub_->StreamSnapshots(ctx.get(), req);
+  v1::Frame f;
+  int frames = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  double seconds = 0;
+  while (reader->Read(&f)) {
+    ++frames;
+    seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (seconds > 2.0) break;
+  }
+  ctx->TryCancel();
+  const grpc::Status end = reader->Finish();
+  std::cerr << frames << " frames in " << seconds << " s at a cap of 5/s (" << end.error_message()
+            << "), run " << v1::RunState_Name(get("frames").state()) << "\n";
+  EXPECT_GT(seconds, 1.5) << "the stream ended early";
+  EXPECT_GE(frames, 2);
+  EXPECT_LE(frames, 5 * seconds + 2);
+  v1::CancelRunRequest c;
+  c.set_run_id("frames");
+  v1::RunInfo info;
+  auto ctx2 = context(30);
+  stub_->CancelRun(ctx2.get(), c, &info);
+}
+
+}  // namespace
