@@ -7,11 +7,11 @@
 // Each file reader runs in a child process with an alarm, so a crash or a hang names the input
 // instead of taking the test binary down.
 //
-// Open engine issues: inputs in corpus/open-issues/<kind>/ still make a reader crash or hang
-// (docs/reliability.md names each). They are replayed and reported, and fail the test only with
-// GRANCYL_STRICT_CORPUS=1; the damaged variants that hit the same issue are left out of the
-// generated set until then. Once an issue is fixed, move its files into corpus/<kind>/ and drop
-// the special case of hang_is_known_issue() below.
+// Every input in corpus/<kind>/ must pass: the reproducers of the engine findings that were
+// fixed (found-*) included. corpus/open-issues/<kind>/ holds what cannot be fixed in grancyl
+// (a crash inside HDF5 1.10.8 itself, docs/reliability.md): replayed in a child, a crash there
+// is reported, not failed (GRANCYL_STRICT_CORPUS=1: failed too, e.g. with a newer HDF5); a hang
+// or an exception of the wrong type fails.
 #include <google/protobuf/text_format.h>
 #include <gtest/gtest.h>
 #include <hdf5.h>
@@ -69,10 +69,8 @@ struct Input {
 };
 
 // A seed file and its damaged variants (deterministic: the same inputs every run).
-// `light`: no superblock sweep and fewer flips (for a reader with an open hang issue).
-std::vector<Input> damaged_variants(const fs::path& seed, const std::vector<fs::path>& foreign,
-                                    bool light = false) {
-  const int spread_flips = light ? 40 : 220;
+std::vector<Input> damaged_variants(const fs::path& seed, const std::vector<fs::path>& foreign) {
+  const int spread_flips = 220;
   const std::string good = read_bytes(seed);
   std::vector<Input> out;
   out.push_back({"seed", good});
@@ -84,8 +82,7 @@ std::vector<Input> damaged_variants(const fs::path& seed, const std::vector<fs::
   // One byte inverted: every byte of the superblock, then bytes spread by an LCG.
   std::uint64_t x = 0x9e3779b97f4a7c15ull;
   std::vector<std::size_t> offsets;
-  if (!light)
-    for (std::size_t i = 0; i < std::min<std::size_t>(n, 96); ++i) offsets.push_back(i);
+  for (std::size_t i = 0; i < std::min<std::size_t>(n, 96); ++i) offsets.push_back(i);
   for (int i = 0; i < spread_flips; ++i) {
     x = x * 6364136223846793005ull + 1442695040888963407ull;
     offsets.push_back(static_cast<std::size_t>((x >> 17) % n));
@@ -129,13 +126,6 @@ bool strict() {
   const char* v = std::getenv("GRANCYL_STRICT_CORPUS");
   return v && std::string(v) == "1";
 }
-
-// An open engine issue (open-issues/timeseries/): read_timeseries opens with
-// H5F_ACC_SWMR_READ, and HDF5 then retries any metadata block that fails its checksum without
-// end, so most damage to a time-series file hangs the reader. Until it is fixed, a hang of the
-// time-series reader is counted and reported (with a 300 ms alarm, on fewer variants) instead of
-// failing the test; crashes and exceptions of the wrong type still fail it.
-bool hang_is_known_issue(const std::string& kind) { return kind == "timeseries" && !strict(); }
 
 // Runs `body` on `bytes` (written to a file) in a child with an alarm. Returns "" if the child
 // exited 0, else what went wrong.
@@ -183,10 +173,9 @@ class FileCorpus : public ::testing::Test {
       for (const auto& f : files_in(kCorpus / k))
         if (f.filename().string().starts_with("valid-")) foreign.push_back(f);
     std::vector<Input> inputs;
-    const bool known_hangs = hang_is_known_issue(kind);
     for (const fs::path& f : files_in(kCorpus / kind)) {
       if (f.filename().string().starts_with("valid-")) {
-        for (auto& in : damaged_variants(f, foreign, known_hangs)) {
+        for (auto& in : damaged_variants(f, foreign)) {
           in.name = f.filename().string() + ":" + in.name;
           inputs.push_back(std::move(in));
         }
@@ -194,27 +183,25 @@ class FileCorpus : public ::testing::Test {
         inputs.push_back({f.filename().string(), read_bytes(f)});  // found by a fuzzer
       }
     }
-    ASSERT_GT(inputs.size(), known_hangs ? 50u : 100u) << "no seed in " << (kCorpus / kind);
-    int hangs = 0;
+    ASSERT_GT(inputs.size(), 100u) << "no seed in " << (kCorpus / kind);
+    int found = 0;
     const fs::path file = tmp_.path() / ("input-" + kind + ".h5");
     const auto t0 = std::chrono::steady_clock::now();
     for (const Input& in : inputs) {
-      const std::string why = in_child(in.bytes, file, body, known_hangs ? 300 : 10000);
-      if (known_hangs && why.starts_with("hung")) {
-        ++hangs;
-        continue;
-      }
+      // A reader answers a damaged file within milliseconds; 5 s is for a loaded machine.
+      const std::string why = in_child(in.bytes, file, body, 5000);
       EXPECT_TRUE(why.empty()) << kind << " input " << in.name << " (" << in.bytes.size() << " bytes): " << why;
+      if (in.name.starts_with("found-")) ++found;
     }
-    std::cerr << kind << ": " << inputs.size() << " inputs in "
-              << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s";
-    if (hangs) std::cerr << " (" << hangs << " hung: open engine issue, see open-issues/" << kind << ")";
-    std::cerr << "\n";
-    // Open issues: still reproducing is expected (and reported) until they are fixed.
+    std::cerr << kind << ": " << inputs.size() << " inputs (" << found << " reproducers of fixed findings) in "
+              << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s\n";
+    // What cannot be fixed here (a crash inside HDF5): reported. A hang or a wrong exception
+    // would be ours, and fails.
     for (const fs::path& f : files_in(kCorpus / "open-issues" / kind)) {
-      const std::string why = in_child(read_bytes(f), file, body, 2000);
-      std::cerr << kind << " open issue " << f.filename().string() << ": "
-                << (why.empty() ? "no longer fails here (check it under ASan, then move it into corpus/" + kind + "/)" : "still " + why) << "\n";
+      const std::string why = in_child(read_bytes(f), file, body, 5000);
+      std::cerr << kind << " open issue (HDF5) " << f.filename().string() << ": "
+                << (why.empty() ? "no crash in this build (it crashes under ASan)" : why) << "\n";
+      EXPECT_FALSE(why.starts_with("hung") || why.starts_with("exit")) << f.filename() << ": " << why;
       if (strict()) EXPECT_TRUE(why.empty()) << f.filename() << ": " << why;
     }
   }

@@ -131,7 +131,7 @@ AnalysisResult analyze_snapshot_file(const std::filesystem::path& file,
     detail::QuietErrors quiet;
     const auto f = detail::H5File::open(file, detail::Open::kRead);
     checkpoint = f.has_attribute("/", "format") &&
-                 f.read_string_attribute("/", "format").at(0) == "grancyl-checkpoint";
+                 f.read_string_attribute1("/", "format") == "grancyl-checkpoint";
     if (!checkpoint && !f.has("/h5md")) {
       f.fail_format("/", "neither an H5MD snapshot file nor a grancyl checkpoint");
     }

@@ -126,7 +126,7 @@ void write_file(H5File& f, const SimulationState& s, const Scene& scene,
 H5File open_checkpoint(const std::filesystem::path& file) {
   H5File f = H5File::open(file, Open::kRead);
   if (!f.has_attribute("/", "format") ||
-      f.read_string_attribute("/", "format").at(0) != kFormatName) {
+      f.read_string_attribute1("/", "format") != kFormatName) {
     f.fail_format("/", "not a grancyl checkpoint (no format = \"grancyl-checkpoint\" attribute)");
   }
   return f;
@@ -177,7 +177,11 @@ SimulationState read_state(const H5File& f) {
   const auto id_i = f.read_1d<std::uint32_t>("/contacts/id_i", -1, true);
   const auto c = static_cast<std::int64_t>(id_i.size());
   const auto id_j = f.read_1d<std::uint32_t>("/contacts/id_j", c, true);
-  detail::Shape us;
+  detail::Shape us = f.shape("/contacts/u");
+  if (us != detail::Shape{static_cast<hsize_t>(c), 3}) {
+    f.fail_format("/contacts/u",
+                  "shape " + detail::shape_text(us) + ", expected [" + std::to_string(c) + ", 3]");
+  }
   const auto u = f.read<double>("/contacts/u", &us, true);
   if (us != detail::Shape{static_cast<hsize_t>(c), 3}) {
     f.fail_format("/contacts/u",
@@ -230,8 +234,8 @@ CheckpointInfo read_checkpoint_info(const std::filesystem::path& file) {
   CheckpointInfo info;
   info.format_version = stored_version(f);
   if (info.format_version != kCheckpointFormatVersion) return info;  // layout may differ
-  info.build_id = f.read_string_attribute("/", "build_id").at(0);
-  info.created = f.read_string_attribute("/", "created").at(0);
+  info.build_id = f.read_string_attribute1("/", "build_id");
+  info.created = f.read_string_attribute1("/", "created");
   info.scene_toml = f.read_string("/scene/toml");
   info.physics = fields_from_text(f.read_string("/scene/physics"));
   info.step = f.read_scalar<std::int64_t>("/state/step", true);
@@ -239,8 +243,13 @@ CheckpointInfo read_checkpoint_info(const std::filesystem::path& file) {
   info.omega = f.read_scalar<double>("/state/omega", true);
   info.phase = f.read_scalar<double>("/state/phase", true);
   info.grow = f.read_scalar<double>("/state/grow", true);
-  info.particles = f.shape("/particles/x").at(0);
-  info.contacts = f.shape("/contacts/id_i").at(0);
+  auto length = [&](const char* name) {
+    const detail::Shape s = f.shape(name);
+    if (s.size() != 1) f.fail_format(name, "shape " + detail::shape_text(s) + ", expected [n]");
+    return s[0];
+  };
+  info.particles = length("/particles/x");
+  info.contacts = length("/contacts/id_i");
   return info;
 }
 

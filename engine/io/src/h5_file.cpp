@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cstring>
 #include <numeric>
+#include <optional>
 #include <system_error>
 
 namespace grancyl::io::detail {
@@ -62,6 +63,144 @@ std::string type_text(hid_t t) {
 
 hsize_t elements(const Shape& s) {
   return std::accumulate(s.begin(), s.end(), hsize_t{1}, std::multiplies<>());
+}
+
+// product(s) * unit, or nullopt when it does not fit in 64 bits (a damaged dataspace).
+std::optional<hsize_t> checked_bytes(const Shape& s, hsize_t unit) {
+  hsize_t n = unit;
+  for (hsize_t d : s)
+    if (__builtin_mul_overflow(n, d, &n)) return std::nullopt;
+  return n;
+}
+
+// Data of this many bytes may be fill values (never written) rather than stored data: reading
+// it costs memory the file does not account for, but never more than this.
+constexpr hsize_t kFillSlack = hsize_t{4} << 20;
+// The most a chunk can grow through decompression (deflate's limit is about 1032:1).
+constexpr hsize_t kMaxExpansion = 1100;
+
+constexpr unsigned kSwmrReadAttempts = 24;
+
+bool changes_size(H5Z_filter_t f) {
+  return f != H5Z_FILTER_SHUFFLE && f != H5Z_FILTER_FLETCHER32;
+}
+
+hsize_t file_bytes(const std::filesystem::path& file) {
+  std::error_code ec;
+  const auto n = std::filesystem::file_size(file, ec);
+  return ec ? ~hsize_t{0} : static_cast<hsize_t>(n);
+}
+
+// A dataset's dataspace, type and storage must agree before anything is allocated or read for
+// it: `dims` of the stored type may need at most what the file stores for it (expanded by a
+// compressing filter), plus a little fill. A damaged dataspace (2^50 elements) is then a
+// FileFormatError, not std::bad_alloc; a compact dataset whose stored data is shorter than
+// its dataspace (HDF5 would read past its own buffer) is one too. `rows`: a time series, whose
+// rows count as a byte at least (so that rows of zero width are bounded too) and whose newest
+// row may not be stored yet (a writer extends the dataset, then writes the row).
+void check_extent(const std::filesystem::path& file, const std::string& name, hid_t dset,
+                  const Shape& dims, bool rows = false) {
+  Hid ftype(H5Dget_type(dset));
+  const std::size_t unit = ftype.valid() ? H5Tget_size(ftype.get()) : 0;
+  if (unit == 0) throw_format(file, name, "cannot read the datatype");
+  auto bytes = checked_bytes(dims, unit);
+  if (bytes && rows && !dims.empty()) bytes = std::max(*bytes, dims[0]);
+  const hsize_t row_bytes =
+      rows && !dims.empty() ? checked_bytes(Shape(dims.begin() + 1, dims.end()), unit).value_or(0) : 0;
+  if (!bytes) throw_format(file, name, "shape " + shape_text(dims) + " overflows (file damaged)");
+  Hid dcpl(H5Dget_create_plist(dset));
+  if (!dcpl.valid()) throw_format(file, name, with_hdf5("cannot read the storage properties"));
+  const H5D_layout_t layout = H5Pget_layout(dcpl.get());
+  const hsize_t storage = H5Dget_storage_size(dset);
+  if (layout == H5D_COMPACT) {
+    if (*bytes > storage)
+      throw_format(file, name,
+                   "shape " + shape_text(dims) + " needs " + std::to_string(*bytes) +
+                       " bytes, the dataset stores " + std::to_string(storage) + " (file damaged)");
+    return;
+  }
+  if (layout == H5D_VIRTUAL) return;  // views of other datasets, which are checked themselves
+  hsize_t expansion = 1;
+  const int nfilters = layout == H5D_CHUNKED ? H5Pget_nfilters(dcpl.get()) : 0;
+  for (int i = 0; i < nfilters; ++i) {
+    unsigned flags = 0;
+    std::size_t nelmts = 0;
+    unsigned config = 0;
+    const H5Z_filter_t f =
+        H5Pget_filter2(dcpl.get(), static_cast<unsigned>(i), &flags, &nelmts, nullptr, 0, nullptr, &config);
+    if (f < 0 || changes_size(f)) expansion = kMaxExpansion;
+  }
+  const hsize_t stored = std::min(storage, file_bytes(file));
+  hsize_t allowed = 0;
+  if (__builtin_mul_overflow(stored, expansion, &allowed)) allowed = ~hsize_t{0};
+  const hsize_t slack = kFillSlack + std::min(row_bytes, ~hsize_t{0} / 2);
+  allowed = allowed > ~hsize_t{0} - slack ? ~hsize_t{0} : allowed + slack;
+  if (*bytes > allowed) {
+    throw_format(file, name,
+                 "shape " + shape_text(dims) + " needs " + std::to_string(*bytes) +
+                     " bytes, the file stores " + std::to_string(stored) + " for it (file damaged)");
+  }
+}
+
+// Before reading rows [first, first + count) of a chunked dataset with a filter pipeline: a
+// chunk that no size-changing filter will expand must be stored whole, or HDF5 (1.10) copies a
+// whole chunk out of its shorter buffer (a heap overflow on a damaged chunk index or filter
+// pipeline). rows == 0: the whole dataset.
+void check_chunks(const std::filesystem::path& file, const std::string& name, hid_t dset,
+                  const Shape& dims, hsize_t first, hsize_t count) {
+  if (dims.empty()) return;
+  Hid dcpl(H5Dget_create_plist(dset));
+  if (!dcpl.valid() || H5Pget_layout(dcpl.get()) != H5D_CHUNKED) return;
+  const int nfilters = H5Pget_nfilters(dcpl.get());
+  if (nfilters <= 0) return;
+  std::vector<H5Z_filter_t> filters;
+  for (int i = 0; i < nfilters; ++i) {
+    unsigned flags = 0, config = 0;
+    std::size_t nelmts = 0;
+    filters.push_back(
+        H5Pget_filter2(dcpl.get(), static_cast<unsigned>(i), &flags, &nelmts, nullptr, 0, nullptr, &config));
+  }
+  Shape chunk(dims.size());
+  if (H5Pget_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()) != static_cast<int>(chunk.size()))
+    throw_format(file, name, with_hdf5("cannot read the chunk shape"));
+  Hid ftype(H5Dget_type(dset));
+  const auto chunk_bytes = checked_bytes(chunk, H5Tget_size(ftype.get()));
+  if (!chunk_bytes) throw_format(file, name, "chunk shape " + shape_text(chunk) + " overflows");
+  for (hsize_t c : chunk)
+    if (c == 0) throw_format(file, name, "chunk shape " + shape_text(chunk) + " (file damaged)");
+  // Every chunk overlapping the rows, in row-major order of the chunk grid.
+  Shape lo(dims.size()), hi(dims.size());
+  for (std::size_t d = 0; d < dims.size(); ++d) {
+    const hsize_t a = d == 0 ? first : 0, b = d == 0 ? first + count : dims[d];
+    if (b <= a) return;
+    lo[d] = a / chunk[d] * chunk[d];
+    hi[d] = b;
+  }
+  Shape at = lo;
+  for (;;) {
+    unsigned mask = 0;
+    haddr_t addr = HADDR_UNDEF;
+    hsize_t size = 0;
+    if (H5Dget_chunk_info_by_coord(dset, at.data(), &mask, &addr, &size) >= 0 && addr != HADDR_UNDEF &&
+        size > 0) {
+      bool expands = false;
+      for (std::size_t i = 0; i < filters.size(); ++i)
+        if (!(mask & (1u << i)) && (filters[i] < 0 || changes_size(filters[i]))) expands = true;
+      if (!expands && size < *chunk_bytes) {
+        throw_format(file, name,
+                     "chunk at " + shape_text(at) + " stores " + std::to_string(size) + " bytes of " +
+                         std::to_string(*chunk_bytes) + " (file damaged)");
+      }
+    }
+    std::size_t d = dims.size();
+    while (d > 0) {
+      --d;
+      at[d] += chunk[d];
+      if (at[d] < hi[d]) break;
+      at[d] = lo[d];
+      if (d == 0) return;
+    }
+  }
 }
 
 Hid intermediate_lcpl() {
@@ -169,7 +308,15 @@ H5File H5File::open(const std::filesystem::path& path, Open mode) {
   const htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
 #endif
   if (is_hdf5 <= 0) throw_format(path, "", "not an HDF5 file");
-  Hid f(H5Fopen(path.c_str(), flags, H5P_DEFAULT));
+  Hid fapl(H5Pcreate(H5P_FILE_ACCESS));
+  if (mode == Open::kReadSwmr) {
+    // A SWMR reader retries a metadata block whose checksum fails, in case it caught the
+    // writer mid-flush, sleeping 1, 2, 4, ... ns between tries: HDF5's default of 100 tries
+    // never ends on a damaged file. 24 tries wait about 17 ms in all for each block, far
+    // longer than a writer's flush of one time-series row takes.
+    H5Pset_metadata_read_attempts(fapl.get(), kSwmrReadAttempts);
+  }
+  Hid f(H5Fopen(path.c_str(), flags, fapl.get()));
   if (!f.valid()) {
     throw_format(path, "", with_hdf5("cannot open (truncated, damaged or locked by a writer)"));
   }
@@ -281,6 +428,8 @@ std::vector<T> H5File::read(const std::string& name, Shape* shape_out, bool exac
   Hid ftype(H5Dget_type(d.get()));
   check_type(name, ftype.get(), native_type<T>(), exact);
   const Shape s = shape(d.get(), name);
+  check_extent(path_, name, d.get(), s);
+  if (elements(s) > 0) check_chunks(path_, name, d.get(), s, 0, s.empty() ? 1 : s[0]);
   std::vector<T> out(elements(s));
   if (!out.empty()) read_raw(name, d.get(), native_type<T>(), out.data());
   if (shape_out) *shape_out = s;
@@ -289,12 +438,15 @@ std::vector<T> H5File::read(const std::string& name, Shape* shape_out, bool exac
 
 template <class T>
 std::vector<T> H5File::read_1d(const std::string& name, std::int64_t n, bool exact) const {
-  Shape s;
-  std::vector<T> v = read<T>(name, &s, exact);
+  // The shape first: what another dataset implies (the particle count) bounds what is read.
+  const Shape s = shape(name);
   if (s.size() != 1 || (n >= 0 && s[0] != static_cast<hsize_t>(n))) {
     fail_format(name, "shape " + shape_text(s) + ", expected [" +
                           (n >= 0 ? std::to_string(n) : std::string("n")) + "]");
   }
+  Shape read_shape;
+  std::vector<T> v = read<T>(name, &read_shape, exact);
+  if (read_shape != s) fail_format(name, "shape changed while reading");
   return v;
 }
 
@@ -315,6 +467,7 @@ std::string H5File::read_string(const std::string& name) const {
   }
   const Shape s = shape(d.get(), name);
   if (elements(s) != 1) fail_format(name, "shape " + shape_text(s) + ", expected one string");
+  check_extent(path_, name, d.get(), s);
   bool ok = false;
   auto v = read_strings(
       ftype.get(), 1,
@@ -324,6 +477,18 @@ std::string H5File::read_string(const std::string& name) const {
       ok);
   if (!ok) fail_format(name, with_hdf5("cannot read string"));
   return v.front();
+}
+
+// An attribute's data lives in its object header: it cannot be larger than the file.
+void H5File::check_attribute_size(const std::string& where, hssize_t n, hid_t file_type) const {
+  const std::size_t unit = H5Tis_variable_str(file_type) > 0 ? sizeof(char*) : H5Tget_size(file_type);
+  hsize_t bytes = 0;
+  if (n < 0 || unit == 0 ||
+      __builtin_mul_overflow(static_cast<hsize_t>(n), static_cast<hsize_t>(unit), &bytes) ||
+      bytes > file_bytes(path_) + kFillSlack) {
+    fail_format(where, std::to_string(n) + " values of " + std::to_string(unit) +
+                           " bytes, more than the file holds (file damaged)");
+  }
 }
 
 bool H5File::has_attribute(const std::string& object, const std::string& name) const {
@@ -343,6 +508,7 @@ std::vector<T> H5File::read_attribute(const std::string& object, const std::stri
   check_type(where, ftype.get(), native_type<T>(), false);
   Hid space(H5Aget_space(a.get()));
   const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+  check_attribute_size(where, n, ftype.get());
   std::vector<T> out(n > 0 ? static_cast<std::size_t>(n) : 0);
   if (!out.empty() && H5Aread(a.get(), native_type<T>(), out.data()) < 0) {
     fail_format(where, with_hdf5("cannot read attribute"));
@@ -363,12 +529,19 @@ std::vector<std::string> H5File::read_string_attribute(const std::string& object
   }
   Hid space(H5Aget_space(a.get()));
   const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+  check_attribute_size(where, n, ftype.get());
   bool ok = false;
   auto v = read_strings(
       ftype.get(), n > 0 ? static_cast<std::size_t>(n) : 0,
       [&](hid_t mem, void* buf) { return H5Aread(a.get(), mem, buf); }, ok);
   if (!ok) fail_format(where, with_hdf5("cannot read attribute"));
   return v;
+}
+
+std::string H5File::read_string_attribute1(const std::string& object, const std::string& name) const {
+  auto v = read_string_attribute(object, name);
+  if (v.empty()) fail_format(object + "@" + name, "no value");
+  return std::move(v.front());
 }
 
 void H5File::make_group(const std::string& object) {
@@ -578,6 +751,9 @@ Appendable Appendable::open(const H5File& file, const std::string& name, const S
     file.fail_format(name, "shape " + shape_text(s) + ", expected " + shape_text(want) +
                                " (any number of rows)");
   }
+  // Rows count as a byte at least: readers allocate per row (steps, times) even when the
+  // rows themselves are empty.
+  check_extent(file.path(), name, a.dset_.get(), s, true);
   a.rows_ = s[0];
   return a;
 }
@@ -622,7 +798,10 @@ void Appendable::refresh() {
   if (H5Drefresh(dset_.get()) < 0) throw_format(file_, name_, with_hdf5("cannot refresh"));
   Hid space(H5Dget_space(dset_.get()));
   const Shape s = space_shape(space.get());
-  rows_ = s.empty() ? 0 : s[0];
+  if (s.size() != row_.size() + 1 || !std::equal(row_.begin(), row_.end(), s.begin() + 1))
+    throw_format(file_, name_, "shape " + shape_text(s) + " changed (file damaged?)");
+  check_extent(file_, name_, dset_.get(), s, true);
+  rows_ = s[0];
 }
 
 void Appendable::read_raw(hid_t mem_type, hsize_t first, hsize_t count, void* buf) const {
@@ -633,6 +812,18 @@ void Appendable::read_raw(hid_t mem_type, hsize_t first, hsize_t count, void* bu
                      " beyond " + std::to_string(rows_));
   }
   if (count == 0 || row_elements() == 0) return;
+  // The buffer is sized from the row shape taken at open: the dataspace must still have it.
+  {
+    Hid space(H5Dget_space(dset_.get()));
+    const Shape s = space_shape(space.get());
+    if (s.size() != row_.size() + 1 || s[0] < first + count ||
+        !std::equal(row_.begin(), row_.end(), s.begin() + 1)) {
+      Shape want{rows_};
+      want.insert(want.end(), row_.begin(), row_.end());
+      throw_format(file_, name_, "shape " + shape_text(s) + ", expected " + shape_text(want) + " (file damaged?)");
+    }
+    check_chunks(file_, name_, dset_.get(), s, first, count);
+  }
   Hid ftype(H5Dget_type(dset_.get()));
   if (H5Tget_class(ftype.get()) != H5Tget_class(mem_type)) {
     throw_format(file_, name_,

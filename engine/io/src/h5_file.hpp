@@ -100,6 +100,9 @@ class H5File {
   static H5File create(const std::filesystem::path& path, Create layout = Create::kDefault);
 
   const std::filesystem::path& path() const { return path_; }
+  // The file was renamed while open (written as "x.tmp", then moved to "x"): name the new path
+  // in messages from now on.
+  void moved_to(std::filesystem::path p) { path_ = std::move(p); }
   hid_t id() const { return file_.get(); }
   bool writable() const { return writable_; }
 
@@ -130,6 +133,8 @@ class H5File {
   std::vector<T> read_attribute(const std::string& object, const std::string& name) const;
   std::vector<std::string> read_string_attribute(const std::string& object,
                                                  const std::string& name) const;
+  // The first (usually only) value of a string attribute; FileFormatError if it has none.
+  std::string read_string_attribute1(const std::string& object, const std::string& name) const;
 
   // --- writing ---------------------------------------------------------------------------
   void make_group(const std::string& object);  // with missing parents
@@ -161,6 +166,7 @@ class H5File {
       : path_(std::move(p)), file_(std::move(f)), writable_(w) {}
   void read_raw(const std::string& object, hid_t dset, hid_t mem_type, void* buf) const;
   void check_type(const std::string& object, hid_t file_type, hid_t mem_type, bool exact) const;
+  void check_attribute_size(const std::string& where, hssize_t n, hid_t file_type) const;
   void write_raw(const std::string& dataset, hid_t mem_type, const void* data, const Shape& shape,
                  const DatasetOptions& opt);
   void write_attribute_raw(const std::string& object, const std::string& name, hid_t type,
@@ -187,6 +193,7 @@ class Appendable {
 
   hsize_t rows() const { return rows_; }
   const Shape& row_shape() const { return row_; }
+  void moved_to(std::filesystem::path p) { file_ = std::move(p); }  // see H5File::moved_to
   hid_t id() const { return dset_.get(); }
   template <class T>
   void append(const T* row) {

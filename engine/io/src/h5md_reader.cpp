@@ -61,7 +61,11 @@ std::vector<T> sampling(const H5File& f, const std::string& name, std::size_t fr
   std::vector<T> v = f.read<T>(name, &s);
   if (s.empty()) {
     T offset = 0;
-    if (f.has_attribute(name, "offset")) offset = f.read_attribute<T>(name, "offset").at(0);
+    if (f.has_attribute(name, "offset")) {
+      const auto o = f.read_attribute<T>(name, "offset");
+      if (o.size() != 1) f.fail_format(name + "@offset", "expected one value");
+      offset = o[0];
+    }
     std::vector<T> out(frames);
     for (std::size_t i = 0; i < frames; ++i) out[i] = offset + static_cast<T>(i) * v.at(0);
     return out;
@@ -120,9 +124,9 @@ struct H5mdReader::Impl {
     }
     read_geometry();
     if (f.has("/h5md/creator") && f.has_attribute("/h5md/creator", "name")) {
-      info.creator = f.read_string_attribute("/h5md/creator", "name").at(0);
+      info.creator = f.read_string_attribute1("/h5md/creator", "name");
       if (f.has_attribute("/h5md/creator", "version")) {
-        info.creator += " " + f.read_string_attribute("/h5md/creator", "version").at(0);
+        info.creator += " " + f.read_string_attribute1("/h5md/creator", "version");
       }
     }
   }
@@ -164,7 +168,7 @@ struct H5mdReader::Impl {
       if (auto l = scalar("drum_length")) info.drum_length = *l;
       info.b = scalar("size_ratio");
       if (f.has_attribute("/parameters", "selection")) {
-        info.selection = f.read_string_attribute("/parameters", "selection").at(0);
+        info.selection = f.read_string_attribute1("/parameters", "selection");
       }
       if (f.has("/parameters/scene_toml"))
         info.scene_toml = f.read_string("/parameters/scene_toml");

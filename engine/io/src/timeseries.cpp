@@ -69,6 +69,12 @@ struct TimeSeriesWriter::Impl {
     file.flush();
   }
 
+  void moved_to(const std::filesystem::path& p) {
+    file.moved_to(p);
+    for (Appendable* a : {&step, &bands, &axial, &radial}) a->moved_to(p);
+    for (auto& d : doubles) d.moved_to(p);
+  }
+
   void start_swmr() {
     detail::QuietErrors quiet;
     if (H5Fstart_swmr_write(file.id()) < 0) {
@@ -120,6 +126,7 @@ TimeSeriesWriter::TimeSeriesWriter(const std::filesystem::path& path, int axial_
     }
     impl_->start_swmr();
     detail::durable_rename(tmp, path);
+    impl_->moved_to(path);  // later errors name timeseries.h5, not the .tmp it was written as
   } catch (...) {
     impl_.reset();
     std::filesystem::remove(tmp, ec);
@@ -189,7 +196,7 @@ TimeSeries read_timeseries(const std::filesystem::path& path) {
     }
   }();
   if (!f.has_attribute("/", "format") ||
-      f.read_string_attribute("/", "format").at(0) != kFormatName) {
+      f.read_string_attribute1("/", "format") != kFormatName) {
     f.fail_format("/", "not a grancyl time series (no format = \"grancyl-timeseries\" attribute)");
   }
   const auto version = f.read_attribute<int>("/", "format_version");
@@ -206,6 +213,9 @@ TimeSeries read_timeseries(const std::filesystem::path& path) {
   const Appendable radial = Appendable::open(f, "/profiles/radial", {}, false);
   if (axial.row_shape().size() != 1) f.fail_format("/profiles/axial", "expected [rows, slices]");
   if (radial.row_shape().size() != 1) f.fail_format("/profiles/radial", "expected [rows, bins]");
+  constexpr hsize_t kMaxBins = 1u << 24;  // grancyld allows 4096; far more is damage
+  if (axial.row_shape()[0] > kMaxBins) f.fail_format("/profiles/axial", "too many slices (file damaged)");
+  if (radial.row_shape()[0] > kMaxBins) f.fail_format("/profiles/radial", "too many bins (file damaged)");
 
   // The writer extends the columns one after another: rows every column has are complete.
   hsize_t rows = std::min({step.rows(), bands.rows(), axial.rows(), radial.rows()});
