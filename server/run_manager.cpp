@@ -42,6 +42,7 @@ struct RunManager::Entry {
   // from: the replay after a crash emits them again, and they are not logged twice.
   std::multiset<std::tuple<int, std::int64_t, std::string>> replay;
   std::deque<Sample> recent;          // the newest samples, contiguous, oldest first
+  int damaged_retries = 0;            // damaged output files set aside by this process
 };
 
 namespace {
@@ -123,8 +124,25 @@ std::optional<std::string> set_aside_damaged_output(const fs::path& dir, const f
   fs::rename(file, aside, ec);
   if (ec) return std::nullopt;
   fs::remove(fs::path(file.string() + ".xmf"), ec);
-  return name + " could not be reopened after the daemon stopped; moved to " + aside.filename().string() +
+  return name + " is damaged (most likely by a daemon that stopped mid-write); moved to " + aside.filename().string() +
          " (the frames and rows written before are in it), continuing with a new file";
+}
+
+// A write error of the environment (space, permissions, the device) rather than of a file.
+bool environment_error(const std::string& error) {
+  for (const char* env : {"disk full", "No space left", "Permission denied", "Read-only file system",
+                          "Disk quota exceeded", "Input/output error"})
+    if (error.find(env) != std::string::npos) return true;
+  return false;
+}
+
+// The output file ("snapshots.h5", "timeseries.h5") a RunDriver write error names, if the
+// error is the file's own (damage) rather than the environment's (space, permissions).
+std::optional<std::string> damaged_output_named(const std::string& error, const fs::path& dir) {
+  if (environment_error(error)) return std::nullopt;
+  for (const char* name : {"snapshots.h5", "timeseries.h5"})
+    if (error.find((dir / name).string() + ":") != std::string::npos) return std::string(name);
+  return std::nullopt;
 }
 
 std::string format_double(double v) {
@@ -412,6 +430,7 @@ void RunManager::worker_loop() {
       const int threads = e.rec.threads;
       lk.unlock();
       std::string error;
+      bool environment = false;  // a write failed for want of space or permission
       std::vector<std::string> set_aside;
       discard_outputs_without_checkpoint(runs_dir_ / id);
       for (int attempt = 0; !d && attempt < 3; ++attempt) {
@@ -426,6 +445,11 @@ void RunManager::worker_loop() {
           else break;
         } catch (const io::WriteError& err) {
           error = err.what();
+          // A full disk or a permission problem is not the file's fault: leave it in place.
+          if (environment_error(error)) {
+            environment = true;
+            break;
+          }
           if (auto aside = set_aside_damaged_output(runs_dir_ / id, err.file())) set_aside.push_back(*aside + ": " + error);
           else break;
         } catch (const std::exception& err) {
@@ -437,6 +461,15 @@ void RunManager::worker_loop() {
       e.constructing = false;
       if (!d) {
         e.rec.last_error = error;
+        for (const std::string& why : set_aside) log_event(e, EventType::kWarning, why);
+        if (environment) {
+          // As for a write that fails while the run steps: paused, for the operator to make
+          // room and resume.
+          log_event(e, EventType::kError, "cannot start: " + error + "; paused, ResumeRun tries again");
+          set_state(e, RunState::kPaused);
+          spdlog::error("run {}: cannot start, paused: {}", id, error);
+          continue;
+        }
         log_event(e, EventType::kError, "cannot start: " + error);
         set_state(e, RunState::kFailed);
         spdlog::error("run {}: cannot start: {}", id, error);
@@ -496,13 +529,36 @@ void RunManager::worker_loop() {
         break;
       case RunOutcome::kPaused:
         if (!r.error.empty()) {
-          // A failed write (disk full, unwritable directory) paused the run. The write may
-          // have left an output file half-appended, and the driver's writers with it: drop
-          // the driver, so that ResumeRun continues from the newest checkpoint and reopens
-          // (or sets aside) the files, as after a restart.
+          // A failed write (disk full, unwritable directory, a damaged file) paused the run.
+          // The write may have left an output file half-appended, and the driver's writers
+          // with it: drop the driver, so that the run continues from the newest checkpoint
+          // and reopens (or sets aside) the files, as after a restart.
           e.rec.last_error = r.error;
           e.final_frame = r.frame;  // still shown to snapshot streams while paused
           release = std::move(e.driver);
+          // An output file that is damaged (not a full disk or a permission problem) is set
+          // aside and the run goes on by itself; anything else waits for the operator.
+          if (!e.pause_requested && !stopping_ && e.damaged_retries < 3) {
+            if (auto name = damaged_output_named(r.error, runs_dir_ / id)) {
+              // The old driver goes first, under the lock (a rare path): it closes its handles
+              // on the files before they are moved, and no other worker can build the new
+              // driver while this process still has timeseries.h5 open for writing (HDF5
+              // refuses a second open of a file with other flags in the same process).
+              d.reset();
+              release.reset();
+              if (auto aside = set_aside_damaged_output(runs_dir_ / id, runs_dir_ / id / *name)) {
+                ++e.damaged_retries;
+                log_event(e, EventType::kWarning, *aside);
+                spdlog::warn("run {}: {}", id, *aside);
+                try {
+                  enqueue(e);
+                  break;
+                } catch (const ServiceError&) {
+                  // queue full: pause for the operator below
+                }
+              }
+            }
+          }
           log_event(e, EventType::kWarning,
                     "paused by a failed write; ResumeRun continues from the newest checkpoint");
         }

@@ -51,6 +51,12 @@ foreach(t security limits faults load)
     add_dependencies(test_grancyld_${t} grancyld)
     if(t STREQUAL "faults")
       target_link_libraries(test_grancyld_${t} PRIVATE grancyl_io)  # reads the files back
+      # Writes that fail on demand (LD_PRELOAD into grancyld): a damaged output file.
+      add_library(grancyl_test_fail_writes MODULE fail_writes.c)
+      target_link_libraries(grancyl_test_fail_writes PRIVATE ${CMAKE_DL_LIBS} Threads::Threads)
+      add_dependencies(test_grancyld_${t} grancyl_test_fail_writes)
+      target_compile_definitions(test_grancyld_${t} PRIVATE
+        GRANCYL_FAIL_WRITES_SHIM="$<TARGET_FILE:grancyl_test_fail_writes>")
     endif()
     gtest_discover_tests(test_grancyld_${t} PROPERTIES LABELS integration TIMEOUT 300
       DISCOVERY_TIMEOUT 60)

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -459,6 +460,136 @@ TEST_F(FaultTest, UnwritableRunDirectoryPauses) {
   ASSERT_EQ(done.state(), v1::RUN_STATE_FINISHED) << done.last_error();
   EXPECT_EQ(done.final_state_digest(), ref_digest);
   outcome("ro");  // every file still reads
+}
+
+// Writes to one output file fail on demand (tests/server/fail_writes.c, preloaded into
+// grancyld): the next write to <suffix> fails with `err`, as one to a damaged file (EINVAL) or
+// to a full disk (ENOSPC) would.
+class FailingWrites {
+ public:
+  explicit FailingWrites(fs::path control) : control_(std::move(control)) {}
+  std::vector<std::string> launcher() const {
+    return {"env", std::string("LD_PRELOAD=") + GRANCYL_FAIL_WRITES_SHIM, "GRANCYL_FAIL_WRITES=" + control_.string()};
+  }
+  void fail_next(int err, const std::string& suffix) {
+    const fs::path tmp = control_.string() + ".tmp";
+    std::ofstream(tmp) << err << " 1 " << suffix << "\n";
+    fs::rename(tmp, control_);
+  }
+  bool armed() const { return fs::exists(control_); }
+
+ private:
+  fs::path control_;
+};
+
+int count_events(const std::vector<v1::Event>& evs, v1::EventKind kind, const std::string& text) {
+  int n = 0;
+  for (const auto& e : evs)
+    if (e.kind() == kind && e.message().find(text) != std::string::npos) ++n;
+  return n;
+}
+
+// A write error of the file's own (not space, not permissions) in snapshots.h5 or
+// timeseries.h5: grancyld sets the file aside and the run goes on from its newest checkpoint
+// by itself, at most three times per daemon start; a full disk pauses the run instead and
+// leaves the file alone.
+TEST_F(FaultTest, DamagedOutputIsSetAsideAndTheRunGoesOn) {
+  FailingWrites fail(tmp_.path() / "fail-writes");
+  daemon_ = std::make_unique<grancyl::test::Daemon>(
+      data_dir(), std::vector<std::string>{"--max-concurrent-runs", "1", "--threads-per-run", "1"}, nullptr,
+      fail.launcher());
+  stub_ = v1::Grancyl::NewStub(daemon_->channel());
+  const std::string scene = tiny_scene(6.0, 0.1, 1, "dmg", 0.05);
+  submit("reference", scene, true);
+  ASSERT_EQ(wait_for("reference", {v1::RUN_STATE_FINISHED}).state(), v1::RUN_STATE_FINISHED);
+  const Outcome ref = outcome("reference");
+  ASSERT_FALSE(ref.snapshot_steps.empty());
+
+  // Arms one failing write once the run has a checkpoint beyond `after`; waits until the write
+  // has failed. Returns the checkpoint the run had.
+  auto fail_once = [&](const std::string& id, int err, const std::string& file, const std::string& after) {
+    std::string ckpt;
+    for (int i = 0; i < 2000; ++i) {
+      const v1::RunInfo info = get(id);
+      ckpt = info.latest_checkpoint();
+      if (info.state() == v1::RUN_STATE_RUNNING && !ckpt.empty() && ckpt != after) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    fail.fail_next(err, "/runs/" + id + "/" + file);
+    for (int i = 0; i < 2000 && fail.armed(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    EXPECT_FALSE(fail.armed()) << id << ": no write to " << file << " was attempted";
+    return ckpt;
+  };
+
+  // 1. A damaged snapshots.h5, then a damaged timeseries.h5: set aside, the run finishes by
+  //    itself with the uninterrupted run's state.
+  submit("dmg", scene, true);
+  const std::string first = fail_once("dmg", EINVAL, "snapshots.h5", "");
+  fail_once("dmg", EINVAL, "timeseries.h5", first);
+  v1::RunInfo done = wait_for("dmg", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED, v1::RUN_STATE_PAUSED});
+  ASSERT_EQ(done.state(), v1::RUN_STATE_FINISHED) << done.last_error();
+  std::vector<v1::Event> evs = events("dmg");
+  EXPECT_EQ(count_events(evs, v1::EVENT_KIND_ERROR, "write failed, run paused"), 2) << describe(replayable(evs));
+  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "snapshots.h5 is damaged")) << describe(replayable(evs));
+  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "timeseries.h5 is damaged")) << describe(replayable(evs));
+  EXPECT_FALSE(has_event(evs, v1::EVENT_KIND_WARNING, "paused by a failed write"));
+  EXPECT_TRUE(fs::exists(data_dir() / "runs" / "dmg" / "snapshots.h5.damaged"));
+  EXPECT_TRUE(fs::exists(data_dir() / "runs" / "dmg" / "timeseries.h5.damaged"));
+  Outcome got = outcome("dmg");
+  EXPECT_TRUE(got.file_set_aside);
+  expect_same(got, ref, "dmg");  // the new files hold the frames / rows from the restart on
+  EXPECT_FALSE(got.snapshot_steps.empty());
+  EXPECT_LT(got.snapshot_steps.size(), ref.snapshot_steps.size());
+
+  // 2. A full disk is not damage: paused, the file stays where it is; ResumeRun finishes it.
+  submit("full", scene, true);
+  fail_once("full", ENOSPC, "snapshots.h5", "");
+  v1::RunInfo paused = wait_for("full", {v1::RUN_STATE_PAUSED, v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED}, 60);
+  ASSERT_EQ(paused.state(), v1::RUN_STATE_PAUSED) << paused.last_error();
+  EXPECT_NE(paused.last_error().find("No space left on device"), std::string::npos) << paused.last_error();
+  EXPECT_NE(paused.last_error().find("snapshots.h5"), std::string::npos) << paused.last_error();
+  EXPECT_FALSE(fs::exists(data_dir() / "runs" / "full" / "snapshots.h5.damaged"));
+  evs = events("full");
+  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "paused by a failed write")) << describe(replayable(evs));
+  EXPECT_EQ(count_events(evs, v1::EVENT_KIND_WARNING, "is damaged"), 0);
+  auto resume = [&](const std::string& id) {
+    v1::ResumeRunRequest req;
+    req.set_run_id(id);
+    v1::RunInfo info;
+    auto ctx = context();
+    const grpc::Status st = stub_->ResumeRun(ctx.get(), req, &info);
+    EXPECT_TRUE(st.ok()) << st.error_message();
+  };
+  resume("full");
+  done = wait_for("full", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED, v1::RUN_STATE_PAUSED});
+  ASSERT_EQ(done.state(), v1::RUN_STATE_FINISHED) << done.last_error();
+  EXPECT_EQ(done.final_state_digest(), ref.info.final_state_digest());
+
+  // 3. Three set-asides per daemon start and run: the fourth damaged write pauses the run.
+  submit("again", scene, true);
+  std::string last;
+  for (int k = 0; k < 4; ++k) {
+    last = fail_once("again", EINVAL, "snapshots.h5", last);
+    if (k < 3) {
+      // Requeued and running again (or already through) before the next one is armed.
+      for (int i = 0; i < 2000 && count_events(events("again"), v1::EVENT_KIND_WARNING, "is damaged") <= k; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+  paused = wait_for("again", {v1::RUN_STATE_PAUSED, v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED}, 60);
+  ASSERT_EQ(paused.state(), v1::RUN_STATE_PAUSED) << paused.last_error();
+  EXPECT_NE(paused.last_error().find("snapshots.h5"), std::string::npos) << paused.last_error();
+  evs = events("again");
+  EXPECT_EQ(count_events(evs, v1::EVENT_KIND_WARNING, "snapshots.h5 is damaged"), 3) << describe(replayable(evs));
+  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "paused by a failed write"));
+  resume("again");
+  done = wait_for("again", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED, v1::RUN_STATE_PAUSED});
+  ASSERT_EQ(done.state(), v1::RUN_STATE_FINISHED) << done.last_error();
+  EXPECT_EQ(done.final_state_digest(), ref.info.final_state_digest());
+  outcome("again");  // every file still reads
+
+  // The daemon stops cleanly after all that (HDF5 saw writes fail).
+  EXPECT_EQ(daemon_->terminate(), 0) << daemon_->log();
 }
 
 TEST_F(FaultTest, UnusableDataDirectoryStopsTheDaemonCleanly) {
