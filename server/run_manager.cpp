@@ -1,5 +1,6 @@
 #include "run_manager.hpp"
 
+#include <pthread.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -414,6 +415,9 @@ void RunManager::prepare_replay(Entry& e, const RunDriver& d) {
 }
 
 void RunManager::worker_loop() {
+  // Named, so that top -H, perf and the load test (which pins it) can tell it from the
+  // daemon's stream threads: it is the thread that steps the runs.
+  pthread_setname_np(pthread_self(), "grancyl-run");
   std::unique_lock lk(mu_);
   for (;;) {
     work_cv_.wait(lk, [&] { return stopping_ || !queue_.empty(); });
