@@ -423,6 +423,93 @@ def client_plots(client, ts_file, run_id, images_dir):
         shutil.rmtree(tmp, ignore_errors=True)
 
 
+def final_views(binary, client, run_dir, run_id, images_dir):
+    """Rendered views of a run's newest checkpoint (the paper's Figs. 2, 4, 12): the full drum
+    at an oblique angle, and the big and the small grains alone seen normal to the free
+    surface, with the end slices trimmed as in the paper's S_a.  The checkpoint is turned into
+    a one-frame H5MD file by a zero-length `grancyl run` that starts from it."""
+    ckdir = os.path.join(run_dir, "checkpoints")
+    if not client or not os.path.isdir(ckdir):
+        return {}
+    cks = sorted(f for f in os.listdir(ckdir) if f.startswith("ckpt-") and f.endswith(".h5"))
+    if not cks:
+        return {}
+    ck = os.path.join(ckdir, cks[-1])
+    tmp = tempfile.mkdtemp(prefix="grancyl-views-")
+    try:
+        # The run's scene with its fill replaced by the checkpoint, sampling at once.
+        lines, in_fill = [], False
+        with open(os.path.join(run_dir, "scene.toml")) as f:
+            for line in f:
+                head = line.strip()
+                if head.startswith("["):
+                    in_fill = head == "[fill]"
+                    lines.append(line)
+                    if in_fill:
+                        lines.append('initial = "file"\n')
+                        lines.append(f'from_file = "{ck}"\n')
+                    continue
+                key = head.split("=", 1)[0].strip()
+                if in_fill and key in ("n", "blocks", "initial_speed", "seed", "initial", "from_file"):
+                    continue
+                if key == "snapshot_every":
+                    line = "snapshot_every = 1\n"
+                elif key == "sample_interval":
+                    line = "sample_interval = 0.001\n"
+                lines.append(line)
+        scene = os.path.join(tmp, "scene.toml")
+        with open(scene, "w") as f:
+            f.writelines(lines)
+        out = os.path.join(tmp, "out")
+        r = subprocess.run([binary, "run", scene, "--revolutions", "0.001", "--out", out, "--threads", "1"],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
+        snap = os.path.join(out, "snapshots.h5")
+        if r.returncode != 0 or not os.path.exists(snap):
+            log(f"{run_id}: no final views ({r.stdout.strip()[-300:]})")
+            return {}
+        label = f"{run_id} at step {int(cks[-1][5:-3])}" if cks[-1][5:-3].isdigit() else run_id
+        views = {"final-oblique": ["--view", "oblique"],
+                 "final-top-big": ["--view", "top", "--species", "big", "--trim-ends", "0.1"],
+                 "final-top-small": ["--view", "top", "--species", "small", "--trim-ends", "0.1"]}
+        res = {}
+        for name, opts in views.items():
+            dst = os.path.join(images_dir, f"{run_id}-{name}.png")
+            r = subprocess.run([client, "render", snap, "-o", dst, "--size", "1200x450", "--run-id", label] + opts,
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
+            if r.returncode == 0 and os.path.exists(dst):
+                res[name] = dst
+            else:
+                log(f"{run_id}: render {name} failed: {r.stdout.strip()[-300:]}")
+        return res
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def band_plot(d, run_id, images_dir):
+    """Band count against revolutions (raw samples and a running median), matplotlib."""
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except Exception:  # noqa: BLE001
+        return None
+    t, b = d["revolutions"], d["bands"].astype(float)
+    k = max(1, min(len(b) // 10, 41)) | 1
+    med = np.array([np.median(b[max(0, i - k // 2):i + k // 2 + 1]) for i in range(len(b))])
+    fig, ax = plt.subplots(figsize=(7, 3), dpi=100)
+    ax.plot(t, b, ".", ms=2, color="0.6", label="per sample")
+    ax.plot(t, med, "-", color="C0", lw=1.2, label=f"running median ({k} samples)")
+    ax.set_xlabel("revolutions n_R")
+    ax.set_ylabel("axial bands")
+    ax.set_title(f"{run_id}: band count")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = os.path.join(images_dir, f"{run_id}-bands.png")
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
 def overlay_plots(data, images_dir, prefix):
     """S_r(t) and S_a(t) of all runs in one figure each (matplotlib, optional)."""
     try:
@@ -757,6 +844,11 @@ def main(argv=None):
         v, notes = verdict(rid, table[ref], rad, bands, revs)
         ck = checkpoint_sr(os.path.join(args.work, rid))
         plots = client_plots(client, os.path.join(args.work, rid, "timeseries.h5"), rid, args.images)
+        bp = band_plot(d, rid, args.images)
+        if bp:
+            plots["bands"] = bp
+        if not args.tiny:
+            plots.update(final_views(binary, client, os.path.join(args.work, rid), rid, args.images))
         results.append({"id": rid, "ref": ref, "radial": rad, "bands": bands, "revs": revs,
                         "wall": wall, "rate": rate, "verdict": v, "notes": notes, "plots": plots, "ck": ck,
                         "steps": int(d["step"][-1]), "build_id": d.get("build_id", ""),
