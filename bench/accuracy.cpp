@@ -27,6 +27,22 @@ struct Dynamics {
   double angle_deg = 0, s_r = 0, seconds_per_rev = 0;
 };
 
+// |e - e_c| of a head-on collision, over kPhases impact phases relative to the step grid (the
+// error of a single collision jumps with where the first touch falls between two steps).
+struct RestitutionError {
+  double mean = 0, max = 0;
+};
+constexpr int kPhases = 8;
+RestitutionError restitution_error(double dt, double exact) {
+  RestitutionError r;
+  for (int k = 0; k < kPhases; ++k) {
+    const double e = std::abs(testing::head_on(dt, 1.0, (k + 0.5) / kPhases).restitution - exact);
+    r.mean += e / kPhases;
+    r.max = std::max(r.max, e);
+  }
+  return r;
+}
+
 // Runs the scene for `revs` revolutions; the angle of repose is averaged over the last quarter.
 Dynamics run_scene(Scene s, double revs) {
   Simulation sim(s);
@@ -85,6 +101,9 @@ int main(int argc, char** argv) {
   app.add_option("-n,--particles", n, "particles");
   app.add_option("--threads", threads, "threads (0: all)");
   app.add_option("--out", out, "output prefix (.csv, .png)");
+  bool collisions_only = false;
+  app.add_flag("--collisions-only", collisions_only,
+               "only (a) and (b): restitution error over impact phases and energy drift, per dt");
   CLI11_PARSE(app, argc, argv);
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // a long run shows (and keeps) its lines as it goes
 
@@ -94,6 +113,16 @@ int main(int argc, char** argv) {
   base.fill.n = n;
   base.threads = threads;
   const auto exact = spring_dashpot(1000, 5, 0.5);
+
+  if (collisions_only) {
+    std::printf("%8s %16s %16s %12s\n", "dt", "|e - e_c| mean", "|e - e_c| max", "dE/E");
+    for (double dt : dts) {
+      const auto r = restitution_error(dt, exact.restitution);
+      std::printf("%8g %16.4g %16.4g %12.4g\n", dt, r.mean, r.max, testing::energy_error(dt, 3.0));
+    }
+    std::printf("(restitution over %d impact phases; closed form e_c = %.5f)\n", kPhases, exact.restitution);
+    return 0;
+  }
 
   auto dynamics = [&](double dt) {
     std::vector<double> angle, sr, spr;
@@ -114,20 +143,21 @@ int main(int argc, char** argv) {
   std::printf("reference angle of repose %.2f +- %.2f deg, S_r %.4f +- %.4f\n", ref[0].mean,
               ref[0].spread, ref[1].mean, ref[1].spread);
   std::ofstream csv(out + ".csv");
-  csv << "dt,s_per_rev,restitution_error,energy_drift,angle_deg,angle_spread,angle_error,s_r,"
+  csv << "dt,s_per_rev,restitution_error,restitution_error_max,energy_drift,angle_deg,angle_spread,angle_error,s_r,"
          "s_r_spread,s_r_error\n";
-  std::printf("%8s %10s %12s %12s %16s %10s %16s %10s\n", "dt", "s/rev", "|e - e_c|", "dE/E",
+  std::printf("%8s %10s %12s %12s %16s %10s %16s %10s\n", "dt", "s/rev", "|e - e_c|*", "dE/E",
               "angle (deg)", "|d angle|", "S_r", "|d S_r|");
   std::vector<double> xs, e_rest, e_energy, e_angle, e_sr;
   double best_dt = 0;
   for (double dt : dts) {
-    const double rest_err = std::abs(testing::head_on(dt).restitution - exact.restitution);
+    const auto rest = restitution_error(dt, exact.restitution);
+    const double rest_err = rest.mean;
     const double drift = testing::energy_error(dt, 3.0);
     const auto d = dynamics(dt);
     const double da = std::abs(d[0].mean - ref[0].mean), ds = std::abs(d[1].mean - ref[1].mean);
     std::printf("%8g %10.3f %12.4g %12.4g %9.2f +- %4.2f %10.2f %9.4f +- %5.4f %10.4f\n", dt,
                 d[2].mean, rest_err, drift, d[0].mean, d[0].spread, da, d[1].mean, d[1].spread, ds);
-    csv << dt << ',' << d[2].mean << ',' << rest_err << ',' << drift << ',' << d[0].mean << ','
+    csv << dt << ',' << d[2].mean << ',' << rest_err << ',' << rest.max << ',' << drift << ',' << d[0].mean << ','
         << d[0].spread << ',' << da << ',' << d[1].mean << ',' << d[1].spread << ',' << ds
         << std::endl;  // flushed per row
     // Within the seed-to-seed spread of the reference and of this dt combined.
@@ -140,6 +170,7 @@ int main(int argc, char** argv) {
     e_angle.push_back(da / std::max(1e-9, std::abs(ref[0].mean)));
     e_sr.push_back(ds);
   }
+  std::printf("* restitution error: mean over %d impact phases relative to the step grid\n", kPhases);
   if (best_dt > 0)
     std::printf("fastest dt whose angle and S_r errors stay within the seed-to-seed spread: %g\n",
                 best_dt);

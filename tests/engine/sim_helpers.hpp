@@ -45,8 +45,10 @@ struct Collision {
 };
 
 // Two equal grains meet head on at relative speed 2; returns what the engine measured.
-inline Collision head_on(double dt, double d = 1.0) {
-  auto a = grain(-0.55 * d, 0, 15, d), b = grain(0.55 * d, 0, 15, d);
+// `phase` in [0, 1) shifts the first touch by that fraction of a step.
+inline Collision head_on(double dt, double d = 1.0, double phase = 0.0) {
+  const double x0 = 0.55 * d + phase * dt;  // each grain moves at speed 1
+  auto a = grain(-x0, 0, 15, d), b = grain(x0, 0, 15, d);
   a.v = {1, 0, 0};
   b.v = {-1, 0, 0};
   Scene s = particle_scene({a, b});
