@@ -298,11 +298,13 @@ Status GrancylService::WatchSamples(ServerContext* ctx, const v1::WatchSamplesRe
     q.since_step = req->since_step();
     q.limit = 256;
     q.with_profiles = !req->omit_profiles();
+    // State first, then samples: a run's last sample is stored before it turns terminal. The
+    // cursor that wait_for_change returns was taken before the next batch is read, so it
+    // serves as that iteration's state (one lock fewer per sample: the run's thread needs the
+    // same lock for every sample it records).
     RunCursor seen = manager_.cursor(req->run_id());
     for (;;) {
       if (auto end = stream_should_end(ctx, manager_)) return *end;
-      // State first, then samples: a run's last sample is stored before it turns terminal.
-      seen = manager_.cursor(req->run_id());
       const std::vector<Sample> batch = manager_.samples(req->run_id(), q);
       for (const Sample& s : batch) {
         v1::Sample msg;
@@ -310,9 +312,12 @@ Status GrancylService::WatchSamples(ServerContext* ctx, const v1::WatchSamplesRe
         if (!slot.write(writer, msg)) return Status::CANCELLED;
         q.since_step = s.step;
       }
-      if (static_cast<std::int64_t>(batch.size()) == q.limit) continue;
+      if (static_cast<std::int64_t>(batch.size()) == q.limit) {
+        seen = manager_.cursor(req->run_id());
+        continue;
+      }
       if (stream_done(seen.state, req->stop_when_idle())) return Status::OK;
-      manager_.wait_for_change(req->run_id(), seen, options_.poll);
+      seen = manager_.wait_for_change(req->run_id(), seen, options_.poll);
     }
   });
 }

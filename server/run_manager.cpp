@@ -42,7 +42,9 @@ struct RunManager::Entry {
   // Deterministic engine events already in the log at or after the step the driver resumed
   // from: the replay after a crash emits them again, and they are not logged twice.
   std::multiset<std::tuple<int, std::int64_t, std::string>> replay;
-  std::deque<Sample> recent;          // the newest samples, contiguous, oldest first
+  // The newest samples, contiguous, oldest first. Shared and immutable, so that a watcher
+  // takes pointers under the lock and copies (profiles and all) after it.
+  std::deque<std::shared_ptr<const Sample>> recent;
   int damaged_retries = 0;            // damaged output files set aside by this process
 };
 
@@ -301,6 +303,7 @@ RunObserver RunManager::make_observer(const std::string& id) {
 }
 
 void RunManager::on_sample(const std::string& id, const Sample& s) {
+  auto shared = std::make_shared<const Sample>(s);  // allocated before the lock
   std::lock_guard lk(mu_);
   Entry& e = find(id);
   e.rec.step = s.step;
@@ -309,8 +312,8 @@ void RunManager::on_sample(const std::string& id, const Sample& s) {
   ++e.sample_version;
   // The newest samples stay in memory for watchers (a replay from an older checkpoint
   // replaces the ones it takes again, as the registry does).
-  while (!e.recent.empty() && e.recent.back().step >= s.step) e.recent.pop_back();
-  e.recent.push_back(s);
+  while (!e.recent.empty() && e.recent.back()->step >= s.step) e.recent.pop_back();
+  e.recent.push_back(std::move(shared));
   if (e.recent.size() > kRecentSamples) e.recent.pop_front();
   try {
     registry_.put_sample(id, s);
@@ -934,31 +937,41 @@ std::vector<RunView> RunManager::list() const {
 }
 
 std::vector<Sample> RunManager::samples(const std::string& id, const SampleQuery& q) const {
+  // From memory when the recent samples hold every sample the query asks for: watchers
+  // following a live run never touch the registry (whose lock the run's own writes need).
+  // Only pointers are taken under the lock, which the run's thread needs for every sample.
+  std::vector<std::shared_ptr<const Sample>> picked;
+  bool in_memory = false;
   {
-    // From memory when the recent samples hold every sample the query asks for: watchers
-    // following a live run never touch the registry (whose lock the run's own writes need).
     std::lock_guard lk(mu_);
     const Entry& e = find(id);
-    if (!e.recent.empty() && (q.latest_only ? q.since_step < e.recent.back().step
-                                            : q.since_step >= e.recent.front().step)) {
-      std::vector<Sample> out;
-      auto copy = [&](const Sample& x) {
-        out.push_back(x);
-        if (!q.with_profiles) {
-          out.back().axial_profile.clear();
-          out.back().radial_profile.clear();
-        }
-      };
+    if (!e.recent.empty() && (q.latest_only ? q.since_step < e.recent.back()->step
+                                            : q.since_step >= e.recent.front()->step)) {
+      in_memory = true;
       if (q.latest_only) {
-        copy(e.recent.back());
-        return out;
+        picked.push_back(e.recent.back());
+      } else {
+        auto it = std::upper_bound(e.recent.begin(), e.recent.end(), q.since_step,
+                                   [](std::int64_t step, const auto& x) { return step < x->step; });
+        for (; it != e.recent.end() && (q.limit <= 0 || static_cast<std::int64_t>(picked.size()) < q.limit); ++it)
+          picked.push_back(*it);
       }
-      auto it = std::upper_bound(e.recent.begin(), e.recent.end(), q.since_step,
-                                 [](std::int64_t step, const Sample& x) { return step < x.step; });
-      for (; it != e.recent.end() && (q.limit <= 0 || static_cast<std::int64_t>(out.size()) < q.limit); ++it)
-        copy(*it);
-      return out;
     }
+  }
+  if (in_memory) {
+    std::vector<Sample> out;
+    out.reserve(picked.size());
+    for (const auto& x : picked) {
+      if (q.with_profiles) {
+        out.push_back(*x);
+      } else {
+        Sample light = *x;  // (the profiles are dropped before they are sent)
+        light.axial_profile.clear();
+        light.radial_profile.clear();
+        out.push_back(std::move(light));
+      }
+    }
+    return out;
   }
   return registry_.samples(id, q);
 }
