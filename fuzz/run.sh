@@ -51,9 +51,6 @@ PY
     cp -n "$root/tests/fuzz/corpus/$kind"/* "$work"/ 2>/dev/null || true
   fi
   extra=()
-  # read_timeseries hangs on most damaged files (an open issue, docs/reliability.md): keep
-  # fuzzing past the timeouts in fork mode, and count them.
-  [ "$t" = fuzz_timeseries ] && extra=(-fork=1 -ignore_timeouts=1)
   # FUZZ_KEEP_GOING=1: fork mode past crashes, OOMs and timeouts, to collect more than the first.
   [ "${FUZZ_KEEP_GOING:-0}" = 1 ] && extra=(-fork=1 -ignore_timeouts=1 -ignore_crashes=1 -ignore_ooms=1)
   echo "== $t: $seconds s on $(ls "$work" | wc -l) seed inputs"

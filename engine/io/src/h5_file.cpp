@@ -142,10 +142,11 @@ void check_extent(const std::filesystem::path& file, const std::string& name, hi
   }
 }
 
-// Before reading rows [first, first + count) of a chunked dataset with a filter pipeline: a
-// chunk that no size-changing filter will expand must be stored whole, or HDF5 (1.10) copies a
-// whole chunk out of its shorter buffer (a heap overflow on a damaged chunk index or filter
-// pipeline). rows == 0: the whole dataset.
+// Before reading rows [first, first + count) of a chunked dataset with a filter pipeline: every
+// chunk must lie within the file (HDF5 allocates a buffer of the stored size the chunk index
+// claims: 4 GiB for a damaged entry), and a chunk that no size-changing filter will expand
+// must be stored whole, or HDF5 (1.10) copies a whole chunk out of its shorter buffer (a heap
+// overflow on a damaged chunk index or filter pipeline).
 void check_chunks(const std::filesystem::path& file, const std::string& name, hid_t dset,
                   const Shape& dims, hsize_t first, hsize_t count) {
   if (dims.empty()) return;
@@ -176,6 +177,7 @@ void check_chunks(const std::filesystem::path& file, const std::string& name, hi
     lo[d] = a / chunk[d] * chunk[d];
     hi[d] = b;
   }
+  const hsize_t fsize = file_bytes(file);
   Shape at = lo;
   for (;;) {
     unsigned mask = 0;
@@ -183,6 +185,11 @@ void check_chunks(const std::filesystem::path& file, const std::string& name, hi
     hsize_t size = 0;
     if (H5Dget_chunk_info_by_coord(dset, at.data(), &mask, &addr, &size) >= 0 && addr != HADDR_UNDEF &&
         size > 0) {
+      if (addr > fsize || size > fsize - addr) {
+        throw_format(file, name,
+                     "chunk at " + shape_text(at) + " of " + std::to_string(size) + " bytes at " +
+                         std::to_string(addr) + " lies beyond the end of the file (file damaged)");
+      }
       bool expands = false;
       for (std::size_t i = 0; i < filters.size(); ++i)
         if (!(mask & (1u << i)) && (filters[i] < 0 || changes_size(filters[i]))) expands = true;
