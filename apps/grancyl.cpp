@@ -139,11 +139,14 @@ int cmd_analyze(const std::string& file, const std::string& profiles) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // OpenMP reads its wait policy when the process starts. Spinning waits make a run 10x slower
-  // when the cores are shared (measured: validation/notes.md), so unless the user chose a
-  // policy, start again with sleeping waits.
+  // OpenMP reads its wait policy when the process starts. libgomp's default spins for about
+  // 300,000 iterations at every barrier, which makes a run up to 10x slower when the cores are
+  // shared (validation/notes.md); sleeping at once (OMP_WAIT_POLICY=PASSIVE) costs a thread
+  // wake-up at each of a step's parallel regions, 13 % of run E's step on two idle cores. A
+  // short spin catches the gaps between regions and gives up quickly on a busy machine
+  // (docs/performance.md). Unless the user chose a policy, start again with it.
   if (std::getenv("OMP_WAIT_POLICY") == nullptr && std::getenv("GOMP_SPINCOUNT") == nullptr) {
-    ::setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
+    ::setenv("GOMP_SPINCOUNT", "3000", 1);
     ::execv("/proc/self/exe", argv);  // returns only on failure: carry on with the default
   }
   CLI::App app{"grancyl: granular segregation in a rotating cylinder (Rapaport 2007 model)"};

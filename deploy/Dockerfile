@@ -37,7 +37,7 @@ COPY --from=build /opt/grancyl/share/grancyl/ /opt/grancyl/share/grancyl/
 COPY examples/ /opt/grancyl/share/grancyl/examples/
 COPY deploy/grancyld.example.toml /opt/grancyl/share/grancyl/grancyld.example.toml
 ENV PATH=/opt/grancyl/bin:$PATH \
-    OMP_WAIT_POLICY=PASSIVE
+    GOMP_SPINCOUNT=3000
 USER grancyl
 WORKDIR /var/lib/grancyl
 # Run registry, run directories, checkpoints: keep them in a volume across containers.
