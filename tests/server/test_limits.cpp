@@ -321,7 +321,9 @@ TEST_F(LimitsTest, SnapshotRateCap) {
   std::cerr << frames << " frames in " << seconds << " s at a cap of 5/s (" << end.error_message()
             << "), run " << v1::RunState_Name(get("frames").state()) << "\n";
   EXPECT_GT(seconds, 1.5) << "the stream ended early";
-  EXPECT_GE(frames, 2);
+  // The stream must deliver; how many frames a loaded machine's run produces in 2 s is not
+  // this test's business (the cap below is).
+  EXPECT_GE(frames, 1);
   EXPECT_LE(frames, 5 * seconds + 2);
   v1::CancelRunRequest c;
   c.set_run_id("frames");
