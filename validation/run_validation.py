@@ -49,6 +49,7 @@ TRANSIENT_REVS = 200.0  # the paper's transients last "less than 200 revolutions
 #                         a positive S_r that has not decayed before this is only "P or T"
 BAND_SUSTAIN = 5  # samples in a row with >= 2 bands before banding counts as begun
 BAND_FINAL_SAMPLES = 20  # final band count: median over the last 20 samples
+FINAL_VIEW_REVS = 100.0  # rendered final views only for runs long enough to have bands (PNGs are large)
 BAND_MIN_REVS = 200.0  # the paper's bands take hundreds of revolutions to form
 
 
@@ -474,7 +475,7 @@ def final_views(binary, client, run_dir, run_id, images_dir):
         res = {}
         for name, opts in views.items():
             dst = os.path.join(images_dir, f"{run_id}-{name}.png")
-            r = subprocess.run([client, "render", snap, "-o", dst, "--size", "1200x450", "--run-id", label] + opts,
+            r = subprocess.run([client, "render", snap, "-o", dst, "--size", "900x340", "--supersample", "1", "--run-id", label] + opts,
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
             if r.returncode == 0 and os.path.exists(dst):
                 res[name] = dst
@@ -847,7 +848,7 @@ def main(argv=None):
         bp = band_plot(d, rid, args.images)
         if bp:
             plots["bands"] = bp
-        if not args.tiny:
+        if not args.tiny and revs >= FINAL_VIEW_REVS:
             plots.update(final_views(binary, client, os.path.join(args.work, rid), rid, args.images))
         results.append({"id": rid, "ref": ref, "radial": rad, "bands": bands, "revs": revs,
                         "wall": wall, "rate": rate, "verdict": v, "notes": notes, "plots": plots, "ck": ck,
