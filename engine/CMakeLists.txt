@@ -17,6 +17,7 @@ add_library(grancyl_engine
   src/pair_kernel_generic.cpp
   src/pair_kernel_avx2.cpp
   src/pair_kernel_avx512.cpp
+  src/candidate_scan_avx512.cpp
   src/simulation.cpp)
 add_library(grancyl::engine ALIAS grancyl_engine)
 target_include_directories(grancyl_engine PUBLIC
@@ -24,12 +25,13 @@ target_include_directories(grancyl_engine PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(grancyl_engine PUBLIC grancyl_analysis PRIVATE OpenMP::OpenMP_CXX)
-# The pair kernel is built for three instruction sets and chosen at run time. No FMA
-# contraction anywhere in the kernel, so every variant gives the same bits.
+# The pair kernel is built for three instruction sets and chosen at run time (the candidate
+# test of the list build for two). No FMA contraction anywhere in them, so every variant
+# gives the same bits.
 set_source_files_properties(src/pair_kernel_generic.cpp src/pair_kernel_avx2.cpp
-  src/pair_kernel_avx512.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno;-fno-trapping-math")
+  src/pair_kernel_avx512.cpp src/neighbour_list.cpp src/candidate_scan_avx512.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno;-fno-trapping-math")
 set_property(SOURCE src/pair_kernel_avx2.cpp APPEND PROPERTY COMPILE_OPTIONS -mavx2)
-set_property(SOURCE src/pair_kernel_avx512.cpp APPEND PROPERTY COMPILE_OPTIONS
+set_property(SOURCE src/pair_kernel_avx512.cpp src/candidate_scan_avx512.cpp APPEND PROPERTY COMPILE_OPTIONS
   -mavx512f -mavx512dq -mavx512vl -mprefer-vector-width=512)
 
 set_target_properties(grancyl_analysis PROPERTIES EXPORT_NAME analysis)

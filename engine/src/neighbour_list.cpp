@@ -1,5 +1,7 @@
 #include "neighbour_list.hpp"
 
+#include "candidate_scan.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -84,6 +86,7 @@ struct CandidateSearch {
   const std::uint32_t *cell_start, *cell_of;
   int nx, ny, nz;
   double period, half_grow, skin;
+  RowScanFn scan;  // vectorised candidate test, or nullptr for the loop below
 
   // f(first, last) for each particle range of i's half stencil.
   template <bool kP, class F>
@@ -137,6 +140,13 @@ struct CandidateSearch {
     const double* __restrict pd = d;
     const double hg = half_grow, sk = skin, L = period, inv_l = 1.0 / period;
     std::uint32_t k = 0;
+    if (scan) {
+      const RowScan row{px, py, pz, pd, xi, yi, zi, di, hg, sk, L, inv_l};
+      for_each_cell<kP>(i, [&](std::uint32_t a, std::uint32_t b) {
+        if (a < b) k += scan(row, a, b, out + k);
+      });
+      return k;
+    }
     for_each_cell<kP>(i, [&](std::uint32_t a, std::uint32_t b) {
       for (std::uint32_t j = a; j < b; ++j) {
         const double dx = xi - px[j], dy = yi - py[j];
@@ -167,7 +177,8 @@ void NeighbourList::build(const double* px, const double* py, const double* pz, 
   for (std::size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
 
   const CandidateSearch search{px, py, pz, pd, cell_start_.data(), cell_of_particle_.data(),
-                               grid.nx, grid.ny, grid.nz, grid.length, 0.5 * grow, skin};
+                               grid.nx, grid.ny, grid.nz, grid.length, 0.5 * grow, skin,
+                               select_row_scan(grid.periodic_z)};
   // One pass: each thread collects the pairs of a contiguous block of owners, then the blocks
   // are concatenated in owner order, so the list does not depend on the thread count.
   start.resize(n + 1);
@@ -183,7 +194,7 @@ void NeighbourList::build(const double* px, const double* py, const double* pz, 
     for (std::size_t i = i0; i < i1; ++i) {
       start[i] = static_cast<std::uint32_t>(used);
       const std::size_t bound = search.candidates(i);
-      if (buf.size() < used + bound) buf.resize(2 * (used + bound));
+      if (buf.size() < used + bound + 8) buf.resize(2 * (used + bound + 8));  // + 8: see RowScanFn
       used += periodic ? search.collect<true>(i, buf.data() + used)
                        : search.collect<false>(i, buf.data() + used);
     }

@@ -14,6 +14,9 @@ struct PairKernelArgs {
   // Particles (engine order).
   const double *x, *y, *z, *vx, *vy, *vz, *wx, *wy, *wz, *d;
   const std::int32_t* species;  // 32-bit so the species lookup vectorises with the doubles
+  // The same particle data packed per grain for kernels that load whole records (see
+  // kRecordDoubles); null for kernels that read the arrays above.
+  const double* rec;
   // Pairs: owner i, partner j.
   const std::uint32_t *owner, *partner;
   // Per-pair outputs and history.
@@ -24,17 +27,26 @@ struct PairKernelArgs {
   double gamma_s[4], mu[4];
 };
 
+// Record of one grain for the packed kernels, 32-byte aligned quarters:
+//   x y z d | vx vy vz c | wx wy wz 0   (c: species as 0.0 / 1.0)
+inline constexpr std::size_t kRecordDoubles = 12;
+
 // Returns the largest overlap / d_ij in the block (blow-up detection).
 using PairKernelFn = double (*)(const PairKernelArgs&, std::size_t q0, std::size_t q1);
+
+struct PairKernel {
+  PairKernelFn fn = nullptr;
+  bool packed = false;  // reads PairKernelArgs::rec (the caller packs it before each call)
+};
 
 // Index: friction 8 | history 4 | species table 2 | periodic 1. Picks the widest instruction
 // set this CPU has (AVX-512, AVX2, baseline); GRANCYL_ISA=generic|avx2|avx512 overrides.
 // All variants give the same bits: no FMA contraction, same operation order per pair.
-PairKernelFn select_pair_kernel(int features);
+PairKernel select_pair_kernel(int features);
 const char* selected_pair_kernel_isa();
 
-PairKernelFn pair_kernel_generic(int features);
-PairKernelFn pair_kernel_avx2(int features);
-PairKernelFn pair_kernel_avx512(int features);
+PairKernel pair_kernel_generic(int features);
+PairKernel pair_kernel_avx2(int features);
+PairKernel pair_kernel_avx512(int features);
 
 }  // namespace grancyl::detail

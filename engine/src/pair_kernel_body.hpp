@@ -118,7 +118,7 @@ double pair_kernel(const PairKernelArgs& a, std::size_t q0, std::size_t q1) {
   return worst;
 }
 
-PairKernelFn pair_kernel_table(int features) {
+[[maybe_unused]] PairKernelFn pair_kernel_table(int features) {
   static constexpr PairKernelFn table[16] = {
       pair_kernel<false, false, false, false>, pair_kernel<false, false, false, true>,
       pair_kernel<false, false, true, false>,  pair_kernel<false, false, true, true>,

@@ -2,5 +2,5 @@
 #include "pair_kernel_body.hpp"
 
 namespace grancyl::detail {
-PairKernelFn pair_kernel_generic(int features) { return pair_kernel_table(features); }
+PairKernel pair_kernel_generic(int features) { return {pair_kernel_table(features), false}; }
 }  // namespace grancyl::detail

@@ -1,6 +1,7 @@
 #include <cstdlib>
 #include <string_view>
 
+#include "candidate_scan.hpp"
 #include "pair_kernel.hpp"
 
 namespace grancyl::detail {
@@ -23,11 +24,15 @@ std::string_view chosen_isa() {
 
 const char* selected_pair_kernel_isa() { return chosen_isa().data(); }
 
-PairKernelFn select_pair_kernel(int features) {
+PairKernel select_pair_kernel(int features) {
   const std::string_view isa = chosen_isa();
   if (isa == "avx512") return pair_kernel_avx512(features);
   if (isa == "avx2") return pair_kernel_avx2(features);
   return pair_kernel_generic(features);
+}
+
+RowScanFn select_row_scan(bool periodic) {
+  return chosen_isa() == "avx512" ? row_scan_avx512(periodic) : nullptr;
 }
 
 }  // namespace grancyl::detail

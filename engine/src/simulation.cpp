@@ -75,7 +75,9 @@ struct Simulation::Impl {
 
   KernelFeatures features{};
   bool wall_history = false;  // the wall's spring (k_g_wall), independent of the pairs' k_g
-  detail::PairKernelFn pair_kernel = nullptr;  // instantiation for this scene's features
+  detail::PairKernel pair_kernel;  // instantiation for this scene's features
+  std::vector<double> rec_store;   // packed per-grain records, when pair_kernel.packed
+  double* rec = nullptr;           // rec_store's first 64-byte boundary
   std::vector<std::uint32_t> owner;            // owner i of each pair (flat pair loop)
   std::vector<std::int32_t> species32;         // c_i widened, refreshed at every rebuild
   ContactCoefficients pair_coef[2][2];
@@ -94,6 +96,7 @@ struct Simulation::Impl {
   void kick();
   void compute_forces();
   void pair_forces();
+  void pack_records();
   template <bool kF, bool kH>
   void wall_forces();
   void cap_forces();
@@ -313,8 +316,34 @@ void Simulation::Impl::kick() {
   }
 }
 
+void Simulation::Impl::pack_records() {
+  // The kernel loads each grain's inputs as three aligned 32-byte quarters (pair_kernel.hpp).
+  constexpr std::size_t kR = detail::kRecordDoubles;
+  const std::size_t n = p.size();
+  if (rec_store.size() < kR * n + 8) {
+    rec_store.assign(kR * n + 8, 0.0);
+    const auto addr = reinterpret_cast<std::uintptr_t>(rec_store.data());
+    rec = rec_store.data() + ((64 - addr % 64) % 64) / sizeof(double);
+  }
+  double* __restrict r = rec;
+  const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
+  const double *__restrict vx = p.vx.data(), *__restrict vy = p.vy.data(), *__restrict vz = p.vz.data();
+  const double *__restrict wx = p.wx.data(), *__restrict wy = p.wy.data(), *__restrict wz = p.wz.data();
+  const double* __restrict d = p.diameter.data();
+  const std::int32_t* __restrict c = species32.data();
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::size_t i = 0; i < n; ++i) {
+    double* g = r + kR * i;
+    g[0] = x[i]; g[1] = y[i]; g[2] = z[i]; g[3] = d[i];
+    g[4] = vx[i]; g[5] = vy[i]; g[6] = vz[i]; g[7] = static_cast<double>(c[i]);
+    g[8] = wx[i]; g[9] = wy[i]; g[10] = wz[i]; g[11] = 0.0;
+  }
+}
+
 void Simulation::Impl::pair_forces() {
+  if (pair_kernel.packed) pack_records();
   detail::PairKernelArgs a{};
+  a.rec = pair_kernel.packed ? rec : nullptr;
   a.x = p.x.data(); a.y = p.y.data(); a.z = p.z.data();
   a.vx = p.vx.data(); a.vy = p.vy.data(); a.vz = p.vz.data();
   a.wx = p.wx.data(); a.wy = p.wy.data(); a.wz = p.wz.data();
@@ -346,7 +375,7 @@ void Simulation::Impl::pair_forces() {
   double worst = 0.0;
 #pragma omp parallel for schedule(static) num_threads(threads) reduction(max : worst)
   for (std::size_t b = 0; b < nblocks; ++b)
-    worst = std::max(worst, pair_kernel(a, b * kBlock, std::min(np, (b + 1) * kBlock)));
+    worst = std::max(worst, pair_kernel.fn(a, b * kBlock, std::min(np, (b + 1) * kBlock)));
   if (worst > kBlowUpOverlap) report_blow_up();
 }
 
@@ -635,7 +664,8 @@ NeighbourStats Simulation::neighbour_stats() const {
                         &m.ref_y, &m.ref_z, &m.scratch})
     bytes += cap(*v);
   bytes += cap(p.species) + cap(p.id) + cap(m.old_start) + cap(m.old_partner) + cap(m.wall_list) +
-           cap(m.cap_list) + cap(m.perm) + cap(m.inv_perm) + cap(m.scratch_u32) + m.nl.bytes();
+           cap(m.cap_list) + cap(m.perm) + cap(m.inv_perm) + cap(m.scratch_u32) + cap(m.owner) +
+           cap(m.species32) + cap(m.rec_store) + m.nl.bytes();
   st.bytes = bytes;
   return st;
 }

@@ -374,17 +374,43 @@ TEST(Determinism, SameSeedSameBitsAndIndependentOfThreadCount) {
 }
 
 TEST(Determinism, EveryInstructionSetGivesTheSameBits) {
-  // The pair kernel is compiled for AVX-512, AVX2 and the baseline; no FMA contraction and the
-  // same operation order per pair make them agree to the last bit (GRANCYL_ISA picks one).
-  std::vector<std::unique_ptr<Simulation>> sims;
-  for (const char* isa : {"generic", "avx2", "avx512"}) {
-    ::setenv("GRANCYL_ISA", isa, 1);
-    sims.push_back(std::make_unique<Simulation>(small_drum(1)));
-    sims.back()->run(600);
+  // The pair kernel is compiled for AVX-512 (reading packed records), AVX2 and the baseline,
+  // and the list build's candidate test for AVX-512 and the baseline; no FMA contraction and
+  // the same operation order per pair make them agree to the last bit (GRANCYL_ISA picks
+  // one). Every specialisation of the kernel: the default scene (history, species table,
+  // caps), periodic, k_g = 0 with one gamma_s, no tangential forces at all.
+  std::vector<std::pair<std::string, Scene>> scenes;
+  scenes.emplace_back("default", small_drum(1));
+  Scene periodic = small_drum(1);
+  periodic.drum.periodic = true;
+  scenes.emplace_back("periodic", periodic);
+  Scene plain = small_drum(1);
+  plain.force.k_g = 0.0;
+  plain.force.gamma_s = {{{4.0, 4.0}, {4.0, 4.0}}};
+  plain.force.mu = {{{0.3, 0.3}, {0.3, 0.3}}};
+  scenes.emplace_back("k_g = 0, one gamma_s", plain);
+  Scene frictionless = small_drum(1);
+  frictionless.force.sliding_friction = false;
+  frictionless.force.tangential_spring = false;
+  scenes.emplace_back("no tangential forces", frictionless);
+  for (const auto& [name, scene] : scenes) {
+    std::vector<std::unique_ptr<Simulation>> sims;
+    for (const char* isa : {"generic", "avx2", "avx512"}) {
+      ::setenv("GRANCYL_ISA", isa, 1);
+      sims.push_back(std::make_unique<Simulation>(scene));
+      sims.back()->run(600);
+    }
+    ::unsetenv("GRANCYL_ISA");
+    EXPECT_TRUE(same_state(*sims[0], *sims[1])) << name << ": avx2";
+    EXPECT_TRUE(same_state(*sims[0], *sims[2])) << name << ": avx512";
+    Simulation other_seed = [&] {
+      Scene s = scene;
+      s.fill.seed = 7;
+      return Simulation(s);
+    }();
+    other_seed.run(600);
+    EXPECT_FALSE(same_state(*sims[0], other_seed)) << name;  // the comparison can fail
   }
-  ::unsetenv("GRANCYL_ISA");
-  EXPECT_TRUE(same_state(*sims[0], *sims[1]));
-  EXPECT_TRUE(same_state(*sims[0], *sims[2]));
 }
 
 TEST(Determinism, RestartFromSavedStateIsBitwiseIdentical) {
