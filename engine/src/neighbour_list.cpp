@@ -59,18 +59,16 @@ bool NeighbourList::in_cell_order(const double* x, const double* y, const double
   return true;
 }
 
-void NeighbourList::sort_order(const Particles& p, std::vector<std::uint32_t>& perm) {
+void NeighbourList::sort_order(const Particles& p, std::vector<std::uint32_t>& perm, int threads) {
   const std::size_t n = p.size();
   const std::size_t ncell = static_cast<std::size_t>(grid.nx) * grid.ny * grid.nz;
   cell_of_particle_.resize(n);
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::size_t i = 0; i < n; ++i)
+    cell_of_particle_[i] = static_cast<std::uint32_t>(grid.cell_of(p.x[i], p.y[i], p.z[i]));
   counts_.assign(ncell + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto c = static_cast<std::uint32_t>(grid.cell_of(p.x[i], p.y[i], p.z[i]));
-    cell_of_particle_[i] = c;
-    ++counts_[c + 1];
-  }
+  for (std::size_t i = 0; i < n; ++i) ++counts_[cell_of_particle_[i] + 1];
   for (std::size_t c = 0; c < ncell; ++c) counts_[c + 1] += counts_[c];
-  cell_start_ = counts_;
   perm.resize(n);
   for (std::size_t i = 0; i < n; ++i) perm[counts_[cell_of_particle_[i]]++] = static_cast<std::uint32_t>(i);
 }
@@ -166,15 +164,22 @@ struct CandidateSearch {
 void NeighbourList::build(const double* px, const double* py, const double* pz, const double* pd,
                           std::size_t n, double grow, int threads) {
   const std::size_t ncell = static_cast<std::size_t>(grid.nx) * grid.ny * grid.nz;
-  // Bin the (sorted) particles: cell_start_[c] .. cell_start_[c+1].
-  cell_start_.assign(ncell + 1, 0);
+  // Bin the (sorted) particles: cell_start_[c] .. cell_start_[c+1]. In cell order the first
+  // particle of each cell is where the cell index steps up, which each thread can find alone.
+  cell_start_.resize(ncell + 1);
   cell_of_particle_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto c = static_cast<std::uint32_t>(grid.cell_of(px[i], py[i], pz[i]));
-    cell_of_particle_[i] = c;
-    ++cell_start_[c + 1];
+#pragma omp parallel num_threads(threads)
+  {
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i)
+      cell_of_particle_[i] = static_cast<std::uint32_t>(grid.cell_of(px[i], py[i], pz[i]));
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i <= n; ++i) {
+      const std::size_t lo = i == 0 ? 0 : cell_of_particle_[i - 1] + 1;
+      const std::size_t hi = i == n ? ncell : cell_of_particle_[i];
+      for (std::size_t c = lo; c <= hi; ++c) cell_start_[c] = static_cast<std::uint32_t>(i);
+    }
   }
-  for (std::size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
 
   const CandidateSearch search{px, py, pz, pd, cell_start_.data(), cell_of_particle_.data(),
                                grid.nx, grid.ny, grid.nz, grid.length, 0.5 * grow, skin,
@@ -194,7 +199,7 @@ void NeighbourList::build(const double* px, const double* py, const double* pz, 
     for (std::size_t i = i0; i < i1; ++i) {
       start[i] = static_cast<std::uint32_t>(used);
       const std::size_t bound = search.candidates(i);
-      if (buf.size() < used + bound + 8) buf.resize(2 * (used + bound + 8));  // + 8: see RowScanFn
+      if (buf.size() < used + bound + 8) buf.resize(with_headroom(used + bound + 8));  // + 8: see RowScanFn
       used += periodic ? search.collect<true>(i, buf.data() + used)
                        : search.collect<false>(i, buf.data() + used);
     }
@@ -204,7 +209,7 @@ void NeighbourList::build(const double* px, const double* py, const double* pz, 
     {
       for (int k = 0; k < nt; ++k) thread_offset_[k + 1] += thread_offset_[k];
       const std::size_t total = thread_offset_[nt];
-      if (partner.capacity() < total) partner.reserve(total + total / 8);
+      if (partner.capacity() < total) partner.reserve(with_headroom(total));
       partner.resize(total);
       start[n] = static_cast<std::uint32_t>(total);
     }
@@ -218,7 +223,7 @@ void NeighbourList::build(const double* px, const double* py, const double* pz, 
   rev_start.assign(n + 1, 0);
   for (std::size_t q = 0; q < npairs; ++q) ++rev_start[partner[q] + 1];
   for (std::size_t i = 0; i < n; ++i) rev_start[i + 1] += rev_start[i];
-  if (rev_pair.capacity() < npairs) rev_pair.reserve(npairs + npairs / 4);
+  if (rev_pair.capacity() < npairs) rev_pair.reserve(with_headroom(npairs));
   rev_pair.resize(npairs);
   counts_.assign(rev_start.begin(), rev_start.end() - 1);
   for (std::size_t q = 0; q < npairs; ++q) rev_pair[counts_[partner[q]]++] = static_cast<std::uint32_t>(q);

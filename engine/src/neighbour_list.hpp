@@ -11,6 +11,11 @@
 
 namespace grancyl::detail {
 
+// Capacity for a per-pair buffer of n entries: the pair count drifts by a few per cent
+// between rebuilds, so a little headroom avoids reallocating in the step loop without
+// spending much of the 1 KiB-per-particle budget.
+inline std::size_t with_headroom(std::size_t n) { return n + n / 32 + 64; }
+
 struct CellGrid {
   double x0 = 0, y0 = 0, z0 = 0;   // lower corner
   double inv_cell = 1;             // 1 / cell edge in x and y
@@ -31,7 +36,7 @@ class NeighbourList {
                  double skin);
 
   // Counting sort by cell: perm[new] = old. Stable, so an already sorted set maps to itself.
-  void sort_order(const Particles& p, std::vector<std::uint32_t>& perm);
+  void sort_order(const Particles& p, std::vector<std::uint32_t>& perm, int threads);
 
   // True if the particles are in cell order for this grid (a list can be built without a
   // sort; checkpoints keep that order so a restart rebuilds the very same list).

@@ -157,21 +157,22 @@ void Simulation::Impl::set_particles(std::vector<ParticleSpec> specs) {
 
 void Simulation::Impl::resize_pair_buffers() {
   const std::size_t np = nl.pairs();
-  if (owner.capacity() < np) owner.reserve(np + np / 8);
+  if (owner.capacity() < np) owner.reserve(detail::with_headroom(np));
   owner.resize(np);
   const std::size_t n = p.size();
   species32.resize(n);
-  for (std::size_t i = 0; i < n; ++i) species32[i] = p.species[i];
 #pragma omp parallel for schedule(static) num_threads(threads)
-  for (std::size_t i = 0; i < n; ++i)
+  for (std::size_t i = 0; i < n; ++i) {
+    species32[i] = p.species[i];
     for (std::uint32_t q = nl.start[i]; q < nl.start[i + 1]; ++q) owner[q] = static_cast<std::uint32_t>(i);
+  }
   for (auto* v : {&pfx, &pfy, &pfz, &pwx, &pwy, &pwz}) {
-    if (v->capacity() < np) v->reserve(np + np / 8);
+    if (v->capacity() < np) v->reserve(detail::with_headroom(np));
     v->resize(np);
   }
   if (features.history)
     for (auto* v : {&hux, &huy, &huz}) {
-      if (v->capacity() < np) v->reserve(np + np / 8);
+      if (v->capacity() < np) v->reserve(detail::with_headroom(np));
       v->resize(np);
     }
 }
@@ -222,7 +223,7 @@ void Simulation::Impl::rebuild() {
   const std::size_t n = p.size();
   if (features.periodic)
     for (std::size_t i = 0; i < n; ++i) p.z[i] -= L * std::floor(p.z[i] / L);
-  nl.sort_order(p, perm);
+  nl.sort_order(p, perm, threads);
   p.permute(perm, scratch, scratch_u32, threads);
   if (features.history) {
     old_start.swap(nl.start);
@@ -231,9 +232,13 @@ void Simulation::Impl::rebuild() {
     old_huy.swap(huy);
     old_huz.swap(huz);
   }
-  ref_x = p.x;
-  ref_y = p.y;
-  ref_z = p.z;
+  ref_x.resize(n);
+  ref_y.resize(n);
+  ref_z.resize(n);
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::size_t i = 0; i < n; ++i) {
+    ref_x[i] = p.x[i]; ref_y[i] = p.y[i]; ref_z[i] = p.z[i];
+  }
   build_lists_from(ref_x, ref_y, ref_z);
   resize_pair_buffers();
   if (features.history) transfer_history();
