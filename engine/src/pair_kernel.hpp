@@ -24,6 +24,7 @@ struct PairKernelArgs {
   double *hux, *huy, *huz;
   // Coefficients: single set, or indexed by 2 c_i + c_j.
   double k_n, gamma_n, k_g, u_reset2, dt, half_grow, period, inv_period;
+  double blow_up;  // overlap fraction of d_ij that counts as a blow-up
   double gamma_s[4], mu[4];
 };
 
@@ -31,7 +32,8 @@ struct PairKernelArgs {
 //   x y z d | vx vy vz c | wx wy wz 0   (c: species as 0.0 / 1.0)
 inline constexpr std::size_t kRecordDoubles = 12;
 
-// Returns the largest overlap / d_ij in the block (blow-up detection).
+// Returns the largest (d_ij - r_ij) - blow_up d_ij in the block, at least 0: positive means a
+// pair overlaps by more than the blow-up fraction (a multiply, not a divide, per pair).
 using PairKernelFn = double (*)(const PairKernelArgs&, std::size_t q0, std::size_t q1);
 
 struct PairKernel {

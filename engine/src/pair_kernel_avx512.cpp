@@ -64,6 +64,7 @@ double pair_kernel_packed(const PairKernelArgs& a, std::size_t q0, std::size_t q
   const __m512d gs_bb = _mm512_set1_pd(a.gamma_s[3]);
   const __m512d mu_ss = _mm512_set1_pd(a.mu[0]), mu_sb = _mm512_set1_pd(a.mu[1]);
   const __m512d mu_bb = _mm512_set1_pd(a.mu[3]);
+  const __m512d blow_up = _mm512_set1_pd(a.blow_up);
   __m512d worst = zero;
   std::size_t q = q0;
   for (; q + 8 <= q1; q += 8) {
@@ -157,7 +158,7 @@ double pair_kernel_packed(const PairKernelArgs& a, std::size_t q0, std::size_t q
       _mm512_storeu_pd(a.huy + q, _mm512_maskz_mov_pd(contact, uy));
       _mm512_storeu_pd(a.huz + q, _mm512_maskz_mov_pd(contact, uz));
     }
-    const __m512d overlap = _mm512_maskz_mov_pd(contact, div(sub(dij, dist), dij));
+    const __m512d overlap = _mm512_maskz_mov_pd(contact, sub(sub(dij, dist), mul(blow_up, dij)));
     worst = pick(greater(overlap, worst), overlap, worst);
   }
   // The last few pairs of a block: the array kernel, same arithmetic.

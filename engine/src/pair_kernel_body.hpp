@@ -12,6 +12,7 @@ double pair_kernel(const PairKernelArgs& a, std::size_t q0, std::size_t q1) {
   double worst = 0.0;
   const double k_n = a.k_n, gamma_n = a.gamma_n, k_g = a.k_g, dt = a.dt, hg = a.half_grow;
   const double u_reset2 = a.u_reset2, period = a.period, inv_period = a.inv_period;
+  const double blow_up = a.blow_up;
   // Every array in a restrict-qualified local: stores to the outputs cannot alias the inputs
   // (or the argument struct), which is what lets the compiler vectorise over pairs.
   const double* __restrict X = a.x;
@@ -112,7 +113,7 @@ double pair_kernel(const PairKernelArgs& a, std::size_t q0, std::size_t q1) {
       HUY[q] = contact ? uy : 0.0;
       HUZ[q] = contact ? uz : 0.0;
     }
-    const double overlap = contact ? (dij - dist) / dij : 0.0;
+    const double overlap = contact ? (dij - dist) - blow_up * dij : 0.0;
     worst = overlap > worst ? overlap : worst;
   }
   return worst;

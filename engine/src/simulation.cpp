@@ -368,6 +368,7 @@ void Simulation::Impl::pair_forces() {
   a.half_grow = 0.5 * grow;
   a.period = L;
   a.inv_period = 1.0 / L;
+  a.blow_up = kBlowUpOverlap;
   for (int t = 0; t < 4; ++t) {
     a.gamma_s[t] = c[t / 2][t % 2].gamma_s;
     a.mu[t] = c[t / 2][t % 2].mu;
@@ -381,7 +382,7 @@ void Simulation::Impl::pair_forces() {
 #pragma omp parallel for schedule(static) num_threads(threads) reduction(max : worst)
   for (std::size_t b = 0; b < nblocks; ++b)
     worst = std::max(worst, pair_kernel.fn(a, b * kBlock, std::min(np, (b + 1) * kBlock)));
-  if (worst > kBlowUpOverlap) report_blow_up();
+  if (worst > 0.0) report_blow_up();
 }
 
 void Simulation::Impl::gather_partner_forces() {
