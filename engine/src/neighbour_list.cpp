@@ -75,89 +75,29 @@ void NeighbourList::sort_order(const Particles& p, std::vector<std::uint32_t>& p
 
 namespace {
 
-// The candidate scan of one owner, with everything it reads in locals (no aliasing with the
-// output), writing partners to a raw buffer sized beforehand. Cells are sorted x fastest, so
-// each stencil row of 2 kReach + 1 cells is one contiguous range of particles; the half
-// stencil takes the owner's row from the owner on (partners j > i) plus the rows ahead.
-struct CandidateSearch {
-  const double *x, *y, *z, *d;
-  const std::uint32_t *cell_start, *cell_of;
-  int nx, ny, nz;
-  double period, half_grow, skin;
-  RowScanFn scan;  // vectorised candidate test, or nullptr for the loop below
-
-  // f(first, last) for each particle range of i's half stencil.
-  template <bool kP, class F>
-  void for_each_cell(std::size_t i, F&& f) const {
-    constexpr int r = NeighbourList::kReach;
-    const std::uint32_t c = cell_of[i];
-    const int cx = static_cast<int>(c % nx), cy = static_cast<int>((c / nx) % ny),
-              cz = static_cast<int>(c / (static_cast<std::size_t>(nx) * ny));
-    const int x_lo = std::max(0, cx - r), x_hi = std::min(nx - 1, cx + r);
-    auto row = [&](int oy, int oz, int first_x) {
-      const std::size_t base = (static_cast<std::size_t>(oz) * ny + oy) * nx;
-      return std::pair{cell_start[base + first_x], cell_start[base + x_hi + 1]};
-    };
-    {
-      const auto [a, b] = row(cy, cz, cx);
-      (void)a;
-      f(static_cast<std::uint32_t>(i + 1), b);  // own row: the owner's cell from i on, then +x
+// The baseline candidate search of one owner, everything it reads in locals (no aliasing with
+// the output). Branch-free: every candidate is written, and kept only if within the cutoff.
+template <bool kP>
+std::uint32_t collect(const CandidateScan& s, std::size_t i, std::uint32_t* __restrict out) {
+  const double xi = s.x[i], yi = s.y[i], zi = s.z[i], di = s.d[i];
+  const double* __restrict px = s.x;
+  const double* __restrict py = s.y;
+  const double* __restrict pz = s.z;
+  const double* __restrict pd = s.d;
+  const double hg = s.half_grow, sk = s.skin, L = s.period, inv_l = s.inv_period;
+  std::uint32_t k = 0;
+  s.stencil.for_each_row<kP>(i, [&](std::uint32_t a, std::uint32_t b) {
+    for (std::uint32_t j = a; j < b; ++j) {
+      const double dx = xi - px[j], dy = yi - py[j];
+      double dz = zi - pz[j];
+      if constexpr (kP) dz -= L * std::nearbyint(dz * inv_l);
+      const double rc = hg * (di + pd[j]) + sk;
+      out[k] = j;
+      k += (dx * dx + dy * dy + dz * dz < rc * rc) ? 1u : 0u;
     }
-    for (int dy = 1; dy <= r; ++dy) {
-      if (cy + dy >= ny) break;
-      const auto [a, b] = row(cy + dy, cz, x_lo);
-      f(a, b);
-    }
-    for (int dz = 1; dz <= r; ++dz) {
-      int oz = cz + dz;
-      if (oz >= nz) {
-        if (!kP) break;
-        oz -= nz;
-      }
-      for (int dy = -r; dy <= r; ++dy) {
-        const int oy = cy + dy;
-        if (oy < 0 || oy >= ny) continue;
-        const auto [a, b] = row(oy, oz, x_lo);
-        f(a, b);
-      }
-    }
-  }
-
-  std::size_t candidates(std::size_t i) const {
-    std::size_t total = 0;
-    for_each_cell<true>(i, [&](std::uint32_t a, std::uint32_t b) { total += b > a ? b - a : 0; });
-    return total;
-  }
-
-  template <bool kP>
-  std::uint32_t collect(std::size_t i, std::uint32_t* __restrict out) const {
-    const double xi = x[i], yi = y[i], zi = z[i], di = d[i];
-    const double* __restrict px = x;
-    const double* __restrict py = y;
-    const double* __restrict pz = z;
-    const double* __restrict pd = d;
-    const double hg = half_grow, sk = skin, L = period, inv_l = 1.0 / period;
-    std::uint32_t k = 0;
-    if (scan) {
-      const RowScan row{px, py, pz, pd, xi, yi, zi, di, hg, sk, L, inv_l};
-      for_each_cell<kP>(i, [&](std::uint32_t a, std::uint32_t b) {
-        if (a < b) k += scan(row, a, b, out + k);
-      });
-      return k;
-    }
-    for_each_cell<kP>(i, [&](std::uint32_t a, std::uint32_t b) {
-      for (std::uint32_t j = a; j < b; ++j) {
-        const double dx = xi - px[j], dy = yi - py[j];
-        double dz = zi - pz[j];
-        if constexpr (kP) dz -= L * std::nearbyint(dz * inv_l);
-        const double rc = hg * (di + pd[j]) + sk;
-        out[k] = j;  // written always, kept only if within the cutoff (no branch)
-        k += (dx * dx + dy * dy + dz * dz < rc * rc) ? 1u : 0u;
-      }
-    });
-    return k;
-  }
-};
+  });
+  return k;
+}
 
 }  // namespace
 
@@ -181,15 +121,28 @@ void NeighbourList::build(const double* px, const double* py, const double* pz, 
     }
   }
 
-  const CandidateSearch search{px, py, pz, pd, cell_start_.data(), cell_of_particle_.data(),
-                               grid.nx, grid.ny, grid.nz, grid.length, 0.5 * grow, skin,
-                               select_row_scan(grid.periodic_z)};
+  const CandidateScan search{{cell_start_.data(), cell_of_particle_.data(), grid.nx, grid.ny, grid.nz},
+                            px, py, pz, pd, 0.5 * grow, skin, grid.length, 1.0 / grid.length};
+  const bool periodic = grid.periodic_z;
+  OwnerScanFn scan = select_owner_scan(periodic);
+  if (!scan) scan = periodic ? collect<true> : collect<false>;
+  // Every owner's half stencil lies in its own z plane of cells and the next kReach: the most
+  // particles in kReach + 1 consecutive planes bounds anyone's candidates.
+  const std::size_t plane = static_cast<std::size_t>(grid.nx) * grid.ny;
+  std::size_t bound = 0;
+  for (int cz = 0; cz < grid.nz; ++cz) {
+    std::size_t count = 0;
+    for (int k = 0; k <= kReach; ++k) {
+      const std::size_t z = (cz + k) % grid.nz;
+      count += cell_start_[(z + 1) * plane] - cell_start_[z * plane];
+    }
+    bound = std::max(bound, count);
+  }
   // One pass: each thread collects the pairs of a contiguous block of owners, then the blocks
   // are concatenated in owner order, so the list does not depend on the thread count.
   start.resize(n + 1);
   if (static_cast<int>(thread_pairs_.size()) < threads) thread_pairs_.resize(threads);
   thread_offset_.assign(threads + 1, 0);
-  const bool periodic = grid.periodic_z;
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
@@ -198,10 +151,8 @@ void NeighbourList::build(const double* px, const double* py, const double* pz, 
     std::size_t used = 0;
     for (std::size_t i = i0; i < i1; ++i) {
       start[i] = static_cast<std::uint32_t>(used);
-      const std::size_t bound = search.candidates(i);
-      if (buf.size() < used + bound + 8) buf.resize(with_headroom(used + bound + 8));  // + 8: see RowScanFn
-      used += periodic ? search.collect<true>(i, buf.data() + used)
-                       : search.collect<false>(i, buf.data() + used);
+      if (buf.size() < used + bound + 8) buf.resize(with_headroom(used + bound + 8));  // + 8: see OwnerScanFn
+      used += scan(search, i, buf.data() + used);
     }
     thread_offset_[t + 1] = used;
 #pragma omp barrier

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "candidate_scan.hpp"
 #include "grancyl/particles.hpp"
 
 namespace grancyl::detail {
@@ -29,7 +30,7 @@ struct CellGrid {
 
 class NeighbourList {
  public:
-  static constexpr int kReach = 2;  // stencil half-width in cells (cell edge = cutoff / kReach)
+  static constexpr int kReach = Stencil::kReach;  // stencil half-width in cells
 
   // cutoff_max: the largest d_ij + skin of any pair (sets the cell edge).
   void configure(double drum_diameter, double drum_length, bool periodic, double cutoff_max,

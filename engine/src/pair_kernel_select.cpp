@@ -31,8 +31,8 @@ PairKernel select_pair_kernel(int features) {
   return pair_kernel_generic(features);
 }
 
-RowScanFn select_row_scan(bool periodic) {
-  return chosen_isa() == "avx512" ? row_scan_avx512(periodic) : nullptr;
+OwnerScanFn select_owner_scan(bool periodic) {
+  return chosen_isa() == "avx512" ? owner_scan_avx512(periodic) : nullptr;
 }
 
 }  // namespace grancyl::detail
