@@ -141,8 +141,11 @@ void NeighbourList::build(const double* px, const double* py, const double* pz, 
   // One pass: each thread collects the pairs of a contiguous block of owners, then the blocks
   // are concatenated in owner order, so the list does not depend on the thread count.
   start.resize(n + 1);
+  rev_start.resize(n + 1);
+  counts_.resize(n);
   if (static_cast<int>(thread_pairs_.size()) < threads) thread_pairs_.resize(threads);
   thread_offset_.assign(threads + 1, 0);
+  rev_offset_.assign(threads + 1, 0);
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
@@ -162,22 +165,51 @@ void NeighbourList::build(const double* px, const double* py, const double* pz, 
       const std::size_t total = thread_offset_[nt];
       if (partner.capacity() < total) partner.reserve(with_headroom(total));
       partner.resize(total);
+      if (rev_pair.capacity() < total) rev_pair.reserve(with_headroom(total));
+      rev_pair.resize(total);
       start[n] = static_cast<std::uint32_t>(total);
+      rev_start[0] = 0;
     }
     const auto off = static_cast<std::uint32_t>(thread_offset_[t]);
     for (std::size_t i = i0; i < i1; ++i) start[i] += off;
     std::copy(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(used), partner.begin() + off);
+#pragma omp barrier
+    // Reverse index of the partners j in [i0, i1), filled in pair order (deterministic, the
+    // same for any thread count). A partner lies at most kReach cell planes ahead of its
+    // owner, except across a periodic drum's seam (partners in the first planes, owners in
+    // the last), so only the owners from kReach planes back (and then the last planes) are read.
+    std::size_t lo = i1, tail = n;
+    if (i0 < i1) {
+      const std::size_t pz = cell_of_particle_[i0] / plane;
+      lo = cell_start_[(pz > static_cast<std::size_t>(kReach) ? pz - kReach : 0) * plane];
+      if (periodic && pz < static_cast<std::size_t>(kReach))
+        tail = std::max<std::size_t>(i1, cell_start_[(grid.nz - kReach) * plane]);
+    }
+    const auto for_each_pair = [&](auto&& f) {
+      for (std::uint32_t q = start[lo]; q < start[i1]; ++q) f(q);
+      for (std::uint32_t q = start[tail]; q < start[n]; ++q) f(q);
+    };
+    for (std::size_t j = i0; j < i1; ++j) rev_start[j + 1] = 0;
+    for_each_pair([&](std::uint32_t q) {
+      const std::uint32_t j = partner[q];
+      if (j >= i0 && j < i1) ++rev_start[j + 1];
+    });
+    std::size_t sum = 0;
+    for (std::size_t j = i0; j < i1; ++j) rev_start[j + 1] = static_cast<std::uint32_t>(sum += rev_start[j + 1]);
+    rev_offset_[t + 1] = sum;
+#pragma omp barrier
+#pragma omp single
+    for (int k = 0; k < nt; ++k) rev_offset_[k + 1] += rev_offset_[k];
+    const auto roff = static_cast<std::uint32_t>(rev_offset_[t]);
+    for (std::size_t j = i0; j < i1; ++j) {
+      rev_start[j + 1] += roff;
+      counts_[j] = j == i0 ? roff : rev_start[j];
+    }
+    for_each_pair([&](std::uint32_t q) {
+      const std::uint32_t j = partner[q];
+      if (j >= i0 && j < i1) rev_pair[counts_[j]++] = q;
+    });
   }
-  const std::size_t npairs = partner.size();
-
-  // Reverse index, filled in pair order (deterministic).
-  rev_start.assign(n + 1, 0);
-  for (std::size_t q = 0; q < npairs; ++q) ++rev_start[partner[q] + 1];
-  for (std::size_t i = 0; i < n; ++i) rev_start[i + 1] += rev_start[i];
-  if (rev_pair.capacity() < npairs) rev_pair.reserve(with_headroom(npairs));
-  rev_pair.resize(npairs);
-  counts_.assign(rev_start.begin(), rev_start.end() - 1);
-  for (std::size_t q = 0; q < npairs; ++q) rev_pair[counts_[partner[q]]++] = static_cast<std::uint32_t>(q);
 }
 
 std::size_t NeighbourList::bytes() const {

@@ -63,7 +63,7 @@ class NeighbourList {
   std::vector<std::uint32_t> cell_start_, counts_;
   std::vector<std::uint32_t> cell_of_particle_;
   std::vector<std::vector<std::uint32_t>> thread_pairs_;  // per-thread build buffers
-  std::vector<std::size_t> thread_offset_;
+  std::vector<std::size_t> thread_offset_, rev_offset_;
 };
 
 }  // namespace grancyl::detail
