@@ -4,11 +4,12 @@ namespace grancyl {
 
 namespace {
 template <class F>
-void for_each_double_array(Particles& p, F&& f) {
-  for (auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy,
-                  &p.fz, &p.tx, &p.ty, &p.tz, &p.diameter, &p.inv_mass, &p.inv_inertia, &p.uwx,
-                  &p.uwy, &p.uwz})
+void for_each_double_array(Particles& p, F&& f, bool forces = true) {
+  for (auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.diameter,
+                  &p.inv_mass, &p.inv_inertia, &p.uwx, &p.uwy, &p.uwz})
     f(*a);
+  if (forces)
+    for (auto* a : {&p.fx, &p.fy, &p.fz, &p.tx, &p.ty, &p.tz}) f(*a);
 }
 }  // namespace
 
@@ -33,15 +34,18 @@ void Particles::push_back(const ParticleSpec& p, std::uint32_t particle_id) {
 }
 
 void Particles::permute(const std::vector<std::uint32_t>& perm, std::vector<double>& scratch,
-                        std::vector<std::uint32_t>& scratch_u32, int threads) {
+                        std::vector<std::uint32_t>& scratch_u32, int threads, bool forces) {
   const std::size_t n = size();
   scratch.resize(n);
   scratch_u32.resize(n);
-  for_each_double_array(*this, [&](std::vector<double>& a) {
+  for_each_double_array(
+      *this,
+      [&](std::vector<double>& a) {
 #pragma omp parallel for schedule(static) num_threads(threads)
-    for (std::size_t k = 0; k < n; ++k) scratch[k] = a[perm[k]];
-    a.swap(scratch);
-  });
+        for (std::size_t k = 0; k < n; ++k) scratch[k] = a[perm[k]];
+        a.swap(scratch);
+      },
+      forces);
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (std::size_t k = 0; k < n; ++k) scratch_u32[k] = id[perm[k]];
   id.swap(scratch_u32);

@@ -63,6 +63,7 @@ struct Simulation::Impl {
 
   std::vector<double> ref_x, ref_y, ref_z;  // positions at the last rebuild
   std::vector<std::uint32_t> wall_list, cap_list;  // boundary candidates
+  std::vector<std::vector<std::uint32_t>> wall_parts, cap_parts;  // per thread, while listing
   std::vector<std::uint32_t> perm, inv_perm, scratch_u32;
   std::vector<double> top_disp;  // per thread: the two largest squared displacements
   std::vector<double> scratch;
@@ -87,7 +88,7 @@ struct Simulation::Impl {
 
   void configure(const Scene& s);
   void set_particles(std::vector<ParticleSpec> specs);
-  void rebuild();
+  void rebuild(bool keep_forces = false);  // keep_forces: f, tau stay valid (a restart)
   void build_lists_from(const std::vector<double>& rx, const std::vector<double>& ry,
                         const std::vector<double>& rz);
   void transfer_history();
@@ -181,21 +182,35 @@ void Simulation::Impl::build_lists_from(const std::vector<double>& rx, const std
                                         const std::vector<double>& rz) {
   // The list uses full-size cutoffs even while grains grow, so no contact can be missed.
   nl.build(rx.data(), ry.data(), rz.data(), p.diameter.data(), p.size(), 1.0, threads);
-  // Boundary candidates: a grain can move up to a whole skin before the next rebuild.
+  // Boundary candidates: a grain can move up to a whole skin before the next rebuild. Each
+  // thread lists its own block of grains; the blocks are joined in order.
   const std::size_t n = p.size();
   const double margin = nl.skin;
+  if (static_cast<int>(wall_parts.size()) < threads) wall_parts.resize(threads), cap_parts.resize(threads);
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+    auto& wall = wall_parts[t];
+    auto& cap = cap_parts[t];
+    wall.clear();
+    cap.clear();
+    for (std::size_t i = n * t / nt; i < n * (t + 1) / nt; ++i) {
+      const double reach = p.diameter[i] + margin;
+      const double rho = std::sqrt(rx[i] * rx[i] + ry[i] * ry[i]);
+      if (R - rho < reach) {
+        wall.push_back(static_cast<std::uint32_t>(i));
+      } else {
+        p.uwx[i] = p.uwy[i] = p.uwz[i] = 0.0;
+      }
+      if (!features.periodic && (rz[i] < reach || rz[i] > L - reach))
+        cap.push_back(static_cast<std::uint32_t>(i));
+    }
+  }
   wall_list.clear();
   cap_list.clear();
-  for (std::size_t i = 0; i < n; ++i) {
-    const double reach = p.diameter[i] + margin;
-    const double rho = std::sqrt(rx[i] * rx[i] + ry[i] * ry[i]);
-    if (R - rho < reach) {
-      wall_list.push_back(static_cast<std::uint32_t>(i));
-    } else {
-      p.uwx[i] = p.uwy[i] = p.uwz[i] = 0.0;
-    }
-    if (!features.periodic && (rz[i] < reach || rz[i] > L - reach))
-      cap_list.push_back(static_cast<std::uint32_t>(i));
+  for (int t = 0; t < threads; ++t) {
+    wall_list.insert(wall_list.end(), wall_parts[t].begin(), wall_parts[t].end());
+    cap_list.insert(cap_list.end(), cap_parts[t].begin(), cap_parts[t].end());
   }
 }
 
@@ -218,13 +233,14 @@ void Simulation::Impl::check_contained() {
   throw SimulationError(msg.str(), step, p.id[i], NAN);
 }
 
-void Simulation::Impl::rebuild() {
+void Simulation::Impl::rebuild(bool keep_forces) {
   check_contained();
   const std::size_t n = p.size();
   if (features.periodic)
     for (std::size_t i = 0; i < n; ++i) p.z[i] -= L * std::floor(p.z[i] / L);
   nl.sort_order(p, perm, threads);
-  p.permute(perm, scratch, scratch_u32, threads);
+  // Forces are recomputed right after a rebuild, except in a restart that keeps the saved ones.
+  p.permute(perm, scratch, scratch_u32, threads, keep_forces);
   if (features.history) {
     old_start.swap(nl.start);
     old_partner.swap(nl.partner);
@@ -571,7 +587,7 @@ Simulation::Simulation(const Scene& scene, SimulationState state) : impl_(std::m
       !m.nl.in_cell_order(m.ref_x.data(), m.ref_y.data(), m.ref_z.data(), m.p.size())) {
     // No reference positions, or a state sorted for another cell grid (another build or
     // skin): start a fresh list. The history is restored below by particle ids.
-    m.rebuild();
+    m.rebuild(/*keep_forces=*/true);
   } else {
     m.build_lists_from(m.ref_x, m.ref_y, m.ref_z);
     m.resize_pair_buffers();
@@ -672,6 +688,8 @@ NeighbourStats Simulation::neighbour_stats() const {
   bytes += cap(p.species) + cap(p.id) + cap(m.old_start) + cap(m.old_partner) + cap(m.wall_list) +
            cap(m.cap_list) + cap(m.perm) + cap(m.inv_perm) + cap(m.scratch_u32) + cap(m.owner) +
            cap(m.species32) + cap(m.rec_store) + m.nl.bytes();
+  for (const auto* parts : {&m.wall_parts, &m.cap_parts})
+    for (const auto& v : *parts) bytes += cap(v);
   st.bytes = bytes;
   return st;
 }

@@ -28,8 +28,9 @@ struct Particles {
   // Append one particle; mass and inertia follow from the diameter (same density for all).
   void push_back(const ParticleSpec& p, std::uint32_t particle_id);
   // Apply a permutation: new index k takes old index perm[k]. `scratch` avoids allocation.
+  // forces = false leaves f and tau unordered, for callers that recompute them next.
   void permute(const std::vector<std::uint32_t>& perm, std::vector<double>& scratch,
-               std::vector<std::uint32_t>& scratch_u32, int threads = 1);
+               std::vector<std::uint32_t>& scratch_u32, int threads = 1, bool forces = true);
 };
 
 inline double mass_of_diameter(double d) { return d * d * d; }
