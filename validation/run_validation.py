@@ -40,6 +40,10 @@ EARLY_WINDOW = 50.0  # revolutions: the "first 30-50 revolutions" in which the S
 SETTLE = 2.0  # revolutions ignored at the start (lattice start: S_r is not yet meaningful)
 SMOOTH = 2.0  # revolutions: width of the running mean applied to S_r before peaks are taken
 THETA_MIN = 0.03  # absolute floor of the "clearly non-zero" S_r threshold
+MIXED_MIN = 0.2  # a slice "holds both species" when each is at least this fraction of its grains
+AXIALLY_SEPARATED = 0.25  # presegregated runs with fewer grains than this in such slices
+MIXED_MIN_PCT = 100 * MIXED_MIN
+AXIALLY_SEPARATED_PCT = 100 * AXIALLY_SEPARATED
 NOISE_FACTOR = 3.0  # threshold = max(THETA_MIN, NOISE_FACTOR * noise)
 DECAY_FRACTION = 0.5  # T: the end value has fallen below this fraction of the peak
 END_WINDOW_FRACTION = 0.1  # the end value is the mean over the last 10 % of the run ...
@@ -224,7 +228,7 @@ def checkpoint_sr(run_dir):
     if not files:
         return None
     with h5py.File(os.path.join(d, files[-1]), "r") as f:
-        x, y = f["particles/x"][:], f["particles/y"][:]
+        x, y, z = f["particles/x"][:], f["particles/y"][:], f["particles/z"][:]
         sp = f["particles/species"][:]
         revs = float(f["state/phase"][()]) / (2 * math.pi)
         vx, vy = f["particles/vx"][:], f["particles/vy"][:]
@@ -246,7 +250,21 @@ def checkpoint_sr(run_dir):
     v1 = lambda m: (r[m] ** 2).mean() - r[m].mean() ** 2  # noqa: E731
     if big.sum() == 0 or small.sum() == 0:
         return None
+    # The same S_r over the axial slices (width 2.5, as S_a's) that hold both species, each at
+    # least MIXED_MIN of the slice's grains: an axially separated drum has pure slices, whose
+    # beds differ in shape, and then the whole-drum S_r measures those shapes, not a core.
+    sl = np.floor(z / 2.5).astype(int)
+    sl -= sl.min()
+    nb = np.bincount(sl, weights=big.astype(float))
+    nt = np.bincount(sl).astype(float)
+    frac = np.divide(nb, nt, out=np.zeros_like(nb), where=nt > 0)
+    mixed_slice = (frac >= MIXED_MIN) & (frac <= 1 - MIXED_MIN)
+    mixed = mixed_slice[sl]
+    mixed_sr = float("nan")
+    if (mixed & big).sum() > 10 and (mixed & small).sum() > 10:
+        mixed_sr = float((v2(mixed & big) - v2(mixed & small)) / v2(mixed))
     return {"revs": revs, "com2d": float((v2(big) - v2(small)) / v2(every)),
+            "mixed_sr": mixed_sr, "mixed_fraction": float(mixed.mean()),
             "scalar": float((v1(big) - v1(small)) / v1(every)),
             "r_big": float(r[big].mean()), "r_small": float(r[small].mean()),
             "bed_turn": bed_turn}
@@ -313,7 +331,22 @@ def classify_bands(t, bands):
     return initial, onset, final
 
 
-def verdict(run_id, ref, radial, bands, revs):
+def separated_radial(ref, radial, ck):
+    """A presegregated run that is still axially separated: the whole-drum S_r compares two
+    pure beds of different shape (see checkpoint_sr), so its sign says nothing about a core.
+    Returns the radial classification to use and a note, or the input and None."""
+    if not (ref["initial"].strip() == "presegregated" and ck and radial["outcome"] in ("I", "P", "T")
+            and ck["mixed_fraction"] < AXIALLY_SEPARATED):
+        return radial, None
+    what = (f"S_r {ck['mixed_sr']:+.3f} in those slices, the interface" if np.isfinite(ck["mixed_sr"])
+            else "no slice holds both species")
+    note = (f"radial: the whole-drum S_r ({radial['end']:+.3f}) compares the two pure halves' beds; "
+            f"only {100 * ck['mixed_fraction']:.0f} % of the grains are in slices holding both "
+            f"species ({what}), so there is no small-grain core: classified none")
+    return dict(radial, outcome="none", sign="0", separated=True), note
+
+
+def verdict(run_id, ref, radial, bands, revs, pre_note=None):
     """Compare with Table I. Returns text."""
     paper_r = ref["radial_outcome"].strip()
     p_init, p_final = paper_bands(ref["axial_bands"])
@@ -321,6 +354,8 @@ def verdict(run_id, ref, radial, bands, revs):
     mine_r = {"none": "-"}.get(radial["outcome"], radial["outcome"])
     notes = []
     long_enough = revs >= 0.9 * paper_revs
+    if pre_note:
+        notes.append(pre_note)
     # Radial outcome
     if paper_r == "-":
         # "no measurable radial segregation" at any time: a clear early peak already disagrees.
@@ -571,6 +606,8 @@ def write_report(path, results, table, images_dir, overlays, args, notes_text):
         ref = table[r["ref"]]
         rad = r["radial"]
         mine = {"none": "none"}.get(rad["outcome"], RADIAL_NAMES.get(rad["outcome"], rad["outcome"]))
+        if rad.get("separated"):
+            mine = "none (axially separated; whole-drum S_r reflects the two beds)"
         if rad["outcome"] == "P" and not rad["decided"]:
             mine = "positive so far (P or T: undecided before 200 revs)"
         bi, bo, bf = r["bands"]
@@ -592,15 +629,18 @@ def write_report(path, results, table, images_dir, overlays, args, notes_text):
     L.append("| run | S_r end value | noise σ of smoothed S_r | threshold θ | N | steps done "
              "| engine speed (M particle-steps/s, median) | newest checkpoint: rev, S_r (engine "
              "reading, recomputed), S_r (literal Eq. 7: variance of r), mean r big / small "
+             "| S_r in slices holding both species (share of grains there) "
              "| KE per grain (median) | wall-layer speed / wall speed at the bottom, newest checkpoint |")
-    L.append("|---|---|---|---|---|---|---|---|---|---|")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in results:
         rad = r["radial"]
         L.append(f"| {r['id']} | {fmt(rad['end'], '{:+.4f}')} | {fmt(rad['noise'], '{:.4f}')} "
                  f"| {fmt(rad['theta'], '{:.4f}')} | {table[r['ref']]['N']} | {r['steps']} "
                  f"| {fmt(r['mpsps'], '{:.2f}')} | " + (
                      f"{r['ck']['revs']:.2f}, {r['ck']['com2d']:+.4f}, {r['ck']['scalar']:+.4f}, "
-                     f"{r['ck']['r_big']:.2f} / {r['ck']['r_small']:.2f} |" if r["ck"] else "– |")
+                     f"{r['ck']['r_big']:.2f} / {r['ck']['r_small']:.2f} | "
+                     f"{fmt(r['ck']['mixed_sr'], '{:+.4f}')} ({100 * r['ck']['mixed_fraction']:.0f} %) |"
+                     if r["ck"] else "– | – |")
                  + f" {r['ke']:.3f} | " + (f"{r['ck']['bed_turn']:.2f} |" if r["ck"] else "– |"))
     L.append("")
     bids = sorted({r["build_id"] for r in results if r.get("build_id")})
@@ -675,6 +715,12 @@ All quantities come from each run's `timeseries.h5` (`docs/timeseries.md`); S_r 
   revolutions (run B) and runs M, N invert only when the axial bands appear, so a run that is
   still positive before {TRANSIENT_REVS:g} revolutions is reported "positive so far (P or T)",
   not P.
+- **Presegregated runs (T, U, V).** While such a run is still axially separated, its slices are
+  pure and the whole-drum S_r compares the shapes of a big-grain bed and a small-grain bed (T
+  starts at −0.09 on the lattice, before anything moves), not a core. So when fewer than
+  {AXIALLY_SEPARATED_PCT:g} % of the grains at the newest checkpoint are in slices (width 2.5)
+  where each species is at least {MIXED_MIN_PCT:g} % of the grains, the radial outcome is
+  "none"; the S_r inside those mixed slices is reported beside it.
 - **Bands.** `/timeseries/bands` (the engine's count, big-rich and small-rich bands together,
   threshold ±0.15 about the mean big fraction, `docs/observables.md`). Banding has begun at the
   first of {BAND_SUSTAIN:d} consecutive samples with ≥ 2 bands; the initial count is the median
@@ -842,8 +888,9 @@ def main(argv=None):
         bands = classify_bands(t, d["bands"])
         revs = float(t[-1])
         wall, rate = wall_time(os.path.join(args.work, rid))
-        v, notes = verdict(rid, table[ref], rad, bands, revs)
         ck = checkpoint_sr(os.path.join(args.work, rid))
+        rad, pre_note = separated_radial(table[ref], rad, ck)
+        v, notes = verdict(rid, table[ref], rad, bands, revs, pre_note)
         plots = client_plots(client, os.path.join(args.work, rid, "timeseries.h5"), rid, args.images)
         bp = band_plot(d, rid, args.images)
         if bp:
