@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -79,6 +80,8 @@ struct Simulation::Impl {
   detail::PairKernel pair_kernel;  // instantiation for this scene's features
   std::vector<double> rec_store;   // packed per-grain records, when pair_kernel.packed
   double* rec = nullptr;           // rec_store's first 64-byte boundary
+  bool records_current = false;    // rec holds this step's x, v, w (packed by kick_drift)
+  bool pack_while_kicking = false; // pack in kick_drift rather than in a pass of its own
   std::vector<std::uint32_t> owner;            // owner i of each pair (flat pair loop)
   std::vector<std::int32_t> species32;         // c_i widened, refreshed at every rebuild
   ContactCoefficients pair_coef[2][2];
@@ -88,6 +91,7 @@ struct Simulation::Impl {
 
   void configure(const Scene& s);
   void set_particles(std::vector<ParticleSpec> specs);
+  void choose_packing();
   void rebuild(bool keep_forces = false);  // keep_forces: f, tau stay valid (a restart)
   void build_lists_from(const std::vector<double>& rx, const std::vector<double>& ry,
                         const std::vector<double>& rz);
@@ -97,7 +101,15 @@ struct Simulation::Impl {
   void kick();
   void compute_forces();
   void pair_forces();
+  void reserve_records();
   void pack_records();
+  // Grain i's kernel inputs: x y z d | vx vy vz c | wx wy wz 0 (pair_kernel.hpp).
+  void pack_record(std::size_t i) {
+    double* __restrict g = rec + detail::kRecordDoubles * i;
+    g[0] = p.x[i]; g[1] = p.y[i]; g[2] = p.z[i]; g[3] = p.diameter[i];
+    g[4] = p.vx[i]; g[5] = p.vy[i]; g[6] = p.vz[i]; g[7] = static_cast<double>(species32[i]);
+    g[8] = p.wx[i]; g[9] = p.wy[i]; g[10] = p.wz[i]; g[11] = 0.0;
+  }
   template <bool kF, bool kH>
   void wall_forces();
   void cap_forces();
@@ -149,6 +161,15 @@ void Simulation::Impl::configure(const Scene& s) {
   features.periodic = s.drum.periodic;
   pair_kernel = detail::select_pair_kernel((features.friction ? 8 : 0) | (features.history ? 4 : 0) |
                                            (features.table ? 2 : 0) | (features.periodic ? 1 : 0));
+}
+
+void Simulation::Impl::choose_packing() {
+  // Beyond the caches (some 1 KiB per grain), packing the records during the first half kick
+  // saves a sweep through memory (3 % at 250k grains); below, the separate pass is a little
+  // faster (1-2 % on run E). Same bits either way; GRANCYL_PACK_WHILE_KICKING=0/1 overrides.
+  constexpr std::size_t kPackWhileKicking = 100000;
+  const char* env = std::getenv("GRANCYL_PACK_WHILE_KICKING");
+  pack_while_kicking = env && *env ? env[0] == '1' : p.size() >= kPackWhileKicking;
 }
 
 void Simulation::Impl::set_particles(std::vector<ParticleSpec> specs) {
@@ -241,6 +262,7 @@ void Simulation::Impl::rebuild(bool keep_forces) {
   nl.sort_order(p, perm, threads);
   // Forces are recomputed right after a rebuild, except in a restart that keeps the saved ones.
   p.permute(perm, scratch, scratch_u32, threads, keep_forces);
+  records_current = false;
   if (features.history) {
     old_start.swap(nl.start);
     old_partner.swap(nl.partner);
@@ -300,6 +322,8 @@ void Simulation::Impl::kick_drift() {
   // 2 d1 < skin when a few grains fly fast).
   if (static_cast<int>(top_disp.size()) < 2 * threads) top_disp.resize(2 * threads);
   std::fill(top_disp.begin(), top_disp.end(), 0.0);
+  const bool pack = pair_kernel.packed && pack_while_kicking;
+  if (pack) reserve_records();
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num();
@@ -310,6 +334,7 @@ void Simulation::Impl::kick_drift() {
       p.x[i] += dt * p.vx[i];
       p.y[i] += dt * p.vy[i];
       p.z[i] += dt * p.vz[i];
+      if (pack) pack_record(i);  // a rebuild re-packs in the new order
       const double dx = p.x[i] - ref_x[i], dy = p.y[i] - ref_y[i], dz = p.z[i] - ref_z[i];
       double d2 = dx * dx + dy * dy + dz * dz;
       if (!(d2 == d2)) d2 = INFINITY;  // NaN: force a rebuild, which reports it
@@ -326,6 +351,7 @@ void Simulation::Impl::kick_drift() {
       else if (d2 > m2) m2 = d2;
     }
   if (std::sqrt(m1) + std::sqrt(m2) >= nl.skin) need_rebuild = true;
+  records_current = pack;
 }
 
 void Simulation::Impl::kick() {
@@ -337,32 +363,26 @@ void Simulation::Impl::kick() {
   }
 }
 
-void Simulation::Impl::pack_records() {
+void Simulation::Impl::reserve_records() {
   // The kernel loads each grain's inputs as three aligned 32-byte quarters (pair_kernel.hpp).
-  constexpr std::size_t kR = detail::kRecordDoubles;
+  const std::size_t need = detail::kRecordDoubles * p.size() + 8;
+  if (rec_store.size() >= need) return;
+  rec_store.assign(need, 0.0);
+  const auto addr = reinterpret_cast<std::uintptr_t>(rec_store.data());
+  rec = rec_store.data() + ((64 - addr % 64) % 64) / sizeof(double);
+}
+
+void Simulation::Impl::pack_records() {
+  reserve_records();
   const std::size_t n = p.size();
-  if (rec_store.size() < kR * n + 8) {
-    rec_store.assign(kR * n + 8, 0.0);
-    const auto addr = reinterpret_cast<std::uintptr_t>(rec_store.data());
-    rec = rec_store.data() + ((64 - addr % 64) % 64) / sizeof(double);
-  }
-  double* __restrict r = rec;
-  const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
-  const double *__restrict vx = p.vx.data(), *__restrict vy = p.vy.data(), *__restrict vz = p.vz.data();
-  const double *__restrict wx = p.wx.data(), *__restrict wy = p.wy.data(), *__restrict wz = p.wz.data();
-  const double* __restrict d = p.diameter.data();
-  const std::int32_t* __restrict c = species32.data();
 #pragma omp parallel for schedule(static) num_threads(threads)
-  for (std::size_t i = 0; i < n; ++i) {
-    double* g = r + kR * i;
-    g[0] = x[i]; g[1] = y[i]; g[2] = z[i]; g[3] = d[i];
-    g[4] = vx[i]; g[5] = vy[i]; g[6] = vz[i]; g[7] = static_cast<double>(c[i]);
-    g[8] = wx[i]; g[9] = wy[i]; g[10] = wz[i]; g[11] = 0.0;
-  }
+  for (std::size_t i = 0; i < n; ++i) pack_record(i);
+  records_current = true;
 }
 
 void Simulation::Impl::pair_forces() {
-  if (pair_kernel.packed) pack_records();
+  if (pair_kernel.packed && !records_current) pack_records();
+  records_current = false;  // the closing kick changes v and w
   detail::PairKernelArgs a{};
   a.rec = pair_kernel.packed ? rec : nullptr;
   a.x = p.x.data(); a.y = p.y.data(); a.z = p.z.data();
@@ -559,6 +579,7 @@ Simulation::Simulation(const Scene& scene) : impl_(std::make_unique<Impl>()) {
     m.grow = init.grow;
   }
   m.set_particles(std::move(specs));
+  m.choose_packing();
   double d_max = 0;
   for (double d : m.p.diameter) d_max = std::max(d_max, d);
   m.nl.configure(scene.drum.diameter, scene.drum.length, scene.drum.periodic, d_max + scene.neighbour.skin,
@@ -571,6 +592,7 @@ Simulation::Simulation(const Scene& scene, SimulationState state) : impl_(std::m
   auto& m = *impl_;
   m.configure(scene);
   m.p = std::move(state.particles);
+  m.choose_packing();
   m.step = state.step;
   m.time = state.time;
   m.omega = state.omega;

@@ -413,6 +413,20 @@ TEST(Determinism, EveryInstructionSetGivesTheSameBits) {
   }
 }
 
+TEST(Determinism, PackingTheKernelRecordsWhileKickingGivesTheSameBits) {
+  // Large drums pack the AVX-512 kernel's records during the first half kick, small ones in a
+  // pass of their own (simulation.cpp); GRANCYL_PACK_WHILE_KICKING forces either.
+  std::vector<std::unique_ptr<Simulation>> sims;
+  for (const char* pack : {"0", "1"})
+    for (int threads : {1, 2}) {
+      ::setenv("GRANCYL_PACK_WHILE_KICKING", pack, 1);
+      sims.push_back(std::make_unique<Simulation>(small_drum(threads)));
+      sims.back()->run(800);
+    }
+  ::unsetenv("GRANCYL_PACK_WHILE_KICKING");
+  for (std::size_t k = 1; k < sims.size(); ++k) EXPECT_TRUE(same_state(*sims[0], *sims[k])) << k;
+}
+
 TEST(Determinism, RestartFromSavedStateIsBitwiseIdentical) {
   Simulation straight(small_drum(2));
   straight.run(2000);
