@@ -40,7 +40,7 @@ EARLY_WINDOW = 50.0  # revolutions: the "first 30-50 revolutions" in which the S
 SETTLE = 2.0  # revolutions ignored at the start (lattice start: S_r is not yet meaningful)
 SMOOTH = 2.0  # revolutions: width of the running mean applied to S_r before peaks are taken
 THETA_MIN = 0.03  # absolute floor of the "clearly non-zero" S_r threshold
-MIXED_MIN = 0.2  # a slice "holds both species" when each is at least this fraction of its grains
+MIXED_MIN = 0.2  # a slice "holds both species" when each is at least this fraction of its volume
 AXIALLY_SEPARATED = 0.25  # presegregated runs with fewer grains than this in such slices
 MIXED_MIN_PCT = 100 * MIXED_MIN
 AXIALLY_SEPARATED_PCT = 100 * AXIALLY_SEPARATED
@@ -229,6 +229,7 @@ def checkpoint_sr(run_dir):
         return None
     with h5py.File(os.path.join(d, files[-1]), "r") as f:
         x, y, z = f["particles/x"][:], f["particles/y"][:], f["particles/z"][:]
+        dia = f["particles/diameter"][:]
         sp = f["particles/species"][:]
         revs = float(f["state/phase"][()]) / (2 * math.pi)
         vx, vy = f["particles/vx"][:], f["particles/vy"][:]
@@ -251,13 +252,14 @@ def checkpoint_sr(run_dir):
     if big.sum() == 0 or small.sum() == 0:
         return None
     # The same S_r over the axial slices (width 2.5, as S_a's) that hold both species, each at
-    # least MIXED_MIN of the slice's grains: an axially separated drum has pure slices, whose
-    # beds differ in shape, and then the whole-drum S_r measures those shapes, not a core.
+    # least MIXED_MIN of the slice's grain volume: an axially separated drum has pure slices,
+    # whose beds differ in shape, and then the whole-drum S_r measures those shapes, not a core.
     sl = np.floor(z / 2.5).astype(int)
     sl -= sl.min()
-    nb = np.bincount(sl, weights=big.astype(float))
-    nt = np.bincount(sl).astype(float)
-    frac = np.divide(nb, nt, out=np.zeros_like(nb), where=nt > 0)
+    vol = dia ** 3
+    vb = np.bincount(sl, weights=vol * big)
+    vt = np.bincount(sl, weights=vol)
+    frac = np.divide(vb, vt, out=np.zeros_like(vb), where=vt > 0)
     mixed_slice = (frac >= MIXED_MIN) & (frac <= 1 - MIXED_MIN)
     mixed = mixed_slice[sl]
     mixed_sr = float("nan")
@@ -719,7 +721,7 @@ All quantities come from each run's `timeseries.h5` (`docs/timeseries.md`); S_r 
   pure and the whole-drum S_r compares the shapes of a big-grain bed and a small-grain bed (T
   starts at −0.09 on the lattice, before anything moves), not a core. So when fewer than
   {AXIALLY_SEPARATED_PCT:g} % of the grains at the newest checkpoint are in slices (width 2.5)
-  where each species is at least {MIXED_MIN_PCT:g} % of the grains, the radial outcome is
+  where each species is at least {MIXED_MIN_PCT:g} % of the grain volume, the radial outcome is
   "none"; the S_r inside those mixed slices is reported beside it.
 - **Bands.** `/timeseries/bands` (the engine's count, big-rich and small-rich bands together,
   threshold ±0.15 about the mean big fraction, `docs/observables.md`). Banding has begun at the
