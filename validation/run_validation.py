@@ -623,9 +623,11 @@ def write_report(path, results, table, images_dir, overlays, args, notes_text):
                  f"{RADIAL_NAMES.get(ref['radial_outcome'].strip(), ref['radial_outcome'])} "
                  f"| {mine_b} | {ref['axial_bands']} | {v} |")
     L.append("")
-    L.append("Speed is revolutions per minute of wall time on this machine with "
-             f"`--threads {args.threads}` (`nice -n {args.nice}`, cores shared with other work), "
-             "summed over all sittings (`wall_log.jsonl` in each run directory).\n")
+    L.append("Speed is revolutions per minute of wall time on this machine, summed over all "
+             "sittings (`wall_log.jsonl` in each run directory, which also records each segment's "
+             "thread count); the runs were niced and shared the two cores with other work and with "
+             "each other (validation/notes.md says how, per sitting), so these are not the "
+             "engine's speed (docs/performance.md).\n")
     # Per-run details
     L.append("### S_r details\n")
     L.append("| run | S_r end value | noise σ of smoothed S_r | threshold θ | N | steps done "
