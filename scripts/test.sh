@@ -16,7 +16,10 @@ export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
 ctest --test-dir "$BUILD" --output-on-failure -j"$JOBS" ${LABEL:+-L "$LABEL"} --timeout 600
 [ -n "${LABEL:-}" ] && exit 0
 # The validation report script must not rot: run it on a tiny scene.
-if [ -x validation/run_validation.sh ]; then validation/run_validation.sh --tiny --build "$BUILD"; fi
+if [ -x validation/run_validation.sh ]; then
+  validation/run_validation.sh --tiny --build "$BUILD"
+  validation/run_validation.sh sensitivity --tiny --build "$BUILD"
+fi
 # What the container does: install into a temporary prefix, run the installed daemon and client.
 SKIP_APT=1 BUILD_DIR="$BUILD" JOBS="$JOBS" TESTS=0 ./deploy/ci-deploy-check.sh
 # Leave the build directory configured for the tests again.

@@ -2,6 +2,7 @@
 # Thin wrapper: run the validation with the system Python (Debian's python3-h5py, python3-numpy).
 #   validation/run_validation.sh --runs E,M,P,D --revolutions 40 --threads 2
 #   validation/run_validation.sh --tiny --build build      # CI smoke test (scripts/test.sh)
+#   validation/run_validation.sh sensitivity --build build # short-drum variants (sensitivity.py)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${GRANCYL_VALIDATION_PYTHON:-/usr/bin/python3}
@@ -9,4 +10,6 @@ if ! "$PY" -c 'import h5py, numpy' 2>/dev/null; then
   echo "run_validation.sh: $PY lacks h5py/numpy (apt-get install python3-h5py python3-numpy)" >&2
   exit 2
 fi
-exec "$PY" validation/run_validation.py "$@"
+SCRIPT=validation/run_validation.py
+if [ "${1:-}" = sensitivity ]; then SCRIPT=validation/sensitivity.py; shift; fi
+exec "$PY" "$SCRIPT" "$@"

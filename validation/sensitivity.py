@@ -1,0 +1,265 @@
+#!/usr/bin/env python3
+"""What the early radial segregation of runs E, P and Q depends on: short-drum variants.
+
+The paper has a small-rich core early in E (b = 1.8) and none in P (b = 1.5) or Q (b = 1.3);
+grancyl's full-size P has one (docs/validation.md).  Each variant here changes one thing that
+the paper leaves open or that could hide a bug (seed, time step, reading of rho, of the big
+size range, of the big fraction, of the wall's friction) and runs the first 20 revolutions of
+a 30-long axially periodic slice of the drum (same D, fill and forces, N scaled to the length),
+which reproduces the full runs' early S_r at a quarter of the cost (about a minute each).
+
+    /usr/bin/python3 validation/sensitivity.py --build build         # run what is missing, report
+    /usr/bin/python3 validation/sensitivity.py --no-run               # report only
+    /usr/bin/python3 validation/sensitivity.py --tiny --build build   # CI smoke test
+
+Run directories: WORK/sensitivity/<variant> (WORK as in run_validation.py); report:
+docs/validation-sensitivity.md with a figure in docs/images/validation.
+"""
+
+import argparse
+import math
+import os
+import shutil
+import sys
+import tempfile
+import tomllib
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import run_validation as rv  # noqa: E402  (shared runner and checkpoint analysis)
+
+L_SHORT = 30.0  # length of the periodic slice: 2.5 drum diameters, 12 S_a slices
+REVS = 20.0  # the paper's early peak comes "after some 10-20 revolutions"
+PLATEAU = (14.0, 20.0)  # revolutions over which the early S_r is averaged
+D_S = 2.0 ** (1.0 / 6.0)
+
+GRIPPY_WALL = {("forces", "mu_wall_small"): 0.5, ("forces", "gamma_s_wall_small"): 10.0}
+SMOOTH_WALL = {("forces", "mu_wall_big"): 0.1, ("forces", "gamma_s_wall_big"): 2.0}
+ONE_FRICTION = {("forces", "gamma_s_bb"): 2.0, ("forces", "mu_bb"): 0.1, **SMOOTH_WALL}
+
+# name, Table I run, overrides {(section, key): value} (section None: top level), what it tests.
+# "rho" as a value of fill.n means: N from rho by grancyl's volume-fraction reading.
+VARIANTS = (
+    ("E", "E", {}, "baseline, b = 1.8"),
+    ("E-seed2", "E", {("fill", "seed"): 2}, "seed"),
+    ("E-wall-grippy", "E", GRIPPY_WALL, "wall friction of small grains as big ones' (mu 0.5, gamma_s 10)"),
+    ("E-wall-smooth", "E", SMOOTH_WALL, "wall friction of big grains as small ones' (mu 0.1, gamma_s 2)"),
+    ("E-one-friction", "E", ONE_FRICTION, "one friction for all pairs and the wall (mu 0.1, gamma_s 2)"),
+    ("P", "P", {}, "baseline, b = 1.5"),
+    ("P-seed2", "P", {("fill", "seed"): 2}, "seed"),
+    ("P-seed3", "P", {("fill", "seed"): 3}, "seed"),
+    ("P-dt-half", "P", {(None, "dt"): 0.0025}, "time step halved"),
+    ("P-n-rho", "P", {("fill", "n"): "rho"}, "N from rho = 0.3 as a solid volume fraction (Table I's N is 7.5 % less)"),
+    ("P-b1.55", "P", {("fill", "b"): 1.55}, "b = 1.55: the mean size ratio of the other reading of the big size range"),
+    ("P-f0.15", "P", {("fill", "big_fraction"): 0.15}, "big number fraction 0.15 (the b = 1.8 value) instead of equal volumes (0.229)"),
+    ("P-wall-grippy", "P", GRIPPY_WALL, "wall friction of small grains as big ones'"),
+    ("P-wall-smooth", "P", SMOOTH_WALL, "wall friction of big grains as small ones'"),
+    ("P-one-friction", "P", ONE_FRICTION, "one friction for all pairs and the wall"),
+    ("Q", "Q", {}, "baseline, b = 1.3"),
+    ("Q-seed2", "Q", {("fill", "seed"): 2}, "seed"),
+    ("Q-wall-grippy", "Q", GRIPPY_WALL, "wall friction of small grains as big ones'"),
+)
+
+
+def toml_value(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def write_toml(path, scene):
+    """The scene dict as TOML: top-level scalars, then one table per section (scalars only)."""
+    lines = [f"{k} = {toml_value(v)}" for k, v in scene.items() if not isinstance(v, dict)]
+    for sec, body in scene.items():
+        if isinstance(body, dict):
+            lines += ["", f"[{sec}]"] + [f"{k} = {toml_value(v)}" for k, v in body.items()]
+    with open(path, "w") as f:
+        f.write("\n".join(lines) + "\n")
+
+
+def n_from_rho(scene, length, periodic):
+    """grancyl's volume-fraction reading of rho (docs/model.md), for a drum of this length."""
+    drum, fill = scene["drum"], scene["fill"]
+    b = fill.get("b", 1.8)
+    f = fill.get("big_fraction", 1.0 / (1.0 + b ** 3))
+    v_nom = math.pi / 6 * D_S ** 3 * ((1 - f) + f * b ** 3)
+    v_eff = math.pi * (drum["diameter"] - 1) ** 2 / 4 * (length if periodic else length - 1)
+    return round(fill.get("rho", 0.3) * v_eff / v_nom)
+
+
+def short_scene(base_path, overrides, rho):
+    """A Table I scene cut to a periodic slice of length L_SHORT, with the overrides applied."""
+    with open(base_path, "rb") as f:
+        scene = tomllib.load(f)
+    length = scene["drum"]["length"]
+    fill = scene["fill"]
+    fill["rho"] = rho  # only to compute N below; the scene itself gives N
+    n_rho = n_from_rho(scene, L_SHORT, True)
+    del fill["rho"]
+    fill["n"] = round(fill["n"] * L_SHORT / (length - 1))  # the capped drum's grains per unit length
+    scene["drum"].update(length=L_SHORT, periodic=True)
+    scene.setdefault("output", {})["checkpoint_interval"] = 1000.0  # one checkpoint, at the end
+    for (sec, key), value in overrides.items():
+        if value == "rho":
+            value = n_rho
+        (scene if sec is None else scene.setdefault(sec, {}))[key] = value
+    scene.pop("revolutions", None)
+    return scene
+
+
+def analyse(run_dir):
+    ts = os.path.join(run_dir, "timeseries.h5")
+    if not os.path.exists(ts):
+        return None
+    d = rv.read_timeseries(ts)
+    t, s = d["revolutions"], d["s_r"]
+    win = lambda a, b: float(s[(t >= a) & (t < b)].mean()) if ((t >= a) & (t < b)).any() else float("nan")  # noqa: E731
+    ck = rv.checkpoint_sr(run_dir) or {}
+    return {"t": t, "s_r": s, "revs": float(t[-1]) if len(t) else 0.0,
+            "early": win(4.0, 6.0), "mid": win(9.0, 11.0), "plateau": win(*PLATEAU),
+            "interior": ck.get("interior_sr", float("nan")), "literal": ck.get("scalar", float("nan")),
+            "turn": ck.get("bed_turn", float("nan")),
+            "ke": float(np.median(d["kinetic_energy"])) if len(t) else float("nan")}
+
+
+def seed_spreads(res):
+    """Standard deviation of the plateau S_r over each base run's seed variants."""
+    out = {}
+    for base in {v[1] for v in VARIANTS}:
+        vals = [res[n]["plateau"] for n, b, ov, _ in VARIANTS
+                if b == base and res.get(n) and (not ov or set(ov) == {("fill", "seed")})]
+        out[base] = float(np.std(vals, ddof=1)) if len(vals) >= 2 else float("nan")
+    return out
+
+
+def figure(res, images):
+    plt = rv.pyplot()
+    if plt is None:
+        return None
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2), sharey=True)
+    for ax, base in zip(axes, ("E", "P", "Q")):
+        for name, b, _, _ in VARIANTS:
+            r = res.get(name)
+            if b != base or r is None:
+                continue
+            sm = rv.running_mean(r["t"], r["s_r"], rv.SMOOTH)
+            ax.plot(r["t"], sm, lw=2.2 if name == base else 1.1, label=name)
+        ax.axhline(0, color="k", lw=0.5)
+        ax.set_title(f"run {base}, periodic slice L = {L_SHORT:g}")
+        ax.set_xlabel("revolutions")
+        ax.legend(fontsize=7)
+    axes[0].set_ylabel(f"S_r (running mean over {rv.SMOOTH:g} rev.)")
+    os.makedirs(images, exist_ok=True)
+    path = os.path.join(images, "sensitivity-s_r.png")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def write_report(path, res, images, tiny):
+    spread = seed_spreads(res)
+    L = ["# Early radial segregation: what it depends on (short-drum variants)", "",
+         "Generated by `validation/sensitivity.py`" + (" (--tiny smoke test)" if tiny else "") +
+         f". Each variant is a {L_SHORT:g}-long axially periodic slice of a Table I drum (same D, "
+         "fill and forces, N scaled by the length) run for "
+         f"{REVS:g} revolutions from its own lattice start; S_r is Eq. (7) as in docs/validation.md. "
+         "Columns: S_r averaged over revolutions 4-6, 9-11 and "
+         f"{PLATEAU[0]:g}-{PLATEAU[1]:g} (the plateau); at the final checkpoint S_r without the wall "
+         f"layer (centres within {rv.WALL_LAYER:g} of the outermost grain surface), S_r by the literal "
+         "reading of Eq. (7) (variance of the scalar r), the wall-layer speed over the wall speed at the "
+         "bottom (1: carried, 0: sliding) and the median kinetic energy per grain; the change of the "
+         "plateau from its baseline in units of the baseline's seed spread.", "",
+         "| variant | what it changes | revs | S_r 4-6 | S_r 9-11 | S_r plateau | change / seed spread | "
+         "interior S_r | literal S_r | bed turn | KE |", "|" + "---|" * 11]
+    for name, base, _, what in VARIANTS:
+        r = res.get(name)
+        if r is None:
+            L.append(f"| {name} | {what} | not run | | | | | | | | |")
+            continue
+        b = res.get(base)
+        ch = "" if name == base or b is None or not math.isfinite(spread.get(base, float("nan"))) \
+            else f"{(r['plateau'] - b['plateau']) / spread[base]:+.1f}"
+        L.append(f"| {name} | {what} | {r['revs']:.1f} | {r['early']:+.3f} | {r['mid']:+.3f} | "
+                 f"{r['plateau']:+.3f} | {ch} | {r['interior']:+.3f} | {r['literal']:+.3f} | "
+                 f"{r['turn']:.2f} | {r['ke']:.3f} |")
+    L += ["", "Seed spread of the plateau S_r (standard deviation over the seed variants): " +
+          ", ".join(f"{k} {v:.3f}" for k, v in sorted(spread.items()) if math.isfinite(v)) + ".", ""]
+    fig = figure(res, images) if not tiny else None
+    if fig:
+        L += [f"![S_r of the variants]({os.path.relpath(fig, os.path.dirname(path))})", ""]
+    L += ["What these figures say, and what they leave open: validation/notes.md, fifth sitting.", ""]
+    with open(path, "w") as f:
+        f.write("\n".join(L))
+    rv.log(f"wrote {path}")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--build", default="build", help="build directory with apps/grancyl")
+    ap.add_argument("--work", default=None, help="work directory (default $GRANCYL_VALIDATION_WORK "
+                    "or validation/work); variants go to WORK/sensitivity")
+    ap.add_argument("--only", default=None, help="comma-separated variant names (default: all)")
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--nice", type=int, default=10, help="nice level of the simulations (0: none)")
+    ap.add_argument("--report", default=None, help="default docs/validation-sensitivity.md")
+    ap.add_argument("--images", default=None, help="default docs/images/validation")
+    ap.add_argument("--no-run", action="store_true", help="only analyse existing run directories")
+    ap.add_argument("--tiny", action="store_true", help="CI smoke test: two variants, 0.3 revolutions")
+    args = ap.parse_args(argv)
+
+    build = args.build if os.path.isabs(args.build) else os.path.join(rv.REPO, args.build)
+    binary = os.path.join(build, "apps", "grancyl")
+    if not args.no_run and not os.access(binary, os.X_OK):
+        rv.log(f"no grancyl binary at {binary}")
+        return 2
+    table = rv.read_table1()
+    variants = VARIANTS
+    revs = REVS
+    tmp = None
+    if args.tiny:
+        tmp = tempfile.mkdtemp(prefix="grancyl-sensitivity-tiny-")
+        args.work, args.report, args.images = tmp, os.path.join(tmp, "s.md"), os.path.join(tmp, "img")
+        variants = tuple(v for v in VARIANTS if v[0] in ("Q", "Q-seed2"))
+        revs = 0.3
+    work = os.path.join(args.work or os.environ.get("GRANCYL_VALIDATION_WORK")
+                        or os.path.join(rv.REPO, "validation", "work"), "sensitivity")
+    only = set(args.only.split(",")) if args.only else None
+    res = {}
+    for name, base, overrides, _ in variants:
+        run_dir = os.path.join(work, name)
+        if not args.no_run and (only is None or name in only):
+            os.makedirs(run_dir, exist_ok=True)
+            scene_path = os.path.join(run_dir, "variant.toml")
+            scene = short_scene(os.path.join(rv.REPO, "examples", "table1", f"{base}.toml"),
+                                overrides, float(table[base]["fill_rho"]))
+            scene["name"] = f"sensitivity-{name}"
+            write_toml(scene_path, scene)
+            if rv.run_scene(binary, scene_path, run_dir, revs, args.threads, args.nice, None) == "failed":
+                rv.log(f"{name}: failed (see {run_dir}/run.log)")
+        r = analyse(run_dir)
+        if r is not None:
+            res[name] = r
+    write_report(args.report or os.path.join(rv.REPO, "docs", "validation-sensitivity.md"), res,
+                 args.images or os.path.join(rv.REPO, "docs", "images", "validation"), args.tiny)
+    if args.tiny:
+        ok = len(res) == len(variants) and all(r["revs"] >= revs - 1e-6 for r in res.values())
+        # The scene written is the slice asked for: periodic, L_SHORT long, N scaled, seed applied.
+        with open(os.path.join(work, "Q-seed2", "variant.toml"), "rb") as f:
+            sc = tomllib.load(f)
+        n_q = round(int(table["Q"]["N"]) * L_SHORT / (float(table["Q"]["L"]) - 1))
+        ok = ok and sc["drum"]["periodic"] is True and sc["drum"]["length"] == L_SHORT \
+            and sc["fill"]["n"] == n_q and sc["fill"]["seed"] == 2
+        rv.log("sensitivity tiny: " + ("OK" if ok else "FAIL"))
+        shutil.rmtree(tmp, ignore_errors=True)
+        return 0 if ok else 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
