@@ -699,7 +699,8 @@ def early_verdict(ref, rad, revs, ck=None):
         return "disagrees", ("inverted at once; the paper: weakly normal first, inverted when the "
                              "bands appear (Table I's I is the banded state)")
     if expected == "0":
-        return "disagrees", f"clear S_r peak {rad['peak']:+.3f} where the paper measures none"
+        return "disagrees", (f"clear S_r peak {rad['peak']:+.3f} where the paper measures none "
+                             "(what it depends on: validation-sensitivity.md)")
     return "disagrees", ("no clear positive S_r peak" if rad["sign"] == "0" else "inverted")
 
 

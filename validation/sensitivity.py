@@ -32,11 +32,17 @@ import run_validation as rv  # noqa: E402  (shared runner and checkpoint analysi
 L_SHORT = 30.0  # length of the periodic slice: 2.5 drum diameters, 12 S_a slices
 REVS = 20.0  # the paper's early peak comes "after some 10-20 revolutions"
 PLATEAU = (14.0, 20.0)  # revolutions over which the early S_r is averaged
+SPREAD_FLOOR = 0.01  # seed spreads below this (two seeds that happen to agree) count as this
 D_S = 2.0 ** (1.0 / 6.0)
 
 GRIPPY_WALL = {("forces", "mu_wall_small"): 0.5, ("forces", "gamma_s_wall_small"): 10.0}
 SMOOTH_WALL = {("forces", "mu_wall_big"): 0.1, ("forces", "gamma_s_wall_big"): 2.0}
-ONE_FRICTION = {("forces", "gamma_s_bb"): 2.0, ("forces", "mu_bb"): 0.1, **SMOOTH_WALL}
+# Every mu given: unset ones follow the paper's gamma-ratio rule (docs/scene-file.md), which
+# with all gamma_s equal would make them all 0.5.
+ONE_FRICTION = {("forces", k): v for k, v in (
+    ("gamma_s_ss", 2.0), ("gamma_s_sb", 2.0), ("gamma_s_bb", 2.0), ("mu_ss", 0.1), ("mu_sb", 0.1),
+    ("mu_bb", 0.1), ("gamma_s_wall_small", 2.0), ("gamma_s_wall_big", 2.0),
+    ("mu_wall_small", 0.1), ("mu_wall_big", 0.1))}
 
 # name, Table I run, overrides {(section, key): value} (section None: top level), what it tests.
 # "rho" as a value of fill.n means: N from rho by grancyl's volume-fraction reading.
@@ -53,11 +59,14 @@ VARIANTS = (
     ("P-n-rho", "P", {("fill", "n"): "rho"}, "N from rho = 0.3 as a solid volume fraction (Table I's N is 7.5 % less)"),
     ("P-b1.55", "P", {("fill", "b"): 1.55}, "b = 1.55: the mean size ratio of the other reading of the big size range"),
     ("P-f0.15", "P", {("fill", "big_fraction"): 0.15}, "big number fraction 0.15 (the b = 1.8 value) instead of equal volumes (0.229)"),
+    ("P-f0.15-wall-grippy", "P", {("fill", "big_fraction"): 0.15, **GRIPPY_WALL},
+     "big number fraction 0.15 and the grippy wall below"),
     ("P-wall-grippy", "P", GRIPPY_WALL, "wall friction of small grains as big ones'"),
     ("P-wall-smooth", "P", SMOOTH_WALL, "wall friction of big grains as small ones'"),
     ("P-one-friction", "P", ONE_FRICTION, "one friction for all pairs and the wall"),
     ("Q", "Q", {}, "baseline, b = 1.3"),
     ("Q-seed2", "Q", {("fill", "seed"): 2}, "seed"),
+    ("Q-f0.15", "Q", {("fill", "big_fraction"): 0.15}, "big number fraction 0.15 instead of equal volumes (0.313)"),
     ("Q-wall-grippy", "Q", GRIPPY_WALL, "wall friction of small grains as big ones'"),
 )
 
@@ -133,7 +142,7 @@ def seed_spreads(res):
     for base in {v[1] for v in VARIANTS}:
         vals = [res[n]["plateau"] for n, b, ov, _ in VARIANTS
                 if b == base and res.get(n) and (not ov or set(ov) == {("fill", "seed")})]
-        out[base] = float(np.std(vals, ddof=1)) if len(vals) >= 2 else float("nan")
+        out[base] = max(SPREAD_FLOOR, float(np.std(vals, ddof=1))) if len(vals) >= 2 else float("nan")
     return out
 
 
@@ -174,7 +183,8 @@ def write_report(path, res, images, tiny):
          f"layer (centres within {rv.WALL_LAYER:g} of the outermost grain surface), S_r by the literal "
          "reading of Eq. (7) (variance of the scalar r), the wall-layer speed over the wall speed at the "
          "bottom (1: carried, 0: sliding) and the median kinetic energy per grain; the change of the "
-         "plateau from its baseline in units of the baseline's seed spread.", "",
+         "plateau from its baseline in units of the baseline's seed spread (at least "
+         f"{SPREAD_FLOOR:g}).", "",
          "| variant | what it changes | revs | S_r 4-6 | S_r 9-11 | S_r plateau | change / seed spread | "
          "interior S_r | literal S_r | bed turn | KE |", "|" + "---|" * 11]
     for name, base, _, what in VARIANTS:
@@ -188,7 +198,7 @@ def write_report(path, res, images, tiny):
         L.append(f"| {name} | {what} | {r['revs']:.1f} | {r['early']:+.3f} | {r['mid']:+.3f} | "
                  f"{r['plateau']:+.3f} | {ch} | {r['interior']:+.3f} | {r['literal']:+.3f} | "
                  f"{r['turn']:.2f} | {r['ke']:.3f} |")
-    L += ["", "Seed spread of the plateau S_r (standard deviation over the seed variants): " +
+    L += ["", f"Seed spread of the plateau S_r (standard deviation over the seed variants, at least {SPREAD_FLOOR:g}): " +
           ", ".join(f"{k} {v:.3f}" for k, v in sorted(spread.items()) if math.isfinite(v)) + ".", ""]
     fig = figure(res, images) if not tiny else None
     if fig:
