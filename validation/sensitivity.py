@@ -152,6 +152,7 @@ def figure(res, images):
         return None
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2), sharey=True)
     for ax, base in zip(axes, ("E", "P", "Q")):
+        ax.set_prop_cycle(color=plt.cm.tab20.colors)  # up to 20 variants per panel, all distinct
         for name, b, _, _ in VARIANTS:
             r = res.get(name)
             if b != base or r is None:
