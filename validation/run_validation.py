@@ -56,6 +56,8 @@ TRANSIENT_REVS = 400.0  # the paper's transients last "less than 200 revolutions
 #                         a positive S_r that has not decayed before this is only "P or T"
 BAND_SUSTAIN = 5  # samples in a row with >= 2 bands before banding counts as begun
 BAND_FINAL_SAMPLES = 20  # final band count: median over the last 20 samples
+BAND_SETTLED_FRACTION = 0.5  # the paper's rule (run B): no pattern change "during the latter
+#                              portion of the run, extending over more than half its total length"
 FINAL_VIEW_REVS = 100.0  # rendered final views only for runs long enough to have bands (PNGs are large)
 BAND_MIN_REVS = 200.0  # the paper's bands take hundreds of revolutions to form
 EARLY_MIN_REVS = 10.0  # the paper's early peaks come "after some 10-20 revolutions"
@@ -342,7 +344,10 @@ def classify_radial(t, s_r, seed_spread=float("nan")):
 
 
 def classify_bands(t, bands):
-    """(initial, rev of onset, final) band counts; 0 = no banding."""
+    """(initial, rev of onset, final, settled since) band counts; 0 = no banding. 'Settled
+    since' is the revolution from which the band count (running median over BAND_FINAL_SAMPLES
+    samples, so that a flickering count does not count as a change) stays at its final value,
+    NaN unless that covers more than BAND_SETTLED_FRACTION of a run of at least BAND_MIN_REVS."""
     bands = np.asarray(bands, dtype=int)
     onset, initial = float("nan"), 0
     run = 0
@@ -356,7 +361,16 @@ def classify_bands(t, bands):
     final = int(np.median(bands[-BAND_FINAL_SAMPLES:])) if len(bands) else 0
     if final < 2:
         final = 0
-    return initial, onset, final
+    settled = float("nan")
+    if len(bands) >= BAND_FINAL_SAMPLES and float(t[-1]) >= BAND_MIN_REVS:
+        w = BAND_FINAL_SAMPLES
+        med = np.array([np.median(bands[i:i + w]) for i in range(len(bands) - w + 1)])
+        med = np.where(med < 2, 0, med).astype(int)  # 0 and 1 band both mean "no banding"
+        changed = np.nonzero(med != final)[0]
+        since = float(t[0]) if len(changed) == 0 else float(t[changed[-1] + w])
+        if float(t[-1]) - since > BAND_SETTLED_FRACTION * float(t[-1]):
+            settled = since
+    return initial, onset, final, settled
 
 
 def separated_radial(ref, radial, ck):
@@ -460,14 +474,24 @@ def verdict(run_id, ref, radial, bands, revs, pre_note=None, ck=None):
             r_ok = None
     else:
         r_ok = None
-    # Bands
-    b_init, b_onset, b_final = bands
+    # Bands: compared at the paper's run length, or once settled by the paper's own rule
+    b_init, b_onset, b_final, b_settled = bands
+    settled = bool(np.isfinite(b_settled))
+    tol = lambda n: max(1, round(0.25 * n))  # noqa: E731  (band counts vary between seeds)
     if revs < BAND_MIN_REVS and b_final == 0:
         a_ok = None
-    elif long_enough:
-        a_ok = abs(b_final - p_final) <= max(1, round(0.25 * p_final))
-        if not a_ok:
-            notes.append(f"bands: {b_final} at the end instead of {p_final}")
+    elif long_enough or settled:
+        a_ok = abs(b_final - p_final) <= tol(p_final)
+        how = "" if long_enough else f" (settled since revolution {b_settled:.0f})"
+        if a_ok and not long_enough:
+            notes.append(f"bands: {b_final}{how}, the paper's {p_final} within {tol(p_final)}")
+        elif not a_ok and not long_enough and p_init != p_final and abs(b_final - p_init) <= tol(p_init):
+            a_ok = None
+            notes.append(f"bands: {b_final}{how}, the paper's initial {p_init}; its change to "
+                         f"{p_final} came at some time before its revolution {paper_revs:.0f} "
+                         "that it does not give")
+        elif not a_ok:
+            notes.append(f"bands: {b_final}{how} instead of {p_final}")
     else:
         a_ok = None
         if p_final == 0 and b_final >= 2 and revs >= BAND_MIN_REVS:
@@ -777,9 +801,15 @@ def write_report(path, results, table, images_dir, overlays, args, notes_text):
             mine = "none (axially separated; whole-drum S_r reflects the two beds)"
         if rad["outcome"] == "P" and not rad["decided"]:
             mine = f"positive so far (P or T: undecided before {TRANSIENT_REVS:g} revs)"
-        bi, bo, bf = r["bands"]
+        ck = r.get("ck")
+        if rad["outcome"] == "I" and ck and np.isfinite(ck["interior_sr"]) and ck["interior_sr"] > -rad["theta"]:
+            mine += (f" in the whole drum; {ck['interior_sr']:+.3f} without the wall layer at rev "
+                     f"{ck['revs']:.0f}: no big-grain core")
+        bi, bo, bf, bs = r["bands"]
         mine_b = "none" if bi == 0 and bf == 0 else (f"{bi}→{bf} (from rev {bo:.0f})"
                                                     if np.isfinite(bo) else f"{bf}")
+        if np.isfinite(bs):
+            mine_b += f"; settled since rev {bs:.0f}"
         v = r["verdict"] + ("".join(f"; {n}" for n in r["notes"]))
         L.append(f"| {r['id']}{'' if r['ref'] == r['id'] else ' (' + r['ref'] + ')'} "
                  f"| {r['revs']:.1f} / {float(ref['revolutions']):.0f} | {hms(r['wall'])} "
@@ -936,6 +966,14 @@ All quantities come from each run's `timeseries.h5` (`docs/timeseries.md`); S_r 
   of those samples. The final count is the median of the last {BAND_FINAL_SAMPLES:d} samples
   (below 2: none). Bands in the paper take hundreds of revolutions; before {BAND_MIN_REVS:g}
   revolutions the absence of bands says nothing.
+- **Settled bands.** The issue asks for runs "as long as it takes for the band count to
+  settle", and the paper's own rule (run B) is no pattern change "during the latter portion of
+  the run, extending over more than half its total length". A run of at least {BAND_MIN_REVS:g}
+  revolutions is settled when its band count (running median over {BAND_FINAL_SAMPLES:d} samples)
+  has stayed at its final value for more than {BAND_SETTLED_FRACTION:g} of the revolutions run;
+  its count is then compared with Table I's final count as for a full-length run. Where the paper
+  has a change (7→5) and the settled count is its initial one, the verdict stays open: the paper
+  does not say when its change came.
 - **Wall layer.** A grain touches the curved wall at a centre distance d_i (docs/model.md), so
   big centres stay about 0.8 farther from the wall than small ones and the grains next to the
   wall lower the whole-drum S_r even where the bed is not segregated (run M at revolution 354:
@@ -956,7 +994,8 @@ All quantities come from each run's `timeseries.h5` (`docs/timeseries.md`); S_r 
   "too short". For M and N the interior S_r of a checkpoint inside the early window decides
   (above θ: weakly normal, agrees).
 - **Verdict.** *agrees* when the decided radial outcome equals Table I's and, for a run at ≥ 90 %
-  of the paper's revolutions, the final band count is within max(1, 25 %) of the paper's;
+  of the paper's revolutions or with settled bands, the final band count is within max(1, 25 %)
+  of the paper's;
   *disagrees* as soon as something is already contradicted: a clear early S_r peak where the
   paper reports no radial segregation (P, Q, T, V), no early positive peak after 20 revolutions
   where the paper has P or T (its peaks come at 10–20 revolutions), an inverted S_r where the
