@@ -779,7 +779,7 @@ def hms(sec):
     return f"{sec // 3600}h{(sec // 60) % 60:02d}m" if sec >= 3600 else f"{sec // 60}m{sec % 60:02d}s"
 
 
-def write_report(path, results, table, images_dir, overlays, args, notes_text):
+def write_report(path, results, table, images_dir, overlays, args, notes_text, repeats=()):
     rel = lambda p: os.path.relpath(p, os.path.dirname(os.path.abspath(path)))  # noqa: E731
     L = []
     L.append("# Validation against Table I of Rapaport (2007)\n")
@@ -857,6 +857,7 @@ def write_report(path, results, table, images_dir, overlays, args, notes_text):
                  f"parameter set, averaged over the common revolutions after {SETTLE:g}): "
                  f"{s:.4f} for E, F, G; it enters the threshold θ of those runs and of every run "
                  "without repeats of its own (M and N, a repeat pair, use their own).\n")
+    L.extend(repeats)
     # Wall-time estimates for the full runs
     L.append("## What the full Table I runs would cost\n")
     L.append("| run | paper revolutions | done | measured rev/min | wall time still needed at that "
@@ -1043,6 +1044,45 @@ def seed_spread(data, groups):
     return out
 
 
+def repeat_table(data, grp, table, step=50.0, half=2.5):
+    """Markdown rows: band count, S_a and S_r of seed repeats at common revolutions (means over
+    +-half revolutions; band count the median), with the spread across seeds, and each run's
+    settled count. The paper's repeats differ in their band counts only ("S_a and S_r are only
+    weakly affected")."""
+    have = [g for g in grp if g in data]
+    if len(have) < 2:
+        return []
+    tmax = min(float(data[g]["revolutions"][-1]) for g in have)
+    marks = [m for m in np.arange(step, tmax - half + 1e-9, step)]
+    if not marks:
+        return []
+    L = [f"### Repeats: {', '.join(have)} (same parameters, different seeds)\n",
+         "| revolution | " + " | ".join(f"{g}: bands, S_a, S_r" for g in have) +
+         " | spread (std) of bands, S_a, S_r |", "|---|" + "---|" * (len(have) + 1)]
+    for m in marks:  # a count below 2 (no banding) enters the spread as 0
+        vals = []
+        for g in have:
+            d = data[g]
+            w = (d["revolutions"] >= m - half) & (d["revolutions"] <= m + half)
+            nb = float(np.median(d["bands"][w]))
+            vals.append((nb if nb >= 2 else 0.0, float(d["s_a"][w].mean()), float(d["s_r"][w].mean())))
+        v = np.array(vals)
+        sd = np.std(v, axis=0, ddof=1)
+        L.append(f"| {m:.0f} | " + " | ".join(f"{b:.0f}, {a:.3f}, {r:+.3f}" if b >= 2 else
+                                               f"none, {a:.3f}, {r:+.3f}" for b, a, r in vals) +
+                 f" | {sd[0]:.2f}, {sd[1]:.3f}, {sd[2]:.3f} |")
+    ends = []
+    for g in have:
+        d = data[g]
+        bi, bo, bf, bs = classify_bands(d["revolutions"], d["bands"])
+        ends.append(f"{g} {bf} at revolution {float(d['revolutions'][-1]):.0f}"
+                    + (f" (settled since {bs:.0f})" if np.isfinite(bs) else " (not settled)"))
+    paper = ", ".join(f"{g} {table[g]['axial_bands']}" for g in have if g in table)
+    L += ["", f"Band counts at each run's end: {'; '.join(ends)}. Table I: {paper} (final counts at "
+          f"{', '.join(table[g]['revolutions'] for g in have if g in table)} revolutions).\n"]
+    return L
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--runs", default="E,M,P,D", help="Table I run ids, comma separated; "
@@ -1185,7 +1225,9 @@ def main(argv=None):
     if not args.tiny and os.path.exists(notes_path):
         with open(notes_path) as f:
             notes_text = f.read()
-    write_report(args.report, results, table, args.images, overlays, args, notes_text)
+    repeats = repeat_table(data, groups[0], table) if not args.tiny else \
+        repeat_table(data, groups[0], {}, step=0.1, half=0.05)
+    write_report(args.report, results, table, args.images, overlays, args, notes_text, repeats)
 
     ok = not failed and len(results) == len(plan)
     if args.tiny:
@@ -1200,6 +1242,8 @@ def main(argv=None):
             rep = f.read()
         if "How outcomes were classified" not in rep:
             problems.append("report lacks its classification section")
+        if "### Repeats" not in rep:
+            problems.append("report lacks its repeats table")
         if client and not all(r["plots"] for r in results):
             problems.append("grancyl-client plot produced no PNG")
         # Resuming bit for bit: both runs are the same scene, one with a pause at 0.25 revs.
