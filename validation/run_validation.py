@@ -514,7 +514,6 @@ def verdict(run_id, ref, radial, bands, revs, pre_note=None, ck=None):
 
 def find_client(build):
     for cand in (os.path.join(build, "client", "grancyl-client"),
-                 os.path.join(REPO, "build-client", "client", "grancyl-client"),
                  os.path.join(REPO, "build", "client", "grancyl-client")):
         if os.path.isfile(cand) and os.access(cand, os.X_OK):
             return cand
