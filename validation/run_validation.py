@@ -419,7 +419,8 @@ def verdict(run_id, ref, radial, bands, revs, pre_note=None, ck=None):
                          f"{ck['revs']:.0f}")
     elif radial.get("separated"):
         # Still two pure beds: nothing radial can have formed yet, whatever the paper reports.
-        r_ok = (True if long_enough else None) if paper_r == "-" else None
+        # Bands settled with the halves still apart: by the paper's own rule no core will form.
+        r_ok = (True if long_enough or np.isfinite(bands[3]) else None) if paper_r == "-" else None
     elif paper_r == "-":
         # "no measurable radial segregation" at any time: a clear early peak already disagrees.
         if radial["sign"] == "+" or mine_r in ("P", "T"):
