@@ -818,6 +818,11 @@ def write_report(path, results, table, images_dir, overlays, args, notes_text, r
                  f"{RADIAL_NAMES.get(ref['radial_outcome'].strip(), ref['radial_outcome'])} "
                  f"| {mine_b} | {ref['axial_bands']} | {v} |")
     L.append("")
+    by_verdict = {}
+    for r in results:
+        by_verdict.setdefault(r["verdict"], []).append(r["id"])
+    L.append("Verdicts: " + "; ".join(f"{v}: {len(ids)} ({', '.join(ids)})"
+                                      for v, ids in sorted(by_verdict.items())) + ".\n")
     L.append("Speed is revolutions per minute of wall time on this machine, summed over all "
              "sittings (`wall_log.jsonl` in each run directory, which also records each segment's "
              "thread count); the runs were niced and shared the two cores with other work and with "
