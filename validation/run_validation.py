@@ -56,6 +56,7 @@ TRANSIENT_REVS = 400.0  # the paper's transients last "less than 200 revolutions
 #                         a positive S_r that has not decayed before this is only "P or T"
 BAND_SUSTAIN = 5  # samples in a row with >= 2 bands before banding counts as begun
 BAND_FINAL_SAMPLES = 20  # final band count: median over the last 20 samples
+BAND_HOLD_REVS = 20.0  # a band count in the reported history held at least this long
 BAND_SETTLED_FRACTION = 0.5  # the paper's rule (run B): no pattern change "during the latter
 #                              portion of the run, extending over more than half its total length"
 FINAL_VIEW_REVS = 100.0  # rendered final views only for runs long enough to have bands (PNGs are large)
@@ -368,9 +369,29 @@ def classify_bands(t, bands):
         med = np.where(med < 2, 0, med).astype(int)  # 0 and 1 band both mean "no banding"
         changed = np.nonzero(med != final)[0]
         since = float(t[0]) if len(changed) == 0 else float(t[changed[-1] + w])
-        if float(t[-1]) - since > BAND_SETTLED_FRACTION * float(t[-1]):
+        held = float(t[-1]) - since
+        if held > BAND_SETTLED_FRACTION * float(t[-1]) and held >= BAND_MIN_REVS:
             settled = since
     return initial, onset, final, settled
+
+
+def band_history(t, bands, hold=BAND_HOLD_REVS):
+    """The sequence of band counts (running median over BAND_FINAL_SAMPLES samples, below 2 as
+    none) that each held for at least `hold` revolutions, e.g. [3, 7, 5, 3]."""
+    bands = np.asarray(bands, dtype=int)
+    w = BAND_FINAL_SAMPLES
+    if len(bands) < w:
+        return []
+    med = np.array([np.median(bands[i:i + w]) for i in range(len(bands) - w + 1)])
+    med = np.where(med < 2, 0, med).astype(int)
+    tt = np.asarray(t[w - 1:], dtype=float)
+    seq, start = [], 0
+    for i in range(1, len(med) + 1):
+        if i == len(med) or med[i] != med[start]:
+            if tt[i - 1] - tt[start] >= hold and med[start] >= 2 and (not seq or seq[-1] != med[start]):
+                seq.append(int(med[start]))
+            start = i
+    return seq
 
 
 def separated_radial(ref, radial, ck):
@@ -808,6 +829,9 @@ def write_report(path, results, table, images_dir, overlays, args, notes_text, r
         bi, bo, bf, bs = r["bands"]
         mine_b = "none" if bi == 0 and bf == 0 else (f"{bi}→{bf} (from rev {bo:.0f})"
                                                     if np.isfinite(bo) else f"{bf}")
+        hist = r.get("band_history", [])
+        if len(hist) > 2:
+            mine_b += " (counts held ≥ {:g} revs: {})".format(BAND_HOLD_REVS, "→".join(map(str, hist)))
         if np.isfinite(bs):
             mine_b += f"; settled since rev {bs:.0f}"
         v = r["verdict"] + ("".join(f"; {n}" for n in r["notes"]))
@@ -976,7 +1000,8 @@ All quantities come from each run's `timeseries.h5` (`docs/timeseries.md`); S_r 
   settle", and the paper's own rule (run B) is no pattern change "during the latter portion of
   the run, extending over more than half its total length". A run of at least {BAND_MIN_REVS:g}
   revolutions is settled when its band count (running median over {BAND_FINAL_SAMPLES:d} samples)
-  has stayed at its final value for more than {BAND_SETTLED_FRACTION:g} of the revolutions run;
+  has stayed at its final value for more than {BAND_SETTLED_FRACTION:g} of the revolutions run
+  and for at least {BAND_MIN_REVS:g} revolutions;
   its count is then compared with Table I's final count as for a full-length run. Where the paper
   has a change (7→5) and the settled count is its initial one, the verdict stays open: the paper
   does not say when its change came.
@@ -1212,6 +1237,7 @@ def main(argv=None):
         if not args.tiny and revs >= FINAL_VIEW_REVS:
             plots.update(final_views(binary, client, os.path.join(args.work, rid), rid, args.images))
         results.append({"id": rid, "ref": ref, "radial": rad, "bands": bands, "revs": revs,
+                        "band_history": band_history(t, d["bands"]),
                         "wall": wall, "rate": rate, "verdict": v, "notes": notes, "plots": plots, "ck": ck,
                         "steps": int(d["step"][-1]), "build_id": d.get("build_id", ""),
                         "ke": float(np.median(d["kinetic_energy"][t >= min(SETTLE, t[-1] / 2)])),
