@@ -344,6 +344,14 @@ def classify_radial(t, s_r, seed_spread=float("nan")):
     return res
 
 
+def running_band_count(bands):
+    """Median band count over each window of BAND_FINAL_SAMPLES samples (window i starts at
+    sample i), 0 and 1 both as 0: no banding."""
+    w = BAND_FINAL_SAMPLES
+    med = np.array([np.median(bands[i:i + w]) for i in range(len(bands) - w + 1)])
+    return np.where(med < 2, 0, med).astype(int)
+
+
 def classify_bands(t, bands):
     """(initial, rev of onset, final, settled since) band counts; 0 = no banding. 'Settled
     since' is the revolution from which the band count (running median over BAND_FINAL_SAMPLES
@@ -365,8 +373,7 @@ def classify_bands(t, bands):
     settled = float("nan")
     if len(bands) >= BAND_FINAL_SAMPLES and float(t[-1]) >= BAND_MIN_REVS:
         w = BAND_FINAL_SAMPLES
-        med = np.array([np.median(bands[i:i + w]) for i in range(len(bands) - w + 1)])
-        med = np.where(med < 2, 0, med).astype(int)  # 0 and 1 band both mean "no banding"
+        med = running_band_count(bands)
         changed = np.nonzero(med != final)[0]
         since = float(t[0]) if len(changed) == 0 else float(t[changed[-1] + w])
         held = float(t[-1]) - since
@@ -382,8 +389,7 @@ def band_history(t, bands, hold=BAND_HOLD_REVS):
     w = BAND_FINAL_SAMPLES
     if len(bands) < w:
         return []
-    med = np.array([np.median(bands[i:i + w]) for i in range(len(bands) - w + 1)])
-    med = np.where(med < 2, 0, med).astype(int)
+    med = running_band_count(bands)
     tt = np.asarray(t[w - 1:], dtype=float)
     seq, start = [], 0
     for i in range(1, len(med) + 1):
