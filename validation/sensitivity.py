@@ -91,14 +91,14 @@ def write_toml(path, scene):
         f.write("\n".join(lines) + "\n")
 
 
-def n_from_rho(scene, length, periodic):
+def n_from_rho(scene, length, periodic, rho):
     """grancyl's volume-fraction reading of rho (docs/model.md), for a drum of this length."""
     drum, fill = scene["drum"], scene["fill"]
     b = fill.get("b", 1.8)
     f = fill.get("big_fraction", 1.0 / (1.0 + b ** 3))
     v_nom = math.pi / 6 * D_S ** 3 * ((1 - f) + f * b ** 3)
     v_eff = math.pi * (drum["diameter"] - 1) ** 2 / 4 * (length if periodic else length - 1)
-    return round(fill.get("rho", 0.3) * v_eff / v_nom)
+    return round(rho * v_eff / v_nom)
 
 
 def short_scene(base_path, overrides, rho):
@@ -107,9 +107,7 @@ def short_scene(base_path, overrides, rho):
         scene = tomllib.load(f)
     length = scene["drum"]["length"]
     fill = scene["fill"]
-    fill["rho"] = rho  # only to compute N below; the scene itself gives N
-    n_rho = n_from_rho(scene, L_SHORT, True)
-    del fill["rho"]
+    n_rho = n_from_rho(scene, L_SHORT, True, rho)  # only for the "rho" override; scenes give N
     fill["n"] = round(fill["n"] * L_SHORT / (length - 1))  # the capped drum's grains per unit length
     scene["drum"].update(length=L_SHORT, periodic=True)
     scene.setdefault("output", {})["checkpoint_interval"] = 1000.0  # one checkpoint, at the end
