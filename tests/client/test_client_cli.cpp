@@ -2,38 +2,17 @@
 // closed port (exit 4 with a one-line message that says what to do).
 #include <gtest/gtest.h>
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
 #include <fstream>
 
+#include "closed_port.hpp"
 #include "process.hpp"
 
+using grancyl::test::closed_port_address;
 using grancyl::test::run_process;
 
 namespace {
 
 const std::string kClient = GRANCYL_CLIENT_BIN;
-
-// A loopback port that nothing listens on: bind a free one, note it, close it.
-std::string closed_port_address() {
-  static const std::string address = [] {
-    const int fd = socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    a.sin_port = 0;
-    socklen_t len = sizeof a;
-    if (fd < 0 || bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
-        getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0)
-      return std::string("127.0.0.1:1");
-    close(fd);
-    return "127.0.0.1:" + std::to_string(ntohs(a.sin_port));
-  }();
-  return address;
-}
 
 grancyl::test::ProcessResult client(std::vector<std::string> args) {
   args.insert(args.begin(), kClient);

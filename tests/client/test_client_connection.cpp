@@ -6,6 +6,7 @@
 #include <chrono>
 #include <thread>
 
+#include "closed_port.hpp"
 #include "connection.hpp"
 #include "exit_codes.hpp"
 
@@ -93,12 +94,14 @@ TEST_F(ClientConnection, DeadlineOnAConnectedServerIsAServerError) {
   }
 }
 
+// The refused address is a port held closed for the whole process, not the fixture's server
+// shut down: a fresh channel to a just-stopped server can share gRPC's pooled subchannel while
+// it still reads READY, and a freed port can go to a parallel test's server.
 TEST_F(ClientConnection, StreamContextNeedsAServer) {
   gc::Connection live(options_);
   EXPECT_NO_THROW(live.stream_context());
-  server_->Shutdown(std::chrono::system_clock::now());
-  server_->Wait();
   gc::GlobalOptions gone = options_;
+  gone.server = grancyl::test::closed_port_address();
   gone.timeout = 0.5;
   gc::Connection dead(gone);
   try {
