@@ -23,7 +23,7 @@ inline std::string closed_port_address() {
     socklen_t len = sizeof a;
     if (fd < 0 || bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
         getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0)
-      return std::string("127.0.0.1:1");   // port 1: privileged, nothing listens there
+      return std::string("127.0.0.1:1");  // port 1: privileged, nothing listens there
     return "127.0.0.1:" + std::to_string(ntohs(a.sin_port));
   }();
   return address;
