@@ -147,7 +147,7 @@ CommandLine parse_command_line(int argc, char** argv) {
   app.add_option("--max-particles", cfg.max_particles, "largest scene accepted, particles (0: no limit)")
       ->capture_default_str();
   app.add_option("--max-streams", cfg.max_streams, "concurrent server streams")->capture_default_str();
-  app.add_option("--log-level", cfg.log_level, "trace, debug, info, warn, error, off")->capture_default_str();
+  app.add_option("--log-level", cfg.log_level, "trace, debug, info, warn, error, critical, off")->capture_default_str();
   app.add_option("--port-file", port_file, "write the bound port to this file once serving");
   app.add_option("--shutdown-timeout", cfg.shutdown_timeout, "seconds to wait for runs to checkpoint on SIGTERM")
       ->capture_default_str();

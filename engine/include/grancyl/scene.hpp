@@ -77,7 +77,7 @@ struct FillParams {
 };
 
 struct NeighbourParams {
-  double skin = 0.4;          // Verlet skin; rebuild when a particle has moved skin/2
+  double skin = 0.4;          // Verlet skin; rebuild when the two largest displacements sum to it
 };
 
 struct OutputParams {

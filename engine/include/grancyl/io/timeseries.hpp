@@ -21,7 +21,8 @@ inline constexpr double kEmptyBin = -1.0;
 class TimeSeriesWriter {
  public:
   // Profiles are stored axial_slices and radial_bins wide: longer profiles are cut, shorter
-  // ones padded with kEmptyBin (the radial profile's length follows the bed depth).
+  // ones padded with kEmptyBin (the run driver passes ceil(D / radial_bin), the radial
+  // profile's own length).
   //
   // Without resume_step the file is created anew. With it (a resumed run) the rows of an
   // existing file with step <= *resume_step are kept and later ones dropped, so a restart from
