@@ -348,7 +348,15 @@ def verdict(run_id, ref, radial, bands, revs, pre_note=None, ck=None):
         # "no measurable radial segregation" at any time: a clear early peak already disagrees.
         if radial["sign"] == "+" or mine_r in ("P", "T"):
             r_ok = False
-            notes.append(f"radial: S_r rises to {radial['peak']:+.3f} where the paper has none")
+            note = f"radial: S_r rises to {radial['peak']:+.3f} where the paper has none"
+            # Where bands have formed, the slices holding both species show whether a core
+            # still runs between them at the end (whole-drum S_r mixes in the pure slices).
+            if ck and np.isfinite(ck["mixed_sr"]) and bands[2] >= 2:
+                note += (f"; at revolution {ck['revs']:.0f} S_r {ck['mixed_sr']:+.3f} in the slices "
+                         f"holding both species ({100 * ck['mixed_fraction']:.0f} % of the grains): "
+                         + ("a small-grain core where the bands meet" if ck["mixed_sr"] > radial["theta"]
+                            else "no core where the bands meet"))
+            notes.append(note)
         elif mine_r == "I":
             r_ok = False
             notes.append("radial: inverted where the paper has none")

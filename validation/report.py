@@ -289,7 +289,10 @@ All quantities come from each run's `timeseries.h5` (`docs/timeseries.md`); S_r 
   without them). At the newest checkpoint S_r is therefore also computed without the grains
   whose centres lie within {WALL_LAYER:g} of the outermost grain surface (the two grain layers
   next to the wall). For runs the paper has inverted (M, N), a negative whole-drum S_r with this
-  interior S_r above −θ is not counted as an inversion (no big-grain core).
+  interior S_r above −θ is not counted as an inversion (no big-grain core). Where the paper has
+  no radial segregation and grancyl has bands with a positive S_r, the S_r inside the slices
+  holding both species (as for presegregated runs, above) is reported beside the verdict: above
+  θ, a small-grain core runs where the bands meet.
 - **Sliding beds.** The wall-layer speed is the mean tangential velocity of the grains whose
   centres lie within 1.5 of the outermost centre at the bottom of the drum (azimuth −120° to
   −60°, away from the flowing layer), over the wall's speed at their radius, at the newest
