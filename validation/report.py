@@ -21,9 +21,10 @@ PAPER_PSPS = 47000 * 23000 / 3600  # the paper's quoted speed: 23,000 steps/h fo
 PAPER_DT = 0.005  # the paper's time step
 
 
+DEFAULT_TITLE = "Validation against Table I of Rapaport (2007)"
+
 # The sitting notes (validation/notes.md) sit between these markers, so that they can be
 # brought up to date without the run directories the rest of the report was made from.
-DEFAULT_TITLE = "Validation against Table I of Rapaport (2007)"
 NOTES_BEGIN = "<!-- begin validation/notes.md -->"
 NOTES_END = "<!-- end validation/notes.md -->"
 
