@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   bool periodic = false, uniform_gamma = false;
   std::string state_file;
   bool features = false;
+  std::string wall = "image";
   app.add_option("--diameter", D, "drum diameter D");
   app.add_option("--length", L, "drum length L");
   app.add_option("-n,--particles", n, "particle count N");
@@ -35,6 +36,8 @@ int main(int argc, char** argv) {
   app.add_option("--k-g", k_g, "tangential spring k_g (0 disables the contact history)");
   app.add_flag("--periodic", periodic, "axially periodic drum (no end caps)");
   app.add_flag("--uniform-gamma", uniform_gamma, "all gamma_s = 10 (no species table)");
+  app.add_option("--wall", wall, "curved wall: image (a smooth rough cylinder) or grains (a lattice of fixed grains)")
+      ->check(CLI::IsMember({"image", "grains"}));
   app.add_option("--state", state_file,
                  "settled state: read it if it exists (same scene), else settle and write it");
   app.add_flag("--features", features,
@@ -46,6 +49,7 @@ int main(int argc, char** argv) {
   s.drum.diameter = D;
   s.drum.length = L;
   s.drum.periodic = periodic;
+  s.drum.wall = wall == "grains" ? WallKind::kGrains : WallKind::kImage;
   s.fill.n = n;
   s.neighbour.skin = skin;
   s.force.k_g = k_g;
@@ -57,24 +61,30 @@ int main(int argc, char** argv) {
     s.force.mu_wall = {0.5, 0.5};
   }
   s.threads = threads.empty() ? 0 : threads.back();
-  std::printf("scene: N = %lld, D = %g, L = %g, rho = %.3f, skin = %g, k_g = %g%s%s\n",
+  std::printf("scene: N = %lld, D = %g, L = %g, rho = %.3f, skin = %g, k_g = %g%s%s%s\n",
               static_cast<long long>(n), D, L, fill_density(s, n), skin, k_g,
-              periodic ? ", periodic" : "", uniform_gamma ? ", uniform gamma_s" : "");
+              periodic ? ", periodic" : "", uniform_gamma ? ", uniform gamma_s" : "",
+              wall == "grains" ? ", lattice wall" : "");
+  // The bed is settled against the image wall whichever wall is timed, so one state file
+  // serves both and the two walls start from the same grains.
+  Scene settle_scene = s;
+  settle_scene.drum.wall = WallKind::kImage;
   SimulationState state;
   if (!state_file.empty() && std::filesystem::exists(state_file)) {
-    state = io::read_checkpoint(state_file, s);
+    state = io::read_checkpoint(state_file, settle_scene);
     std::printf("settled state read from %s (step %lld)\n", state_file.c_str(),
                 static_cast<long long>(state.step));
   } else {
     const auto t0 = std::chrono::steady_clock::now();
-    Simulation settled(s);
+    Simulation settled(settle_scene);
     settled.run(settle);
     const double t_settle =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::printf("settled %lld steps (%.2f revolutions) in %.1f s\n",
                 static_cast<long long>(settle), settled.revolutions(), t_settle);
     state = settled.save_state();
-    if (!state_file.empty()) io::write_checkpoint(state_file, state, s, scene_to_toml(s));
+    if (!state_file.empty())
+      io::write_checkpoint(state_file, state, settle_scene, scene_to_toml(settle_scene));
   }
   double last_ns = 0;  // wall ns per particle-step of the last timed thread count
   for (int t : threads) {
@@ -136,6 +146,7 @@ int main(int argc, char** argv) {
     };
     Scene base = s;
     base.threads = threads.empty() ? 1 : threads.front();
+    base.drum.wall = WallKind::kImage;  // the variants below are measured against the image wall
     const double t0 = time_variant("baseline (all terms, capped drum)", base);
     Scene no_hist = base;
     no_hist.force.k_g = 0;
