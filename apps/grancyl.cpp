@@ -15,6 +15,7 @@
 #include "grancyl/io/analyze.hpp"
 #include "grancyl/run/run_driver.hpp"
 #include "grancyl/scene_file.hpp"
+#include "grancyl/scene_warnings.hpp"
 #include "grancyl/simulation.hpp"
 
 using namespace grancyl;
@@ -46,6 +47,8 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
               scene.name.c_str(), static_cast<long long>(q.n), scene.drum.diameter,
               scene.drum.length, scene.drum.omega, scene.dt, scene.revolutions, q.total_steps);
   std::printf("# output: %s\n", out.c_str());
+  for (const auto& w : scene_warnings(scene, q))
+    std::fprintf(stderr, "warning: %s: %s\n", w.field.c_str(), w.text.c_str());
   const bool tty = isatty(STDERR_FILENO);
   const auto t0 = std::chrono::steady_clock::now();
   RunObserver obs;
@@ -120,18 +123,12 @@ int cmd_validate(const std::string& file, std::optional<double> mm) {
     std::printf("  time unit T_MD       %.5f s (particle size %g mm)\n", *q.time_unit_s, *mm);
     std::printf("  rotation rate        %.2f rpm\n", *q.rpm);
   }
-  int warnings = 0;
-  if (q.dt_over_collision_time > 0.1) {
-    std::printf("warning: dt = %g is more than t_c / 10 = %.4g for k_n = %g: collisions are "
-                "resolved by fewer than 10 steps; expect inaccurate restitution or blow-up\n",
-                scene.dt, q.collision_time / 10, scene.force.k_n);
-    ++warnings;
-  }
-  if (q.froude > 0.2) {
-    std::printf("warning: Froude number %.3f > 0.2: outside the paper's regime (centrifuging)\n",
-                q.froude);
-    ++warnings;
-  }
+  std::printf("  bed depth h          %.1f (base compressed by h g / k_n = %.1f%%; one heavier grain's\n"
+              "                       weight on a contact: %.1f%%; a blow-up at %.0f%%)\n",
+              q.bed_depth, 100 * q.base_compression, 100 * q.weight_compression,
+              100 * kBlowUpOverlap);
+  for (const auto& w : scene_warnings(scene, q))
+    std::printf("warning: %s: %s\n", w.field.c_str(), w.text.c_str());
   return 0;
 }
 

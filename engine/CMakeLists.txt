@@ -10,6 +10,7 @@ target_include_directories(grancyl_analysis PUBLIC
 add_library(grancyl_engine
   src/scene.cpp
   src/fill.cpp
+  src/scene_warnings.cpp
   src/particles.cpp
   src/initial_state.cpp
   src/neighbour_list.cpp

@@ -9,7 +9,9 @@
 #include "artifacts.hpp"
 #include "errors.hpp"
 #include "frame_filter.hpp"
+#include "grancyl/fill.hpp"
 #include "grancyl/scene_file.hpp"
+#include "grancyl/scene_warnings.hpp"
 #include "proto_convert.hpp"
 #include "scene_convert.hpp"
 
@@ -175,6 +177,8 @@ Status GrancylService::SubmitRun(ServerContext* ctx, const v1::SubmitRunRequest*
                          "scene_toml / scene: give the scene as TOML text, a SceneConfig, or both");
     const Scene scene = scene_from_request(*req, options_.runs_dir);
     resp->set_scene_toml(scene_to_toml(scene));
+    for (const auto& w : scene_warnings(scene, derive(scene)))
+      resp->add_warnings(w.field + ": " + w.text);
     check_send_size(*resp, "the canonical scene is too large to send back");
     manager_.check_limits(scene);
     if (req->validate_only()) return Status::OK;

@@ -19,6 +19,7 @@
 #include "grancyl/io/errors.hpp"
 #include "grancyl/io/h5md.hpp"
 #include "grancyl/scene_file.hpp"
+#include "grancyl/scene_warnings.hpp"
 #include "ids.hpp"
 
 namespace grancyl::server {
@@ -717,6 +718,10 @@ RunView RunManager::submit(std::string run_id, const Scene& scene, bool start) {
   log_event(ref, EventType::kSubmitted,
             "scene '" + scene.name + "', " + std::to_string(n) + " particles, " +
                 format_double(scene.revolutions) + " revolutions");
+  // Settings that validate but are likely to blow up or leave the paper's regime: the same
+  // warnings `grancyl validate` prints, in the run's event log.
+  for (const auto& w : scene_warnings(scene, derive(scene)))
+    log_event(ref, EventType::kWarning, w.field + ": " + w.text);
   if (start) enqueue(ref);
   spdlog::info("run {}: submitted ({} particles){}", run_id, n, start ? ", queued" : "");
   return view_locked(ref);

@@ -54,6 +54,7 @@ int submit_command(Connection& c, const SubmitArgs& a) {
   v1::SubmitRunResponse resp;
   auto ctx = c.call_context();
   c.check(c.stub().SubmitRun(ctx.get(), req, &resp), "submit " + a.scene_file);
+  for (const auto& w : resp.warnings()) std::fprintf(stderr, "warning: %s\n", w.c_str());
 
   if (a.validate_only) {
     if (c.options().json)

@@ -1,5 +1,6 @@
 #include "grancyl/fill.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -48,6 +49,18 @@ SpringDashpot spring_dashpot(double k_n, double gamma_n, double m_eff) {
   return s;
 }
 
+double segment_depth(double bore, double area_fraction) {
+  if (area_fraction <= 0) return 0;
+  if (area_fraction >= 1) return bore;
+  // A segment of central angle t covers (t - sin t) / 2 pi of the circle (increasing in t).
+  double lo = 0, hi = 2 * std::numbers::pi;
+  for (int it = 0; it < 100; ++it) {
+    const double t = 0.5 * (lo + hi);
+    ((t - std::sin(t)) / (2 * std::numbers::pi) < area_fraction ? lo : hi) = t;
+  }
+  return 0.5 * bore * (1 - std::cos(0.25 * (lo + hi)));
+}
+
 DerivedQuantities derive(const Scene& scene, std::optional<double> particle_mm) {
   DerivedQuantities q;
   q.n = resolved_particle_count(scene);
@@ -68,6 +81,12 @@ DerivedQuantities derive(const Scene& scene, std::optional<double> particle_mm) 
   q.steps_per_revolution =
       scene.drum.omega != 0 ? 2.0 * std::numbers::pi / (std::abs(scene.drum.omega) * scene.dt) : 0;
   q.total_steps = q.steps_per_revolution * scene.revolutions;
+  const double bore = scene.drum.diameter - 1.0;
+  q.bed_depth = segment_depth(bore, fill_density(scene, q.n) / kBedPacking);
+  q.base_compression = q.bed_depth * scene.gravity / scene.force.k_n;
+  const double d_small = std::min(kSmallDiameter, scene.fill.b * kSmallDiameter);
+  q.weight_compression =
+      std::max(q.mass_small, q.mass_big) * scene.gravity / scene.force.k_n / d_small;
   if (scene.drum.wall == WallKind::kGrains) {
     const auto w = detail::WallLattice::make(0.5 * scene.drum.diameter, scene.drum.length,
                                              scene.drum.wall_grain_diameter, scene.drum.periodic);

@@ -1,5 +1,7 @@
 #include "grancyl/simulation.hpp"
 
+#include "grancyl/scene_warnings.hpp"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -23,9 +25,6 @@ using detail::Vec3;
 
 namespace {
 
-// A pair overlapping by more than this fraction of d_ij has passed through its partner:
-// the integration is no longer meaningful (dt too large for k_n, or an explosion).
-constexpr double kBlowUpOverlap = 0.5;
 // Grains placed at reduced size grow by (1 / kGrowTime) of full size per time unit.
 constexpr double kGrowTime = 5.0;  // MD time units
 
@@ -629,8 +628,8 @@ void Simulation::Impl::report_blow_up() {
   msg << "blow-up at step " << step << ": particle " << who << " overlaps ";
   if (what == "wall") msg << (grain_wall ? "a grain of the curved wall" : "the curved wall");
   else msg << "particle " << other;
-  msg << " by " << overlap << " (" << 100.0 * worst << "% of the contact diameter); dt = " << dt
-      << " is too large for k_n = " << scene.force.k_n << " (see `grancyl validate`)";
+  msg << " by " << overlap << " (" << 100.0 * worst << "% of the contact diameter); "
+      << blow_up_hint(scene);
   throw SimulationError(msg.str(), step, who, overlap);
 }
 

@@ -336,6 +336,12 @@ TEST_F(ClientServer, SubmitWaitAndServerErrors) {
                                 "--validate"});
   EXPECT_EQ(validate.exit_code, 0) << validate.err;
   EXPECT_NE(validate.out.find("[drum]"), std::string::npos) << validate.out;
+  EXPECT_EQ(validate.err.find("warning"), std::string::npos) << validate.err;
+  // A scene that validates but is likely to blow up: the server's warnings reach stderr.
+  const std::string soft_scene = tiny_scene(2) + "[forces]\nk_n = 100.0\n";
+  const auto soft = client({"submit", write_scene("s.toml", soft_scene).string(), "--validate"});
+  EXPECT_EQ(soft.exit_code, 0) << soft.err;
+  EXPECT_NE(soft.err.find("warning: forces.k_n: k_n = 100 is soft"), std::string::npos) << soft.err;
 
   const auto missing = client({"status", "no-such-run"});
   EXPECT_EQ(missing.exit_code, 3);

@@ -442,6 +442,9 @@ TEST(Stability, BlowUpIsDetectedAndNamesStepParticleAndOverlap) {
     EXPECT_GT(e.step(), 0);
     EXPECT_NE(std::string(e.what()).find("step"), std::string::npos);
     EXPECT_NE(std::string(e.what()).find("particle"), std::string::npos);
+    // ... and its likely cause: dt is 0.02 against t_c = 0.0063 at k_n = 10^5.
+    EXPECT_NE(std::string(e.what()).find("dt: dt = 0.02 is more than t_c / 10"), std::string::npos)
+        << e.what();
   }
 }
 

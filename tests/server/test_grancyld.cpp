@@ -579,6 +579,38 @@ TEST_F(GrancyldTest, SlowSnapshotClientGetsFewerFrames) {
   EXPECT_LE(frames + dropped, n);
 }
 
+TEST_F(GrancyldTest, RiskySettingsAreWarningsInTheEventLog) {
+  // A scene that validates but is likely to blow up is accepted, and the run's event log says
+  // why at submission: k_n = 100 lets one big grain's weight compress a contact by 37 % of d_s
+  // (the blow-up bound is 50 %). The tiny scene's Fr = 0.5^2 * 10 / 10 = 0.25 warns as well.
+  start_daemon();
+  v1::SubmitRunRequest req;
+  req.set_run_id("soft");
+  req.set_scene_toml(tiny_scene(0.5) + "[forces]\nk_n = 100.0\n");
+  v1::SubmitRunResponse resp;
+  auto ctx = context();
+  ASSERT_TRUE(stub_->SubmitRun(ctx.get(), req, &resp).ok());
+  submit("plain", tiny_scene(0.5), false);
+  auto warnings = [&](const std::string& id) {
+    std::vector<std::string> out;
+    for (const auto& e : events(id))
+      if (e.kind() == v1::EVENT_KIND_WARNING) out.push_back(e.message());
+    return out;
+  };
+  auto mentions = [](const std::vector<std::string>& msgs, const std::string& what) {
+    return std::any_of(msgs.begin(), msgs.end(),
+                       [&](const std::string& m) { return m.find(what) != std::string::npos; });
+  };
+  const auto soft = warnings("soft"), plain = warnings("plain");
+  EXPECT_TRUE(mentions(soft, "forces.k_n: k_n = 100 is soft for the heavier grains"));
+  EXPECT_TRUE(mentions(soft, "drum.omega: Froude number 0.250"));
+  EXPECT_FALSE(mentions(plain, "forces.k_n"));
+  EXPECT_TRUE(mentions(plain, "drum.omega"));
+  // The submission's response carries the same warnings.
+  const std::vector<std::string> answered(resp.warnings().begin(), resp.warnings().end());
+  EXPECT_EQ(answered, soft);
+}
+
 TEST_F(GrancyldTest, QueueAndLimits) {
   start_daemon({"--max-concurrent-runs", "1", "--threads-per-run", "1", "--max-queued-runs", "1",
                 "--max-particles", "1000"});

@@ -36,11 +36,25 @@ struct DerivedQuantities {
   double steps_per_revolution = 0;
   double total_steps = 0;
   std::int64_t wall_grains_around = 0, wall_rings = 0;  // lattice wall (drum.wall = "grains"): n_phi, n_z
+  // Static compression by gravity, as fractions of a diameter (the blow-up bound is 0.5). The
+  // paper's estimate: "at the base of a static column of 10 small particles the overlap will
+  // be 5%", i.e. h g / k_n for a column of h grains of diameter and mass about 1.
+  double bed_depth = 0;           // h: depth of the bed, a circular segment of the bore (D - 1)
+                                  // holding the grains at packing fraction kBedPacking
+  double base_compression = 0;    // h g / k_n
+  double weight_compression = 0;  // m g / k_n of the heavier nominal grain on a single contact,
+                                  // over the smaller nominal diameter
   // Physical units when a particle size in mm is given (paper, Parameters section).
   std::optional<double> time_unit_s;          // T_MD = 1e-2 sqrt(5 L_MD) s
   std::optional<double> rpm;                  // Omega / (2 pi T_MD) * 60
 };
 DerivedQuantities derive(const Scene& scene, std::optional<double> particle_mm = {});
+
+// Solid fraction of a resting bed of these grains (random packing of near-monodisperse
+// spheres), for the bed depth above.
+inline constexpr double kBedPacking = 0.6;
+// Depth of a circular segment covering `area_fraction` of a circle of diameter `bore`.
+double segment_depth(double bore, double area_fraction);
 
 // Closed forms for a head-on linear spring-dashpot collision of reduced mass m_eff.
 struct SpringDashpot {

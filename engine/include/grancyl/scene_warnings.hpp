@@ -1,0 +1,33 @@
+// Settings that validate but are likely to fail or to leave the paper's regime: a time step
+// that under-resolves collisions, a Froude number past the paper's, a k_n too soft for the
+// load it carries. `grancyl validate`, `grancyl run` and grancyld report them; a blow-up
+// names the ones that could have caused it.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "grancyl/fill.hpp"
+#include "grancyl/scene.hpp"
+
+namespace grancyl {
+
+// A contact overlapping by more than this fraction of its contact diameter has passed through
+// its partner: the integration is no longer meaningful and the run aborts (a blow-up).
+inline constexpr double kBlowUpOverlap = 0.5;
+// Static compression (DerivedQuantities) above which k_n is reported as too soft: half the
+// blow-up bound, since flowing grains press harder than resting ones.
+inline constexpr double kSoftCompression = 0.25;
+
+struct SceneWarning {
+  std::string field;  // the setting to change, as in a scene file ("dt", "forces.k_n")
+  std::string text;
+};
+
+std::vector<SceneWarning> scene_warnings(const Scene& scene, const DerivedQuantities& q);
+
+// For a blow-up message: the warnings that bear on it (time step, stiffness), or a general
+// hint when none applies.
+std::string blow_up_hint(const Scene& scene);
+
+}  // namespace grancyl

@@ -1,0 +1,60 @@
+#include "grancyl/scene_warnings.hpp"
+
+#include <cstdio>
+
+namespace grancyl {
+
+namespace {
+
+template <class... A>
+std::string format(const char* f, A... a) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf, f, a...);
+  return buf;
+}
+
+}  // namespace
+
+std::vector<SceneWarning> scene_warnings(const Scene& scene, const DerivedQuantities& q) {
+  std::vector<SceneWarning> out;
+  const double k_n = scene.force.k_n;
+  if (q.dt_over_collision_time > 0.1)
+    out.push_back({"dt", format("dt = %g is more than t_c / 10 = %.4g for k_n = %g: collisions are "
+                                "resolved by fewer than 10 steps; expect inaccurate restitution "
+                                "or blow-up",
+                                scene.dt, q.collision_time / 10, k_n)});
+  if (q.froude > 0.2)
+    out.push_back({"drum.omega", format("Froude number %.3f > 0.2: outside the paper's regime "
+                                        "(centrifuging)",
+                                        q.froude)});
+  if (q.base_compression > kSoftCompression)
+    out.push_back({"forces.k_n",
+                   format("k_n = %g is soft for this bed: its base is compressed by about %.0f%% "
+                          "of a grain's diameter (h g / k_n, bed depth h = %.1f, the paper's "
+                          "column estimate) and a contact deeper than %.0f%% aborts the run; raise "
+                          "forces.k_n (lowering dt with it)",
+                          k_n, 100 * q.base_compression, q.bed_depth, 100 * kBlowUpOverlap)});
+  if (q.weight_compression > kSoftCompression)
+    out.push_back({"forces.k_n",
+                   format("k_n = %g is soft for the heavier grains (b = %g): one's weight on a "
+                          "single contact compresses it by %.0f%% of the smaller diameter "
+                          "(m g / k_n) and a contact deeper than %.0f%% aborts the run; raise "
+                          "forces.k_n (lowering dt with it) or bring fill.b closer to 1",
+                          k_n, scene.fill.b, 100 * q.weight_compression, 100 * kBlowUpOverlap)});
+  return out;
+}
+
+std::string blow_up_hint(const Scene& scene) {
+  std::string hint;
+  for (const auto& w : scene_warnings(scene, derive(scene))) {
+    if (w.field == "drum.omega") continue;
+    hint += (hint.empty() ? "" : "; ") + w.field + ": " + w.text;
+  }
+  if (!hint.empty()) return hint;
+  return format(
+      "dt = %g may be too large for k_n = %g, or grains met too fast (see `grancyl "
+      "validate`)",
+      scene.dt, scene.force.k_n);
+}
+
+}  // namespace grancyl

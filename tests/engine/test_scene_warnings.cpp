@@ -1,0 +1,103 @@
+// Derived static compressions and the warnings built on them (grancyl/scene_warnings.hpp):
+// closed forms for the bed's depth and the compressions, which settings warn, and that a
+// blow-up caused by a soft k_n names k_n rather than the time step.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "grancyl/fill.hpp"
+#include "grancyl/scene_warnings.hpp"
+#include "grancyl/simulation.hpp"
+
+using namespace grancyl;
+
+namespace {
+
+bool has_warning(const Scene& s, const std::string& field, const std::string& words) {
+  for (const auto& w : scene_warnings(s, derive(s)))
+    if (w.field == field && w.text.find(words) != std::string::npos) return true;
+  return false;
+}
+
+}  // namespace
+
+TEST(SegmentDepth, InvertsTheSegmentArea) {
+  EXPECT_DOUBLE_EQ(segment_depth(29, 0), 0);
+  EXPECT_DOUBLE_EQ(segment_depth(29, 1), 29);
+  EXPECT_NEAR(segment_depth(29, 0.5), 14.5, 1e-12);  // half full: the bed reaches the axis
+  // The area of a segment of depth h, from the chord's half-angle a = acos(1 - 2h/D):
+  // (2a - sin 2a) / 2 pi of the circle; an independent formula for the inverse.
+  for (double f : {0.01, 0.1, 0.3, 0.7, 0.95}) {
+    const double h = segment_depth(29, f);
+    const double a = std::acos(1 - 2 * h / 29);
+    EXPECT_NEAR((2 * a - std::sin(2 * a)) / (2 * std::numbers::pi), f, 1e-12) << f;
+  }
+}
+
+TEST(DerivedCompression, MatchesItsClosedForms) {
+  Scene s = default_scene();  // run E's drum: D = 30, b = 1.8, k_n = 1000, g = 5
+  s.fill.n.reset();
+  s.fill.rho = 0.3;
+  const auto q = derive(s);
+  // rho / kBedPacking = 0.5 to within N's rounding: the bed fills half the bore (D - 1 = 29).
+  EXPECT_NEAR(q.bed_depth, 14.5, 0.01);
+  EXPECT_NEAR(q.base_compression, q.bed_depth * 5.0 / 1000.0, 1e-15);
+  // The paper: "at the base of a static column of 10 small particles the overlap will be 5%";
+  // run E's bed is about 14.5 grains deep, hence 7 %.
+  EXPECT_NEAR(q.base_compression, 0.0725, 0.0005);
+  const double d_s = kSmallDiameter;
+  EXPECT_NEAR(q.weight_compression, std::pow(1.8 * d_s, 3) * 5.0 / 1000.0 / d_s, 1e-15);
+  // b < 1: the "big" species is the smaller; the heavier grain is a small one, and the
+  // smaller diameter b d_s.
+  s.fill.b = 0.5;
+  EXPECT_NEAR(derive(s).weight_compression, std::pow(d_s, 3) * 5.0 / 1000.0 / (0.5 * d_s), 1e-15);
+  s.gravity = 0;
+  EXPECT_EQ(derive(s).base_compression, 0);
+  EXPECT_EQ(derive(s).weight_compression, 0);
+}
+
+TEST(SceneWarnings, TheTableIDefaultsWarnOfNothing) {
+  EXPECT_TRUE(scene_warnings(default_scene(), derive(default_scene())).empty());
+}
+
+TEST(SceneWarnings, EachRiskNamesTheSettingToChange) {
+  Scene s = default_scene();
+  s.dt = 0.05;  // t_c = 0.063 for k_n = 1000
+  EXPECT_TRUE(has_warning(s, "dt", "fewer than 10 steps"));
+  s = default_scene();
+  s.drum.omega = 1.0;  // Fr = 3
+  EXPECT_TRUE(has_warning(s, "drum.omega", "Froude"));
+  s = default_scene();
+  s.force.k_n = 200;  // base compressed by 14.5 * 5 / 200 = 36 %
+  EXPECT_TRUE(has_warning(s, "forces.k_n", "soft for this bed"));
+  EXPECT_FALSE(has_warning(s, "forces.k_n", "heavier grains"));
+  s = default_scene();
+  s.fill.b = 4.0;  // (4 d_s)^3 g / k_n = 0.45, 40 % of d_s
+  EXPECT_TRUE(has_warning(s, "forces.k_n", "heavier grains"));
+  s.fill.b = 3.0;  // 17 %: below the threshold
+  EXPECT_FALSE(has_warning(s, "forces.k_n", "heavier grains"));
+}
+
+TEST(SceneWarnings, ABlowUpFromASoftSpringNamesTheSpring) {
+  // k_n = 100 in a half-full D = 30 drum: the resting bed's base alone would be compressed by
+  // 14.5 * 5 / 100 = 72 % of a diameter, past the 50 % blow-up bound, so the settling bed must
+  // blow up, at a dt that resolves its collisions (t_c = 0.2, 40 steps).
+  Scene s = default_scene();
+  s.fill.n.reset();
+  s.fill.rho = 0.3;
+  s.drum.length = 4;
+  s.force.k_n = 100;
+  s.threads = 1;
+  ASSERT_LT(derive(s).dt_over_collision_time, 0.1);
+  Simulation sim(s);
+  try {
+    sim.run(6000);
+    FAIL() << "no blow-up: the bed held at k_n = 100";
+  } catch (const SimulationError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("forces.k_n: k_n = 100 is soft for this bed"), std::string::npos) << what;
+    EXPECT_EQ(what.find("dt = "), std::string::npos) << what;  // the time step is not blamed
+  }
+}
