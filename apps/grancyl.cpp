@@ -119,14 +119,14 @@ int cmd_validate(const std::string& file, std::optional<double> mm) {
     std::printf("  curved wall          image grain (drum.wall = \"image\")\n");
   }
   std::printf("  steps / revolution   %.0f, run %.4g steps\n", q.steps_per_revolution, q.total_steps);
-  if (q.time_unit_s) {
-    std::printf("  time unit T_MD       %.5f s (particle size %g mm)\n", *q.time_unit_s, *mm);
-    std::printf("  rotation rate        %.2f rpm\n", *q.rpm);
-  }
   std::printf("  bed depth h          %.1f (base compressed by h g / k_n = %.1f%%; one heavier grain's\n"
               "                       weight on a contact: %.1f%%; a blow-up at %.0f%%)\n",
               q.bed_depth, 100 * q.base_compression, 100 * q.weight_compression,
               100 * kBlowUpOverlap);
+  if (q.time_unit_s) {
+    std::printf("  time unit T_MD       %.5f s (particle size %g mm)\n", *q.time_unit_s, *mm);
+    std::printf("  rotation rate        %.2f rpm\n", *q.rpm);
+  }
   for (const auto& w : scene_warnings(scene, q))
     std::printf("warning: %s: %s\n", w.field.c_str(), w.text.c_str());
   return 0;
