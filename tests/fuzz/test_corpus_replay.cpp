@@ -202,7 +202,9 @@ class FileCorpus : public ::testing::Test {
       std::cerr << kind << " open issue (HDF5) " << f.filename().string() << ": "
                 << (why.empty() ? "no crash in this build (it crashes under ASan)" : why) << "\n";
       EXPECT_FALSE(why.starts_with("hung") || why.starts_with("exit")) << f.filename() << ": " << why;
-      if (strict()) EXPECT_TRUE(why.empty()) << f.filename() << ": " << why;
+      if (strict()) {
+        EXPECT_TRUE(why.empty()) << f.filename() << ": " << why;
+      }
     }
   }
   grancyl::test::TempDir tmp_;
