@@ -48,7 +48,7 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
               scene.drum.length, scene.drum.omega, scene.dt, scene.revolutions, q.total_steps);
   std::printf("# output: %s\n", out.c_str());
   for (const auto& w : scene_warnings(scene, q))
-    std::fprintf(stderr, "warning: %s: %s\n", w.field.c_str(), w.text.c_str());
+    std::fprintf(stderr, "warning: %s\n", w.line().c_str());
   const bool tty = isatty(STDERR_FILENO);
   const auto t0 = std::chrono::steady_clock::now();
   RunObserver obs;
@@ -128,7 +128,7 @@ int cmd_validate(const std::string& file, std::optional<double> mm) {
     std::printf("  rotation rate        %.2f rpm\n", *q.rpm);
   }
   for (const auto& w : scene_warnings(scene, q))
-    std::printf("warning: %s: %s\n", w.field.c_str(), w.text.c_str());
+    std::printf("warning: %s\n", w.line().c_str());
   return 0;
 }
 

@@ -9,7 +9,6 @@
 #include "artifacts.hpp"
 #include "errors.hpp"
 #include "frame_filter.hpp"
-#include "grancyl/fill.hpp"
 #include "grancyl/scene_file.hpp"
 #include "grancyl/scene_warnings.hpp"
 #include "proto_convert.hpp"
@@ -178,7 +177,7 @@ Status GrancylService::SubmitRun(ServerContext* ctx, const v1::SubmitRunRequest*
     const Scene scene = scene_from_request(*req, options_.runs_dir);
     resp->set_scene_toml(scene_to_toml(scene));
     for (const auto& w : scene_warnings(scene, derive(scene)))
-      resp->add_warnings(w.field + ": " + w.text);
+      resp->add_warnings(w.line());
     check_send_size(*resp, "the canonical scene is too large to send back");
     manager_.check_limits(scene);
     if (req->validate_only()) return Status::OK;

@@ -721,7 +721,7 @@ RunView RunManager::submit(std::string run_id, const Scene& scene, bool start) {
   // Settings that validate but are likely to blow up or leave the paper's regime: the same
   // warnings `grancyl validate` prints, in the run's event log.
   for (const auto& w : scene_warnings(scene, derive(scene)))
-    log_event(ref, EventType::kWarning, w.field + ": " + w.text);
+    log_event(ref, EventType::kWarning, w.line());
   if (start) enqueue(ref);
   spdlog::info("run {}: submitted ({} particles){}", run_id, n, start ? ", queued" : "");
   return view_locked(ref);

@@ -48,7 +48,7 @@ std::string blow_up_hint(const Scene& scene) {
   std::string hint;
   for (const auto& w : scene_warnings(scene, derive(scene))) {
     if (w.field == "drum.omega") continue;
-    hint += (hint.empty() ? "" : "; ") + w.field + ": " + w.text;
+    hint += (hint.empty() ? "" : "; ") + w.line();
   }
   if (!hint.empty()) return hint;
   return format(

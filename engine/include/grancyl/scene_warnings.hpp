@@ -22,6 +22,7 @@ inline constexpr double kSoftCompression = 0.25;
 struct SceneWarning {
   std::string field;  // the setting to change, as in a scene file ("dt", "forces.k_n")
   std::string text;
+  std::string line() const { return field + ": " + text; }  // as printed and logged
 };
 
 std::vector<SceneWarning> scene_warnings(const Scene& scene, const DerivedQuantities& q);
