@@ -176,12 +176,12 @@ Status GrancylService::SubmitRun(ServerContext* ctx, const v1::SubmitRunRequest*
                          "scene_toml / scene: give the scene as TOML text, a SceneConfig, or both");
     const Scene scene = scene_from_request(*req, options_.runs_dir);
     resp->set_scene_toml(scene_to_toml(scene));
-    for (const auto& w : scene_warnings(scene, derive(scene)))
-      resp->add_warnings(w.line());
+    const auto warnings = scene_warnings(scene, derive(scene));
+    for (const auto& w : warnings) resp->add_warnings(w.line());
     check_send_size(*resp, "the canonical scene is too large to send back");
     manager_.check_limits(scene);
     if (req->validate_only()) return Status::OK;
-    to_proto(manager_.submit(req->run_id(), scene, req->start()), false, resp->mutable_run());
+    to_proto(manager_.submit(req->run_id(), scene, req->start(), warnings), false, resp->mutable_run());
     return Status::OK;
   });
 }

@@ -19,7 +19,6 @@
 #include "grancyl/io/errors.hpp"
 #include "grancyl/io/h5md.hpp"
 #include "grancyl/scene_file.hpp"
-#include "grancyl/scene_warnings.hpp"
 #include "ids.hpp"
 
 namespace grancyl::server {
@@ -651,7 +650,8 @@ void RunManager::check_limits(const Scene& scene) const {
   }
 }
 
-RunView RunManager::submit(std::string run_id, const Scene& scene, bool start) {
+RunView RunManager::submit(std::string run_id, const Scene& scene, bool start,
+                          const std::vector<SceneWarning>& warnings) {
   if (!run_id.empty())
     if (auto why = check_run_id(run_id)) throw ServiceError(ErrorCode::kInvalidArgument, "run_id: " + *why);
   check_limits(scene);
@@ -720,8 +720,7 @@ RunView RunManager::submit(std::string run_id, const Scene& scene, bool start) {
                 format_double(scene.revolutions) + " revolutions");
   // Settings that validate but are likely to blow up or leave the paper's regime: the same
   // warnings `grancyl validate` prints, in the run's event log.
-  for (const auto& w : scene_warnings(scene, derive(scene)))
-    log_event(ref, EventType::kWarning, w.line());
+  for (const auto& w : warnings) log_event(ref, EventType::kWarning, w.line());
   if (start) enqueue(ref);
   spdlog::info("run {}: submitted ({} particles){}", run_id, n, start ? ", queued" : "");
   return view_locked(ref);

@@ -20,6 +20,7 @@
 
 #include "grancyl/run/run_driver.hpp"
 #include "grancyl/scene.hpp"
+#include "grancyl/scene_warnings.hpp"
 #include "run_registry.hpp"
 #include "run_state.hpp"
 
@@ -81,7 +82,9 @@ class RunManager {
   void check_limits(const Scene& scene) const;
 
   // Errors are ServiceError (errors.hpp).
-  RunView submit(std::string run_id, const Scene& scene, bool start);
+  // `warnings` (scene_warnings of `scene`) go to the new run's event log.
+  RunView submit(std::string run_id, const Scene& scene, bool start,
+                 const std::vector<SceneWarning>& warnings = {});
   RunView start(const std::string& id);
   RunView pause(const std::string& id, bool wait, Deadline deadline);
   RunView resume(const std::string& id);
