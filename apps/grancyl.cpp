@@ -31,8 +31,10 @@ std::string eta_text(double seconds) {
   if (!(seconds >= 0) || seconds > 1e8) return "--";
   const long s = static_cast<long>(seconds);
   char buf[32];
-  if (s >= 3600) std::snprintf(buf, sizeof buf, "%ldh%02ldm", s / 3600, (s / 60) % 60);
-  else std::snprintf(buf, sizeof buf, "%ldm%02lds", s / 60, s % 60);
+  if (s >= 3600)
+    std::snprintf(buf, sizeof buf, "%ldh%02ldm", s / 3600, (s / 60) % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%ldm%02lds", s / 60, s % 60);
   return buf;
 }
 
@@ -61,7 +63,8 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
     std::fflush(stdout);
     if (tty) {
       const double frac = std::clamp(s.revolutions / planned, 0.0, 1.0);
-      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const double el =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const int w = 30, fill = static_cast<int>(frac * w);
       std::fprintf(stderr, "[%s%s] %5.1f%%  ETA %s", std::string(fill, '#').c_str(),
                    std::string(w - fill, '.').c_str(), 100 * frac,
@@ -112,31 +115,34 @@ int cmd_validate(const std::string& file, std::optional<double> mm) {
               1.0 / q.dt_over_collision_time);
   std::printf("  Froude number        %.4f\n", q.froude);
   if (scene.drum.wall == WallKind::kGrains) {
-    std::printf("  curved wall          lattice of fixed grains, d_w = %g, %lld around x %lld rings\n",
-                scene.drum.wall_grain_diameter, static_cast<long long>(q.wall_grains_around),
-                static_cast<long long>(q.wall_rings));
+    std::printf(
+        "  curved wall          lattice of fixed grains, d_w = %g, %lld around x %lld rings\n",
+        scene.drum.wall_grain_diameter, static_cast<long long>(q.wall_grains_around),
+        static_cast<long long>(q.wall_rings));
   } else {
     std::printf("  curved wall          image grain (drum.wall = \"image\")\n");
   }
-  std::printf("  steps / revolution   %.0f, run %.4g steps\n", q.steps_per_revolution, q.total_steps);
-  std::printf("  bed depth h          %.1f (base compressed by h g / k_n = %.1f%%; one heavier grain's\n"
-              "                       weight on a contact: %.1f%%; a blow-up at %.0f%%)\n",
-              q.bed_depth, 100 * q.base_compression, 100 * q.weight_compression,
-              100 * kBlowUpOverlap);
+  std::printf("  steps / revolution   %.0f, run %.4g steps\n", q.steps_per_revolution,
+              q.total_steps);
+  std::printf(
+      "  bed depth h          %.1f (base compressed by h g / k_n = %.1f%%; one heavier grain's\n"
+      "                       weight on a contact: %.1f%%; a blow-up at %.0f%%)\n",
+      q.bed_depth, 100 * q.base_compression, 100 * q.weight_compression, 100 * kBlowUpOverlap);
   if (q.time_unit_s) {
     std::printf("  time unit T_MD       %.5f s (particle size %g mm)\n", *q.time_unit_s, *mm);
     std::printf("  rotation rate        %.2f rpm\n", *q.rpm);
   }
-  for (const auto& w : scene_warnings(scene, q))
-    std::printf("warning: %s\n", w.line().c_str());
+  for (const auto& w : scene_warnings(scene, q)) std::printf("warning: %s\n", w.line().c_str());
   return 0;
 }
 
 int cmd_analyze(const std::string& file, const std::string& profiles) {
   const auto result = io::analyze_snapshot_file(file);
   for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
-  if (profiles.empty()) io::write_analysis_table(std::cout, result);
-  else io::write_profiles_table(std::cout, result, profiles == "radial");
+  if (profiles.empty())
+    io::write_analysis_table(std::cout, result);
+  else
+    io::write_profiles_table(std::cout, result, profiles == "radial");
   return 0;
 }
 
@@ -167,7 +173,9 @@ int main(int argc, char** argv) {
   val->add_option("scene", scene_file, "scene file (TOML)")->required()->check(CLI::ExistingFile);
   val->add_option("--particle-mm", mm, "small-particle size in mm, for physical units");
   auto* ana = app.add_subcommand("analyze", "recompute S_a, S_r, bands and profiles from a file");
-  ana->add_option("file", analyze_file, "H5MD snapshot or checkpoint file")->required()->check(CLI::ExistingFile);
+  ana->add_option("file", analyze_file, "H5MD snapshot or checkpoint file")
+      ->required()
+      ->check(CLI::ExistingFile);
   ana->add_option("--profiles", profiles, "print the axial or radial space-time profile instead")
       ->check(CLI::IsMember({"axial", "radial"}));
   CLI11_PARSE(app, argc, argv);

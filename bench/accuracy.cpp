@@ -6,7 +6,6 @@
 //      dt_ref, as mean and seed-to-seed spread over several seeds.
 // Prints a table, writes accuracy.csv and accuracy.png (time per revolution vs error).
 #include <CLI/CLI.hpp>
-
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -57,7 +56,8 @@ Dynamics run_scene(Scene s, double revs) {
     sim.run(std::min(chunk, total - done));
     if (done >= 3 * total / 4) {
       const auto& p = sim.particles();
-      const ConfigView v{p.x, p.y, p.z, p.diameter, p.species, s.drum.diameter, s.drum.length, s.fill.b};
+      const ConfigView v{p.x,           p.y,     p.z, p.diameter, p.species, s.drum.diameter,
+                         s.drum.length, s.fill.b};
       const auto fit = fit_free_surface(v);
       if (fit.valid) {
         angle_sum += std::atan(fit.slope) * 180 / std::numbers::pi;
@@ -67,7 +67,8 @@ Dynamics run_scene(Scene s, double revs) {
   }
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto& p = sim.particles();
-  const ConfigView v{p.x, p.y, p.z, p.diameter, p.species, s.drum.diameter, s.drum.length, s.fill.b};
+  const ConfigView v{p.x,           p.y,     p.z, p.diameter, p.species, s.drum.diameter,
+                     s.drum.length, s.fill.b};
   return {angle_n ? angle_sum / angle_n : NAN, radial_segregation(v), sec / revs};
 }
 
@@ -120,7 +121,8 @@ int main(int argc, char** argv) {
       const auto r = restitution_error(dt, exact.restitution);
       std::printf("%8g %16.4g %16.4g %12.4g\n", dt, r.mean, r.max, testing::energy_error(dt, 3.0));
     }
-    std::printf("(restitution over %d impact phases; closed form e_c = %.5f)\n", kPhases, exact.restitution);
+    std::printf("(restitution over %d impact phases; closed form e_c = %.5f)\n", kPhases,
+                exact.restitution);
     return 0;
   }
 
@@ -143,7 +145,8 @@ int main(int argc, char** argv) {
   std::printf("reference angle of repose %.2f +- %.2f deg, S_r %.4f +- %.4f\n", ref[0].mean,
               ref[0].spread, ref[1].mean, ref[1].spread);
   std::ofstream csv(out + ".csv");
-  csv << "dt,s_per_rev,restitution_error,restitution_error_max,energy_drift,angle_deg,angle_spread,angle_error,s_r,"
+  csv << "dt,s_per_rev,restitution_error,restitution_error_max,energy_drift,angle_deg,angle_spread,"
+         "angle_error,s_r,"
          "s_r_spread,s_r_error\n";
   std::printf("%8s %10s %12s %12s %16s %10s %16s %10s\n", "dt", "s/rev", "|e - e_c|*", "dE/E",
               "angle (deg)", "|d angle|", "S_r", "|d S_r|");
@@ -157,9 +160,9 @@ int main(int argc, char** argv) {
     const double da = std::abs(d[0].mean - ref[0].mean), ds = std::abs(d[1].mean - ref[1].mean);
     std::printf("%8g %10.3f %12.4g %12.4g %9.2f +- %4.2f %10.2f %9.4f +- %5.4f %10.4f\n", dt,
                 d[2].mean, rest_err, drift, d[0].mean, d[0].spread, da, d[1].mean, d[1].spread, ds);
-    csv << dt << ',' << d[2].mean << ',' << rest_err << ',' << rest.max << ',' << drift << ',' << d[0].mean << ','
-        << d[0].spread << ',' << da << ',' << d[1].mean << ',' << d[1].spread << ',' << ds
-        << std::endl;  // flushed per row
+    csv << dt << ',' << d[2].mean << ',' << rest_err << ',' << rest.max << ',' << drift << ','
+        << d[0].mean << ',' << d[0].spread << ',' << da << ',' << d[1].mean << ',' << d[1].spread
+        << ',' << ds << std::endl;  // flushed per row
     // Within the seed-to-seed spread of the reference and of this dt combined.
     const double tol_a = std::hypot(ref[0].spread, d[0].spread);
     const double tol_s = std::hypot(ref[1].spread, d[1].spread);
@@ -170,7 +173,8 @@ int main(int argc, char** argv) {
     e_angle.push_back(da / std::max(1e-9, std::abs(ref[0].mean)));
     e_sr.push_back(ds);
   }
-  std::printf("* restitution error: mean over %d impact phases relative to the step grid\n", kPhases);
+  std::printf("* restitution error: mean over %d impact phases relative to the step grid\n",
+              kPhases);
   if (best_dt > 0)
     std::printf("fastest dt whose angle and S_r errors stay within the seed-to-seed spread: %g\n",
                 best_dt);

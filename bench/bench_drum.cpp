@@ -2,10 +2,9 @@
 // Prints ns per particle-step for each thread count, neighbours and contacts per particle and
 // bytes per particle, so the scene can be compared with LAMMPS's (bench/compare_lammps.sh).
 #include <CLI/CLI.hpp>
-
 #include <chrono>
-#include <ctime>
 #include <cstdio>
+#include <ctime>
 
 #include "grancyl/fill.hpp"
 #include "grancyl/io/checkpoint.hpp"
@@ -36,7 +35,9 @@ int main(int argc, char** argv) {
   app.add_option("--k-g", k_g, "tangential spring k_g (0 disables the contact history)");
   app.add_flag("--periodic", periodic, "axially periodic drum (no end caps)");
   app.add_flag("--uniform-gamma", uniform_gamma, "all gamma_s = 10 (no species table)");
-  app.add_option("--wall", wall, "curved wall: image (a smooth rough cylinder) or grains (a lattice of fixed grains)")
+  app.add_option(
+         "--wall", wall,
+         "curved wall: image (a smooth rough cylinder) or grains (a lattice of fixed grains)")
       ->check(CLI::IsMember({"image", "grains"}));
   app.add_option("--state", state_file,
                  "settled state: read it if it exists (same scene), else settle and write it");
@@ -80,8 +81,8 @@ int main(int argc, char** argv) {
     settled.run(settle);
     const double t_settle =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("settled %lld steps (%.2f revolutions) in %.1f s\n",
-                static_cast<long long>(settle), settled.revolutions(), t_settle);
+    std::printf("settled %lld steps (%.2f revolutions) in %.1f s\n", static_cast<long long>(settle),
+                settled.revolutions(), t_settle);
     state = settled.save_state();
     if (!state_file.empty())
       io::write_checkpoint(state_file, state, settle_scene, scene_to_toml(settle_scene));
@@ -100,14 +101,15 @@ int main(int argc, char** argv) {
     const auto ns = sim.neighbour_stats();
     const double pstep = static_cast<double>(n) * static_cast<double>(steps);
     last_ns = sec * 1e9 / pstep;
-    std::printf("threads %d: %.1f ns/particle-step (wall), %.2f M particle-steps/s, "
-                "%.2f neighbours/particle (half list), %.2f contacts/particle, rebuild every "
-                "%.1f steps, %.0f bytes/particle; CPU %.1f ns/particle-step (all threads: a loaded "
-                "machine inflates wall time, not this)\n",
-                t, sec * 1e9 / pstep, pstep / sec / 1e6, ns.neighbours_per_particle,
-                ns.contacts_per_particle,
-                static_cast<double>(steps) / std::max<std::int64_t>(1, ns.rebuilds - rebuilds0),
-                static_cast<double>(ns.bytes) / static_cast<double>(n), cpu * 1e9 / pstep);
+    std::printf(
+        "threads %d: %.1f ns/particle-step (wall), %.2f M particle-steps/s, "
+        "%.2f neighbours/particle (half list), %.2f contacts/particle, rebuild every "
+        "%.1f steps, %.0f bytes/particle; CPU %.1f ns/particle-step (all threads: a loaded "
+        "machine inflates wall time, not this)\n",
+        t, sec * 1e9 / pstep, pstep / sec / 1e6, ns.neighbours_per_particle,
+        ns.contacts_per_particle,
+        static_cast<double>(steps) / std::max<std::int64_t>(1, ns.rebuilds - rebuilds0),
+        static_cast<double>(ns.bytes) / static_cast<double>(n), cpu * 1e9 / pstep);
   }
   {
     // What one sample costs (observables + the frame copy a snapshot stream reads), against
@@ -126,11 +128,12 @@ int main(int argc, char** argv) {
     const double per_sample =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count() / reps;
     const double steps_per_sample = 0.5 * 2 * 3.141592653589793 / (s.drum.omega * s.dt);
-    std::printf("one sample (S_a, S_r, profiles, bands, frame copy): %.2f ms; at one sample per "
-                "0.5 revolutions (%.0f steps) that is %.3f%% of the step time at %.0f ns/particle-step%s\n",
-                per_sample * 1e3, steps_per_sample,
-                100 * per_sample / (steps_per_sample * static_cast<double>(n) * last_ns * 1e-9), last_ns,
-                sink < 0 ? "!" : "");
+    std::printf(
+        "one sample (S_a, S_r, profiles, bands, frame copy): %.2f ms; at one sample per "
+        "0.5 revolutions (%.0f steps) that is %.3f%% of the step time at %.0f ns/particle-step%s\n",
+        per_sample * 1e3, steps_per_sample,
+        100 * per_sample / (steps_per_sample * static_cast<double>(n) * last_ns * 1e-9), last_ns,
+        sink < 0 ? "!" : "");
   }
   if (features) {
     // Same positions and velocities, different scenes: each variant's kernel skips one part.
@@ -139,7 +142,8 @@ int main(int argc, char** argv) {
       sim.run(std::max<std::int64_t>(1, steps / 10));  // let the list settle for this scene
       const auto a = std::chrono::steady_clock::now();
       sim.run(steps);
-      const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
+      const double sec =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
       const double ns = sec * 1e9 / (static_cast<double>(n) * static_cast<double>(steps));
       std::printf("feature %-34s %7.1f ns/particle-step\n", label, ns);
       return ns;

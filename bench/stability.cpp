@@ -6,7 +6,6 @@
 //  5. a long run of the quick scene (--long-steps, default 1e6) with bounded kinetic energy and
 //     no grain escaping.
 #include <CLI/CLI.hpp>
-
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -47,7 +46,8 @@ Outcome try_run(const Scene& s, double time_units, double ke_limit = 50.0) {
       sim.run(std::min<std::int64_t>(50, steps - k));
       const double ke = sim.kinetic_energy() / static_cast<double>(sim.particles().size());
       ke_max = std::max(ke_max, ke);
-      if (!(ke < ke_limit)) return {false, "kinetic energy per grain " + std::to_string(ke), ke_max};
+      if (!(ke < ke_limit))
+        return {false, "kinetic energy per grain " + std::to_string(ke), ke_max};
     }
     return {true, "", ke_max};
   } catch (const SimulationError& e) {
@@ -89,10 +89,12 @@ int main(int argc, char** argv) {
     std::printf("   %s: %s\n", r.stable ? "NOT DETECTED" : "stopped", r.why.c_str());
   }
 
-  std::printf("\n3. stiff contacts: k_n = 1e5 at dt = 0.0005 (t_c / dt about 14, as the default)\n");
+  std::printf(
+      "\n3. stiff contacts: k_n = 1e5 at dt = 0.0005 (t_c / dt about 14, as the default)\n");
   {
     const auto r = try_run(small_drum(1e5, 0.0005), 10);
-    std::printf("   %s, max KE/grain %.3f %s\n", r.stable ? "stable" : "UNSTABLE", r.ke_max, r.why.c_str());
+    std::printf("   %s, max KE/grain %.3f %s\n", r.stable ? "stable" : "UNSTABLE", r.ke_max,
+                r.why.c_str());
   }
 
   std::printf("\n4. grains started overlapping by 20%% of their diameter\n");

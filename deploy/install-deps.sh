@@ -30,9 +30,10 @@ libcli11-dev libtomlplusplus-dev
 libgtest-dev libgmock-dev libbenchmark-dev
 python3 git
 "
-# Nice to have: the HDF5 reader tests in tests/io (skipped when absent).
+# Nice to have: the HDF5 reader tests in tests/io and the style test (clang-format 14),
+# each skipped when absent.
 OPTIONAL_PACKAGES="
-python3-h5py python3-numpy python3-mdanalysis python3-xdmf
+python3-h5py python3-numpy python3-mdanalysis python3-xdmf clang-format
 "
 # Runtime: grancyld, grancyl-client and grancyl link these (grancyl's own libraries are
 # static). apt pulls in their dependencies (libgrpc29, libabsl, libfmt9, libcurl4, ...).

@@ -25,7 +25,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     std::abort();
   }
   if (twice != once) {
-    std::fprintf(stderr, "round trip changed the scene:\n%s\n---\n%s\n", once.c_str(), twice.c_str());
+    std::fprintf(stderr, "round trip changed the scene:\n%s\n---\n%s\n", once.c_str(),
+                 twice.c_str());
     std::abort();
   }
   return 0;

@@ -30,7 +30,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     (void)grancyl::parse_scene(toml, "canonical");
   } catch (const grancyl::SceneError& e) {
-    std::fprintf(stderr, "accepted request gives a scene that does not parse: %s\n%s\n", e.what(), toml.c_str());
+    std::fprintf(stderr, "accepted request gives a scene that does not parse: %s\n%s\n", e.what(),
+                 toml.c_str());
     std::abort();
   }
   return 0;

@@ -9,7 +9,8 @@
 
 namespace grancyl::fuzz {
 
-const std::filesystem::path& input_file(const std::uint8_t* data, std::size_t size, const char* suffix) {
+const std::filesystem::path& input_file(const std::uint8_t* data, std::size_t size,
+                                        const char* suffix) {
   static const std::filesystem::path path = [&] {
     std::filesystem::path dir = "/tmp";
     if (const char* t = std::getenv("TMPDIR"); t && *t)

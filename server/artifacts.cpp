@@ -100,15 +100,16 @@ std::string artifact_name_of(const fs::path& run_dir, const fs::path& p) {
   return name;
 }
 
-std::string read_artifact_chunk(const fs::path& run_dir, std::string_view name,
-                                std::int64_t offset, std::int64_t length) {
+std::string read_artifact_chunk(const fs::path& run_dir, std::string_view name, std::int64_t offset,
+                                std::int64_t length) {
   const struct stat st = lstat_inside(run_dir, name);
   if (offset < 0 || length < 0)
     throw ServiceError(ErrorCode::kInvalidArgument, "offset and length must not be negative");
   if (offset >= st.st_size || length == 0) return {};
   const std::int64_t n = std::min<std::int64_t>(length, st.st_size - offset);
   std::ifstream in(run_dir / fs::path(std::string{name}), std::ios::binary);
-  if (!in) throw ServiceError(ErrorCode::kNotFound, "cannot open artifact '" + std::string(name) + "'");
+  if (!in)
+    throw ServiceError(ErrorCode::kNotFound, "cannot open artifact '" + std::string(name) + "'");
   in.seekg(offset);
   std::string buf(static_cast<std::size_t>(n), '\0');
   in.read(buf.data(), n);

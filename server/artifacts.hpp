@@ -11,15 +11,19 @@
 namespace grancyl::server {
 
 enum class ArtifactType : int {  // values equal grancyl.v1.ArtifactKind
-  kCheckpoint = 1, kSnapshot = 2, kTimeSeries = 3, kScene = 4, kOther = 5,
+  kCheckpoint = 1,
+  kSnapshot = 2,
+  kTimeSeries = 3,
+  kScene = 4,
+  kOther = 5,
 };
 
 struct ArtifactInfo {
-  std::string name;          // relative to the run directory, '/' separated
+  std::string name;  // relative to the run directory, '/' separated
   ArtifactType type = ArtifactType::kOther;
-  std::int64_t size = 0;     // bytes
-  std::int64_t mtime_ns = 0; // modification time, nanoseconds since the epoch
-  std::string etag;          // size and mtime: changes whenever the file does
+  std::int64_t size = 0;      // bytes
+  std::int64_t mtime_ns = 0;  // modification time, nanoseconds since the epoch
+  std::string etag;           // size and mtime: changes whenever the file does
 };
 
 // Classifies by name (checkpoint / snapshot / time series / scene.toml).

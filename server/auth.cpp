@@ -35,7 +35,7 @@ std::string read_pem(const fs::path& file, const char* what) {
   return s.str();
 }
 
-constexpr int kLogBurst = 20;                  // refusals logged per window
+constexpr int kLogBurst = 20;  // refusals logged per window
 constexpr std::chrono::seconds kLogWindow{10};
 
 }  // namespace
@@ -95,7 +95,8 @@ std::optional<std::string> TokenAuth::check(const Metadata& md) const {
   return "invalid bearer token";
 }
 
-void TokenAuth::log_refusal(std::string_view method, std::string_view peer, std::string_view why) const {
+void TokenAuth::log_refusal(std::string_view method, std::string_view peer,
+                            std::string_view why) const {
   std::lock_guard lk(log_mu_);
   const auto now = std::chrono::steady_clock::now();
   if (now - window_start_ >= kLogWindow) {
@@ -113,7 +114,8 @@ void TokenAuth::log_refusal(std::string_view method, std::string_view peer, std:
   }
 }
 
-grpc::Status TokenAuth::authenticate(const grpc::ServerContext& ctx, std::string_view method) const {
+grpc::Status TokenAuth::authenticate(const grpc::ServerContext& ctx,
+                                     std::string_view method) const {
   const auto why = check(ctx.client_metadata());
   if (!why) return grpc::Status::OK;
   log_refusal(method, ctx.peer(), *why);

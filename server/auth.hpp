@@ -49,7 +49,7 @@ class TokenAuth {
   void log_refusal(std::string_view method, std::string_view peer, std::string_view why) const;
 
  private:
-  bool known(std::string_view token) const;  // constant time in the token's content
+  bool known(std::string_view token) const;             // constant time in the token's content
   std::vector<std::array<unsigned char, 32>> digests_;  // SHA-256 of each token
 
   mutable std::mutex log_mu_;
@@ -62,7 +62,8 @@ class TokenAuth {
 class AuthInterceptorFactory : public grpc::experimental::ServerInterceptorFactoryInterface {
  public:
   explicit AuthInterceptorFactory(std::shared_ptr<const TokenAuth> auth) : auth_(std::move(auth)) {}
-  grpc::experimental::Interceptor* CreateServerInterceptor(grpc::experimental::ServerRpcInfo* info) override;
+  grpc::experimental::Interceptor* CreateServerInterceptor(
+      grpc::experimental::ServerRpcInfo* info) override;
 
  private:
   std::shared_ptr<const TokenAuth> auth_;

@@ -1,8 +1,8 @@
 #include "config.hpp"
 
-#include <CLI/CLI.hpp>
 #include <toml++/toml.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <iostream>
 #include <thread>
@@ -60,28 +60,47 @@ void apply_config_file(const std::filesystem::path& file, const std::set<std::st
       if (v < INT32_MIN || v > INT32_MAX) throw ConfigError("config: " + key + " is out of range");
       return static_cast<int>(v);
     };
-    if (key == "listen") cfg.listen = get<std::string>(node, key, "a string");
-    else if (key == "data_dir") cfg.data_dir = get<std::string>(node, key, "a string");
-    else if (key == "port_file") cfg.port_file = get<std::string>(node, key, "a string");
-    else if (key == "log_level") cfg.log_level = get<std::string>(node, key, "a string");
-    else if (key == "max_concurrent_runs") cfg.max_concurrent_runs = int_of("an integer");
-    else if (key == "threads_per_run") cfg.threads_per_run = int_of("an integer");
-    else if (key == "max_queued_runs") cfg.max_queued_runs = int_of("an integer");
-    else if (key == "max_streams") cfg.max_streams = int_of("an integer");
-    else if (key == "max_particles") cfg.max_particles = get<std::int64_t>(node, key, "an integer");
-    else if (key == "max_streams_per_client") cfg.max_streams_per_client = int_of("an integer");
-    else if (key == "max_particle_steps") cfg.max_particle_steps = get<std::int64_t>(node, key, "an integer");
-    else if (key == "max_active_runs") cfg.max_active_runs = int_of("an integer");
-    else if (key == "max_receive_message_bytes") cfg.max_receive_message_bytes = int_of("an integer");
-    else if (key == "max_send_message_bytes") cfg.max_send_message_bytes = int_of("an integer");
-    else if (key == "tls_cert") cfg.tls_cert = get<std::string>(node, key, "a string");
-    else if (key == "tls_key") cfg.tls_key = get<std::string>(node, key, "a string");
-    else if (key == "tls_client_ca") cfg.tls_client_ca = get<std::string>(node, key, "a string");
-    else if (key == "token_file") cfg.token_file = get<std::string>(node, key, "a string");
-    else if (key == "shutdown_timeout" || key == "max_snapshot_fps" || key == "stream_stall_timeout") {
+    if (key == "listen")
+      cfg.listen = get<std::string>(node, key, "a string");
+    else if (key == "data_dir")
+      cfg.data_dir = get<std::string>(node, key, "a string");
+    else if (key == "port_file")
+      cfg.port_file = get<std::string>(node, key, "a string");
+    else if (key == "log_level")
+      cfg.log_level = get<std::string>(node, key, "a string");
+    else if (key == "max_concurrent_runs")
+      cfg.max_concurrent_runs = int_of("an integer");
+    else if (key == "threads_per_run")
+      cfg.threads_per_run = int_of("an integer");
+    else if (key == "max_queued_runs")
+      cfg.max_queued_runs = int_of("an integer");
+    else if (key == "max_streams")
+      cfg.max_streams = int_of("an integer");
+    else if (key == "max_particles")
+      cfg.max_particles = get<std::int64_t>(node, key, "an integer");
+    else if (key == "max_streams_per_client")
+      cfg.max_streams_per_client = int_of("an integer");
+    else if (key == "max_particle_steps")
+      cfg.max_particle_steps = get<std::int64_t>(node, key, "an integer");
+    else if (key == "max_active_runs")
+      cfg.max_active_runs = int_of("an integer");
+    else if (key == "max_receive_message_bytes")
+      cfg.max_receive_message_bytes = int_of("an integer");
+    else if (key == "max_send_message_bytes")
+      cfg.max_send_message_bytes = int_of("an integer");
+    else if (key == "tls_cert")
+      cfg.tls_cert = get<std::string>(node, key, "a string");
+    else if (key == "tls_key")
+      cfg.tls_key = get<std::string>(node, key, "a string");
+    else if (key == "tls_client_ca")
+      cfg.tls_client_ca = get<std::string>(node, key, "a string");
+    else if (key == "token_file")
+      cfg.token_file = get<std::string>(node, key, "a string");
+    else if (key == "shutdown_timeout" || key == "max_snapshot_fps" ||
+             key == "stream_stall_timeout") {
       const auto v = node.value<double>();
       if (!v) throw ConfigError("config: " + key + " must be a number");
-      (key == "shutdown_timeout" ? cfg.shutdown_timeout
+      (key == "shutdown_timeout"   ? cfg.shutdown_timeout
        : key == "max_snapshot_fps" ? cfg.max_snapshot_fps
                                    : cfg.stream_stall_timeout) = *v;
     }
@@ -97,7 +116,8 @@ void finalize_config(ServerConfig& cfg) {
   check(!cfg.data_dir.empty(), "data_dir must not be empty");
   check(cfg.max_concurrent_runs >= 1 && cfg.max_concurrent_runs <= 1024,
         "max_concurrent_runs: allowed range [1, 1024]");
-  check(cfg.threads_per_run >= 0 && cfg.threads_per_run <= 4096, "threads_per_run: allowed range [0, 4096]");
+  check(cfg.threads_per_run >= 0 && cfg.threads_per_run <= 4096,
+        "threads_per_run: allowed range [0, 4096]");
   check(cfg.max_queued_runs >= 0, "max_queued_runs must be >= 0");
   check(cfg.max_particles >= 0, "max_particles must be >= 0 (0: no limit)");
   check(cfg.max_streams >= 1, "max_streams must be >= 1");
@@ -116,7 +136,8 @@ void finalize_config(ServerConfig& cfg) {
         "tls_cert and tls_key go together: give both (TLS) or neither (plaintext)");
   check(cfg.tls_client_ca.empty() || !cfg.tls_cert.empty(),
         "tls_client_ca needs tls_cert and tls_key (client certificates are checked over TLS)");
-  static constexpr const char* kLevels[] = {"trace", "debug", "info", "warn", "error", "critical", "off"};
+  static constexpr const char* kLevels[] = {"trace", "debug",    "info", "warn",
+                                            "error", "critical", "off"};
   check(std::find(std::begin(kLevels), std::end(kLevels), cfg.log_level) != std::end(kLevels),
         "log_level must be one of trace, debug, info, warn, error, critical, off");
   if (cfg.threads_per_run == 0) {
@@ -138,18 +159,24 @@ CommandLine parse_command_line(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--data-dir", data_dir, "registry and run directories (<data-dir>/runs/<run-id>/)")
       ->capture_default_str();
-  app.add_option("--max-concurrent-runs", cfg.max_concurrent_runs, "runs stepping at once; more wait in the queue")
+  app.add_option("--max-concurrent-runs", cfg.max_concurrent_runs,
+                 "runs stepping at once; more wait in the queue")
       ->capture_default_str();
-  app.add_option("--threads-per-run", cfg.threads_per_run, "engine threads per run (0: cores / concurrent runs)")
+  app.add_option("--threads-per-run", cfg.threads_per_run,
+                 "engine threads per run (0: cores / concurrent runs)")
       ->capture_default_str();
   app.add_option("--max-queued-runs", cfg.max_queued_runs, "queued runs before RESOURCE_EXHAUSTED")
       ->capture_default_str();
-  app.add_option("--max-particles", cfg.max_particles, "largest scene accepted, particles (0: no limit)")
+  app.add_option("--max-particles", cfg.max_particles,
+                 "largest scene accepted, particles (0: no limit)")
       ->capture_default_str();
-  app.add_option("--max-streams", cfg.max_streams, "concurrent server streams")->capture_default_str();
-  app.add_option("--log-level", cfg.log_level, "trace, debug, info, warn, error, critical, off")->capture_default_str();
+  app.add_option("--max-streams", cfg.max_streams, "concurrent server streams")
+      ->capture_default_str();
+  app.add_option("--log-level", cfg.log_level, "trace, debug, info, warn, error, critical, off")
+      ->capture_default_str();
   app.add_option("--port-file", port_file, "write the bound port to this file once serving");
-  app.add_option("--shutdown-timeout", cfg.shutdown_timeout, "seconds to wait for runs to checkpoint on SIGTERM")
+  app.add_option("--shutdown-timeout", cfg.shutdown_timeout,
+                 "seconds to wait for runs to checkpoint on SIGTERM")
       ->capture_default_str();
   app.add_option("--max-streams-per-client", cfg.max_streams_per_client,
                  "concurrent server streams from one client address (0: no limit)")
@@ -158,7 +185,8 @@ CommandLine parse_command_line(int argc, char** argv) {
                  "longest run accepted: particles x planned steps (0: no limit)")
       ->capture_default_str();
   app.add_option("--max-active-runs", cfg.max_active_runs,
-                 "runs that are not finished, cancelled or failed, before SubmitRun is refused (0: no limit)")
+                 "runs that are not finished, cancelled or failed, before SubmitRun is refused (0: "
+                 "no limit)")
       ->capture_default_str();
   app.add_option("--max-receive-message-bytes", cfg.max_receive_message_bytes,
                  "largest request message accepted [bytes]")
@@ -172,7 +200,8 @@ CommandLine parse_command_line(int argc, char** argv) {
   app.add_option("--stream-stall-timeout", cfg.stream_stall_timeout,
                  "cancel a stream whose client has taken nothing for this long [s] (0: never)")
       ->capture_default_str();
-  app.add_option("--tls-cert", tls_cert, "server certificate chain, PEM (serve TLS; needs --tls-key)");
+  app.add_option("--tls-cert", tls_cert,
+                 "server certificate chain, PEM (serve TLS; needs --tls-key)");
   app.add_option("--tls-key", tls_key, "private key of --tls-cert, PEM");
   app.add_option("--tls-client-ca", tls_client_ca,
                  "CA certificates, PEM: require client certificates signed by them");

@@ -11,28 +11,29 @@
 namespace grancyl::server {
 
 struct ServerConfig {
-  std::string listen = "127.0.0.1:50051";     // host:port; port 0 picks a free one
+  std::string listen = "127.0.0.1:50051";  // host:port; port 0 picks a free one
   std::filesystem::path data_dir = "grancyl-data";
-  int max_concurrent_runs = 1;                // worker threads, one run each
-  int threads_per_run = 0;                    // engine threads per run; 0: cores / runs
+  int max_concurrent_runs = 1;  // worker threads, one run each
+  int threads_per_run = 0;      // engine threads per run; 0: cores / runs
   int max_queued_runs = 64;
-  std::int64_t max_particles = 0;             // per run; 0: no limit
-  int max_streams = 64;                       // concurrent server streams
-  int max_streams_per_client = 16;            // per client address; 0: no per-client limit
-  std::int64_t max_particle_steps = 0;        // N x planned steps per run; 0: no limit
-  int max_active_runs = 256;                  // runs not yet finished/cancelled/failed; 0: no limit
-  int max_receive_message_bytes = 64 << 20;   // largest request message [bytes]
-  int max_send_message_bytes = 64 << 20;      // largest response message [bytes]
-  double max_snapshot_fps = 60;               // highest StreamSnapshots max_frames_per_second
-  double stream_stall_timeout = 120;          // cancel a stream whose client reads nothing this long [s]; 0: never
+  std::int64_t max_particles = 0;            // per run; 0: no limit
+  int max_streams = 64;                      // concurrent server streams
+  int max_streams_per_client = 16;           // per client address; 0: no per-client limit
+  std::int64_t max_particle_steps = 0;       // N x planned steps per run; 0: no limit
+  int max_active_runs = 256;                 // runs not yet finished/cancelled/failed; 0: no limit
+  int max_receive_message_bytes = 64 << 20;  // largest request message [bytes]
+  int max_send_message_bytes = 64 << 20;     // largest response message [bytes]
+  double max_snapshot_fps = 60;              // highest StreamSnapshots max_frames_per_second
+  double stream_stall_timeout =
+      120;  // cancel a stream whose client reads nothing this long [s]; 0: never
   // Access control (docs/api.md "Access control").
-  std::filesystem::path tls_cert;             // server certificate chain (PEM); TLS when set
-  std::filesystem::path tls_key;              // its private key (PEM)
-  std::filesystem::path tls_client_ca;        // if set, clients must present a cert it signed
-  std::filesystem::path token_file;           // if set, bearer tokens (one per line) required
-  std::string log_level = "info";             // trace, debug, info, warn, error, off
-  std::filesystem::path port_file;            // if set, the bound port is written here
-  double shutdown_timeout = 120;              // seconds to wait for runs to checkpoint [s]
+  std::filesystem::path tls_cert;       // server certificate chain (PEM); TLS when set
+  std::filesystem::path tls_key;        // its private key (PEM)
+  std::filesystem::path tls_client_ca;  // if set, clients must present a cert it signed
+  std::filesystem::path token_file;     // if set, bearer tokens (one per line) required
+  std::string log_level = "info";       // trace, debug, info, warn, error, off
+  std::filesystem::path port_file;      // if set, the bound port is written here
+  double shutdown_timeout = 120;        // seconds to wait for runs to checkpoint [s]
 };
 
 class ConfigError : public std::runtime_error {

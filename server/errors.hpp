@@ -8,14 +8,14 @@
 namespace grancyl::server {
 
 enum class ErrorCode {
-  kNotFound,           // no such run / artifact
-  kInvalidArgument,    // malformed request, invalid scene (message names the field)
-  kAlreadyExists,      // run id taken
-  kFailedPrecondition, // illegal state transition, artifact changed under a resume
-  kResourceExhausted,  // queue full, too many streams, scene too large
-  kOutOfRange,         // artifact offset past the end of the file
-  kUnavailable,        // the daemon is shutting down
-  kInternal,           // I/O or database failure
+  kNotFound,            // no such run / artifact
+  kInvalidArgument,     // malformed request, invalid scene (message names the field)
+  kAlreadyExists,       // run id taken
+  kFailedPrecondition,  // illegal state transition, artifact changed under a resume
+  kResourceExhausted,   // queue full, too many streams, scene too large
+  kOutOfRange,          // artifact offset past the end of the file
+  kUnavailable,         // the daemon is shutting down
+  kInternal,            // I/O or database failure
 };
 
 class ServiceError : public std::runtime_error {

@@ -65,7 +65,8 @@ std::vector<bool> visible_particles(const Frame& f, const DrumShape& drum) {
     const double r = std::hypot(double{f.x[i]}, double{f.y[i]}) + 0.5 * d;
     const bool at_wall = r >= r_wall - d;
     const bool at_surface = f.y[i] + 0.5 * d >= top[cell_of(i)] - d;
-    const bool at_cap = !drum.periodic && (f.z[i] - 0.5 * d <= z_lo + d || f.z[i] + 0.5 * d >= z_hi - d);
+    const bool at_cap =
+        !drum.periodic && (f.z[i] - 0.5 * d <= z_lo + d || f.z[i] + 0.5 * d >= z_hi - d);
     vis[i] = at_wall || at_surface || at_cap;
   }
   return vis;

@@ -15,10 +15,10 @@
 namespace grancyl::server {
 
 struct FrameSelection {
-  double fraction = 1.0;                     // keep this share of the particles, by id hash
-  std::vector<std::uint8_t> species;         // empty: all species
+  double fraction = 1.0;                          // keep this share of the particles, by id hash
+  std::vector<std::uint8_t> species;              // empty: all species
   std::optional<std::pair<double, double>> slab;  // z range, inclusive
-  std::vector<std::uint32_t> ids;            // empty: all ids
+  std::vector<std::uint32_t> ids;                 // empty: all ids
   bool visible_only = false;
 };
 

@@ -21,7 +21,9 @@ using grpc::Status;
 
 namespace {
 
-Deadline deadline_of(const ServerContext* ctx) { return ctx->deadline(); }
+Deadline deadline_of(const ServerContext* ctx) {
+  return ctx->deadline();
+}
 
 // Why a server stream ends early, or OK to go on.
 std::optional<Status> stream_should_end(const ServerContext* ctx, const RunManager& m) {
@@ -41,7 +43,8 @@ bool stream_done(RunState s, bool stop_when_idle) {
 template <class F>
 Status GrancylService::guarded(ServerContext* ctx, const char* method, F&& body) {
   if (options_.auth) {
-    const Status st = options_.auth->authenticate(*ctx, std::string("/grancyl.v1.Grancyl/") + method);
+    const Status st =
+        options_.auth->authenticate(*ctx, std::string("/grancyl.v1.Grancyl/") + method);
     if (!st.ok()) return st;
   }
   try {
@@ -55,18 +58,20 @@ Status GrancylService::guarded(ServerContext* ctx, const char* method, F&& body)
   }
 }
 
-void GrancylService::check_send_size(const google::protobuf::Message& m, const std::string& hint) const {
+void GrancylService::check_send_size(const google::protobuf::Message& m,
+                                     const std::string& hint) const {
   const auto bytes = static_cast<std::int64_t>(m.ByteSizeLong());
   if (bytes > options_.max_send_message_bytes)
     throw ServiceError(ErrorCode::kResourceExhausted,
-                       "response of " + std::to_string(bytes) + " bytes exceeds the server's limit of " +
+                       "response of " + std::to_string(bytes) +
+                           " bytes exceeds the server's limit of " +
                            std::to_string(options_.max_send_message_bytes) +
                            " bytes (--max-send-message-bytes); " + hint);
 }
 
-std::shared_ptr<const v1::Frame> GrancylService::encoded_frame(const std::string& key,
-                                                               const std::shared_ptr<const Frame>& frame,
-                                                               const std::function<v1::Frame()>& encode) {
+std::shared_ptr<const v1::Frame> GrancylService::encoded_frame(
+    const std::string& key, const std::shared_ptr<const Frame>& frame,
+    const std::function<v1::Frame()>& encode) {
   {
     std::lock_guard lk(frames_mu_);
     for (const EncodedFrame& f : frames_)
@@ -88,9 +93,8 @@ class GrancylService::StreamSlot {
     std::lock_guard lk(s_.streams_mu_);
     if (s_.streams_ >= s_.options_.max_streams)
       throw ServiceError(ErrorCode::kResourceExhausted,
-                         "too many open streams: " + std::to_string(s_.streams_) +
-                             " of at most " + std::to_string(s_.options_.max_streams) +
-                             " (--max-streams)");
+                         "too many open streams: " + std::to_string(s_.streams_) + " of at most " +
+                             std::to_string(s_.options_.max_streams) + " (--max-streams)");
     int& mine = s_.streams_by_client_[client_];
     if (s_.options_.max_streams_per_client > 0 && mine >= s_.options_.max_streams_per_client) {
       if (mine == 0) s_.streams_by_client_.erase(client_);
@@ -125,14 +129,18 @@ class GrancylService::StreamSlot {
 
   // Called by the monitor with streams_mu_ held: cancels the stream if its current write has
   // been waiting for longer than `limit`. True if it did.
-  bool drop_if_stalled(std::chrono::steady_clock::time_point now, std::chrono::steady_clock::duration limit) {
+  bool drop_if_stalled(std::chrono::steady_clock::time_point now,
+                       std::chrono::steady_clock::duration limit) {
     const auto since = writing_since_.load();
     if (since == 0 || dropped_) return false;
-    const auto waited = now - std::chrono::steady_clock::time_point(std::chrono::steady_clock::duration(since));
+    const auto waited =
+        now - std::chrono::steady_clock::time_point(std::chrono::steady_clock::duration(since));
     if (waited < limit) return false;
     dropped_ = true;
-    spdlog::warn("{} from {}: the client has not read for {:.0f} s; dropping the stream (--stream-stall-timeout)",
-                 method_, ctx_->peer(), std::chrono::duration<double>(waited).count());
+    spdlog::warn(
+        "{} from {}: the client has not read for {:.0f} s; dropping the stream "
+        "(--stream-stall-timeout)",
+        method_, ctx_->peer(), std::chrono::duration<double>(waited).count());
     ctx_->TryCancel();
     return true;
   }
@@ -154,7 +162,8 @@ GrancylService::GrancylService(RunManager& manager, ServiceOptions options)
       while (!stop_monitor_) {
         monitor_cv_.wait_for(lk, std::chrono::milliseconds(250));
         const auto now = std::chrono::steady_clock::now();
-        for (StreamSlot* slot : slots_) dropped_streams_ += slot->drop_if_stalled(now, options_.stream_stall_timeout);
+        for (StreamSlot* slot : slots_)
+          dropped_streams_ += slot->drop_if_stalled(now, options_.stream_stall_timeout);
       }
     });
 }
@@ -181,12 +190,14 @@ Status GrancylService::SubmitRun(ServerContext* ctx, const v1::SubmitRunRequest*
     check_send_size(*resp, "the canonical scene is too large to send back");
     manager_.check_limits(scene);
     if (req->validate_only()) return Status::OK;
-    to_proto(manager_.submit(req->run_id(), scene, req->start(), warnings), false, resp->mutable_run());
+    to_proto(manager_.submit(req->run_id(), scene, req->start(), warnings), false,
+             resp->mutable_run());
     return Status::OK;
   });
 }
 
-Status GrancylService::StartRun(ServerContext* ctx, const v1::StartRunRequest* req, v1::RunInfo* resp) {
+Status GrancylService::StartRun(ServerContext* ctx, const v1::StartRunRequest* req,
+                                v1::RunInfo* resp) {
   return guarded(ctx, "StartRun", [&] {
     require_run_id(req->run_id());
     to_proto(manager_.start(req->run_id()), false, resp);
@@ -194,7 +205,8 @@ Status GrancylService::StartRun(ServerContext* ctx, const v1::StartRunRequest* r
   });
 }
 
-Status GrancylService::PauseRun(ServerContext* ctx, const v1::PauseRunRequest* req, v1::RunInfo* resp) {
+Status GrancylService::PauseRun(ServerContext* ctx, const v1::PauseRunRequest* req,
+                                v1::RunInfo* resp) {
   return guarded(ctx, "PauseRun", [&] {
     require_run_id(req->run_id());
     to_proto(manager_.pause(req->run_id(), req->wait(), deadline_of(ctx)), false, resp);
@@ -202,7 +214,8 @@ Status GrancylService::PauseRun(ServerContext* ctx, const v1::PauseRunRequest* r
   });
 }
 
-Status GrancylService::ResumeRun(ServerContext* ctx, const v1::ResumeRunRequest* req, v1::RunInfo* resp) {
+Status GrancylService::ResumeRun(ServerContext* ctx, const v1::ResumeRunRequest* req,
+                                 v1::RunInfo* resp) {
   return guarded(ctx, "ResumeRun", [&] {
     require_run_id(req->run_id());
     to_proto(manager_.resume(req->run_id()), false, resp);
@@ -219,7 +232,8 @@ Status GrancylService::CheckpointRun(ServerContext* ctx, const v1::CheckpointRun
   });
 }
 
-Status GrancylService::CancelRun(ServerContext* ctx, const v1::CancelRunRequest* req, v1::RunInfo* resp) {
+Status GrancylService::CancelRun(ServerContext* ctx, const v1::CancelRunRequest* req,
+                                 v1::RunInfo* resp) {
   return guarded(ctx, "CancelRun", [&] {
     require_run_id(req->run_id());
     to_proto(manager_.cancel(req->run_id(), deadline_of(ctx)), false, resp);
@@ -227,7 +241,8 @@ Status GrancylService::CancelRun(ServerContext* ctx, const v1::CancelRunRequest*
   });
 }
 
-Status GrancylService::SetOmega(ServerContext* ctx, const v1::SetOmegaRequest* req, v1::RunInfo* resp) {
+Status GrancylService::SetOmega(ServerContext* ctx, const v1::SetOmegaRequest* req,
+                                v1::RunInfo* resp) {
   return guarded(ctx, "SetOmega", [&] {
     require_run_id(req->run_id());
     to_proto(manager_.set_omega(req->run_id(), req->omega()), false, resp);
@@ -249,7 +264,8 @@ Status GrancylService::ListRuns(ServerContext* ctx, const v1::ListRunsRequest* r
   return guarded(ctx, "ListRuns", [&] {
     std::vector<RunState> states;
     for (int s : req->states()) states.push_back(from_proto(static_cast<v1::RunState>(s)));
-    if (req->page_size() < 0) throw ServiceError(ErrorCode::kInvalidArgument, "page_size: must be >= 0");
+    if (req->page_size() < 0)
+      throw ServiceError(ErrorCode::kInvalidArgument, "page_size: must be >= 0");
     std::size_t first = 0;
     if (!req->page_token().empty()) {
       try {
@@ -258,8 +274,9 @@ Status GrancylService::ListRuns(ServerContext* ctx, const v1::ListRunsRequest* r
         throw ServiceError(ErrorCode::kInvalidArgument, "page_token: not a token from ListRuns");
       }
     }
-    const std::size_t page = req->page_size() > 0 ? static_cast<std::size_t>(req->page_size())
-                                                  : static_cast<std::size_t>(options_.default_page_size);
+    const std::size_t page = req->page_size() > 0
+                                 ? static_cast<std::size_t>(req->page_size())
+                                 : static_cast<std::size_t>(options_.default_page_size);
     std::vector<RunView> runs = manager_.list();
     if (!states.empty())
       std::erase_if(runs, [&](const RunView& v) {
@@ -277,7 +294,8 @@ Status GrancylService::GetSamples(ServerContext* ctx, const v1::GetSamplesReques
                                   v1::GetSamplesResponse* resp) {
   return guarded(ctx, "GetSamples", [&] {
     require_run_id(req->run_id());
-    if (req->max_samples() < 0) throw ServiceError(ErrorCode::kInvalidArgument, "max_samples: must be >= 0");
+    if (req->max_samples() < 0)
+      throw ServiceError(ErrorCode::kInvalidArgument, "max_samples: must be >= 0");
     SampleQuery q;
     q.since_step = req->since_step();
     q.limit = req->max_samples();
@@ -287,7 +305,8 @@ Status GrancylService::GetSamples(ServerContext* ctx, const v1::GetSamplesReques
     for (const Sample& s : manager_.samples(req->run_id(), q))
       to_proto(s, q.with_profiles, resp->add_samples());
     resp->set_state(to_proto(c.state));
-    check_send_size(*resp, "ask for fewer samples at a time (max_samples, since_step) or set omit_profiles");
+    check_send_size(
+        *resp, "ask for fewer samples at a time (max_samples, since_step) or set omit_profiles");
     return Status::OK;
   });
 }
@@ -332,14 +351,19 @@ Status GrancylService::StreamSnapshots(ServerContext* ctx, const v1::StreamSnaps
     const FrameSelection sel = selection_from(*req);
     const double asked = req->max_frames_per_second();
     if (!std::isfinite(asked) || asked < 0)
-      throw ServiceError(ErrorCode::kInvalidArgument, "max_frames_per_second: must be >= 0 (0: the server default)");
-    if (asked > options_.max_frames_per_second)
       throw ServiceError(ErrorCode::kInvalidArgument,
-                         "max_frames_per_second = " + std::to_string(asked) + ": this server allows at most " +
-                             std::to_string(options_.max_frames_per_second) + " frames/s (--max-snapshot-fps)");
-    if (req->max_frames() < 0) throw ServiceError(ErrorCode::kInvalidArgument, "max_frames: must be >= 0");
+                         "max_frames_per_second: must be >= 0 (0: the server default)");
+    if (asked > options_.max_frames_per_second)
+      throw ServiceError(
+          ErrorCode::kInvalidArgument,
+          "max_frames_per_second = " + std::to_string(asked) + ": this server allows at most " +
+              std::to_string(options_.max_frames_per_second) + " frames/s (--max-snapshot-fps)");
+    if (req->max_frames() < 0)
+      throw ServiceError(ErrorCode::kInvalidArgument, "max_frames: must be >= 0");
     StreamSlot slot(*this, ctx, "StreamSnapshots");
-    const double fps = asked > 0 ? asked : std::min(options_.default_frames_per_second, options_.max_frames_per_second);
+    const double fps =
+        asked > 0 ? asked
+                  : std::min(options_.default_frames_per_second, options_.max_frames_per_second);
     const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
         std::chrono::duration<double>(1.0 / fps));
     // Streams with the same selection and encoding share their encoded frames.
@@ -367,7 +391,8 @@ Status GrancylService::StreamSnapshots(ServerContext* ctx, const v1::StreamSnaps
           return m;
         });
         v1::Frame msg = *shared;
-        if (sent > 0 && fv.version > sent_version + 1) msg.set_frames_dropped(fv.version - sent_version - 1);
+        if (sent > 0 && fv.version > sent_version + 1)
+          msg.set_frames_dropped(fv.version - sent_version - 1);
         check_send_size(msg, "ask for a fraction, a slab, some species or uint16 positions");
         if (!slot.write(writer, msg)) return Status::CANCELLED;
         sent_version = fv.version;
@@ -380,12 +405,13 @@ Status GrancylService::StreamSnapshots(ServerContext* ctx, const v1::StreamSnaps
       // Rate cap: sleep until the next slot, in short pieces so cancellation is noticed.
       while (std::chrono::steady_clock::now() < next_send) {
         if (ctx->IsCancelled()) return Status::CANCELLED;
-        std::this_thread::sleep_for(
-            std::min<std::chrono::steady_clock::duration>(next_send - std::chrono::steady_clock::now(), options_.poll));
+        std::this_thread::sleep_for(std::min<std::chrono::steady_clock::duration>(
+            next_send - std::chrono::steady_clock::now(), options_.poll));
       }
       if (!fresh) {
         const RunCursor c = manager_.cursor(req->run_id());
-        if (c.sample_version == fv.version) manager_.wait_for_change(req->run_id(), c, options_.poll);
+        if (c.sample_version == fv.version)
+          manager_.wait_for_change(req->run_id(), c, options_.poll);
       }
     }
   });
@@ -395,7 +421,8 @@ Status GrancylService::GetEvents(ServerContext* ctx, const v1::GetEventsRequest*
                                  v1::GetEventsResponse* resp) {
   return guarded(ctx, "GetEvents", [&] {
     require_run_id(req->run_id());
-    if (req->max_events() < 0) throw ServiceError(ErrorCode::kInvalidArgument, "max_events: must be >= 0");
+    if (req->max_events() < 0)
+      throw ServiceError(ErrorCode::kInvalidArgument, "max_events: must be >= 0");
     for (const EventRecord& e : manager_.events(req->run_id(), req->after_seq(), req->max_events()))
       to_proto(e, resp->add_events());
     check_send_size(*resp, "ask for fewer events at a time (max_events, after_seq)");

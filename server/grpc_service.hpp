@@ -24,20 +24,20 @@
 namespace grancyl::server {
 
 struct ServiceOptions {
-  std::filesystem::path runs_dir;        // for fill.from_file references
-  int max_streams = 64;                  // concurrent server streams; RESOURCE_EXHAUSTED beyond
-  int max_streams_per_client = 16;       // per client address (peer without port); 0: no limit
-  double default_frames_per_second = 10; // StreamSnapshots without max_frames_per_second
-  double max_frames_per_second = 60;     // highest rate a client may ask for (INVALID_ARGUMENT beyond)
+  std::filesystem::path runs_dir;         // for fill.from_file references
+  int max_streams = 64;                   // concurrent server streams; RESOURCE_EXHAUSTED beyond
+  int max_streams_per_client = 16;        // per client address (peer without port); 0: no limit
+  double default_frames_per_second = 10;  // StreamSnapshots without max_frames_per_second
+  double max_frames_per_second = 60;  // highest rate a client may ask for (INVALID_ARGUMENT beyond)
   std::int64_t max_send_message_bytes = 64 << 20;  // responses larger than this are refused
-  std::shared_ptr<const TokenAuth> auth; // null: no token required
+  std::shared_ptr<const TokenAuth> auth;           // null: no token required
   // A stream whose client takes no message for this long is cancelled (its thread and slot
   // freed); 0: never.
   std::chrono::milliseconds stream_stall_timeout{std::chrono::seconds(120)};
   int default_chunk_bytes = 1 << 20;
   int max_chunk_bytes = 4 << 20;
   int default_page_size = 100;
-  std::chrono::milliseconds poll{250};   // stream wake-up period (cancellation checks)
+  std::chrono::milliseconds poll{250};  // stream wake-up period (cancellation checks)
 };
 
 class GrancylService final : public grancyl::v1::Grancyl::Service {
@@ -89,9 +89,9 @@ class GrancylService final : public grancyl::v1::Grancyl::Service {
 
   // Encoded frames shared by snapshot streams that ask for the same selection of the same
   // frame (a hundred viewers of one run cost one encoding a frame).
-  std::shared_ptr<const grancyl::v1::Frame> encoded_frame(const std::string& key,
-                                                          const std::shared_ptr<const Frame>& frame,
-                                                          const std::function<grancyl::v1::Frame()>& encode);
+  std::shared_ptr<const grancyl::v1::Frame> encoded_frame(
+      const std::string& key, const std::shared_ptr<const Frame>& frame,
+      const std::function<grancyl::v1::Frame()>& encode);
   struct EncodedFrame {
     std::string key;
     std::shared_ptr<const Frame> frame;  // held, so that the pointer is never reused meanwhile
@@ -103,9 +103,9 @@ class GrancylService final : public grancyl::v1::Grancyl::Service {
   std::mutex frames_mu_;
   std::deque<EncodedFrame> frames_;  // newest first, a few dozen at most
   std::mutex streams_mu_;
-  int streams_ = 0;                              // open server streams
-  std::map<std::string, int> streams_by_client_; // by peer address without port
-  std::set<StreamSlot*> slots_;                  // open streams, for the stall monitor
+  int streams_ = 0;                               // open server streams
+  std::map<std::string, int> streams_by_client_;  // by peer address without port
+  std::set<StreamSlot*> slots_;                   // open streams, for the stall monitor
   long dropped_streams_ = 0;
   bool stop_monitor_ = false;
   std::condition_variable monitor_cv_;

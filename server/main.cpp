@@ -2,14 +2,13 @@
 // simulations it is given on worker threads. SIGTERM / SIGINT: every running run pauses with a
 // checkpoint and is marked interrupted, then the daemon exits 0; the next start resumes them.
 #include <fcntl.h>
-#include <sys/file.h>
-#include <unistd.h>
-
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include <condition_variable>
 #include <csignal>
@@ -79,8 +78,9 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
   const bool loopback = cfg.listen.starts_with("127.") || cfg.listen.starts_with("localhost:") ||
                         cfg.listen.starts_with("[::1]:");
   if (!loopback && cfg.tls_cert.empty())
-    spdlog::warn("serving plaintext on {}: anyone on the network can read the traffic{}", cfg.listen,
-                 auth ? " and the bearer tokens" : " and control every run (see --tls-cert, --token-file)");
+    spdlog::warn(
+        "serving plaintext on {}: anyone on the network can read the traffic{}", cfg.listen,
+        auth ? " and the bearer tokens" : " and control every run (see --tls-cert, --token-file)");
 
   gs::RunManager manager(registry, mo);
   manager.recover();
@@ -91,7 +91,8 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
   so.max_streams_per_client = cfg.max_streams_per_client;
   so.max_frames_per_second = cfg.max_snapshot_fps;
   so.max_send_message_bytes = cfg.max_send_message_bytes;
-  so.stream_stall_timeout = std::chrono::milliseconds(static_cast<long long>(cfg.stream_stall_timeout * 1000));
+  so.stream_stall_timeout =
+      std::chrono::milliseconds(static_cast<long long>(cfg.stream_stall_timeout * 1000));
   so.auth = auth;
   gs::GrancylService service(manager, so);
 
@@ -104,23 +105,28 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
   builder.SetMaxReceiveMessageSize(cfg.max_receive_message_bytes);  // scenes with particle lists
   builder.SetMaxSendMessageSize(cfg.max_send_message_bytes);
   if (auth) {
-    std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+    std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>>
+        interceptors;
     interceptors.push_back(std::make_unique<gs::AuthInterceptorFactory>(auth));
     builder.experimental().SetInterceptorCreators(std::move(interceptors));
   }
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (!server || port == 0) {
-    spdlog::critical("cannot listen on {}{}", cfg.listen,
-                     cfg.tls_cert.empty() ? "" : " (check --tls-cert / --tls-key: a valid PEM pair?)");
+    spdlog::critical(
+        "cannot listen on {}{}", cfg.listen,
+        cfg.tls_cert.empty() ? "" : " (check --tls-cert / --tls-key: a valid PEM pair?)");
     return 1;
   }
-  server->GetHealthCheckService()->SetServingStatus(grancyl::v1::Grancyl::service_full_name(), true);
+  server->GetHealthCheckService()->SetServingStatus(grancyl::v1::Grancyl::service_full_name(),
+                                                    true);
   if (!cfg.port_file.empty()) write_port_file(cfg.port_file, port);
-  spdlog::info("grancyld listening on {} (port {}, {}{}), data in {}, {} concurrent run(s) x {} thread(s)",
-               cfg.listen, port, cfg.tls_cert.empty() ? "plaintext" : "TLS",
-               cfg.tls_client_ca.empty() ? "" : " with client certificates",
-               cfg.data_dir.string(), cfg.max_concurrent_runs, cfg.threads_per_run);
-  if (auth) spdlog::info("bearer tokens required ({} accepted); health checks need none", auth->size());
+  spdlog::info(
+      "grancyld listening on {} (port {}, {}{}), data in {}, {} concurrent run(s) x {} thread(s)",
+      cfg.listen, port, cfg.tls_cert.empty() ? "plaintext" : "TLS",
+      cfg.tls_client_ca.empty() ? "" : " with client certificates", cfg.data_dir.string(),
+      cfg.max_concurrent_runs, cfg.threads_per_run);
+  if (auth)
+    spdlog::info("bearer tokens required ({} accepted); health checks need none", auth->size());
 
   int sig = 0;
   sigwait(&signals, &sig);
@@ -134,8 +140,10 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
   bool done = false;
   std::thread watchdog([&] {
     std::unique_lock lk(mu);
-    if (!cv.wait_for(lk, std::chrono::duration<double>(cfg.shutdown_timeout), [&] { return done; })) {
-      spdlog::critical("runs did not pause within {} s; exiting without waiting", cfg.shutdown_timeout);
+    if (!cv.wait_for(lk, std::chrono::duration<double>(cfg.shutdown_timeout),
+                     [&] { return done; })) {
+      spdlog::critical("runs did not pause within {} s; exiting without waiting",
+                       cfg.shutdown_timeout);
       std::_Exit(1);
     }
   });

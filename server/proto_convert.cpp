@@ -25,19 +25,37 @@ static_assert(static_cast<int>(ArtifactType::kOther) == v1::ARTIFACT_KIND_OTHER)
 grpc::Status to_status(const ServiceError& e) {
   grpc::StatusCode c = grpc::StatusCode::INTERNAL;
   switch (e.code()) {
-    case ErrorCode::kNotFound: c = grpc::StatusCode::NOT_FOUND; break;
-    case ErrorCode::kInvalidArgument: c = grpc::StatusCode::INVALID_ARGUMENT; break;
-    case ErrorCode::kAlreadyExists: c = grpc::StatusCode::ALREADY_EXISTS; break;
-    case ErrorCode::kFailedPrecondition: c = grpc::StatusCode::FAILED_PRECONDITION; break;
-    case ErrorCode::kResourceExhausted: c = grpc::StatusCode::RESOURCE_EXHAUSTED; break;
-    case ErrorCode::kOutOfRange: c = grpc::StatusCode::OUT_OF_RANGE; break;
-    case ErrorCode::kUnavailable: c = grpc::StatusCode::UNAVAILABLE; break;
-    case ErrorCode::kInternal: c = grpc::StatusCode::INTERNAL; break;
+    case ErrorCode::kNotFound:
+      c = grpc::StatusCode::NOT_FOUND;
+      break;
+    case ErrorCode::kInvalidArgument:
+      c = grpc::StatusCode::INVALID_ARGUMENT;
+      break;
+    case ErrorCode::kAlreadyExists:
+      c = grpc::StatusCode::ALREADY_EXISTS;
+      break;
+    case ErrorCode::kFailedPrecondition:
+      c = grpc::StatusCode::FAILED_PRECONDITION;
+      break;
+    case ErrorCode::kResourceExhausted:
+      c = grpc::StatusCode::RESOURCE_EXHAUSTED;
+      break;
+    case ErrorCode::kOutOfRange:
+      c = grpc::StatusCode::OUT_OF_RANGE;
+      break;
+    case ErrorCode::kUnavailable:
+      c = grpc::StatusCode::UNAVAILABLE;
+      break;
+    case ErrorCode::kInternal:
+      c = grpc::StatusCode::INTERNAL;
+      break;
   }
   return {c, e.what()};
 }
 
-v1::RunState to_proto(RunState s) { return static_cast<v1::RunState>(static_cast<int>(s)); }
+v1::RunState to_proto(RunState s) {
+  return static_cast<v1::RunState>(static_cast<int>(s));
+}
 
 RunState from_proto(v1::RunState s) {
   if (auto r = run_state_from_int(static_cast<int>(s))) return *r;
@@ -107,7 +125,8 @@ FrameSelection selection_from(const v1::StreamSnapshotsRequest& req) {
   auto invalid = [](const std::string& m) { return ServiceError(ErrorCode::kInvalidArgument, m); };
   FrameSelection sel;
   if (!std::isfinite(req.fraction()) || req.fraction() < 0 || req.fraction() > 1)
-    throw invalid("fraction = " + std::to_string(req.fraction()) + ": allowed range [0, 1] (0: all)");
+    throw invalid("fraction = " + std::to_string(req.fraction()) +
+                  ": allowed range [0, 1] (0: all)");
   sel.fraction = req.fraction() == 0 ? 1.0 : req.fraction();
   for (int s : req.species()) {
     if (s != v1::SPECIES_SMALL && s != v1::SPECIES_BIG)
@@ -125,7 +144,8 @@ FrameSelection selection_from(const v1::StreamSnapshotsRequest& req) {
   if (!std::isfinite(req.max_frames_per_second()) || req.max_frames_per_second() < 0)
     throw invalid("max_frames_per_second: must be >= 0 (0: server default)");
   if (req.max_frames() < 0) throw invalid("max_frames: must be >= 0 (0: no limit)");
-  if (req.encoding() != v1::POSITION_ENCODING_FLOAT32 && req.encoding() != v1::POSITION_ENCODING_UINT16)
+  if (req.encoding() != v1::POSITION_ENCODING_FLOAT32 &&
+      req.encoding() != v1::POSITION_ENCODING_UINT16)
     throw invalid("encoding: unknown position encoding");
   return sel;
 }
@@ -180,7 +200,8 @@ void encode_frame(const Frame& f, const std::vector<std::uint32_t>& idx,
 }
 
 void require_run_id(const std::string& id) {
-  if (auto why = check_run_id(id)) throw ServiceError(ErrorCode::kInvalidArgument, "run_id: " + *why);
+  if (auto why = check_run_id(id))
+    throw ServiceError(ErrorCode::kInvalidArgument, "run_id: " + *why);
 }
 
 }  // namespace grancyl::server

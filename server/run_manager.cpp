@@ -37,7 +37,7 @@ struct RunManager::Entry {
   std::shared_ptr<const Frame> final_frame;
   std::uint64_t sample_version = 0;
   std::int64_t last_seq = 0;
-  std::int64_t checkpoints = 0;       // checkpoint events seen by this process
+  std::int64_t checkpoints = 0;  // checkpoint events seen by this process
   double psps = 0;
   // Deterministic engine events already in the log at or after the step the driver resumed
   // from: the replay after a crash emits them again, and they are not logged twice.
@@ -45,7 +45,7 @@ struct RunManager::Entry {
   // The newest samples, contiguous, oldest first. Shared and immutable, so that a watcher
   // takes pointers under the lock and copies (profiles and all) after it.
   std::deque<std::shared_ptr<const Sample>> recent;
-  int damaged_retries = 0;            // damaged output files set aside by this process
+  int damaged_retries = 0;  // damaged output files set aside by this process
 };
 
 namespace {
@@ -75,11 +75,15 @@ Readout read_driver(const RunDriver& d) {
 // interval and final checkpoints, snapshots, revolution milestones, the end of the run.
 bool replayable(EventType type, const std::string& message) {
   switch (type) {
-    case EventType::kCheckpoint: return message.ends_with(" (interval)") || message.ends_with(" (finished)");
+    case EventType::kCheckpoint:
+      return message.ends_with(" (interval)") || message.ends_with(" (finished)");
     case EventType::kSnapshot:
-    case EventType::kFinished: return true;
-    case EventType::kMilestone: return message.starts_with("revolution ");
-    default: return false;
+    case EventType::kFinished:
+      return true;
+    case EventType::kMilestone:
+      return message.starts_with("revolution ");
+    default:
+      return false;
   }
 }
 
@@ -108,7 +112,8 @@ void discard_outputs_without_checkpoint(const fs::path& dir) {
     if (name.starts_with("ckpt-") && name.ends_with(".h5")) return;
   }
   for (const char* name : {"timeseries.h5", "snapshots.h5", "snapshots.h5.xmf"}) {
-    if (fs::remove(dir / name, ec)) spdlog::info("{}: removed {} of an attempt without a checkpoint", dir.string(), name);
+    if (fs::remove(dir / name, ec))
+      spdlog::info("{}: removed {} of an attempt without a checkpoint", dir.string(), name);
   }
 }
 
@@ -127,14 +132,15 @@ std::optional<std::string> set_aside_damaged_output(const fs::path& dir, const f
   fs::rename(file, aside, ec);
   if (ec) return std::nullopt;
   fs::remove(fs::path(file.string() + ".xmf"), ec);
-  return name + " is damaged (most likely by a daemon that stopped mid-write); moved to " + aside.filename().string() +
+  return name + " is damaged (most likely by a daemon that stopped mid-write); moved to " +
+         aside.filename().string() +
          " (the frames and rows written before are in it), continuing with a new file";
 }
 
 // A write error of the environment (space, permissions, the device) rather than of a file.
 bool environment_error(const std::string& error) {
-  for (const char* env : {"disk full", "No space left", "Permission denied", "Read-only file system",
-                          "Disk quota exceeded", "Input/output error"})
+  for (const char* env : {"disk full", "No space left", "Permission denied",
+                          "Read-only file system", "Disk quota exceeded", "Input/output error"})
     if (error.find(env) != std::string::npos) return true;
   return false;
 }
@@ -163,7 +169,9 @@ RunManager::RunManager(RunRegistry& registry, ManagerOptions options)
   fs::create_directories(runs_dir_);
 }
 
-RunManager::~RunManager() { shutdown(); }
+RunManager::~RunManager() {
+  shutdown();
+}
 
 RunManager::Entry& RunManager::find(const std::string& id) {
   auto it = runs_.find(id);
@@ -205,9 +213,9 @@ void RunManager::log_event(Entry& e, EventType type, std::string message) {
 
 void RunManager::enqueue(Entry& e) {
   if (static_cast<int>(queue_.size()) >= options_.max_queued_runs)
-    throw ServiceError(ErrorCode::kResourceExhausted,
-                       "run queue is full (" + std::to_string(options_.max_queued_runs) +
-                           " runs waiting; see --max-queued-runs)");
+    throw ServiceError(ErrorCode::kResourceExhausted, "run queue is full (" +
+                                                          std::to_string(options_.max_queued_runs) +
+                                                          " runs waiting; see --max-queued-runs)");
   queue_.push_back(e.rec.run_id);
   e.rec.queue_order = ++queue_counter_;
   set_state(e, RunState::kQueued);
@@ -225,11 +233,14 @@ void RunManager::remove_from_queue(const std::string& id) {
 // running and saw it make no progress before the next one.
 int RunManager::restarts_without_progress(const RunRecord& r) const {
   const std::int64_t last = registry_.last_event_seq(r.run_id);
-  const std::vector<EventRecord> tail = registry_.events(r.run_id, std::max<std::int64_t>(0, last - 64), 64);
+  const std::vector<EventRecord> tail =
+      registry_.events(r.run_id, std::max<std::int64_t>(0, last - 64), 64);
   int n = 0;
   for (auto it = tail.rbegin(); it != tail.rend(); ++it) {
     if (it->step != r.step) break;
-    if (it->type == EventType::kRecovered && it->message.find("while the run was running") != std::string::npos) ++n;
+    if (it->type == EventType::kRecovered &&
+        it->message.find("while the run was running") != std::string::npos)
+      ++n;
   }
   return n;
 }
@@ -259,10 +270,12 @@ void RunManager::recover() {
     RunState after = state_after_restart(before);
     // A run that took the daemon down again and again without getting anywhere (a crash in
     // the engine, say) is not started once more: without this it would crash every restart.
-    if (after == RunState::kQueued && is_active(before) && restarts_without_progress(e->rec) >= kMaxFruitlessRestarts) {
-      e->rec.last_error = "the daemon stopped " + std::to_string(kMaxFruitlessRestarts + 1) +
-                          " times while this run was running, without the run making progress in between; "
-                          "not resumed again (ResumeRun tries once more)";
+    if (after == RunState::kQueued && is_active(before) &&
+        restarts_without_progress(e->rec) >= kMaxFruitlessRestarts) {
+      e->rec.last_error =
+          "the daemon stopped " + std::to_string(kMaxFruitlessRestarts + 1) +
+          " times while this run was running, without the run making progress in between; "
+          "not resumed again (ResumeRun tries once more)";
       set_state(*e, RunState::kPaused);
       log_event(*e, EventType::kError, e->rec.last_error);
       spdlog::error("run {}: {}", e->rec.run_id, e->rec.last_error);
@@ -271,8 +284,8 @@ void RunManager::recover() {
     }
     if (is_active(before) || before == RunState::kInterrupted) {
       log_event(*e, EventType::kRecovered,
-                std::string("daemon restarted while the run was ") + std::string(to_string(before)) +
-                    "; continuing from the newest checkpoint");
+                std::string("daemon restarted while the run was ") +
+                    std::string(to_string(before)) + "; continuing from the newest checkpoint");
       spdlog::info("run {}: recovering ({} when the daemon stopped)", e->rec.run_id,
                    to_string(before));
     }
@@ -365,9 +378,14 @@ void RunManager::on_event(const std::string& id, const RunEvent& ev) {
     case EventKind::kPaused:
       r.state = (stopping_ && !e.pause_requested) ? RunState::kInterrupted : RunState::kPaused;
       break;
-    case EventKind::kFinished: r.state = RunState::kFinished; break;
-    case EventKind::kCancelled: r.state = RunState::kCancelled; break;
-    default: break;
+    case EventKind::kFinished:
+      r.state = RunState::kFinished;
+      break;
+    case EventKind::kCancelled:
+      r.state = RunState::kCancelled;
+      break;
+    default:
+      break;
   }
   // The replay after a crash repeats what the log already holds: log it once.
   bool repeat = false;
@@ -398,11 +416,13 @@ void RunManager::prepare_replay(Entry& e, const RunDriver& d) {
   const std::int64_t from = d.step();
   try {
     for (const EventRecord& r : registry_.events_from_step(e.rec.run_id, from))
-      if (replayable(r.type, r.message)) e.replay.insert({static_cast<int>(r.type), r.step, r.message});
+      if (replayable(r.type, r.message))
+        e.replay.insert({static_cast<int>(r.type), r.step, r.message});
     // A checkpoint written just before a crash may have missed its event; log it now, so the
     // log names every checkpoint the run continued from.
     const fs::path ckpt = d.latest_checkpoint();
-    if (!ckpt.empty() && from > 0 && !registry_.has_event(e.rec.run_id, EventType::kCheckpoint, from)) {
+    if (!ckpt.empty() && from > 0 &&
+        !registry_.has_event(e.rec.run_id, EventType::kCheckpoint, from)) {
       std::string name = artifact_name_of(runs_dir_ / e.rec.run_id, ckpt);
       EventRecord r;
       r.type = EventType::kCheckpoint;
@@ -448,8 +468,10 @@ void RunManager::worker_loop() {
           d->set_threads(threads);
         } catch (const io::FileFormatError& err) {
           error = err.what();
-          if (auto aside = set_aside_damaged_output(runs_dir_ / id, err.file())) set_aside.push_back(*aside + ": " + error);
-          else break;
+          if (auto aside = set_aside_damaged_output(runs_dir_ / id, err.file()))
+            set_aside.push_back(*aside + ": " + error);
+          else
+            break;
         } catch (const io::WriteError& err) {
           error = err.what();
           // A full disk or a permission problem is not the file's fault: leave it in place.
@@ -457,8 +479,10 @@ void RunManager::worker_loop() {
             environment = true;
             break;
           }
-          if (auto aside = set_aside_damaged_output(runs_dir_ / id, err.file())) set_aside.push_back(*aside + ": " + error);
-          else break;
+          if (auto aside = set_aside_damaged_output(runs_dir_ / id, err.file()))
+            set_aside.push_back(*aside + ": " + error);
+          else
+            break;
         } catch (const std::exception& err) {
           error = err.what();
           break;
@@ -472,7 +496,8 @@ void RunManager::worker_loop() {
         if (environment) {
           // As for a write that fails while the run steps: paused, for the operator to make
           // room and resume.
-          log_event(e, EventType::kError, "cannot start: " + error + "; paused, ResumeRun tries again");
+          log_event(e, EventType::kError,
+                    "cannot start: " + error + "; paused, ResumeRun tries again");
           set_state(e, RunState::kPaused);
           spdlog::error("run {}: cannot start, paused: {}", id, error);
           continue;
@@ -509,7 +534,8 @@ void RunManager::worker_loop() {
       try {
         r.frame = frame_from_checkpoint(r.checkpoint);
       } catch (const std::exception& err) {
-        spdlog::error("run {}: cannot read the final checkpoint {}: {}", id, r.checkpoint.string(), err.what());
+        spdlog::error("run {}: cannot read the final checkpoint {}: {}", id, r.checkpoint.string(),
+                      err.what());
       }
     }
     std::string digest;
@@ -633,7 +659,8 @@ void RunManager::check_limits(const Scene& scene) const {
   const std::int64_t n = resolved_particle_count(scene);
   if (options_.max_particles > 0 && n > options_.max_particles)
     throw ServiceError(ErrorCode::kResourceExhausted,
-                       "scene has " + std::to_string(n) + " particles; this server allows at most " +
+                       "scene has " + std::to_string(n) +
+                           " particles; this server allows at most " +
                            std::to_string(options_.max_particles) + " (--max-particles)");
   if (options_.max_particle_steps > 0) {
     const long double steps = planned_steps(scene.revolutions, scene.drum.omega, scene.dt);
@@ -646,14 +673,16 @@ void RunManager::check_limits(const Scene& scene) const {
                              format_double(scene.drum.omega) + ", dt " + format_double(scene.dt) +
                              ") = " + format_double(static_cast<double>(work)) +
                              " particle-steps; this server allows at most " +
-                             std::to_string(options_.max_particle_steps) + " (--max-particle-steps)");
+                             std::to_string(options_.max_particle_steps) +
+                             " (--max-particle-steps)");
   }
 }
 
 RunView RunManager::submit(std::string run_id, const Scene& scene, bool start,
-                          const std::vector<SceneWarning>& warnings) {
+                           const std::vector<SceneWarning>& warnings) {
   if (!run_id.empty())
-    if (auto why = check_run_id(run_id)) throw ServiceError(ErrorCode::kInvalidArgument, "run_id: " + *why);
+    if (auto why = check_run_id(run_id))
+      throw ServiceError(ErrorCode::kInvalidArgument, "run_id: " + *why);
   check_limits(scene);
   const std::int64_t n = resolved_particle_count(scene);
   const std::string toml = scene_to_toml(scene);
@@ -661,11 +690,13 @@ RunView RunManager::submit(std::string run_id, const Scene& scene, bool start,
   std::unique_lock lk(mu_);
   if (stopping_) throw ServiceError(ErrorCode::kUnavailable, "server is shutting down");
   if (options_.max_active_runs > 0) {
-    const auto active = std::count_if(runs_.begin(), runs_.end(),
-                                      [](const auto& kv) { return !is_terminal(kv.second->rec.state); });
+    const auto active = std::count_if(runs_.begin(), runs_.end(), [](const auto& kv) {
+      return !is_terminal(kv.second->rec.state);
+    });
     if (active >= options_.max_active_runs)
       throw ServiceError(ErrorCode::kResourceExhausted,
-                         std::to_string(active) + " runs are not finished yet; this server holds at most " +
+                         std::to_string(active) +
+                             " runs are not finished yet; this server holds at most " +
                              std::to_string(options_.max_active_runs) +
                              " unfinished runs (--max-active-runs): cancel some or wait for them");
   }
@@ -676,9 +707,9 @@ RunView RunManager::submit(std::string run_id, const Scene& scene, bool start,
     throw ServiceError(ErrorCode::kAlreadyExists, "run '" + run_id + "' already exists");
   }
   if (start && static_cast<int>(queue_.size()) >= options_.max_queued_runs)
-    throw ServiceError(ErrorCode::kResourceExhausted,
-                       "run queue is full (" + std::to_string(options_.max_queued_runs) +
-                           " runs waiting; see --max-queued-runs)");
+    throw ServiceError(ErrorCode::kResourceExhausted, "run queue is full (" +
+                                                          std::to_string(options_.max_queued_runs) +
+                                                          " runs waiting; see --max-queued-runs)");
 
   // A directory without a registry entry is left over from elsewhere: keep it, out of the way,
   // so the new run's driver does not resume from someone else's checkpoints.
@@ -687,15 +718,19 @@ RunView RunManager::submit(std::string run_id, const Scene& scene, bool start,
   if (fs::exists(dir, ec)) {
     const fs::path aside = runs_dir_ / (".orphan-" + run_id + "-" + std::to_string(now_ms()));
     fs::rename(dir, aside, ec);
-    if (ec) throw ServiceError(ErrorCode::kInternal, "cannot move stale " + dir.string() + " aside: " + ec.message());
+    if (ec)
+      throw ServiceError(ErrorCode::kInternal,
+                         "cannot move stale " + dir.string() + " aside: " + ec.message());
     spdlog::warn("moved stale directory {} to {}", dir.string(), aside.string());
   }
   fs::create_directories(dir, ec);
-  if (ec) throw ServiceError(ErrorCode::kInternal, "cannot create " + dir.string() + ": " + ec.message());
+  if (ec)
+    throw ServiceError(ErrorCode::kInternal, "cannot create " + dir.string() + ": " + ec.message());
   {
     std::ofstream out(dir / "scene.toml", std::ios::binary);
     out << toml;
-    if (!out) throw ServiceError(ErrorCode::kInternal, "cannot write " + (dir / "scene.toml").string());
+    if (!out)
+      throw ServiceError(ErrorCode::kInternal, "cannot write " + (dir / "scene.toml").string());
   }
 
   auto e = std::make_unique<Entry>();
@@ -838,7 +873,8 @@ RunView RunManager::cancel(const std::string& id, Deadline deadline) {
 
 RunView RunManager::set_omega(const std::string& id, double omega) {
   if (!std::isfinite(omega))
-    throw ServiceError(ErrorCode::kInvalidArgument, "omega = " + format_double(omega) + ": must be a finite number");
+    throw ServiceError(ErrorCode::kInvalidArgument,
+                       "omega = " + format_double(omega) + ": must be a finite number");
   std::shared_ptr<RunDriver> d;
   {
     std::lock_guard lk(mu_);
@@ -856,7 +892,8 @@ RunView RunManager::set_omega(const std::string& id, double omega) {
                            "omega = " + format_double(omega) + " would make the run " +
                                format_double(static_cast<double>(work)) +
                                " particle-steps long; this server allows at most " +
-                               std::to_string(options_.max_particle_steps) + " (--max-particle-steps)");
+                               std::to_string(options_.max_particle_steps) +
+                               " (--max-particle-steps)");
     }
     e.rec.omega = omega;
     registry_.update_run(e.rec);
@@ -920,7 +957,9 @@ RunView RunManager::view(const std::string& id) const {
   return v;
 }
 
-RunView RunManager::get(const std::string& id) const { return view(id); }
+RunView RunManager::get(const std::string& id) const {
+  return view(id);
+}
 
 std::vector<RunView> RunManager::list() const {
   std::vector<std::string> ids;
@@ -957,7 +996,9 @@ std::vector<Sample> RunManager::samples(const std::string& id, const SampleQuery
       } else {
         auto it = std::upper_bound(e.recent.begin(), e.recent.end(), q.since_step,
                                    [](std::int64_t step, const auto& x) { return step < x->step; });
-        for (; it != e.recent.end() && (q.limit <= 0 || static_cast<std::int64_t>(picked.size()) < q.limit); ++it)
+        for (; it != e.recent.end() &&
+               (q.limit <= 0 || static_cast<std::int64_t>(picked.size()) < q.limit);
+             ++it)
           picked.push_back(*it);
       }
     }

@@ -27,21 +27,21 @@
 namespace grancyl::server {
 
 struct ManagerOptions {
-  std::filesystem::path data_dir;   // runs live in <data_dir>/runs/<run-id>/
-  int max_concurrent_runs = 1;      // worker threads
-  int threads_per_run = 1;          // engine threads per run (upper bound)
-  int max_queued_runs = 64;         // RESOURCE_EXHAUSTED beyond this
-  std::int64_t max_particles = 0;   // per run; 0: no limit
+  std::filesystem::path data_dir;       // runs live in <data_dir>/runs/<run-id>/
+  int max_concurrent_runs = 1;          // worker threads
+  int threads_per_run = 1;              // engine threads per run (upper bound)
+  int max_queued_runs = 64;             // RESOURCE_EXHAUSTED beyond this
+  std::int64_t max_particles = 0;       // per run; 0: no limit
   std::int64_t max_particle_steps = 0;  // N x planned steps per run; 0: no limit
-  int max_active_runs = 0;          // runs not in a terminal state; 0: no limit
+  int max_active_runs = 0;              // runs not in a terminal state; 0: no limit
 };
 
 // What GetRun / ListRuns report about one run.
 struct RunView {
-  RunRecord record;                 // progress fields are live for running runs
+  RunRecord record;  // progress fields are live for running runs
   double particle_steps_per_second = 0;
-  double eta_seconds = -1;          // -1: unknown
-  int queue_position = 0;           // 1-based while queued
+  double eta_seconds = -1;  // -1: unknown
+  int queue_position = 0;   // 1-based while queued
   std::int64_t samples = 0;
   std::int64_t last_event_seq = 0;
 };
@@ -59,8 +59,8 @@ struct FrameView {
   std::uint64_t version = 0;           // sample_version when the frame was read
   RunState state = RunState::kSubmitted;
   bool periodic = false;
-  double drum_diameter = 0;            // D [MD length]
-  double drum_length = 0;              // L [MD length]
+  double drum_diameter = 0;  // D [MD length]
+  double drum_length = 0;    // L [MD length]
 };
 
 using Deadline = std::chrono::system_clock::time_point;
@@ -121,13 +121,13 @@ class RunManager {
   void prepare_replay(Entry& e, const RunDriver& d);  // mu_ held; after a driver is built
   int restarts_without_progress(const RunRecord& r) const;
   static constexpr int kMaxFruitlessRestarts = 5;
-  static constexpr std::size_t kRecentSamples = 512;  // kept in memory per run
-  void enqueue(Entry& e);                          // mu_ held
-  void remove_from_queue(const std::string& id);   // mu_ held
-  void set_state(Entry& e, RunState s);            // mu_ held; persists
+  static constexpr std::size_t kRecentSamples = 512;              // kept in memory per run
+  void enqueue(Entry& e);                                         // mu_ held
+  void remove_from_queue(const std::string& id);                  // mu_ held
+  void set_state(Entry& e, RunState s);                           // mu_ held; persists
   void log_event(Entry& e, EventType type, std::string message);  // mu_ held
-  RunView view_locked(const Entry& e) const;       // mu_ held
-  RunView view(const std::string& id) const;       // takes mu_, reads the driver unlocked
+  RunView view_locked(const Entry& e) const;                      // mu_ held
+  RunView view(const std::string& id) const;  // takes mu_, reads the driver unlocked
   void wait_until(std::unique_lock<std::mutex>& lk, Deadline deadline,
                   const std::function<bool()>& done);
 

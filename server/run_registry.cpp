@@ -26,9 +26,18 @@ class Stmt {
   Stmt(const Stmt&) = delete;
   Stmt& operator=(const Stmt&) = delete;
 
-  Stmt& bind(int i, std::int64_t v) { check(sqlite3_bind_int64(st_, i, v)); return *this; }
-  Stmt& bind(int i, int v) { check(sqlite3_bind_int64(st_, i, v)); return *this; }
-  Stmt& bind(int i, double v) { check(sqlite3_bind_double(st_, i, v)); return *this; }
+  Stmt& bind(int i, std::int64_t v) {
+    check(sqlite3_bind_int64(st_, i, v));
+    return *this;
+  }
+  Stmt& bind(int i, int v) {
+    check(sqlite3_bind_int64(st_, i, v));
+    return *this;
+  }
+  Stmt& bind(int i, double v) {
+    check(sqlite3_bind_double(st_, i, v));
+    return *this;
+  }
   Stmt& bind(int i, const std::string& v) {
     check(sqlite3_bind_text(st_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT));
     return *this;
@@ -113,16 +122,26 @@ std::int64_t now_ms() {
 
 EventType event_type_of(EventKind k) {
   switch (k) {
-    case EventKind::kStarted: return EventType::kStarted;
-    case EventKind::kResumed: return EventType::kResumed;
-    case EventKind::kPaused: return EventType::kPaused;
-    case EventKind::kCheckpoint: return EventType::kCheckpoint;
-    case EventKind::kSnapshot: return EventType::kSnapshot;
-    case EventKind::kMilestone: return EventType::kMilestone;
-    case EventKind::kWarning: return EventType::kWarning;
-    case EventKind::kError: return EventType::kError;
-    case EventKind::kFinished: return EventType::kFinished;
-    case EventKind::kCancelled: return EventType::kCancelled;
+    case EventKind::kStarted:
+      return EventType::kStarted;
+    case EventKind::kResumed:
+      return EventType::kResumed;
+    case EventKind::kPaused:
+      return EventType::kPaused;
+    case EventKind::kCheckpoint:
+      return EventType::kCheckpoint;
+    case EventKind::kSnapshot:
+      return EventType::kSnapshot;
+    case EventKind::kMilestone:
+      return EventType::kMilestone;
+    case EventKind::kWarning:
+      return EventType::kWarning;
+    case EventKind::kError:
+      return EventType::kError;
+    case EventKind::kFinished:
+      return EventType::kFinished;
+    case EventKind::kCancelled:
+      return EventType::kCancelled;
   }
   return EventType::kMilestone;
 }
@@ -134,7 +153,8 @@ RunRegistry::RunRegistry(const std::filesystem::path& db_file) {
     std::string msg = db_ ? sqlite3_errmsg(db_) : "out of memory";
     sqlite3_close(db_);
     db_ = nullptr;
-    throw ServiceError(ErrorCode::kInternal, "registry: cannot open " + db_file.string() + ": " + msg);
+    throw ServiceError(ErrorCode::kInternal,
+                       "registry: cannot open " + db_file.string() + ": " + msg);
   }
   sqlite3_busy_timeout(db_, 5000);
   exec("PRAGMA journal_mode=WAL");
@@ -163,7 +183,9 @@ RunRegistry::RunRegistry(const std::filesystem::path& db_file) {
       " PRIMARY KEY (run_id, step)) WITHOUT ROWID");
 }
 
-RunRegistry::~RunRegistry() { sqlite3_close(db_); }
+RunRegistry::~RunRegistry() {
+  sqlite3_close(db_);
+}
 
 void RunRegistry::exec(const char* sql) const {
   char* err = nullptr;
@@ -177,7 +199,8 @@ void RunRegistry::exec(const char* sql) const {
 bool RunRegistry::insert_run(const RunRecord& r) {
   std::lock_guard lk(mu_);
   Stmt s(db_, (std::string("INSERT OR IGNORE INTO runs (") + kRunColumns +
-               ") VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)").c_str());
+               ") VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)")
+                  .c_str());
   bind_run(s, r);
   s.step();
   return sqlite3_changes(db_) == 1;
@@ -205,7 +228,8 @@ std::optional<RunRecord> RunRegistry::get_run(const std::string& run_id) const {
 std::vector<RunRecord> RunRegistry::list_runs() const {
   std::lock_guard lk(mu_);
   Stmt s(db_, (std::string("SELECT ") + kRunColumns +
-               " FROM runs ORDER BY created_ms, queue_order, run_id").c_str());
+               " FROM runs ORDER BY created_ms, queue_order, run_id")
+                  .c_str());
   std::vector<RunRecord> out;
   while (s.step()) out.push_back(read_run(s));
   return out;
@@ -306,14 +330,13 @@ void RunRegistry::put_sample(const std::string& run_id, const Sample& x) {
 
 std::vector<Sample> RunRegistry::samples(const std::string& run_id, const SampleQuery& q) const {
   std::lock_guard lk(mu_);
-  const char* sql =
-      q.latest_only
-          ? "SELECT step, time, revolutions, s_a, s_r, kinetic_energy, bands, psps,"
-            " axial_profile, radial_profile FROM samples WHERE run_id=? AND step>?"
-            " ORDER BY step DESC LIMIT 1"
-          : "SELECT step, time, revolutions, s_a, s_r, kinetic_energy, bands, psps,"
-            " axial_profile, radial_profile FROM samples WHERE run_id=? AND step>?"
-            " ORDER BY step LIMIT ?";
+  const char* sql = q.latest_only
+                        ? "SELECT step, time, revolutions, s_a, s_r, kinetic_energy, bands, psps,"
+                          " axial_profile, radial_profile FROM samples WHERE run_id=? AND step>?"
+                          " ORDER BY step DESC LIMIT 1"
+                        : "SELECT step, time, revolutions, s_a, s_r, kinetic_energy, bands, psps,"
+                          " axial_profile, radial_profile FROM samples WHERE run_id=? AND step>?"
+                          " ORDER BY step LIMIT ?";
   Stmt s(db_, sql);
   s.bind(1, run_id).bind(2, q.since_step);
   if (!q.latest_only) s.bind(3, q.limit > 0 ? q.limit : std::int64_t{-1});

@@ -21,43 +21,55 @@ struct RunRecord {
   std::string run_id;
   std::string name;
   RunState state = RunState::kSubmitted;
-  std::string scene_toml;          // canonical scene (scene_to_toml), re-parsed on restart
-  std::int64_t created_ms = 0;     // unix epoch milliseconds; 0: not yet
+  std::string scene_toml;       // canonical scene (scene_to_toml), re-parsed on restart
+  std::int64_t created_ms = 0;  // unix epoch milliseconds; 0: not yet
   std::int64_t started_ms = 0;
   std::int64_t finished_ms = 0;
   std::int64_t step = 0;
   double revolutions_done = 0;
   double revolutions_planned = 0;
   std::int64_t particle_count = 0;
-  double omega = 0;                // last requested drum angular velocity
+  double omega = 0;  // last requested drum angular velocity
   int threads = 0;
   std::string last_error;
   std::string final_digest;
-  std::string latest_checkpoint;   // artifact name
-  std::int64_t queue_order = 0;    // FIFO order of the queue, kept across restarts
+  std::string latest_checkpoint;  // artifact name
+  std::int64_t queue_order = 0;   // FIFO order of the queue, kept across restarts
 };
 
 // Kinds of the event log; values equal grancyl.v1.EventKind.
 enum class EventType : int {
-  kStarted = 1, kResumed = 2, kPaused = 3, kCheckpoint = 4, kSnapshot = 5, kMilestone = 6,
-  kWarning = 7, kError = 8, kFinished = 9, kCancelled = 10,
-  kSubmitted = 20, kQueued = 21, kInterrupted = 22, kRecovered = 23, kSteered = 24,
+  kStarted = 1,
+  kResumed = 2,
+  kPaused = 3,
+  kCheckpoint = 4,
+  kSnapshot = 5,
+  kMilestone = 6,
+  kWarning = 7,
+  kError = 8,
+  kFinished = 9,
+  kCancelled = 10,
+  kSubmitted = 20,
+  kQueued = 21,
+  kInterrupted = 22,
+  kRecovered = 23,
+  kSteered = 24,
 };
 EventType event_type_of(EventKind k);
 
 struct EventRecord {
-  std::int64_t seq = 0;            // assigned by append_event
+  std::int64_t seq = 0;  // assigned by append_event
   EventType type = EventType::kMilestone;
   std::int64_t step = 0;
   double revolutions = 0;
   std::string message;
-  std::int64_t time_ms = 0;        // assigned by append_event if 0
+  std::int64_t time_ms = 0;  // assigned by append_event if 0
   RunState state = RunState::kSubmitted;
 };
 
 struct SampleQuery {
-  std::int64_t since_step = -1;    // samples with step > since_step
-  std::int64_t limit = 0;          // 0: all
+  std::int64_t since_step = -1;  // samples with step > since_step
+  std::int64_t limit = 0;        // 0: all
   bool latest_only = false;
   bool with_profiles = true;
 };

@@ -4,27 +4,42 @@ namespace grancyl::server {
 
 std::string_view to_string(RunState s) {
   switch (s) {
-    case RunState::kSubmitted: return "submitted";
-    case RunState::kQueued: return "queued";
-    case RunState::kRunning: return "running";
-    case RunState::kPausing: return "pausing";
-    case RunState::kPaused: return "paused";
-    case RunState::kInterrupted: return "interrupted";
-    case RunState::kFinished: return "finished";
-    case RunState::kCancelled: return "cancelled";
-    case RunState::kFailed: return "failed";
+    case RunState::kSubmitted:
+      return "submitted";
+    case RunState::kQueued:
+      return "queued";
+    case RunState::kRunning:
+      return "running";
+    case RunState::kPausing:
+      return "pausing";
+    case RunState::kPaused:
+      return "paused";
+    case RunState::kInterrupted:
+      return "interrupted";
+    case RunState::kFinished:
+      return "finished";
+    case RunState::kCancelled:
+      return "cancelled";
+    case RunState::kFailed:
+      return "failed";
   }
   return "unknown";
 }
 
 std::string_view to_string(Command c) {
   switch (c) {
-    case Command::kStart: return "start";
-    case Command::kPause: return "pause";
-    case Command::kResume: return "resume";
-    case Command::kCheckpoint: return "checkpoint";
-    case Command::kCancel: return "cancel";
-    case Command::kSteer: return "set omega";
+    case Command::kStart:
+      return "start";
+    case Command::kPause:
+      return "pause";
+    case Command::kResume:
+      return "resume";
+    case Command::kCheckpoint:
+      return "checkpoint";
+    case Command::kCancel:
+      return "cancel";
+    case Command::kSteer:
+      return "set omega";
   }
   return "unknown";
 }
@@ -39,27 +54,42 @@ bool is_terminal(RunState s) {
   return s == RunState::kFinished || s == RunState::kCancelled || s == RunState::kFailed;
 }
 
-bool is_idle(RunState s) { return s == RunState::kPaused || s == RunState::kInterrupted; }
+bool is_idle(RunState s) {
+  return s == RunState::kPaused || s == RunState::kInterrupted;
+}
 
-bool is_active(RunState s) { return s == RunState::kRunning || s == RunState::kPausing; }
+bool is_active(RunState s) {
+  return s == RunState::kRunning || s == RunState::kPausing;
+}
 
 std::optional<std::string> check_command(RunState s, Command c) {
   bool ok = false;
   switch (c) {
-    case Command::kStart: ok = s == RunState::kSubmitted; break;
-    case Command::kPause: ok = s == RunState::kQueued || s == RunState::kRunning; break;
-    case Command::kResume: ok = is_idle(s); break;
-    case Command::kCheckpoint: ok = s == RunState::kRunning; break;
-    case Command::kCancel: ok = !is_terminal(s); break;
-    case Command::kSteer: ok = !is_terminal(s); break;
+    case Command::kStart:
+      ok = s == RunState::kSubmitted;
+      break;
+    case Command::kPause:
+      ok = s == RunState::kQueued || s == RunState::kRunning;
+      break;
+    case Command::kResume:
+      ok = is_idle(s);
+      break;
+    case Command::kCheckpoint:
+      ok = s == RunState::kRunning;
+      break;
+    case Command::kCancel:
+      ok = !is_terminal(s);
+      break;
+    case Command::kSteer:
+      ok = !is_terminal(s);
+      break;
   }
   if (ok) return std::nullopt;
-  std::string why = "cannot " + std::string(to_string(c)) + " a run that is " +
-                    std::string(to_string(s));
+  std::string why =
+      "cannot " + std::string(to_string(c)) + " a run that is " + std::string(to_string(s));
   if (c == Command::kStart && !is_terminal(s) && s != RunState::kSubmitted)
     why += " (already started)";
-  if (c == Command::kResume && (s == RunState::kQueued || is_active(s)))
-    why += " (not paused)";
+  if (c == Command::kResume && (s == RunState::kQueued || is_active(s))) why += " (not paused)";
   return why;
 }
 

@@ -14,7 +14,9 @@ namespace grancyl::server {
 namespace v1 = grancyl::v1;
 namespace {
 
-std::array<double, 3> vec3(const v1::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+std::array<double, 3> vec3(const v1::Vec3& v) {
+  return {v.x(), v.y(), v.z()};
+}
 
 void apply_pair(const v1::SpeciesPairConfig& c, std::array<std::array<double, 2>, 2>& m) {
   if (c.has_small_small()) m[kSmall][kSmall] = c.small_small();
@@ -73,10 +75,18 @@ void apply_fill(const v1::FillConfig& c, FillParams& f) {
   }
   if (c.has_from_file()) f.from_file = c.from_file();
   switch (c.initial()) {
-    case v1::INITIAL_STATE_MIXED: f.initial = InitialState::kMixed; break;
-    case v1::INITIAL_STATE_PRESEGREGATED: f.initial = InitialState::kPresegregated; break;
-    case v1::INITIAL_STATE_PARTICLE_LIST: f.initial = InitialState::kParticleList; break;
-    case v1::INITIAL_STATE_FROM_FILE: f.initial = InitialState::kFromFile; break;
+    case v1::INITIAL_STATE_MIXED:
+      f.initial = InitialState::kMixed;
+      break;
+    case v1::INITIAL_STATE_PRESEGREGATED:
+      f.initial = InitialState::kPresegregated;
+      break;
+    case v1::INITIAL_STATE_PARTICLE_LIST:
+      f.initial = InitialState::kParticleList;
+      break;
+    case v1::INITIAL_STATE_FROM_FILE:
+      f.initial = InitialState::kFromFile;
+      break;
     default:
       // Unspecified: a particle list or a file given here implies its initial state.
       if (c.particles_size() > 0) f.initial = InitialState::kParticleList;
@@ -84,7 +94,8 @@ void apply_fill(const v1::FillConfig& c, FillParams& f) {
       break;
   }
   // Particles from a list or file have their own count.
-  const bool external = f.initial == InitialState::kParticleList || f.initial == InitialState::kFromFile;
+  const bool external =
+      f.initial == InitialState::kParticleList || f.initial == InitialState::kFromFile;
   if (external && !c.has_n()) f.n.reset();
   if (external && !c.has_rho()) f.rho.reset();
 }
@@ -114,16 +125,20 @@ void apply_scene_config(const v1::SceneConfig& c, Scene& s) {
     if (d.has_omega()) s.drum.omega = d.omega();
     if (d.has_periodic()) s.drum.periodic = d.periodic();
     if (d.has_wall()) {
-      if (d.wall() == wall_name(WallKind::kImage)) s.drum.wall = WallKind::kImage;
-      else if (d.wall() == wall_name(WallKind::kGrains)) s.drum.wall = WallKind::kGrains;
+      if (d.wall() == wall_name(WallKind::kImage))
+        s.drum.wall = WallKind::kImage;
+      else if (d.wall() == wall_name(WallKind::kGrains))
+        s.drum.wall = WallKind::kGrains;
       else
-        throw ServiceError(ErrorCode::kInvalidArgument,
-                           "scene.drum.wall = \"" + d.wall() + "\": must be one of \"image\", \"grains\"");
+        throw ServiceError(
+            ErrorCode::kInvalidArgument,
+            "scene.drum.wall = \"" + d.wall() + "\": must be one of \"image\", \"grains\"");
     }
     if (d.has_wall_grain_diameter()) {
       if (s.drum.wall != WallKind::kGrains)
-        throw ServiceError(ErrorCode::kInvalidArgument,
-                           "scene.drum.wall_grain_diameter: only used with scene.drum.wall = \"grains\"");
+        throw ServiceError(
+            ErrorCode::kInvalidArgument,
+            "scene.drum.wall_grain_diameter: only used with scene.drum.wall = \"grains\"");
       s.drum.wall_grain_diameter = d.wall_grain_diameter();
     }
   }
@@ -147,11 +162,16 @@ void apply_scene_config(const v1::SceneConfig& c, Scene& s) {
 
 std::string proto_field_of_scene_key(std::string_view key) {
   static constexpr std::pair<std::string_view, std::string_view> kForces[] = {
-      {"gamma_s_ss", "gamma_s.small_small"}, {"gamma_s_sb", "gamma_s.small_big"},
-      {"gamma_s_bb", "gamma_s.big_big"},     {"mu_ss", "mu.small_small"},
-      {"mu_sb", "mu.small_big"},             {"mu_bb", "mu.big_big"},
-      {"gamma_s_wall_small", "gamma_s_wall.small"}, {"gamma_s_wall_big", "gamma_s_wall.big"},
-      {"mu_wall_small", "mu_wall.small"},    {"mu_wall_big", "mu_wall.big"}};
+      {"gamma_s_ss", "gamma_s.small_small"},
+      {"gamma_s_sb", "gamma_s.small_big"},
+      {"gamma_s_bb", "gamma_s.big_big"},
+      {"mu_ss", "mu.small_small"},
+      {"mu_sb", "mu.small_big"},
+      {"mu_bb", "mu.big_big"},
+      {"gamma_s_wall_small", "gamma_s_wall.small"},
+      {"gamma_s_wall_big", "gamma_s_wall.big"},
+      {"mu_wall_small", "mu_wall.small"},
+      {"mu_wall_big", "mu_wall.big"}};
   if (key.empty()) return "scene";
   if (key.starts_with("forces.")) {
     const std::string_view rest = key.substr(7);
@@ -176,7 +196,8 @@ Scene scene_from_request(const v1::SubmitRunRequest& req, const std::filesystem:
   if (structured) apply_scene_config(req.scene(), scene);
 
   auto invalid = [&](const std::string& key, const std::string& what) -> ServiceError {
-    if (structured) return {ErrorCode::kInvalidArgument, rename_key(what, key, proto_field_of_scene_key(key))};
+    if (structured)
+      return {ErrorCode::kInvalidArgument, rename_key(what, key, proto_field_of_scene_key(key))};
     return {ErrorCode::kInvalidArgument, "scene_toml: " + what};
   };
   try {
@@ -186,26 +207,30 @@ Scene scene_from_request(const v1::SubmitRunRequest& req, const std::filesystem:
   }
   // Run length is measured in revolutions: a drum that does not turn never finishes.
   if (scene.drum.omega == 0.0)
-    throw invalid("drum.omega", "drum.omega = 0: must be non-zero (the run length is in revolutions)");
+    throw invalid("drum.omega",
+                  "drum.omega = 0: must be non-zero (the run length is in revolutions)");
   // Profile widths: the engine accepts any positive bin, but sizes its profiles by
   // extent / bin, and a tiny bin overflows them (a bin of 1e-300 crashed the daemon). Every
   // sample stores both profiles, so keep them to a sane size.
   if (scene.drum.length / scene.output.axial_bin > kMaxProfileBins)
-    throw invalid("output.axial_bin", "output.axial_bin = " + format_number(scene.output.axial_bin) +
-                                          ": allowed range [L / " + std::to_string(kMaxProfileBins) +
-                                          ", L] (at most " + std::to_string(kMaxProfileBins) +
-                                          " axial slices on this server)");
+    throw invalid("output.axial_bin",
+                  "output.axial_bin = " + format_number(scene.output.axial_bin) +
+                      ": allowed range [L / " + std::to_string(kMaxProfileBins) + ", L] (at most " +
+                      std::to_string(kMaxProfileBins) + " axial slices on this server)");
   if (scene.drum.diameter / scene.output.radial_bin > kMaxProfileBins)
-    throw invalid("output.radial_bin", "output.radial_bin = " + format_number(scene.output.radial_bin) +
-                                           ": allowed range [D / " + std::to_string(kMaxProfileBins) +
-                                           ", D / 2] (at most " + std::to_string(kMaxProfileBins) +
-                                           " radial bins on this server)");
+    throw invalid("output.radial_bin",
+                  "output.radial_bin = " + format_number(scene.output.radial_bin) +
+                      ": allowed range [D / " + std::to_string(kMaxProfileBins) +
+                      ", D / 2] (at most " + std::to_string(kMaxProfileBins) +
+                      " radial bins on this server)");
   // The number of steps must be representable (revolutions up to 1e308 pass the scene checks).
   {
-    const double steps = scene.revolutions * 2 * std::numbers::pi / (std::abs(scene.drum.omega) * scene.dt);
+    const double steps =
+        scene.revolutions * 2 * std::numbers::pi / (std::abs(scene.drum.omega) * scene.dt);
     if (!(steps < 4.0e18))
-      throw invalid("revolutions", "revolutions = " + format_number(scene.revolutions) +
-                                       ": the run would take more than 4e18 steps at this omega and dt");
+      throw invalid("revolutions",
+                    "revolutions = " + format_number(scene.revolutions) +
+                        ": the run would take more than 4e18 steps at this omega and dt");
   }
   // A file to start from must be an artifact of a run on this server.
   if (!scene.fill.from_file.empty()) {
@@ -214,8 +239,9 @@ Scene scene_from_request(const v1::SubmitRunRequest& req, const std::filesystem:
     const std::string run = ref.substr(0, slash);
     const std::string name = slash == std::string::npos ? std::string() : ref.substr(slash + 1);
     if (check_run_id(run) || check_artifact_name(name))
-      throw invalid("fill.from_file", "fill.from_file = \"" + ref +
-                                          "\": must be \"<run-id>/<artifact-name>\" of a run on this server");
+      throw invalid("fill.from_file",
+                    "fill.from_file = \"" + ref +
+                        "\": must be \"<run-id>/<artifact-name>\" of a run on this server");
     try {
       stat_artifact(runs_dir / run, name);
     } catch (const ServiceError&) {

@@ -5,3 +5,20 @@ foreach(d engine io render server client install)
     add_subdirectory(${d})
   endif()
 endforeach()
+
+# Style: every C/C++ file as the root .clang-format lays it out. Only with clang-format 14
+# (Debian 12's), the version the tree is formatted with: others lay out a few constructs
+# differently.
+find_program(GRANCYL_CLANG_FORMAT NAMES clang-format-14 clang-format)
+if(GRANCYL_CLANG_FORMAT)
+  execute_process(COMMAND ${GRANCYL_CLANG_FORMAT} --version OUTPUT_VARIABLE cf_version)
+  if(cf_version MATCHES "version 14\\.")
+    add_test(NAME style.clang_format
+             COMMAND ${CMAKE_COMMAND} -DCLANG_FORMAT=${GRANCYL_CLANG_FORMAT}
+                     -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P
+                     ${CMAKE_CURRENT_SOURCE_DIR}/style/check_format.cmake)
+    set_tests_properties(style.clang_format PROPERTIES LABELS unit)
+  else()
+    message(STATUS "style.clang_format: skipped (clang-format 14 wanted, found ${cf_version})")
+  endif()
+endif()

@@ -11,9 +11,9 @@ namespace grancyl::client {
 
 struct SubmitArgs {
   std::string scene_file;
-  std::string run_id;     // client-chosen id, empty: the server's
+  std::string run_id;  // client-chosen id, empty: the server's
   bool start = false;
-  bool wait = false;      // start, then follow until the run ends
+  bool wait = false;  // start, then follow until the run ends
   bool validate_only = false;
 };
 int submit_command(Connection& c, const SubmitArgs& a);
@@ -25,14 +25,14 @@ int list_command(Connection& c, const ListArgs& a);
 
 struct StatusArgs {
   std::string run_id;
-  bool scene = false;     // print the canonical scene TOML too
+  bool scene = false;  // print the canonical scene TOML too
 };
 int status_command(Connection& c, const StatusArgs& a);
 
 enum class Control { kPause, kResume, kCheckpoint, kCancel, kStart };
 struct ControlArgs {
   std::string run_id;
-  bool wait = false;      // pause / checkpoint: until done (bounded by --timeout)
+  bool wait = false;  // pause / checkpoint: until done (bounded by --timeout)
 };
 int control_command(Connection& c, Control what, const ControlArgs& a);
 
@@ -48,17 +48,17 @@ int watch_command(Connection& c, const std::string& run_id);
 struct FetchArgs {
   std::string run_id;
   std::string out_dir;
-  std::vector<std::string> names;   // only these artifacts; empty: all
-  int chunk_kib = 0;                // 0: the server's default
+  std::vector<std::string> names;  // only these artifacts; empty: all
+  int chunk_kib = 0;               // 0: the server's default
 };
 int fetch_command(Connection& c, const FetchArgs& a);
 
 struct SnapshotArgs {
   std::string run_id;
   std::string out_file;
-  double fraction = 0;              // 0: all particles
-  std::string species;              // "small", "big" or empty (both)
-  std::string slab;                 // "z0:z1" or empty
+  double fraction = 0;  // 0: all particles
+  std::string species;  // "small", "big" or empty (both)
+  std::string slab;     // "z0:z1" or empty
 };
 int snapshot_command(Connection& c, const SnapshotArgs& a);
 
@@ -66,9 +66,9 @@ int snapshot_command(Connection& c, const SnapshotArgs& a);
 int health_command(Connection& c, const std::string& service);
 
 struct PlotArgs {
-  std::string run_id;               // either a run on the server ...
-  std::string file;                 // ... or a time-series file
-  std::string snapshot_file;        // with --file: H5MD snapshots for the surface profile
+  std::string run_id;         // either a run on the server ...
+  std::string file;           // ... or a time-series file
+  std::string snapshot_file;  // with --file: H5MD snapshots for the surface profile
   std::string out_dir;
 };
 // Connects only for a run ID.

@@ -28,10 +28,12 @@ std::string read_pem(const std::string& file, const char* option, const char* wh
 
 std::shared_ptr<grpc::ChannelCredentials> credentials_for(const GlobalOptions& o) {
   if (o.tls_cert.empty() != o.tls_key.empty())
-    throw ClientError(ExitCode::kUsage, "--tls-cert and --tls-key go together (a client certificate and its key)");
+    throw ClientError(ExitCode::kUsage,
+                      "--tls-cert and --tls-key go together (a client certificate and its key)");
   if (o.tls_ca.empty()) {
     if (!o.tls_cert.empty())
-      throw ClientError(ExitCode::kUsage, "--tls-cert needs --tls-ca (client certificates are sent over TLS)");
+      throw ClientError(ExitCode::kUsage,
+                        "--tls-cert needs --tls-ca (client certificates are sent over TLS)");
     return grpc::InsecureChannelCredentials();
   }
   grpc::SslCredentialsOptions ssl;
@@ -47,10 +49,9 @@ std::shared_ptr<grpc::ChannelCredentials> credentials_for(const GlobalOptions& o
 
 Connection::Connection(const GlobalOptions& options) : options_(options) {
   grpc::ChannelArguments args;
-  args.SetMaxReceiveMessageSize(256 * 1024 * 1024);   // big sample pages and frames
-  args.SetInt(GRPC_ARG_ENABLE_RETRIES, 0);            // fail fast when nobody listens
-  if (!options_.tls_server_name.empty())
-    args.SetSslTargetNameOverride(options_.tls_server_name);
+  args.SetMaxReceiveMessageSize(256 * 1024 * 1024);  // big sample pages and frames
+  args.SetInt(GRPC_ARG_ENABLE_RETRIES, 0);           // fail fast when nobody listens
+  if (!options_.tls_server_name.empty()) args.SetSslTargetNameOverride(options_.tls_server_name);
   channel_ = grpc::CreateCustomChannel(options_.server, credentials_for(options_), args);
   stub_ = grancyl::v1::Grancyl::NewStub(channel_);
 }

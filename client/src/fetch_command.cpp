@@ -26,12 +26,14 @@ bool selected(const std::string& name, const std::vector<std::string>& patterns)
   return false;
 }
 
-std::string bytes_text(std::int64_t n) { return format_si(static_cast<double>(n)) + "B"; }
+std::string bytes_text(std::int64_t n) {
+  return format_si(static_cast<double>(n)) + "B";
+}
 
 struct Transfer {
   std::int64_t received = 0;
-  bool etag_changed = false;   // FAILED_PRECONDITION on if_match
-  std::string etag;            // of the file as sent
+  bool etag_changed = false;  // FAILED_PRECONDITION on if_match
+  std::string etag;           // of the file as sent
 };
 
 // Streams [offset, end) of the artifact into `file` (already positioned at offset).
@@ -58,10 +60,10 @@ Transfer stream_into(Connection& c, const std::string& run_id, const v1::Artifac
                                                std::to_string(expected) + "; fetch again");
     }
     file.write(chunk.data().data(), static_cast<std::streamsize>(chunk.data().size()));
-    file.flush();   // what is on disk is always a prefix of the file: safe to resume
+    file.flush();  // what is on disk is always a prefix of the file: safe to resume
     if (!file)
-      throw ClientError(ExitCode::kUsage, "cannot write " + local.string() +
-                                              ": check free space and permissions");
+      throw ClientError(ExitCode::kUsage,
+                        "cannot write " + local.string() + ": check free space and permissions");
     if (!chunk.etag().empty()) t.etag = chunk.etag();
     expected += static_cast<std::int64_t>(chunk.data().size());
     t.received += static_cast<std::int64_t>(chunk.data().size());
@@ -103,7 +105,8 @@ int fetch_command(Connection& c, const FetchArgs& a) {
   const fs::path dir = a.out_dir;
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec) throw ClientError(ExitCode::kUsage, "cannot create " + dir.string() + ": " + ec.message());
+  if (ec)
+    throw ClientError(ExitCode::kUsage, "cannot create " + dir.string() + ": " + ec.message());
   FetchManifest manifest(dir);
   const bool json = c.options().json;
   int matched = 0;
@@ -119,7 +122,8 @@ int fetch_command(Connection& c, const FetchArgs& a) {
     fs::create_directories(local->parent_path(), ec);
     const std::int64_t local_size =
         fs::exists(*local) ? static_cast<std::int64_t>(fs::file_size(*local)) : -1;
-    FetchDecision d = plan_fetch(local_size, manifest.etag(art.name()), art.size_bytes(), art.etag());
+    FetchDecision d =
+        plan_fetch(local_size, manifest.etag(art.name()), art.size_bytes(), art.etag());
     if (d.action == FetchAction::kSkip) {
       manifest.record(art.name(), art.etag());
       report(json, art.name(), "up to date", art.size_bytes(), 0, 0);
@@ -134,7 +138,7 @@ int fetch_command(Connection& c, const FetchArgs& a) {
         throw ClientError(ExitCode::kUsage, "cannot write " + local->string() +
                                                 ": check the --out directory's permissions");
       const Transfer t = stream_into(c, a.run_id, art, d, a.chunk_kib, file, *local);
-      if (t.etag_changed) {   // the file changed since the partial copy: start over
+      if (t.etag_changed) {  // the file changed since the partial copy: start over
         d = {FetchAction::kRestart, 0, false};
         continue;
       }

@@ -15,8 +15,8 @@ enum class FetchAction { kSkip, kResume, kRestart };
 
 struct FetchDecision {
   FetchAction action = FetchAction::kRestart;
-  std::int64_t offset = 0;      // first byte to request
-  bool check_etag = false;      // send if_match (resuming a copy whose etag is known)
+  std::int64_t offset = 0;  // first byte to request
+  bool check_etag = false;  // send if_match (resuming a copy whose etag is known)
 };
 
 // local_size < 0: no local file. recorded_etag empty: unknown (no manifest entry), in which
@@ -31,9 +31,9 @@ std::optional<std::filesystem::path> local_path_for(const std::filesystem::path&
 
 class FetchManifest {
  public:
-  explicit FetchManifest(std::filesystem::path dir);   // loads DIR/.grancyl-fetch if present
-  std::string etag(const std::string& name) const;      // empty if not recorded
-  void record(const std::string& name, const std::string& etag);   // and save
+  explicit FetchManifest(std::filesystem::path dir);  // loads DIR/.grancyl-fetch if present
+  std::string etag(const std::string& name) const;    // empty if not recorded
+  void record(const std::string& name, const std::string& etag);  // and save
   static constexpr const char* kFileName = ".grancyl-fetch";
 
  private:

@@ -45,7 +45,8 @@ DecodedFrame decode_frame(const grancyl::v1::Frame& w) {
       f.z[i] = static_cast<float>(o.z() + u16_at(w.xyz_u16(), 3 * i + 2) * s.z());
     }
   } else {
-    require(static_cast<std::size_t>(w.x_size()) == n && static_cast<std::size_t>(w.y_size()) == n &&
+    require(static_cast<std::size_t>(w.x_size()) == n &&
+                static_cast<std::size_t>(w.y_size()) == n &&
                 static_cast<std::size_t>(w.z_size()) == n,
             "position count differs from id count");
     f.x.assign(w.x().begin(), w.x().end());
@@ -53,7 +54,8 @@ DecodedFrame decode_frame(const grancyl::v1::Frame& w) {
     f.z.assign(w.z().begin(), w.z().end());
   }
   if (w.vx_size() > 0) {
-    require(static_cast<std::size_t>(w.vx_size()) == n && static_cast<std::size_t>(w.vy_size()) == n &&
+    require(static_cast<std::size_t>(w.vx_size()) == n &&
+                static_cast<std::size_t>(w.vy_size()) == n &&
                 static_cast<std::size_t>(w.vz_size()) == n,
             "velocity count differs from id count");
     f.vx.assign(w.vx().begin(), w.vx().end());

@@ -9,7 +9,7 @@
 namespace grancyl::client {
 
 struct DecodedFrame {
-  Frame frame;                  // positions decoded from either encoding
+  Frame frame;  // positions decoded from either encoding
   double drum_diameter = 0, drum_length = 0;
   std::uint32_t total_particles = 0;
 };

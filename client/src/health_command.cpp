@@ -19,7 +19,8 @@ int health_command(Connection& c, const std::string& service) {
   c.check(stub->Check(ctx.get(), req, &resp), "health of " + what);
   const std::string status = HealthCheckResponse::ServingStatus_Name(resp.status());
   if (c.options().json)
-    std::printf("{\"service\":%s,\"status\":%s}\n", json_string(service).c_str(), json_string(status).c_str());
+    std::printf("{\"service\":%s,\"status\":%s}\n", json_string(service).c_str(),
+                json_string(status).c_str());
   else
     std::printf("%s\n", status.c_str());
   if (resp.status() == HealthCheckResponse::SERVING) return 0;

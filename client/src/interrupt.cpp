@@ -13,7 +13,7 @@ namespace grancyl::client {
 namespace {
 
 std::mutex g_mutex;
-std::function<void()> g_action;   // guarded by g_mutex
+std::function<void()> g_action;  // guarded by g_mutex
 std::atomic<bool> g_interrupted{false};
 
 sigset_t handled_signals() {
@@ -59,6 +59,8 @@ InterruptScope::~InterruptScope() {
   g_action = nullptr;
 }
 
-bool InterruptScope::interrupted() const { return g_interrupted; }
+bool InterruptScope::interrupted() const {
+  return g_interrupted;
+}
 
 }  // namespace grancyl::client

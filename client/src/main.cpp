@@ -2,11 +2,11 @@
 #ifdef GRANCYL_HAVE_RENDER
 #include "grancyl/render/cli.hpp"
 #endif
-#include <CLI/CLI.hpp>
-#include <filesystem>
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
+#include <filesystem>
 #include <functional>
 
 #include "commands.hpp"
@@ -35,30 +35,34 @@ int main(int argc, char** argv) {
   gc::GlobalOptions g;
   std::function<int()> action;
 
-  CLI::App app{"Control grancyld runs of the rotating-drum segregation model: submit scenes, "
-               "watch their progress, fetch their files and plot their segregation.",
-               "grancyl-client"};
+  CLI::App app{
+      "Control grancyld runs of the rotating-drum segregation model: submit scenes, "
+      "watch their progress, fetch their files and plot their segregation.",
+      "grancyl-client"};
   app.require_subcommand(1);
-  app.fallthrough();   // global options may follow the command too
+  app.fallthrough();  // global options may follow the command too
   app.add_option("--server", g.server, "grancyld address, host:port")
       ->envname("GRANCYL_SERVER")
       ->capture_default_str();
-  app.add_option("--tls-ca", g.tls_ca, "PEM file of the CA that signed the server's certificate "
-                                       "(enables TLS)");
-  app.add_option("--tls-cert", g.tls_cert, "PEM client certificate, for servers that require one "
-                                           "(with --tls-key and --tls-ca)");
+  app.add_option("--tls-ca", g.tls_ca,
+                 "PEM file of the CA that signed the server's certificate "
+                 "(enables TLS)");
+  app.add_option("--tls-cert", g.tls_cert,
+                 "PEM client certificate, for servers that require one "
+                 "(with --tls-key and --tls-ca)");
   app.add_option("--tls-key", g.tls_key, "PEM private key of --tls-cert");
   app.add_option("--tls-server-name", g.tls_server_name,
                  "name to check the server's certificate against (default: the --server host)");
-  app.add_option("--token", g.token, "bearer token sent with every call")
-      ->envname("GRANCYL_TOKEN");
+  app.add_option("--token", g.token, "bearer token sent with every call")->envname("GRANCYL_TOKEN");
   app.add_flag("--json", g.json, "machine-readable output: one JSON object per line");
-  app.add_option("--timeout", g.timeout, "seconds allowed for each call, and for connecting "
-                                         "before a stream")
+  app.add_option("--timeout", g.timeout,
+                 "seconds allowed for each call, and for connecting "
+                 "before a stream")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  app.footer("Exit status: 0 ok, 2 usage error, 3 server error, 4 server unreachable.\n"
-             "Run `grancyl-client COMMAND --help` for a command's options.");
+  app.footer(
+      "Exit status: 0 ok, 2 usage error, 3 server error, 4 server unreachable.\n"
+      "Run `grancyl-client COMMAND --help` for a command's options.");
 
   gc::SubmitArgs submit;
   auto* cmd = app.add_subcommand("submit", "submit a scene (TOML file); prints the run id");
@@ -74,8 +78,9 @@ int main(int argc, char** argv) {
 
   gc::ListArgs list;
   cmd = app.add_subcommand("list", "list the runs, newest first");
-  cmd->add_option("--state", list.states, "only runs in this state (repeatable): submitted, "
-                                          "queued, running, paused, finished, ...");
+  cmd->add_option("--state", list.states,
+                  "only runs in this state (repeatable): submitted, "
+                  "queued, running, paused, finished, ...");
   on_run(cmd, action, g, [&list](gc::Connection& c) { return gc::list_command(c, list); });
 
   gc::StatusArgs status;
@@ -91,36 +96,36 @@ int main(int argc, char** argv) {
     gc::Control what;
     bool can_wait;
   };
-  for (const ControlCommand& cc : {
-           ControlCommand{"start", "queue a submitted run", gc::Control::kStart, false},
-           ControlCommand{"pause", "pause a run (it writes a checkpoint)", gc::Control::kPause, true},
-           ControlCommand{"resume", "resume a paused or interrupted run", gc::Control::kResume,
-                          false},
-           ControlCommand{"checkpoint", "have a running run write a checkpoint now",
-                          gc::Control::kCheckpoint, true},
-           ControlCommand{"cancel", "cancel a run (it cannot be resumed)", gc::Control::kCancel,
-                          false}}) {
+  for (const ControlCommand& cc :
+       {ControlCommand{"start", "queue a submitted run", gc::Control::kStart, false},
+        ControlCommand{"pause", "pause a run (it writes a checkpoint)", gc::Control::kPause, true},
+        ControlCommand{"resume", "resume a paused or interrupted run", gc::Control::kResume, false},
+        ControlCommand{"checkpoint", "have a running run write a checkpoint now",
+                       gc::Control::kCheckpoint, true},
+        ControlCommand{"cancel", "cancel a run (it cannot be resumed)", gc::Control::kCancel,
+                       false}}) {
     cmd = app.add_subcommand(cc.name, cc.help);
     cmd->add_option("id", control.run_id, "run id")->required();
     if (cc.can_wait)
       cmd->add_flag("--wait", control.wait, "return only when done (up to --timeout)");
     const gc::Control what = cc.what;
-    on_run(cmd, action, g, [&control, what](gc::Connection& c) {
-      return gc::control_command(c, what, control);
-    });
+    on_run(cmd, action, g,
+           [&control, what](gc::Connection& c) { return gc::control_command(c, what, control); });
   }
 
   gc::EventsArgs events;
   cmd = app.add_subcommand("events", "print a run's event log");
   cmd->add_option("id", events.run_id, "run id")->required();
-  cmd->add_flag("-f,--follow", events.follow, "keep printing new events until the run ends "
-                                              "(Ctrl-C stops, the run goes on)");
+  cmd->add_flag("-f,--follow", events.follow,
+                "keep printing new events until the run ends "
+                "(Ctrl-C stops, the run goes on)");
   cmd->add_option("--after", events.after, "only events with a higher sequence number");
   on_run(cmd, action, g, [&events](gc::Connection& c) { return gc::events_command(c, events); });
 
   std::string watch_id;
-  cmd = app.add_subcommand("watch", "follow a run live: revolution, S_a, S_r, throughput, ETA "
-                                    "(Ctrl-C stops watching, the run goes on)");
+  cmd = app.add_subcommand("watch",
+                           "follow a run live: revolution, S_a, S_r, throughput, ETA "
+                           "(Ctrl-C stops watching, the run goes on)");
   cmd->add_option("id", watch_id, "run id")->required();
   on_run(cmd, action, g, [&watch_id](gc::Connection& c) { return gc::watch_command(c, watch_id); });
 
@@ -128,8 +133,9 @@ int main(int argc, char** argv) {
   cmd = app.add_subcommand("fetch", "download a run's files; run again to resume or update");
   cmd->add_option("id", fetch.run_id, "run id")->required();
   cmd->add_option("-o,--out", fetch.out_dir, "directory to download into")->required();
-  cmd->add_option("--name", fetch.names, "only artifacts with this name or glob (repeatable), "
-                                         "e.g. --name 'checkpoints/*'");
+  cmd->add_option("--name", fetch.names,
+                  "only artifacts with this name or glob (repeatable), "
+                  "e.g. --name 'checkpoints/*'");
   cmd->add_option("--chunk-kib", fetch.chunk_kib, "chunk size in KiB (server default 1024)")
       ->check(CLI::Range(0, 4096));
   on_run(cmd, action, g, [&fetch](gc::Connection& c) { return gc::fetch_command(c, fetch); });
@@ -146,17 +152,19 @@ int main(int argc, char** argv) {
          [&snapshot](gc::Connection& c) { return gc::snapshot_command(c, snapshot); });
 
   std::string health_service;
-  cmd = app.add_subcommand("health", "ask grancyld whether it is serving (grpc.health.v1); exit 0 "
-                                     "if it is (for container health checks)");
-  cmd->add_option("--service", health_service, "a service's status instead of the server's, "
-                                               "e.g. grancyl.v1.Grancyl");
-  on_run(cmd, action, g, [&health_service](gc::Connection& c) {
-    return gc::health_command(c, health_service);
-  });
+  cmd = app.add_subcommand("health",
+                           "ask grancyld whether it is serving (grpc.health.v1); exit 0 "
+                           "if it is (for container health checks)");
+  cmd->add_option("--service", health_service,
+                  "a service's status instead of the server's, "
+                  "e.g. grancyl.v1.Grancyl");
+  on_run(cmd, action, g,
+         [&health_service](gc::Connection& c) { return gc::health_command(c, health_service); });
 
   gc::PlotArgs plot;
-  cmd = app.add_subcommand("plot", "draw the paper's pictures as PNG files: axial and radial "
-                                   "space-time plots, S_a and S_r, surface profile");
+  cmd = app.add_subcommand("plot",
+                           "draw the paper's pictures as PNG files: axial and radial "
+                           "space-time plots, S_a and S_r, surface profile");
   cmd->add_option("id", plot.run_id, "run id (or use --file)");
   cmd->add_option("--file", plot.file, "a run's time-series file instead of a run on the server");
   cmd->add_option("--snapshot", plot.snapshot_file,
@@ -169,9 +177,10 @@ int main(int argc, char** argv) {
   // whose newest frame comes through the snapshot stream into a temporary H5MD file first.
   grancyl::render::RenderArgs render_args;
   gc::SnapshotArgs render_live;
-  cmd = app.add_subcommand("render", "draw particle pictures (PNG) of an H5MD snapshot file, or "
-                                     "of a live run with --run ID: oblique, top, axial and slice "
-                                     "views, filters, tracked selections, frame sequences");
+  cmd = app.add_subcommand("render",
+                           "draw particle pictures (PNG) of an H5MD snapshot file, or "
+                           "of a live run with --run ID: oblique, top, axial and slice "
+                           "views, filters, tracked selections, frame sequences");
   grancyl::render::define_render_options(*cmd, render_args);
   cmd->get_option("file")->required(false);
   cmd->add_option("--run", render_live.run_id,

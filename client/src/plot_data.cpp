@@ -51,10 +51,10 @@ std::vector<std::vector<double>> padded(const std::vector<std::vector<double>>& 
 std::vector<fs::path> write_plots(const PlotData& d, const fs::path& dir) {
   fs::create_directories(dir);
   std::vector<fs::path> written;
-  const bool any_axial = std::any_of(d.axial.begin(), d.axial.end(),
-                                     [](const auto& c) { return !c.empty(); });
-  const bool any_radial = std::any_of(d.radial.begin(), d.radial.end(),
-                                      [](const auto& c) { return !c.empty(); });
+  const bool any_axial =
+      std::any_of(d.axial.begin(), d.axial.end(), [](const auto& c) { return !c.empty(); });
+  const bool any_radial =
+      std::any_of(d.radial.begin(), d.radial.end(), [](const auto& c) { return !c.empty(); });
   if (!d.revolutions.empty() && any_axial) {
     const auto file = dir / "axial_spacetime.png";
     plot::write_spacetime_png(file, padded(d.axial), d.revolutions, d.drum_length,

@@ -12,13 +12,13 @@
 namespace grancyl::client {
 
 struct PlotData {
-  std::string title;                           // run id or file name
-  std::vector<double> revolutions, s_a, s_r;   // one entry per sample
-  std::vector<std::vector<double>> axial;      // axial profile per sample (-1: empty slice)
-  std::vector<std::vector<double>> radial;     // radial profile per sample, surface first
-  double drum_length = 120.0;                  // extent of the axial profile
-  double radial_bin = 1.0;                     // depth per radial bin
-  std::optional<SurfaceProfile> surface;       // averaged over the frames available
+  std::string title;                          // run id or file name
+  std::vector<double> revolutions, s_a, s_r;  // one entry per sample
+  std::vector<std::vector<double>> axial;     // axial profile per sample (-1: empty slice)
+  std::vector<std::vector<double>> radial;    // radial profile per sample, surface first
+  double drum_length = 120.0;                 // extent of the axial profile
+  double radial_bin = 1.0;                    // depth per radial bin
+  std::optional<SurfaceProfile> surface;      // averaged over the frames available
   int surface_frames = 0;
 
   void add_sample(double revolutions, double s_a, double s_r, std::vector<double> axial,

@@ -1,5 +1,7 @@
 // plot --file: a time-series file (grancyl/io/timeseries.hpp) and, for the surface profile,
 // an H5MD snapshot file (grancyl/io/h5md.hpp).
+#include "plot_file_source.hpp"
+
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -9,7 +11,6 @@
 #include "exit_codes.hpp"
 #include "grancyl/io/h5md.hpp"
 #include "grancyl/io/timeseries.hpp"
-#include "plot_file_source.hpp"
 #include "scene_geometry.hpp"
 
 namespace grancyl::client {
@@ -18,7 +19,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr std::size_t kSurfaceFrames = 10;   // Fig. 15 averages ten configurations
+constexpr std::size_t kSurfaceFrames = 10;  // Fig. 15 averages ten configurations
 
 // A run directory keeps scene.toml beside timeseries.h5; it gives the drum length and bins.
 std::optional<SceneGeometry> geometry_beside(const fs::path& file) {
@@ -42,7 +43,7 @@ void add_surface(PlotData& d, const std::string& snapshot_file) {
   const std::size_t first = info.frames > kSurfaceFrames ? info.frames - kSurfaceFrames : 0;
   for (std::size_t i = first; i < info.frames; ++i) {
     const io::SnapshotFrame f = reader.frame(i);
-    if (f.species.size() != f.x.size()) continue;   // species are needed to tell big from small
+    if (f.species.size() != f.x.size()) continue;  // species are needed to tell big from small
     ConfigView v;
     v.x = f.x;
     v.y = f.y;
@@ -68,8 +69,8 @@ PlotData plot_data_from_file(const std::string& timeseries_file, const std::stri
   try {
     ts = io::read_timeseries(timeseries_file);
   } catch (const std::exception& e) {
-    throw ClientError(ExitCode::kUsage, std::string("cannot read ") + timeseries_file + ": " +
-                                            e.what());
+    throw ClientError(ExitCode::kUsage,
+                      std::string("cannot read ") + timeseries_file + ": " + e.what());
   }
   const fs::path parent = fs::path(timeseries_file).parent_path();
   if (!parent.empty() && parent.filename() != ".") d.title = parent.filename().string();
@@ -96,8 +97,8 @@ PlotData plot_data_from_file(const std::string& timeseries_file, const std::stri
     try {
       add_surface(d, snapshot_file);
     } catch (const std::exception& e) {
-      throw ClientError(ExitCode::kUsage, std::string("cannot read ") + snapshot_file + ": " +
-                                              e.what());
+      throw ClientError(ExitCode::kUsage,
+                        std::string("cannot read ") + snapshot_file + ": " + e.what());
     }
     if (!d.surface)
       std::fprintf(stderr, "note: %s has no frames with species; surface profile skipped\n",

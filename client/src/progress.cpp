@@ -24,8 +24,7 @@ double EtaEstimator::eta_seconds() const {
 }
 
 SampleView view_of(const grancyl::v1::Sample& s, double planned, double eta_seconds) {
-  return {s.revolutions(), planned, s.s_a(), s.s_r(), s.particle_steps_per_second(),
-          eta_seconds};
+  return {s.revolutions(), planned, s.s_a(), s.s_r(), s.particle_steps_per_second(), eta_seconds};
 }
 
 namespace {
@@ -33,19 +32,19 @@ namespace {
 std::string numbers(const SampleView& v, int rev_decimals, int s_decimals) {
   char buf[256];
   std::snprintf(buf, sizeof buf, "rev %.*f/%.*f  S_a %.*f  S_r %.*f  %s p-steps/s  ETA %s",
-                rev_decimals, v.revolutions, rev_decimals, v.planned, s_decimals, v.s_a,
-                s_decimals, v.s_r, format_si(v.throughput).c_str(),
-                format_duration(v.eta_seconds).c_str());
+                rev_decimals, v.revolutions, rev_decimals, v.planned, s_decimals, v.s_a, s_decimals,
+                v.s_r, format_si(v.throughput).c_str(), format_duration(v.eta_seconds).c_str());
   return buf;
 }
 
 }  // namespace
 
-std::string sample_line(const SampleView& v) { return numbers(v, 2, 4); }
+std::string sample_line(const SampleView& v) {
+  return numbers(v, 2, 4);
+}
 
 std::string progress_bar_line(const SampleView& v, int columns) {
-  const double fraction =
-      v.planned > 0 ? std::clamp(v.revolutions / v.planned, 0.0, 1.0) : 0.0;
+  const double fraction = v.planned > 0 ? std::clamp(v.revolutions / v.planned, 0.0, 1.0) : 0.0;
   char pct[16];
   std::snprintf(pct, sizeof pct, "%5.1f%%", 100 * fraction);
   const std::string tail = std::string("  ") + pct + "  " + numbers(v, 1, 3);

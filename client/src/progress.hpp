@@ -20,13 +20,13 @@ class EtaEstimator {
   void set_server_estimate(double seconds) { server_eta_ = seconds; }
   // A sample that arrived `wall_seconds` into the watch (any fixed origin).
   void add(double wall_seconds, double revolutions);
-  double eta_seconds() const;   // -1 if unknown
+  double eta_seconds() const;  // -1 if unknown
 
  private:
   double planned_;
   std::size_t window_;
   double server_eta_ = -1;
-  std::deque<std::pair<double, double>> points_;   // (wall seconds, revolutions)
+  std::deque<std::pair<double, double>> points_;  // (wall seconds, revolutions)
 };
 
 struct SampleView {
@@ -36,8 +36,8 @@ SampleView view_of(const grancyl::v1::Sample& s, double planned, double eta_seco
 
 // "rev 12.50/270.00  S_a 0.4123  S_r 0.0512  3.21M p-steps/s  ETA 1h02m"
 std::string sample_line(const SampleView& v);
-// "[#########...........]  45.2%  rev 122.0/270.0  S_a 0.412  S_r 0.051  3.2M p-steps/s  ETA 12m03s"
-// fitted to `columns` characters (the bar shrinks first; never below 10 cells).
+// "[#########...........]  45.2%  rev 122.0/270.0  S_a 0.412  S_r 0.051  3.2M p-steps/s  ETA
+// 12m03s" fitted to `columns` characters (the bar shrinks first; never below 10 cells).
 std::string progress_bar_line(const SampleView& v, int columns);
 
 }  // namespace grancyl::client

@@ -16,8 +16,9 @@ namespace {
 
 std::string read_scene_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw ClientError(ExitCode::kUsage, "cannot read scene file " + path +
-                                                   ": give the path of a run's TOML scene");
+  if (!in)
+    throw ClientError(ExitCode::kUsage,
+                      "cannot read scene file " + path + ": give the path of a run's TOML scene");
   std::ostringstream text;
   text << in.rdbuf();
   return text.str();

@@ -128,10 +128,10 @@ std::vector<std::string> run_table(const std::vector<v1::RunInfo>& runs) {
   };
   std::vector<std::string> lines{row("RUN ID", "NAME", "STATE", "REVOLUTIONS", "DONE", "ETA")};
   for (const auto& r : runs)
-    lines.push_back(row(r.run_id(), r.name().empty() ? "-" : r.name(), state_name(r.state()),
-                        progress_text(r), percent_text(r),
-                        r.state() == v1::RUN_STATE_RUNNING ? format_duration(r.eta_seconds())
-                                                           : "-"));
+    lines.push_back(
+        row(r.run_id(), r.name().empty() ? "-" : r.name(), state_name(r.state()), progress_text(r),
+            percent_text(r),
+            r.state() == v1::RUN_STATE_RUNNING ? format_duration(r.eta_seconds()) : "-"));
   // Trailing spaces of the last column's padding are not wanted.
   for (auto& l : lines) l.erase(l.find_last_not_of(' ') + 1);
   return lines;

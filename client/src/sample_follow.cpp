@@ -40,7 +40,7 @@ long long latest_step_before(Connection& c, const std::string& id) {
   auto ctx = c.call_context();
   c.check(c.stub().GetSamples(ctx.get(), req, &resp), "get samples of run " + id);
   if (resp.samples().empty()) return -1;
-  return resp.samples().rbegin()->step() - 1;   // so that the latest one is sent first
+  return resp.samples().rbegin()->step() - 1;  // so that the latest one is sent first
 }
 
 }  // namespace
@@ -69,14 +69,15 @@ FollowResult follow_samples(Connection& c, const std::string& run_id, std::FILE*
   bool first = true, drew_bar = false;
   v1::Sample s;
   while (reader->Read(&s)) {
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (!first) eta.add(wall, s.revolutions());   // the first one is from the past
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!first) eta.add(wall, s.revolutions());  // the first one is from the past
     first = false;
     if (json) {
       std::fprintf(out, "%s\n", to_json(s).c_str());
     } else if (tty) {
-      const std::string line = progress_bar_line(view_of(s, planned, eta.eta_seconds()),
-                                                 terminal_columns(out));
+      const std::string line =
+          progress_bar_line(view_of(s, planned, eta.eta_seconds()), terminal_columns(out));
       std::fprintf(out, "\r\033[K%s", line.c_str());
       drew_bar = true;
     } else {

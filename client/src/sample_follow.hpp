@@ -9,8 +9,8 @@
 namespace grancyl::client {
 
 struct FollowResult {
-  grancyl::v1::RunInfo run;   // as it was when following stopped
-  bool interrupted = false;   // Ctrl-C: the run itself was left alone
+  grancyl::v1::RunInfo run;  // as it was when following stopped
+  bool interrupted = false;  // Ctrl-C: the run itself was left alone
 };
 
 // Prints one line per sample on `out` (a progress bar redrawn in place if `out` is a terminal,

@@ -1,8 +1,9 @@
 #include "scene_geometry.hpp"
 
+#include <toml++/toml.h>
+
 #include <stdexcept>
 #include <string>
-#include <toml++/toml.h>
 
 namespace grancyl::client {
 

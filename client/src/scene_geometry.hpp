@@ -7,11 +7,11 @@
 namespace grancyl::client {
 
 struct SceneGeometry {
-  double drum_diameter = 30.0;   // drum.diameter
-  double drum_length = 120.0;    // drum.length
-  double axial_bin = 2.5;        // output.axial_bin
-  double radial_bin = 1.0;       // output.radial_bin
-  double b = 1.8;                // fill.b
+  double drum_diameter = 30.0;  // drum.diameter
+  double drum_length = 120.0;   // drum.length
+  double axial_bin = 2.5;       // output.axial_bin
+  double radial_bin = 1.0;      // output.radial_bin
+  double b = 1.8;               // fill.b
 };
 
 // Throws std::runtime_error on TOML that does not parse.

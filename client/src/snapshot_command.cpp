@@ -79,10 +79,11 @@ int snapshot_command(Connection& c, const SnapshotArgs& a) {
     throw ClientError(ExitCode::kUsage, std::string("cannot write the snapshot: ") + e.what());
   }
   if (c.options().json) {
-    std::printf("{\"file\":%s,\"particles\":%zu,\"total_particles\":%u,\"step\":%lld,"
-                "\"revolutions\":%.17g}\n",
-                json_string(a.out_file).c_str(), d.frame.id.size(), d.total_particles,
-                static_cast<long long>(d.frame.step), d.frame.revolutions);
+    std::printf(
+        "{\"file\":%s,\"particles\":%zu,\"total_particles\":%u,\"step\":%lld,"
+        "\"revolutions\":%.17g}\n",
+        json_string(a.out_file).c_str(), d.frame.id.size(), d.total_particles,
+        static_cast<long long>(d.frame.step), d.frame.revolutions);
   } else {
     std::printf("wrote %s: %zu of %u particles at revolution %.2f (step %lld)\n",
                 a.out_file.c_str(), d.frame.id.size(), d.total_particles, d.frame.revolutions,

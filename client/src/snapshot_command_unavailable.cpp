@@ -6,7 +6,7 @@
 namespace grancyl::client {
 
 int snapshot_command(Connection&, const SnapshotArgs& a) {
-  snapshot_request(a);   // usage errors first, as in a full build
+  snapshot_request(a);  // usage errors first, as in a full build
   throw ClientError(ExitCode::kUsage,
                     "this grancyl-client was built without HDF5 support, so it cannot write "
                     "snapshots; fetch the run's snapshot files with `grancyl-client fetch " +

@@ -15,24 +15,42 @@ std::string unreachable_message(std::string_view address) {
 
 std::string status_code_name(grpc::StatusCode code) {
   switch (code) {
-    case grpc::StatusCode::OK: return "OK";
-    case grpc::StatusCode::CANCELLED: return "CANCELLED";
-    case grpc::StatusCode::UNKNOWN: return "UNKNOWN";
-    case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
-    case grpc::StatusCode::DEADLINE_EXCEEDED: return "DEADLINE_EXCEEDED";
-    case grpc::StatusCode::NOT_FOUND: return "NOT_FOUND";
-    case grpc::StatusCode::ALREADY_EXISTS: return "ALREADY_EXISTS";
-    case grpc::StatusCode::PERMISSION_DENIED: return "PERMISSION_DENIED";
-    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
-    case grpc::StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
-    case grpc::StatusCode::ABORTED: return "ABORTED";
-    case grpc::StatusCode::OUT_OF_RANGE: return "OUT_OF_RANGE";
-    case grpc::StatusCode::UNIMPLEMENTED: return "UNIMPLEMENTED";
-    case grpc::StatusCode::INTERNAL: return "INTERNAL";
-    case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
-    case grpc::StatusCode::DATA_LOSS: return "DATA_LOSS";
-    case grpc::StatusCode::UNAUTHENTICATED: return "UNAUTHENTICATED";
-    default: return "code " + std::to_string(static_cast<int>(code));
+    case grpc::StatusCode::OK:
+      return "OK";
+    case grpc::StatusCode::CANCELLED:
+      return "CANCELLED";
+    case grpc::StatusCode::UNKNOWN:
+      return "UNKNOWN";
+    case grpc::StatusCode::INVALID_ARGUMENT:
+      return "INVALID_ARGUMENT";
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::NOT_FOUND:
+      return "NOT_FOUND";
+    case grpc::StatusCode::ALREADY_EXISTS:
+      return "ALREADY_EXISTS";
+    case grpc::StatusCode::PERMISSION_DENIED:
+      return "PERMISSION_DENIED";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED:
+      return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::FAILED_PRECONDITION:
+      return "FAILED_PRECONDITION";
+    case grpc::StatusCode::ABORTED:
+      return "ABORTED";
+    case grpc::StatusCode::OUT_OF_RANGE:
+      return "OUT_OF_RANGE";
+    case grpc::StatusCode::UNIMPLEMENTED:
+      return "UNIMPLEMENTED";
+    case grpc::StatusCode::INTERNAL:
+      return "INTERNAL";
+    case grpc::StatusCode::UNAVAILABLE:
+      return "UNAVAILABLE";
+    case grpc::StatusCode::DATA_LOSS:
+      return "DATA_LOSS";
+    case grpc::StatusCode::UNAUTHENTICATED:
+      return "UNAUTHENTICATED";
+    default:
+      return "code " + std::to_string(static_cast<int>(code));
   }
 }
 
@@ -40,15 +58,22 @@ namespace {
 
 std::string_view hint_for(grpc::StatusCode code) {
   switch (code) {
-    case grpc::StatusCode::NOT_FOUND: return "list runs with `grancyl-client list`";
-    case grpc::StatusCode::UNAUTHENTICATED: return "pass the server's token with --token TOKEN";
-    case grpc::StatusCode::PERMISSION_DENIED: return "this token may not do that";
+    case grpc::StatusCode::NOT_FOUND:
+      return "list runs with `grancyl-client list`";
+    case grpc::StatusCode::UNAUTHENTICATED:
+      return "pass the server's token with --token TOKEN";
+    case grpc::StatusCode::PERMISSION_DENIED:
+      return "this token may not do that";
     case grpc::StatusCode::FAILED_PRECONDITION:
       return "see the run's state with `grancyl-client status ID`";
-    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "the server is busy; try again later";
-    case grpc::StatusCode::DEADLINE_EXCEEDED: return "allow more time with --timeout SECONDS";
-    case grpc::StatusCode::UNIMPLEMENTED: return "the server is older than this client";
-    default: return {};
+    case grpc::StatusCode::RESOURCE_EXHAUSTED:
+      return "the server is busy; try again later";
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return "allow more time with --timeout SECONDS";
+    case grpc::StatusCode::UNIMPLEMENTED:
+      return "the server is older than this client";
+    default:
+      return {};
   }
 }
 
@@ -62,8 +87,8 @@ std::string server_error_message(std::string_view action, const grpc::Status& st
   return m;
 }
 
-ClientError error_for(const grpc::Status& status, std::string_view action,
-                      std::string_view address, bool connected) {
+ClientError error_for(const grpc::Status& status, std::string_view action, std::string_view address,
+                      bool connected) {
   const ExitCode code = exit_code_for(status.error_code(), connected);
   if (code == ExitCode::kUnreachable) {
     // A server that answered UNAVAILABLE itself (shutting down) says so; say it on.

@@ -22,8 +22,8 @@ std::string unreachable_message(std::string_view address);
 std::string server_error_message(std::string_view action, const grpc::Status& status);
 
 // ClientError for a failed status (not for an OK one).
-ClientError error_for(const grpc::Status& status, std::string_view action,
-                      std::string_view address, bool connected);
+ClientError error_for(const grpc::Status& status, std::string_view action, std::string_view address,
+                      bool connected);
 
 std::string status_code_name(grpc::StatusCode code);
 

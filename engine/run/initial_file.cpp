@@ -1,6 +1,5 @@
 #include "initial_file.hpp"
 
-
 #include <stdexcept>
 
 #include "grancyl/io/checkpoint.hpp"

@@ -61,8 +61,8 @@ struct RunDriver::Impl {
 
   void emit(EventKind kind, std::string message) {
     if (observer.on_event)
-      observer.on_event({kind, sim ? sim->step_count() : 0, sim ? sim->revolutions() : 0.0,
-                         std::move(message)});
+      observer.on_event(
+          {kind, sim ? sim->step_count() : 0, sim ? sim->revolutions() : 0.0, std::move(message)});
   }
   void open_outputs();
   void take_sample();
@@ -93,30 +93,31 @@ void RunDriver::Impl::open_outputs() {
   if (scene.output.snapshot_every > 0) {
     io::H5mdOptions opt;
     opt.deflate = 1;
-    snapshots = std::make_unique<io::H5mdWriter>(io::H5mdWriter::resume(
-        dir / "snapshots.h5", sim->step_count(), scene, opt, scene_toml));
+    snapshots = std::make_unique<io::H5mdWriter>(
+        io::H5mdWriter::resume(dir / "snapshots.h5", sim->step_count(), scene, opt, scene_toml));
   }
 }
 
 void RunDriver::Impl::take_sample() {
   const auto& p = sim->particles();
-  const ConfigView view{p.x, p.y, p.z, p.diameter, p.species,
-                        scene.drum.diameter, scene.drum.length, scene.fill.b};
+  const ConfigView view{
+      p.x, p.y, p.z, p.diameter, p.species, scene.drum.diameter, scene.drum.length, scene.fill.b};
   Sample s;
   s.step = sim->step_count();
   s.time = sim->time();
   s.revolutions = sim->revolutions();
   s.s_a = axial_segregation(view, scene.output.axial_bin);
   s.s_r = radial_segregation(view);
-  s.kinetic_energy = sim->kinetic_energy() / static_cast<double>(std::max<std::size_t>(1, p.size()));
+  s.kinetic_energy =
+      sim->kinetic_energy() / static_cast<double>(std::max<std::size_t>(1, p.size()));
   s.axial_profile = axial_profile(view, scene.output.axial_bin);
   s.radial_profile = radial_profile(view, scene.output.radial_bin);
   s.bands = count_bands(s.axial_profile);
   // Never let a non-finite value reach the files: treat it as the blow-up it is.
   if (!std::isfinite(s.s_a) || !std::isfinite(s.s_r) || !std::isfinite(s.kinetic_energy))
-    throw SimulationError("non-finite observables at step " + std::to_string(s.step) +
-                              " (S_a " + std::to_string(s.s_a) + ", S_r " + std::to_string(s.s_r) +
-                              ", KE " + std::to_string(s.kinetic_energy) + "); nothing was written",
+    throw SimulationError("non-finite observables at step " + std::to_string(s.step) + " (S_a " +
+                              std::to_string(s.s_a) + ", S_r " + std::to_string(s.s_r) + ", KE " +
+                              std::to_string(s.kinetic_energy) + "); nothing was written",
                           s.step, 0, NAN);
   const auto now = Clock::now();
   const double sec = std::chrono::duration<double>(now - last_sample_clock).count();
@@ -158,8 +159,9 @@ RunDriver::RunDriver(const Scene& scene, fs::path run_dir, RunObserver observer)
   m.dir = std::move(run_dir);
   m.observer = std::move(observer);
   if (scene.drum.omega == 0.0)
-    throw std::invalid_argument("drum.omega = 0: run length is measured in revolutions; "
-                                "give the drum a non-zero angular velocity");
+    throw std::invalid_argument(
+        "drum.omega = 0: run length is measured in revolutions; "
+        "give the drum a non-zero angular velocity");
   fs::create_directories(m.dir);
   m.scene_toml = scene_to_toml(scene);
   {
@@ -173,7 +175,8 @@ RunDriver::RunDriver(const Scene& scene, fs::path run_dir, RunObserver observer)
     m.sim = std::make_unique<Simulation>(scene, std::move(found->state));
     m.resumed = true;
     m.last_checkpoint = found->file;
-    for (const auto& why : found->skipped) m.emit(EventKind::kWarning, "checkpoint skipped: " + why);
+    for (const auto& why : found->skipped)
+      m.emit(EventKind::kWarning, "checkpoint skipped: " + why);
   } else if (scene.fill.initial == InitialState::kFromFile) {
     m.sim = std::make_unique<Simulation>(detail::scene_with_particles_from_file(scene));
   } else {
@@ -206,13 +209,14 @@ RunOutcome RunDriver::run() {
   try {
     while (sim.revolutions() * kTwoPi < m.planned_phase()) {
       if (m.want_cancel.exchange(false)) {
-        m.emit(EventKind::kCancelled, "cancelled at revolution " + std::to_string(sim.revolutions()));
+        m.emit(EventKind::kCancelled,
+               "cancelled at revolution " + std::to_string(sim.revolutions()));
         return RunOutcome::kCancelled;
       }
       if (m.want_omega.exchange(false)) {
         const double w = m.new_omega.load();
-        m.emit(EventKind::kMilestone, "omega changed from " + std::to_string(sim.omega()) +
-                                          " to " + std::to_string(w));
+        m.emit(EventKind::kMilestone,
+               "omega changed from " + std::to_string(sim.omega()) + " to " + std::to_string(w));
         sim.set_omega(w);
         m.scene.drum.omega = w;
       }
@@ -240,7 +244,8 @@ RunOutcome RunDriver::run() {
         next_ckpt = next_multiple(phase, ckpt_phase);
       }
       if (sim.revolutions() >= next_milestone) {
-        m.emit(EventKind::kMilestone, "revolution " + std::to_string(static_cast<long>(next_milestone)));
+        m.emit(EventKind::kMilestone,
+               "revolution " + std::to_string(static_cast<long>(next_milestone)));
         next_milestone += 10.0;
       }
     }
@@ -276,17 +281,31 @@ RunOutcome RunDriver::run() {
   }
 }
 
-void RunDriver::request_pause() { impl_->want_pause = true; }
-void RunDriver::request_cancel() { impl_->want_cancel = true; }
-void RunDriver::request_checkpoint() { impl_->want_checkpoint = true; }
+void RunDriver::request_pause() {
+  impl_->want_pause = true;
+}
+void RunDriver::request_cancel() {
+  impl_->want_cancel = true;
+}
+void RunDriver::request_checkpoint() {
+  impl_->want_checkpoint = true;
+}
 void RunDriver::request_omega(double omega) {
   impl_->new_omega = omega;
   impl_->want_omega = true;
 }
-std::int64_t RunDriver::step() const { return impl_->step.load(); }
-double RunDriver::revolutions_done() const { return impl_->revolutions.load(); }
-double RunDriver::revolutions_planned() const { return impl_->scene.revolutions; }
-double RunDriver::particle_steps_per_second() const { return impl_->throughput.load(); }
+std::int64_t RunDriver::step() const {
+  return impl_->step.load();
+}
+double RunDriver::revolutions_done() const {
+  return impl_->revolutions.load();
+}
+double RunDriver::revolutions_planned() const {
+  return impl_->scene.revolutions;
+}
+double RunDriver::particle_steps_per_second() const {
+  return impl_->throughput.load();
+}
 std::shared_ptr<const Frame> RunDriver::latest_frame() const {
   std::lock_guard lock(impl_->mutex);
   return impl_->frame;
@@ -302,13 +321,19 @@ std::string RunDriver::last_error() const {
   std::lock_guard lock(impl_->mutex);
   return impl_->error;
 }
-fs::path RunDriver::run_dir() const { return impl_->dir; }
+fs::path RunDriver::run_dir() const {
+  return impl_->dir;
+}
 fs::path RunDriver::latest_checkpoint() const {
   std::lock_guard lock(impl_->mutex);
   return impl_->last_checkpoint;
 }
-std::size_t RunDriver::particle_count() const { return impl_->sim->particles().size(); }
-void RunDriver::set_checkpoint_on_pause(bool v) { impl_->checkpoint_on_pause = v; }
+std::size_t RunDriver::particle_count() const {
+  return impl_->sim->particles().size();
+}
+void RunDriver::set_checkpoint_on_pause(bool v) {
+  impl_->checkpoint_on_pause = v;
+}
 void RunDriver::set_threads(int threads) {
   impl_->threads = threads;
   impl_->sim->set_threads(threads);

@@ -11,10 +11,18 @@ namespace grancyl::detail {
 struct Vec3 {
   double x, y, z;
 };
-inline Vec3 operator+(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-inline Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-inline Vec3 operator*(double s, Vec3 a) { return {s * a.x, s * a.y, s * a.z}; }
-inline double dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline Vec3 operator+(Vec3 a, Vec3 b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+inline Vec3 operator-(Vec3 a, Vec3 b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+inline Vec3 operator*(double s, Vec3 a) {
+  return {s * a.x, s * a.y, s * a.z};
+}
+inline double dot(Vec3 a, Vec3 b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
 inline Vec3 cross(Vec3 a, Vec3 b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
@@ -31,8 +39,8 @@ struct ContactCoefficients {
 
 // What a contact does to particle i (particle j, if any, gets the opposite force).
 struct ContactForce {
-  Vec3 f;    // f_n + f_t on i
-  Vec3 ft;   // transverse part f_t = f_s + f_g (for the torques)
+  Vec3 f;   // f_n + f_t on i
+  Vec3 ft;  // transverse part f_t = f_s + f_g (for the torques)
 };
 
 // Evaluates one contact.
@@ -44,13 +52,13 @@ template <bool kDamping, bool kFriction, bool kHistory>
 inline ContactForce evaluate_contact(Vec3 rij, double dist, double d_ij, Vec3 vij, Vec3 wbar,
                                      const ContactCoefficients& c, double dt, Vec3& u) {
   const double inv_dist = 1.0 / dist;
-  const Vec3 n = inv_dist * rij;                   // r_hat_ij
-  const double vn = dot(n, vij);                   // r_hat . v_ij
-  double fn_mag = c.k_n * (d_ij - dist);           // Eq. (1): f_v
+  const Vec3 n = inv_dist * rij;                     // r_hat_ij
+  const double vn = dot(n, vij);                     // r_hat . v_ij
+  double fn_mag = c.k_n * (d_ij - dist);             // Eq. (1): f_v
   if constexpr (kDamping) fn_mag -= c.gamma_n * vn;  // Eq. (2): f_d
   ContactForce out{fn_mag * n, {0, 0, 0}};
   if constexpr (kFriction || kHistory) {
-    const double cap = c.mu * std::abs(fn_mag);    // mu |f_n|
+    const double cap = c.mu * std::abs(fn_mag);  // mu |f_n|
     // Eq. (4): relative transverse surface velocity.
     const Vec3 vs = vij - vn * n - cross(wbar, rij);
     if constexpr (kFriction) {

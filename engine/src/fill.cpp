@@ -27,7 +27,8 @@ double effective_drum_volume(const DrumParams& drum) {
 
 std::int64_t resolved_particle_count(const Scene& scene) {
   const auto& f = scene.fill;
-  if (f.initial == InitialState::kParticleList) return static_cast<std::int64_t>(f.particles.size());
+  if (f.initial == InitialState::kParticleList)
+    return static_cast<std::int64_t>(f.particles.size());
   if (f.n) return *f.n;
   if (f.rho)
     return std::llround(*f.rho * effective_drum_volume(scene.drum) / nominal_mean_volume(f));

@@ -59,9 +59,9 @@ Lattice build_lattice(const DrumParams& drum, double a, double d_max) {
 }
 
 bool has_big_neighbour(const Lattice& lat, int s, const std::vector<char>& big) {
-  static constexpr int kOff[12][3] = {{1, 1, 0},  {1, -1, 0},  {-1, 1, 0}, {-1, -1, 0},
-                                      {1, 0, 1},  {1, 0, -1},  {-1, 0, 1}, {-1, 0, -1},
-                                      {0, 1, 1},  {0, 1, -1},  {0, -1, 1}, {0, -1, -1}};
+  static constexpr int kOff[12][3] = {{1, 1, 0}, {1, -1, 0}, {-1, 1, 0}, {-1, -1, 0},
+                                      {1, 0, 1}, {1, 0, -1}, {-1, 0, 1}, {-1, 0, -1},
+                                      {0, 1, 1}, {0, 1, -1}, {0, -1, 1}, {0, -1, -1}};
   const auto& c = lat.cell[s];
   for (const auto& o : kOff) {
     const int t = lat.at(c[0] + o[0], c[1] + o[1], c[2] + o[2]);
@@ -81,7 +81,8 @@ bool big_fits(const DrumParams& drum, const std::array<double, 3>& p, double d_b
 // Site order from the bottom up, ties broken randomly so layers are not filled in x order.
 std::vector<int> bottom_up_order(const Lattice& lat, Rng& rng) {
   std::vector<double> key(lat.pos.size());
-  for (std::size_t s = 0; s < key.size(); ++s) key[s] = lat.pos[s][1] + 1e-3 * lat.h * rng.uniform();
+  for (std::size_t s = 0; s < key.size(); ++s)
+    key[s] = lat.pos[s][1] + 1e-3 * lat.h * rng.uniform();
   std::vector<int> order(lat.pos.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key[a] < key[b]; });
@@ -102,8 +103,8 @@ void shuffle(std::vector<T>& v, Rng& rng) {
 // (D = 40, rho = 0.18: its lattice, spaced for big-small neighbours, stands 18.7 above the
 // settled bed) is estimated at 0.44 and blew up at a compression of 0.47 (the limit is 0.5);
 // the other Table I starts are at 0.21-0.37, run, and stay as they were.
-constexpr double kGrowStep = 0.97;  // the lattice scale is tried at 1, 0.97, 0.97^2, ...
-constexpr double kMinGrow = 0.35;   // ... down to this
+constexpr double kGrowStep = 0.97;       // the lattice scale is tried at 1, 0.97, 0.97^2, ...
+constexpr double kMinGrow = 0.35;        // ... down to this
 constexpr double kMaxStartImpact = 0.4;  // estimated impact compression / diameter
 constexpr double kSettledPacking = 0.6;  // volume fraction of the settled bed (estimate)
 
@@ -138,8 +139,9 @@ double start_impact(const Scene& scene, const Lattice& lat, const std::vector<ch
 }
 
 // Chooses big and small sites; returns false if this lattice is too small.
-bool assign_sites(const Scene& scene, const Lattice& lat, double d_big, double a, std::int64_t n_big,
-                  std::int64_t n_small, Rng& rng, std::vector<char>& big, std::vector<char>& used) {
+bool assign_sites(const Scene& scene, const Lattice& lat, double d_big, double a,
+                  std::int64_t n_big, std::int64_t n_small, Rng& rng, std::vector<char>& big,
+                  std::vector<char>& used) {
   const auto order = bottom_up_order(lat, rng);
   const std::size_t n_sites = order.size();
   const std::size_t n = static_cast<std::size_t>(n_big + n_small);
@@ -148,9 +150,7 @@ bool assign_sites(const Scene& scene, const Lattice& lat, double d_big, double a
   used.assign(n_sites, 0);
   const bool preseg = scene.fill.initial == grancyl::InitialState::kPresegregated;
   const double block_len = scene.drum.length / std::max(1, scene.fill.blocks);
-  auto block_is_big = [&](int s) {
-    return (static_cast<int>(lat.pos[s][2] / block_len) % 2) == 1;
-  };
+  auto block_is_big = [&](int s) { return (static_cast<int>(lat.pos[s][2] / block_len) % 2) == 1; };
   if (preseg) {
     std::int64_t placed_big = 0, placed_small = 0;
     for (int s : order) {
@@ -169,9 +169,10 @@ bool assign_sites(const Scene& scene, const Lattice& lat, double d_big, double a
   }
   // Mixed: bigs at random among the sites of one simple-cubic sublattice (all three cell
   // indices even: no two such sites are FCC neighbours) within the lowest M sites, smalls at
-  // random among the other sites there; M grows until both fit. Drawing bigs from a fixed sublattice
-  // (a quarter of the sites) instead of excluding neighbours of random picks avoids jamming,
-  // so even b = 1.3 at equal volumes (31 % bigs by number) starts mixed throughout the bed.
+  // random among the other sites there; M grows until both fit. Drawing bigs from a fixed
+  // sublattice (a quarter of the sites) instead of excluding neighbours of random picks avoids
+  // jamming, so even b = 1.3 at equal volumes (31 % bigs by number) starts mixed throughout the
+  // bed.
   auto on_sublattice = [&](int s) {
     const auto& c = lat.cell[s];
     return ((c[0] + lat.i0) % 2 == 0) && ((c[1] + lat.j0) % 2 == 0) && (c[2] % 2 == 0);
@@ -199,8 +200,8 @@ bool assign_sites(const Scene& scene, const Lattice& lat, double d_big, double a
       return true;
     }
     if (m == n_sites) break;
-    const std::size_t shortfall =
-        static_cast<std::size_t>(std::max<std::int64_t>(n_big - static_cast<std::int64_t>(cand.size()), 0));
+    const std::size_t shortfall = static_cast<std::size_t>(
+        std::max<std::int64_t>(n_big - static_cast<std::int64_t>(cand.size()), 0));
     m = std::min(n_sites, m + 4 * shortfall + n / 100 + 1);
   }
   return false;

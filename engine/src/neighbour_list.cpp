@@ -1,13 +1,13 @@
 #include "neighbour_list.hpp"
 
-#include "candidate_scan.hpp"
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
-
-#include <omp.h>
 #include <stdexcept>
 #include <string>
+
+#include "candidate_scan.hpp"
 
 namespace grancyl::detail {
 
@@ -39,8 +39,10 @@ void NeighbourList::configure(double drum_diameter, double drum_length, bool per
     // Whole cells must tile the period, and the stencil must not meet a pair from both sides.
     grid.nz = static_cast<int>(std::floor(drum_length / cell));
     if (grid.nz < 2 * kReach + 2)
-      throw std::invalid_argument("drum.length: a periodic drum must be at least 3 neighbour "
-                                  "cutoffs long (" + std::to_string(3 * cutoff_max) + ")");
+      throw std::invalid_argument(
+          "drum.length: a periodic drum must be at least 3 neighbour "
+          "cutoffs long (" +
+          std::to_string(3 * cutoff_max) + ")");
     grid.inv_cell_z = grid.nz / drum_length;
   } else {
     grid.nz = std::max(1, static_cast<int>(std::ceil(drum_length / cell)));
@@ -70,7 +72,8 @@ void NeighbourList::sort_order(const Particles& p, std::vector<std::uint32_t>& p
   for (std::size_t i = 0; i < n; ++i) ++counts_[cell_of_particle_[i] + 1];
   for (std::size_t c = 0; c < ncell; ++c) counts_[c + 1] += counts_[c];
   perm.resize(n);
-  for (std::size_t i = 0; i < n; ++i) perm[counts_[cell_of_particle_[i]]++] = static_cast<std::uint32_t>(i);
+  for (std::size_t i = 0; i < n; ++i)
+    perm[counts_[cell_of_particle_[i]]++] = static_cast<std::uint32_t>(i);
 }
 
 namespace {
@@ -121,8 +124,16 @@ void NeighbourList::build(const double* px, const double* py, const double* pz, 
     }
   }
 
-  const CandidateScan search{{cell_start_.data(), cell_of_particle_.data(), grid.nx, grid.ny, grid.nz},
-                            px, py, pz, pd, 0.5 * grow, skin, grid.length, 1.0 / grid.length};
+  const CandidateScan search{
+      {cell_start_.data(), cell_of_particle_.data(), grid.nx, grid.ny, grid.nz},
+      px,
+      py,
+      pz,
+      pd,
+      0.5 * grow,
+      skin,
+      grid.length,
+      1.0 / grid.length};
   const bool periodic = grid.periodic_z;
   OwnerScanFn scan = select_owner_scan(periodic);
   if (!scan) scan = periodic ? collect<true> : collect<false>;
@@ -154,7 +165,8 @@ void NeighbourList::build(const double* px, const double* py, const double* pz, 
     std::size_t used = 0;
     for (std::size_t i = i0; i < i1; ++i) {
       start[i] = static_cast<std::uint32_t>(used);
-      if (buf.size() < used + bound + 8) buf.resize(with_headroom(used + bound + 8));  // + 8: see OwnerScanFn
+      if (buf.size() < used + bound + 8)
+        buf.resize(with_headroom(used + bound + 8));  // + 8: see OwnerScanFn
       used += scan(search, i, buf.data() + used);
     }
     thread_offset_[t + 1] = used;
@@ -195,7 +207,8 @@ void NeighbourList::build(const double* px, const double* py, const double* pz, 
       if (j >= i0 && j < i1) ++rev_start[j + 1];
     });
     std::size_t sum = 0;
-    for (std::size_t j = i0; j < i1; ++j) rev_start[j + 1] = static_cast<std::uint32_t>(sum += rev_start[j + 1]);
+    for (std::size_t j = i0; j < i1; ++j)
+      rev_start[j + 1] = static_cast<std::uint32_t>(sum += rev_start[j + 1]);
     rev_offset_[t + 1] = sum;
 #pragma omp barrier
 #pragma omp single

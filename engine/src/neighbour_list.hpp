@@ -15,15 +15,17 @@ namespace grancyl::detail {
 // Capacity for a per-pair buffer of n entries: the pair count drifts by a few per cent
 // between rebuilds, so a little headroom avoids reallocating in the step loop without
 // spending much of the 1 KiB-per-particle budget.
-inline std::size_t with_headroom(std::size_t n) { return n + n / 32 + 64; }
+inline std::size_t with_headroom(std::size_t n) {
+  return n + n / 32 + 64;
+}
 
 struct CellGrid {
-  double x0 = 0, y0 = 0, z0 = 0;   // lower corner
-  double inv_cell = 1;             // 1 / cell edge in x and y
-  double inv_cell_z = 1;           // 1 / cell edge along the axis
+  double x0 = 0, y0 = 0, z0 = 0;  // lower corner
+  double inv_cell = 1;            // 1 / cell edge in x and y
+  double inv_cell_z = 1;          // 1 / cell edge along the axis
   int nx = 1, ny = 1, nz = 1;
   bool periodic_z = false;
-  double length = 0;               // L, the period when periodic_z
+  double length = 0;  // L, the period when periodic_z
 
   int cell_of(double x, double y, double z) const;
 };

@@ -12,7 +12,9 @@ int slice_of(double z, double length, int n) {
   return std::clamp(static_cast<int>(zz / length * n), 0, n - 1);
 }
 
-double volume(double d) { return d * d * d; }  // common factor pi/6 cancels in fractions
+double volume(double d) {
+  return d * d * d;
+}  // common factor pi/6 cancels in fractions
 
 double median(std::vector<double>& v) {
   const std::size_t m = v.size() / 2;
@@ -109,7 +111,10 @@ SurfaceFit fit_free_surface(const ConfigView& c, double column) {
   double sx = 0, sy = 0, sxx = 0, sxy = 0, m = 0;
   for (std::size_t k = 0; k < col_x.size(); ++k) {
     if (col_x[k] < lo || col_x[k] > hi) continue;
-    sx += col_x[k]; sy += col_y[k]; sxx += col_x[k] * col_x[k]; sxy += col_x[k] * col_y[k];
+    sx += col_x[k];
+    sy += col_y[k];
+    sxx += col_x[k] * col_x[k];
+    sxy += col_x[k] * col_y[k];
     m += 1;
   }
   const double det = m * sxx - sx * sx;
@@ -126,8 +131,8 @@ std::vector<double> radial_profile(const ConfigView& c, double depth_bin) {
   const SurfaceFit fit = fit_free_surface(c);
   if (!fit.valid) return out;
   const double norm = 1.0 / std::sqrt(1.0 + fit.slope * fit.slope);
-  const double tx = norm, ty = fit.slope * norm;    // along the surface
-  const double nx = -fit.slope * norm, ny = norm;   // surface normal, pointing up
+  const double tx = norm, ty = fit.slope * norm;   // along the surface
+  const double nx = -fit.slope * norm, ny = norm;  // surface normal, pointing up
   const double cx = 0.5 * (fit.x_min + fit.x_max), cy = fit.intercept + fit.slope * cx;
   double depth_max = 0;
   for (std::size_t i = 0; i < c.x.size(); ++i)
@@ -171,7 +176,10 @@ SurfaceProfile surface_profile(const ConfigView& c, double column, double slice_
       int m = 0;
       for (int q = 0; q < nsl; ++q) {
         const double t = top[s][static_cast<std::size_t>(q) * ncol + k];
-        if (std::isfinite(t)) { sum += t; ++m; }
+        if (std::isfinite(t)) {
+          sum += t;
+          ++m;
+        }
       }
       if (m > 0) (s ? prof.big : prof.small)[k] = sum / m;
     }
@@ -183,7 +191,10 @@ int count_bands(const std::vector<double>& profile, int min_slices, double thres
   double mean = 0;
   int valid = 0;
   for (double v : profile)
-    if (v >= 0) { mean += v; ++valid; }
+    if (v >= 0) {
+      mean += v;
+      ++valid;
+    }
   if (valid == 0) return 0;
   mean /= valid;
   const int n = static_cast<int>(profile.size());
@@ -191,8 +202,10 @@ int count_bands(const std::vector<double>& profile, int min_slices, double thres
   bool any = false;
   for (int q = 0; q < n; ++q) {
     if (profile[q] < 0) continue;
-    if (profile[q] > mean + threshold) cls[q] = 1;
-    else if (profile[q] < mean - threshold) cls[q] = -1;
+    if (profile[q] > mean + threshold)
+      cls[q] = 1;
+    else if (profile[q] < mean - threshold)
+      cls[q] = -1;
     any = any || cls[q] != 0;
   }
   if (!any) return 0;
@@ -201,15 +214,23 @@ int count_bands(const std::vector<double>& profile, int min_slices, double thres
   for (int q = 0; q < n; ++q) {
     if (cls[q] != 0) continue;
     for (int d = 1; d < n; ++d) {
-      if (q - d >= 0 && cls[q - d] != 0) { filled[q] = cls[q - d]; break; }
-      if (q + d < n && cls[q + d] != 0) { filled[q] = cls[q + d]; break; }
+      if (q - d >= 0 && cls[q - d] != 0) {
+        filled[q] = cls[q - d];
+        break;
+      }
+      if (q + d < n && cls[q + d] != 0) {
+        filled[q] = cls[q + d];
+        break;
+      }
     }
   }
   // Runs as (class, length); absorb the shortest too-short run until none remain.
   std::vector<std::pair<int, int>> runs;
   for (int q = 0; q < n; ++q) {
-    if (!runs.empty() && runs.back().first == filled[q]) ++runs.back().second;
-    else runs.push_back({filled[q], 1});
+    if (!runs.empty() && runs.back().first == filled[q])
+      ++runs.back().second;
+    else
+      runs.push_back({filled[q], 1});
   }
   while (runs.size() > 1) {
     std::size_t shortest = 0;
@@ -217,16 +238,20 @@ int count_bands(const std::vector<double>& profile, int min_slices, double thres
       if (runs[k].second < runs[shortest].second) shortest = k;
     if (runs[shortest].second >= min_slices) break;
     // Give its slices to a neighbour, then merge equal neighbours.
-    const std::size_t into = shortest == 0 ? 1
-                             : shortest + 1 == runs.size() ? shortest - 1
-                             : (runs[shortest - 1].second >= runs[shortest + 1].second ? shortest - 1
-                                                                                       : shortest + 1);
+    const std::size_t into =
+        shortest == 0 ? 1
+        : shortest + 1 == runs.size()
+            ? shortest - 1
+            : (runs[shortest - 1].second >= runs[shortest + 1].second ? shortest - 1
+                                                                      : shortest + 1);
     runs[into].second += runs[shortest].second;
     runs.erase(runs.begin() + static_cast<std::ptrdiff_t>(shortest));
     std::vector<std::pair<int, int>> merged;
     for (const auto& r : runs) {
-      if (!merged.empty() && merged.back().first == r.first) merged.back().second += r.second;
-      else merged.push_back(r);
+      if (!merged.empty() && merged.back().first == r.first)
+        merged.back().second += r.second;
+      else
+        merged.push_back(r);
     }
     runs.swap(merged);
   }

@@ -2,5 +2,7 @@
 #include "pair_kernel_body.hpp"
 
 namespace grancyl::detail {
-PairKernel pair_kernel_avx2(int features) { return {pair_kernel_table(features), false}; }
+PairKernel pair_kernel_avx2(int features) {
+  return {pair_kernel_table(features), false};
+}
 }  // namespace grancyl::detail

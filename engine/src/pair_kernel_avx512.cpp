@@ -39,15 +39,31 @@ inline Quarter load_quarter(const double* const* rec, int off) {
           _mm512_permutex2var_pd(ac0, third, ac1), _mm512_permutex2var_pd(bd0, third, bd1)};
 }
 
-inline __m512d add(__m512d a, __m512d b) { return _mm512_add_pd(a, b); }
-inline __m512d sub(__m512d a, __m512d b) { return _mm512_sub_pd(a, b); }
-inline __m512d mul(__m512d a, __m512d b) { return _mm512_mul_pd(a, b); }
-inline __m512d div(__m512d a, __m512d b) { return _mm512_div_pd(a, b); }
+inline __m512d add(__m512d a, __m512d b) {
+  return _mm512_add_pd(a, b);
+}
+inline __m512d sub(__m512d a, __m512d b) {
+  return _mm512_sub_pd(a, b);
+}
+inline __m512d mul(__m512d a, __m512d b) {
+  return _mm512_mul_pd(a, b);
+}
+inline __m512d div(__m512d a, __m512d b) {
+  return _mm512_div_pd(a, b);
+}
 // k ? b : a, the scalar code's selects.
-inline __m512d pick(__mmask8 k, __m512d b, __m512d a) { return _mm512_mask_blend_pd(k, a, b); }
-inline __mmask8 less(__m512d a, __m512d b) { return _mm512_cmp_pd_mask(a, b, _CMP_LT_OQ); }
-inline __mmask8 greater(__m512d a, __m512d b) { return _mm512_cmp_pd_mask(a, b, _CMP_GT_OQ); }
-inline __mmask8 equal(__m512d a, __m512d b) { return _mm512_cmp_pd_mask(a, b, _CMP_EQ_OQ); }
+inline __m512d pick(__mmask8 k, __m512d b, __m512d a) {
+  return _mm512_mask_blend_pd(k, a, b);
+}
+inline __mmask8 less(__m512d a, __m512d b) {
+  return _mm512_cmp_pd_mask(a, b, _CMP_LT_OQ);
+}
+inline __mmask8 greater(__m512d a, __m512d b) {
+  return _mm512_cmp_pd_mask(a, b, _CMP_GT_OQ);
+}
+inline __mmask8 equal(__m512d a, __m512d b) {
+  return _mm512_cmp_pd_mask(a, b, _CMP_EQ_OQ);
+}
 
 template <bool kF, bool kH, bool kT, bool kP>
 double pair_kernel_packed(const PairKernelArgs& a, std::size_t q0, std::size_t q1) {
@@ -78,8 +94,8 @@ double pair_kernel_packed(const PairKernelArgs& a, std::size_t q0, std::size_t q
     const __m512d dx = sub(pi.a, pj.a), dy = sub(pi.b, pj.b);
     __m512d dz = sub(pi.c, pj.c);
     if constexpr (kP)
-      dz = sub(dz, mul(period, _mm512_roundscale_pd(mul(dz, inv_period),
-                                                    _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC)));
+      dz = sub(dz, mul(period, _mm512_roundscale_pd(mul(dz, inv_period), _MM_FROUND_TO_NEAREST_INT |
+                                                                             _MM_FROUND_NO_EXC)));
     const __m512d r2 = add(add(mul(dx, dx), mul(dy, dy)), mul(dz, dz));
     const __m512d di = pi.d, dj = pj.d;
     const __m512d dij = mul(hg, add(di, dj));
@@ -88,7 +104,7 @@ double pair_kernel_packed(const PairKernelArgs& a, std::size_t q0, std::size_t q
     const __m512d dist = _mm512_sqrt_pd(pick(contact, r2, dij2));
     const __m512d inv = div(one, dist);
     const __m512d nx = mul(dx, inv), ny = mul(dy, inv), nz = mul(dz, inv);  // r_hat_ij
-    const Quarter vi = load_quarter(ri, 4), vj = load_quarter(rj, 4);  // vx vy vz c
+    const Quarter vi = load_quarter(ri, 4), vj = load_quarter(rj, 4);       // vx vy vz c
     const __m512d vx = sub(vi.a, vj.a), vy = sub(vi.b, vj.b), vz = sub(vi.c, vj.c);
     const __m512d vn = add(add(mul(nx, vx), mul(ny, vy)), mul(nz, vz));
     const __m512d fn = sub(mul(k_n, sub(dij, dist)), mul(gamma_n, vn));  // Eqs. (1) + (2)
@@ -121,8 +137,11 @@ double pair_kernel_packed(const PairKernelArgs& a, std::size_t q0, std::size_t q
         const __m512d gsm = mul(gs, sm);
         const __m512d fs = pick(less(gsm, cap), gsm, cap);
         const __mmask8 moving = greater(s2, zero);
-        const __m512d factor = _mm512_maskz_mov_pd(moving, div(_mm512_xor_pd(fs, sign), pick(moving, sm, one)));
-        tx = mul(factor, sx); ty = mul(factor, sy); tz = mul(factor, sz);
+        const __m512d factor =
+            _mm512_maskz_mov_pd(moving, div(_mm512_xor_pd(fs, sign), pick(moving, sm, one)));
+        tx = mul(factor, sx);
+        ty = mul(factor, sy);
+        tz = mul(factor, sz);
       }
       if constexpr (kH) {
         // Eq. (5): u += v_s dt; reset past u_reset; f_g = -k_g u capped by mu |f_n|.
@@ -131,15 +150,21 @@ double pair_kernel_packed(const PairKernelArgs& a, std::size_t q0, std::size_t q
         uz = add(_mm512_loadu_pd(a.huz + q), mul(dt, sz));
         __m512d u2 = add(add(mul(ux, ux), mul(uy, uy)), mul(uz, uz));
         const __mmask8 reset = greater(u2, u_reset2);
-        ux = pick(reset, zero, ux); uy = pick(reset, zero, uy); uz = pick(reset, zero, uz);
+        ux = pick(reset, zero, ux);
+        uy = pick(reset, zero, uy);
+        uz = pick(reset, zero, uz);
         u2 = pick(reset, zero, u2);
         const __m512d fg = mul(k_g, _mm512_sqrt_pd(u2));
         const __mmask8 capped = greater(fg, cap);
         const __m512d scale = pick(capped, div(cap, pick(capped, fg, one)), one);
         const __m512d ks = mul(k_g, scale);
-        tx = sub(tx, mul(ks, ux)); ty = sub(ty, mul(ks, uy)); tz = sub(tz, mul(ks, uz));
+        tx = sub(tx, mul(ks, ux));
+        ty = sub(ty, mul(ks, uy));
+        tz = sub(tz, mul(ks, uz));
       }
-      fx = add(fx, tx); fy = add(fy, ty); fz = add(fz, tz);
+      fx = add(fx, tx);
+      fy = add(fy, ty);
+      fz = add(fz, tz);
       // Torques: tau_i = -d_i w, tau_j = -d_j w with w = r_ij x f_t / (d_i + d_j).
       wx = mul(sub(mul(dy, tz), mul(dz, ty)), inv_dsum);
       wy = mul(sub(mul(dz, tx), mul(dx, tz)), inv_dsum);
@@ -182,6 +207,8 @@ PairKernelFn packed_table(int features) {
 
 }  // namespace
 
-PairKernel pair_kernel_avx512(int features) { return {packed_table(features), true}; }
+PairKernel pair_kernel_avx512(int features) {
+  return {packed_table(features), true};
+}
 
 }  // namespace grancyl::detail

@@ -81,20 +81,30 @@ double pair_kernel(const PairKernelArgs& a, std::size_t q0, std::size_t q1) {
         const double sm = __builtin_sqrt(s2);
         const double fs = gs * sm < cap ? gs * sm : cap;
         const double factor = s2 > 0.0 ? -fs / (s2 > 0.0 ? sm : 1.0) : 0.0;
-        tx = factor * sx; ty = factor * sy; tz = factor * sz;
+        tx = factor * sx;
+        ty = factor * sy;
+        tz = factor * sz;
       }
       if constexpr (kH) {
         // Eq. (5): u += v_s dt; reset past u_reset; f_g = -k_g u capped by mu |f_n|.
-        ux = HUX[q] + dt * sx; uy = HUY[q] + dt * sy; uz = HUZ[q] + dt * sz;
+        ux = HUX[q] + dt * sx;
+        uy = HUY[q] + dt * sy;
+        uz = HUZ[q] + dt * sz;
         double u2 = ux * ux + uy * uy + uz * uz;
         const bool reset = u2 > u_reset2;
-        ux = reset ? 0.0 : ux; uy = reset ? 0.0 : uy; uz = reset ? 0.0 : uz;
+        ux = reset ? 0.0 : ux;
+        uy = reset ? 0.0 : uy;
+        uz = reset ? 0.0 : uz;
         u2 = reset ? 0.0 : u2;
         const double fg = k_g * __builtin_sqrt(u2);
         const double scale = fg > cap ? cap / (fg > cap ? fg : 1.0) : 1.0;
-        tx -= k_g * scale * ux; ty -= k_g * scale * uy; tz -= k_g * scale * uz;
+        tx -= k_g * scale * ux;
+        ty -= k_g * scale * uy;
+        tz -= k_g * scale * uz;
       }
-      fx += tx; fy += ty; fz += tz;
+      fx += tx;
+      fy += ty;
+      fz += tz;
       // Torques: tau_i = -d_i w, tau_j = -d_j w with w = r_ij x f_t / (d_i + d_j).
       wx = (dy * tz - dz * ty) * inv_dsum;
       wy = (dz * tx - dx * tz) * inv_dsum;

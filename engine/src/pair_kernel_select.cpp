@@ -22,7 +22,9 @@ std::string_view chosen_isa() {
 }
 }  // namespace
 
-const char* selected_pair_kernel_isa() { return chosen_isa().data(); }
+const char* selected_pair_kernel_isa() {
+  return chosen_isa().data();
+}
 
 PairKernel select_pair_kernel(int features) {
   const std::string_view isa = chosen_isa();

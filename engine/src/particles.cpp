@@ -22,9 +22,15 @@ void Particles::resize(std::size_t n) {
 void Particles::push_back(const ParticleSpec& p, std::uint32_t particle_id) {
   const std::size_t k = size();
   resize(k + 1);
-  x[k] = p.r[0]; y[k] = p.r[1]; z[k] = p.r[2];
-  vx[k] = p.v[0]; vy[k] = p.v[1]; vz[k] = p.v[2];
-  wx[k] = p.w[0]; wy[k] = p.w[1]; wz[k] = p.w[2];
+  x[k] = p.r[0];
+  y[k] = p.r[1];
+  z[k] = p.r[2];
+  vx[k] = p.v[0];
+  vy[k] = p.v[1];
+  vz[k] = p.v[2];
+  wx[k] = p.w[0];
+  wy[k] = p.w[1];
+  wz[k] = p.w[2];
   diameter[k] = p.diameter;
   const double m = mass_of_diameter(p.diameter);
   inv_mass[k] = 1.0 / m;

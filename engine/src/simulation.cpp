@@ -1,21 +1,20 @@
 #include "grancyl/simulation.hpp"
 
-#include "grancyl/scene_warnings.hpp"
-
 #include <omp.h>
 
 #include <algorithm>
-#include <cstdlib>
 #include <cmath>
+#include <cstdlib>
 #include <numbers>
 #include <sstream>
 #include <unordered_map>
 
 #include "contact_law.hpp"
+#include "grancyl/scene_warnings.hpp"
 #include "initial_state.hpp"
+#include "lattice_slips.hpp"
 #include "neighbour_list.hpp"
 #include "pair_kernel.hpp"
-#include "lattice_slips.hpp"
 #include "wall_lattice.hpp"
 
 namespace grancyl {
@@ -30,10 +29,10 @@ constexpr double kGrowTime = 5.0;  // MD time units
 
 // Which optional parts the force kernel evaluates; fixed for a run.
 struct KernelFeatures {
-  bool friction;   // f_s (Eq. 3) at pairs or wall
-  bool history;    // f_g: per-pair accumulated slip
-  bool table;      // species-dependent gamma_s / mu
-  bool periodic;   // minimum image along the axis, no end caps
+  bool friction;  // f_s (Eq. 3) at pairs or wall
+  bool history;   // f_g: per-pair accumulated slip
+  bool table;     // species-dependent gamma_s / mu
+  bool periodic;  // minimum image along the axis, no end caps
 };
 
 // Leapfrog half kick of translation and rotation; gravity g acts along -y.
@@ -56,15 +55,15 @@ struct Simulation::Impl {
   int threads = 1;
 
   // Per-pair storage, indexed like nl.partner.
-  std::vector<double> hux, huy, huz;        // u_ij (oriented owner - partner)
-  std::vector<double> pfx, pfy, pfz;        // force on the owner
-  std::vector<double> pwx, pwy, pwz;        // r_ij x f_t / (d_i + d_j); torques -d_i w, -d_j w
+  std::vector<double> hux, huy, huz;  // u_ij (oriented owner - partner)
+  std::vector<double> pfx, pfy, pfz;  // force on the owner
+  std::vector<double> pwx, pwy, pwz;  // r_ij x f_t / (d_i + d_j); torques -d_i w, -d_j w
   // Previous list, kept to carry the history across a rebuild.
   std::vector<std::uint32_t> old_start, old_partner;
   std::vector<double> old_hux, old_huy, old_huz;
 
-  std::vector<double> ref_x, ref_y, ref_z;  // positions at the last rebuild
-  std::vector<std::uint32_t> wall_list, cap_list;  // boundary candidates
+  std::vector<double> ref_x, ref_y, ref_z;                        // positions at the last rebuild
+  std::vector<std::uint32_t> wall_list, cap_list;                 // boundary candidates
   std::vector<std::vector<std::uint32_t>> wall_parts, cap_parts;  // per thread, while listing
   std::vector<std::uint32_t> perm, inv_perm, scratch_u32;
   std::vector<double> top_disp;  // per thread: the two largest squared displacements
@@ -73,26 +72,26 @@ struct Simulation::Impl {
   std::int64_t step = 0;
   double time = 0, omega = 0, phase = 0;
   double wall_angle = 0;  // the wall's azimuth, integral of Omega dt (where its grains are)
-  double grow = 1.0;  // diameter scale of the initial growth stage
+  double grow = 1.0;      // diameter scale of the initial growth stage
   std::int64_t rebuilds = 0;
   bool need_rebuild = true;
 
   KernelFeatures features{};
-  bool wall_history = false;  // the wall's spring (k_g_wall), independent of the pairs' k_g
-  detail::PairKernel pair_kernel;  // instantiation for this scene's features
-  std::vector<double> rec_store;   // packed per-grain records, when pair_kernel.packed
-  double* rec = nullptr;           // rec_store's first 64-byte boundary
-  bool records_current = false;    // rec holds this step's x, v, w (packed by kick_drift)
-  bool pack_while_kicking = false; // pack in kick_drift rather than in a pass of its own
-  std::vector<std::uint32_t> owner;            // owner i of each pair (flat pair loop)
-  std::vector<std::int32_t> species32;         // c_i widened, refreshed at every rebuild
+  bool wall_history = false;         // the wall's spring (k_g_wall), independent of the pairs' k_g
+  detail::PairKernel pair_kernel;    // instantiation for this scene's features
+  std::vector<double> rec_store;     // packed per-grain records, when pair_kernel.packed
+  double* rec = nullptr;             // rec_store's first 64-byte boundary
+  bool records_current = false;      // rec holds this step's x, v, w (packed by kick_drift)
+  bool pack_while_kicking = false;   // pack in kick_drift rather than in a pass of its own
+  std::vector<std::uint32_t> owner;  // owner i of each pair (flat pair loop)
+  std::vector<std::int32_t> species32;  // c_i widened, refreshed at every rebuild
   ContactCoefficients pair_coef[2][2];
   ContactCoefficients wall_coef[2];
   double cap_k_n = 0, cap_gamma_n = 0;
   double R = 0, L = 0, dt = 0, g = 0;
-  bool grain_wall = false;          // drum.wall = "grains"
-  detail::WallLattice lattice;      // its grains, when grain_wall
-  bool lattice_history = false;     // grain_wall with the wall's spring: slips per contact
+  bool grain_wall = false;       // drum.wall = "grains"
+  detail::WallLattice lattice;   // its grains, when grain_wall
+  bool lattice_history = false;  // grain_wall with the wall's spring: slips per contact
   detail::LatticeSlips lattice_slips;
   std::int64_t lattice_overflows = 0;  // contacts beyond the slots (no f_g there)
   std::int64_t lattice_backstops = 0;  // full-size grains that reached the lattice's backstop
@@ -117,9 +116,18 @@ struct Simulation::Impl {
   // Grain i's kernel inputs: x y z d | vx vy vz c | wx wy wz 0 (pair_kernel.hpp).
   void pack_record(std::size_t i) {
     double* __restrict g = rec + detail::kRecordDoubles * i;
-    g[0] = p.x[i]; g[1] = p.y[i]; g[2] = p.z[i]; g[3] = p.diameter[i];
-    g[4] = p.vx[i]; g[5] = p.vy[i]; g[6] = p.vz[i]; g[7] = static_cast<double>(species32[i]);
-    g[8] = p.wx[i]; g[9] = p.wy[i]; g[10] = p.wz[i]; g[11] = 0.0;
+    g[0] = p.x[i];
+    g[1] = p.y[i];
+    g[2] = p.z[i];
+    g[3] = p.diameter[i];
+    g[4] = p.vx[i];
+    g[5] = p.vy[i];
+    g[6] = p.vz[i];
+    g[7] = static_cast<double>(species32[i]);
+    g[8] = p.wx[i];
+    g[9] = p.wy[i];
+    g[10] = p.wz[i];
+    g[11] = 0.0;
   }
   template <bool kF, bool kH>
   void wall_forces();
@@ -141,7 +149,8 @@ void Simulation::Impl::configure(const Scene& s) {
   g = s.gravity;
   omega = s.drum.omega;
   grain_wall = s.drum.wall == WallKind::kGrains;
-  if (grain_wall) lattice = detail::WallLattice::make(R, L, s.drum.wall_grain_diameter, s.drum.periodic);
+  if (grain_wall)
+    lattice = detail::WallLattice::make(R, L, s.drum.wall_grain_diameter, s.drum.periodic);
   threads = s.threads > 0 ? s.threads : omp_get_max_threads();
   const auto& f = s.force;
   const double gamma_n = f.normal_damping ? f.gamma_n : 0.0;
@@ -176,8 +185,9 @@ void Simulation::Impl::configure(const Scene& s) {
   features.table = !(gs[0][0] == gs[0][1] && gs[0][0] == gs[1][1] && mu[0][0] == mu[0][1] &&
                      mu[0][0] == mu[1][1]);
   features.periodic = s.drum.periodic;
-  pair_kernel = detail::select_pair_kernel((features.friction ? 8 : 0) | (features.history ? 4 : 0) |
-                                           (features.table ? 2 : 0) | (features.periodic ? 1 : 0));
+  pair_kernel =
+      detail::select_pair_kernel((features.friction ? 8 : 0) | (features.history ? 4 : 0) |
+                                 (features.table ? 2 : 0) | (features.periodic ? 1 : 0));
 }
 
 void Simulation::Impl::choose_packing() {
@@ -191,7 +201,8 @@ void Simulation::Impl::choose_packing() {
 
 void Simulation::Impl::set_particles(std::vector<ParticleSpec> specs) {
   p = Particles{};
-  for (std::size_t k = 0; k < specs.size(); ++k) p.push_back(specs[k], static_cast<std::uint32_t>(k));
+  for (std::size_t k = 0; k < specs.size(); ++k)
+    p.push_back(specs[k], static_cast<std::uint32_t>(k));
 }
 
 void Simulation::Impl::resize_pair_buffers() {
@@ -203,7 +214,8 @@ void Simulation::Impl::resize_pair_buffers() {
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (std::size_t i = 0; i < n; ++i) {
     species32[i] = p.species[i];
-    for (std::uint32_t q = nl.start[i]; q < nl.start[i + 1]; ++q) owner[q] = static_cast<std::uint32_t>(i);
+    for (std::uint32_t q = nl.start[i]; q < nl.start[i + 1]; ++q)
+      owner[q] = static_cast<std::uint32_t>(i);
   }
   for (auto* v : {&pfx, &pfy, &pfz, &pwx, &pwy, &pwz}) {
     if (v->capacity() < np) v->reserve(detail::with_headroom(np));
@@ -216,7 +228,8 @@ void Simulation::Impl::resize_pair_buffers() {
     }
 }
 
-void Simulation::Impl::build_lists_from(const std::vector<double>& rx, const std::vector<double>& ry,
+void Simulation::Impl::build_lists_from(const std::vector<double>& rx,
+                                        const std::vector<double>& ry,
                                         const std::vector<double>& rz) {
   // The list uses full-size cutoffs even while grains grow, so no contact can be missed.
   nl.build(rx.data(), ry.data(), rz.data(), p.diameter.data(), p.size(), 1.0, threads);
@@ -224,7 +237,8 @@ void Simulation::Impl::build_lists_from(const std::vector<double>& rx, const std
   // thread lists its own block of grains; the blocks are joined in order.
   const std::size_t n = p.size();
   const double margin = nl.skin;
-  if (static_cast<int>(wall_parts.size()) < threads) wall_parts.resize(threads), cap_parts.resize(threads);
+  if (static_cast<int>(wall_parts.size()) < threads)
+    wall_parts.resize(threads), cap_parts.resize(threads);
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
@@ -266,8 +280,8 @@ void Simulation::Impl::check_contained() {
   if (bad == n) return;
   const std::size_t i = bad;
   std::ostringstream msg;
-  msg << "particle " << p.id[i] << " left the drum at step " << step << " (r = (" << p.x[i]
-      << ", " << p.y[i] << ", " << p.z[i] << ")); dt = " << dt
+  msg << "particle " << p.id[i] << " left the drum at step " << step << " (r = (" << p.x[i] << ", "
+      << p.y[i] << ", " << p.z[i] << ")); dt = " << dt
       << " is probably too large for k_n = " << scene.force.k_n;
   throw SimulationError(msg.str(), step, p.id[i], NAN);
 }
@@ -281,8 +295,10 @@ void Simulation::Impl::rebuild(bool keep_forces) {
   // Forces are recomputed right after a rebuild, except in a restart that keeps the saved ones.
   p.permute(perm, scratch, scratch_u32, threads, keep_forces);
   if (lattice_history) {
-    if (lattice_slips.grains() != n) lattice_slips.resize(n);
-    else lattice_slips.permute(perm);
+    if (lattice_slips.grains() != n)
+      lattice_slips.resize(n);
+    else
+      lattice_slips.permute(perm);
   }
   records_current = false;
   if (features.history) {
@@ -297,7 +313,9 @@ void Simulation::Impl::rebuild(bool keep_forces) {
   ref_z.resize(n);
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (std::size_t i = 0; i < n; ++i) {
-    ref_x[i] = p.x[i]; ref_y[i] = p.y[i]; ref_z[i] = p.z[i];
+    ref_x[i] = p.x[i];
+    ref_y[i] = p.y[i];
+    ref_z[i] = p.z[i];
   }
   build_lists_from(ref_x, ref_y, ref_z);
   resize_pair_buffers();
@@ -320,18 +338,24 @@ void Simulation::Impl::transfer_history() {
         bool found = false;
         for (std::uint32_t k = old_start[io]; k < old_start[io + 1]; ++k)
           if (old_partner[k] == jo) {
-            ux = old_hux[k]; uy = old_huy[k]; uz = old_huz[k];
+            ux = old_hux[k];
+            uy = old_huy[k];
+            uz = old_huz[k];
             found = true;
             break;
           }
         if (!found)
           for (std::uint32_t k = old_start[jo]; k < old_start[jo + 1]; ++k)
             if (old_partner[k] == io) {
-              ux = -old_hux[k]; uy = -old_huy[k]; uz = -old_huz[k];
+              ux = -old_hux[k];
+              uy = -old_huy[k];
+              uz = -old_huz[k];
               break;
             }
       }
-      hux[q] = ux; huy[q] = uy; huz[q] = uz;
+      hux[q] = ux;
+      huy[q] = uy;
+      huz[q] = uz;
     }
   }
 }
@@ -360,8 +384,11 @@ void Simulation::Impl::kick_drift() {
       const double dx = p.x[i] - ref_x[i], dy = p.y[i] - ref_y[i], dz = p.z[i] - ref_z[i];
       double d2 = dx * dx + dy * dy + dz * dz;
       if (!(d2 == d2)) d2 = INFINITY;  // NaN: force a rebuild, which reports it
-      if (d2 > m1) { m2 = m1; m1 = d2; }
-      else if (d2 > m2) m2 = d2;
+      if (d2 > m1) {
+        m2 = m1;
+        m1 = d2;
+      } else if (d2 > m2)
+        m2 = d2;
     }
     top_disp[2 * t] = m1;
     top_disp[2 * t + 1] = m2;
@@ -369,8 +396,11 @@ void Simulation::Impl::kick_drift() {
   double m1 = 0.0, m2 = 0.0;
   for (std::size_t t = 0; 2 * t < top_disp.size(); ++t)
     for (double d2 : {top_disp[2 * t], top_disp[2 * t + 1]}) {
-      if (d2 > m1) { m2 = m1; m1 = d2; }
-      else if (d2 > m2) m2 = d2;
+      if (d2 > m1) {
+        m2 = m1;
+        m1 = d2;
+      } else if (d2 > m2)
+        m2 = d2;
     }
   if (std::sqrt(m1) + std::sqrt(m2) >= nl.skin) need_rebuild = true;
   records_current = pack;
@@ -407,16 +437,28 @@ void Simulation::Impl::pair_forces() {
   records_current = false;  // the closing kick changes v and w
   detail::PairKernelArgs a{};
   a.rec = pair_kernel.packed ? rec : nullptr;
-  a.x = p.x.data(); a.y = p.y.data(); a.z = p.z.data();
-  a.vx = p.vx.data(); a.vy = p.vy.data(); a.vz = p.vz.data();
-  a.wx = p.wx.data(); a.wy = p.wy.data(); a.wz = p.wz.data();
+  a.x = p.x.data();
+  a.y = p.y.data();
+  a.z = p.z.data();
+  a.vx = p.vx.data();
+  a.vy = p.vy.data();
+  a.vz = p.vz.data();
+  a.wx = p.wx.data();
+  a.wy = p.wy.data();
+  a.wz = p.wz.data();
   a.d = p.diameter.data();
   a.species = species32.data();
   a.owner = owner.data();
   a.partner = nl.partner.data();
-  a.pfx = pfx.data(); a.pfy = pfy.data(); a.pfz = pfz.data();
-  a.pwx = pwx.data(); a.pwy = pwy.data(); a.pwz = pwz.data();
-  a.hux = hux.data(); a.huy = huy.data(); a.huz = huz.data();
+  a.pfx = pfx.data();
+  a.pfy = pfy.data();
+  a.pfz = pfz.data();
+  a.pwx = pwx.data();
+  a.pwy = pwy.data();
+  a.pwz = pwz.data();
+  a.hux = hux.data();
+  a.huy = huy.data();
+  a.huz = huz.data();
   const auto& c = pair_coef;
   a.k_n = c[0][0].k_n;
   a.gamma_n = c[0][0].gamma_n;
@@ -451,17 +493,33 @@ void Simulation::Impl::gather_partner_forces() {
   for (std::size_t i = 0; i < n; ++i) {
     double fx = 0, fy = 0, fz = 0, wx = 0, wy = 0, wz = 0;
     for (std::uint32_t q = nl.start[i]; q < nl.start[i + 1]; ++q) {
-      fx += pfx[q]; fy += pfy[q]; fz += pfz[q];
-      if (tangential) { wx += pwx[q]; wy += pwy[q]; wz += pwz[q]; }
+      fx += pfx[q];
+      fy += pfy[q];
+      fz += pfz[q];
+      if (tangential) {
+        wx += pwx[q];
+        wy += pwy[q];
+        wz += pwz[q];
+      }
     }
     for (std::uint32_t k = nl.rev_start[i]; k < nl.rev_start[i + 1]; ++k) {
       const std::uint32_t q = nl.rev_pair[k];
-      fx -= pfx[q]; fy -= pfy[q]; fz -= pfz[q];
-      if (tangential) { wx += pwx[q]; wy += pwy[q]; wz += pwz[q]; }
+      fx -= pfx[q];
+      fy -= pfy[q];
+      fz -= pfz[q];
+      if (tangential) {
+        wx += pwx[q];
+        wy += pwy[q];
+        wz += pwz[q];
+      }
     }
     const double di = p.diameter[i];
-    p.fx[i] = fx; p.fy[i] = fy; p.fz[i] = fz;
-    p.tx[i] = -di * wx; p.ty[i] = -di * wy; p.tz[i] = -di * wz;
+    p.fx[i] = fx;
+    p.fy[i] = fy;
+    p.fz[i] = fz;
+    p.tx[i] = -di * wx;
+    p.ty[i] = -di * wy;
+    p.tz[i] = -di * wz;
   }
 }
 
@@ -495,11 +553,19 @@ void Simulation::Impl::wall_forces() {
     if constexpr (kH) u = {p.uwx[i], p.uwy[i], p.uwz[i]};
     const auto res = detail::evaluate_contact<true, kF, kH>(rij, gap, dd, vij, wbar,
                                                             wall_coef[p.species[i]], dt, u);
-    if constexpr (kH) { p.uwx[i] = u.x; p.uwy[i] = u.y; p.uwz[i] = u.z; }
-    p.fx[i] += res.f.x; p.fy[i] += res.f.y; p.fz[i] += res.f.z;
+    if constexpr (kH) {
+      p.uwx[i] = u.x;
+      p.uwy[i] = u.y;
+      p.uwz[i] = u.z;
+    }
+    p.fx[i] += res.f.x;
+    p.fy[i] += res.f.y;
+    p.fz[i] += res.f.z;
     if constexpr (kF || kH) {
       const Vec3 t = detail::cross(rij, res.ft);  // torque -(1/2) r_ij x f_t
-      p.tx[i] -= 0.5 * t.x; p.ty[i] -= 0.5 * t.y; p.tz[i] -= 0.5 * t.z;
+      p.tx[i] -= 0.5 * t.x;
+      p.ty[i] -= 0.5 * t.y;
+      p.tz[i] -= 0.5 * t.z;
     }
   }
   if (worst > kBlowUpOverlap) report_blow_up();
@@ -536,27 +602,39 @@ void Simulation::Impl::grain_wall_forces() {
     const auto& coef = wall_coef[p.species[i]];
     double fx = 0, fy = 0, fz = 0, tx = 0, ty = 0, tz = 0;
     detail::LatticeSlips::Writer next;
-    lattice.for_each_near(xi, yi, zi, dij, angle, [&](double bx, double by, double bz, std::uint32_t site) {
-      const Vec3 rij{xi - bx, yi - by, zi - bz};
-      const double dist = std::sqrt(detail::dot(rij, rij));
-      worst = std::max(worst, (dij - dist) / dij);
-      const Vec3 vij{p.vx[i] + W * by, p.vy[i] - W * bx, p.vz[i]};
-      Vec3 u{0, 0, 0};
-      if constexpr (kH) u = lattice_slips.find(i, site);
-      const auto res = detail::evaluate_contact<true, kF || kH, kH>(rij, dist, dij, vij, wbar, coef, dt, u);
-      if constexpr (kH) next.add(site, u);
-      fx += res.f.x; fy += res.f.y; fz += res.f.z;
-      if constexpr (kF || kH) {
-        const Vec3 t = detail::cross(rij, res.ft);
-        tx -= lever * t.x; ty -= lever * t.y; tz -= lever * t.z;
-      }
-    });
+    lattice.for_each_near(xi, yi, zi, dij, angle,
+                          [&](double bx, double by, double bz, std::uint32_t site) {
+                            const Vec3 rij{xi - bx, yi - by, zi - bz};
+                            const double dist = std::sqrt(detail::dot(rij, rij));
+                            worst = std::max(worst, (dij - dist) / dij);
+                            const Vec3 vij{p.vx[i] + W * by, p.vy[i] - W * bx, p.vz[i]};
+                            Vec3 u{0, 0, 0};
+                            if constexpr (kH) u = lattice_slips.find(i, site);
+                            const auto res = detail::evaluate_contact < true, kF || kH,
+                                       kH > (rij, dist, dij, vij, wbar, coef, dt, u);
+                            if constexpr (kH) next.add(site, u);
+                            fx += res.f.x;
+                            fy += res.f.y;
+                            fz += res.f.z;
+                            if constexpr (kF || kH) {
+                              const Vec3 t = detail::cross(rij, res.ft);
+                              tx -= lever * t.x;
+                              ty -= lever * t.y;
+                              tz -= lever * t.z;
+                            }
+                          });
     if constexpr (kH) {
       lattice_slips.store(i, next);
       overflows += next.overflow ? 1 : 0;
     }
-    p.fx[i] += fx; p.fy[i] += fy; p.fz[i] += fz;
-    if constexpr (kF || kH) { p.tx[i] += tx; p.ty[i] += ty; p.tz[i] += tz; }
+    p.fx[i] += fx;
+    p.fy[i] += fy;
+    p.fz[i] += fz;
+    if constexpr (kF || kH) {
+      p.tx[i] += tx;
+      p.ty[i] += ty;
+      p.tz[i] += tz;
+    }
   }
   lattice_overflows += overflows;
   lattice_backstops += backstops;
@@ -566,10 +644,11 @@ void Simulation::Impl::grain_wall_forces() {
 double Simulation::Impl::grain_wall_overlap(std::size_t i) const {
   const double dij = 0.5 * (grow * p.diameter[i] + lattice.d_w);
   double worst = -1.0;
-  lattice.for_each_near(p.x[i], p.y[i], p.z[i], dij, wall_angle, [&](double bx, double by, double bz, std::uint32_t) {
-    const double dx = p.x[i] - bx, dy = p.y[i] - by, dz = p.z[i] - bz;
-    worst = std::max(worst, (dij - std::sqrt(dx * dx + dy * dy + dz * dz)) / dij);
-  });
+  lattice.for_each_near(
+      p.x[i], p.y[i], p.z[i], dij, wall_angle, [&](double bx, double by, double bz, std::uint32_t) {
+        const double dx = p.x[i] - bx, dy = p.y[i] - by, dz = p.z[i] - bz;
+        worst = std::max(worst, (dij - std::sqrt(dx * dx + dy * dy + dz * dz)) / dij);
+      });
   return worst;
 }
 
@@ -610,8 +689,11 @@ void Simulation::Impl::report_blow_up() {
       const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
       const double dij = 0.5 * grow * (p.diameter[i] + p.diameter[j]);
       if ((dij - dist) / dij > worst) {
-        worst = (dij - dist) / dij; overlap = dij - dist;
-        who = p.id[i]; other = p.id[j]; what = "particle";
+        worst = (dij - dist) / dij;
+        overlap = dij - dist;
+        who = p.id[i];
+        other = p.id[j];
+        what = "particle";
       }
     }
     const double dd = grow * p.diameter[i];
@@ -626,8 +708,10 @@ void Simulation::Impl::report_blow_up() {
   }
   std::ostringstream msg;
   msg << "blow-up at step " << step << ": particle " << who << " overlaps ";
-  if (what == "wall") msg << (grain_wall ? "a grain of the curved wall" : "the curved wall");
-  else msg << "particle " << other;
+  if (what == "wall")
+    msg << (grain_wall ? "a grain of the curved wall" : "the curved wall");
+  else
+    msg << "particle " << other;
   msg << " by " << overlap << " (" << 100.0 * worst << "% of the contact diameter); "
       << blow_up_hint(scene);
   throw SimulationError(msg.str(), step, who, overlap);
@@ -639,12 +723,18 @@ void Simulation::Impl::compute_forces() {
   gather_partner_forces();
   const bool wall_tangential = scene.force.wall_friction;
   if (grain_wall) {
-    if (lattice_history && wall_tangential) grain_wall_forces<true, true>();
-    else if (wall_tangential && f.friction) grain_wall_forces<true, false>();
-    else grain_wall_forces<false, false>();
-  } else if (wall_history && wall_tangential) wall_forces<true, true>();
-  else if (wall_tangential && f.friction) wall_forces<true, false>();
-  else wall_forces<false, false>();
+    if (lattice_history && wall_tangential)
+      grain_wall_forces<true, true>();
+    else if (wall_tangential && f.friction)
+      grain_wall_forces<true, false>();
+    else
+      grain_wall_forces<false, false>();
+  } else if (wall_history && wall_tangential)
+    wall_forces<true, true>();
+  else if (wall_tangential && f.friction)
+    wall_forces<true, false>();
+  else
+    wall_forces<false, false>();
   if (!f.periodic) cap_forces();
 }
 
@@ -683,13 +773,14 @@ Simulation::Simulation(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   m.choose_packing();
   double d_max = 0;
   for (double d : m.p.diameter) d_max = std::max(d_max, d);
-  m.nl.configure(scene.drum.diameter, scene.drum.length, scene.drum.periodic, d_max + scene.neighbour.skin,
-                 scene.neighbour.skin);
+  m.nl.configure(scene.drum.diameter, scene.drum.length, scene.drum.periodic,
+                 d_max + scene.neighbour.skin, scene.neighbour.skin);
   m.rebuild();
   m.compute_forces();  // forces at t = 0 for the first half-kick
 }
 
-Simulation::Simulation(const Scene& scene, SimulationState state) : impl_(std::make_unique<Impl>()) {
+Simulation::Simulation(const Scene& scene, SimulationState state)
+    : impl_(std::make_unique<Impl>()) {
   auto& m = *impl_;
   m.configure(scene);
   m.p = std::move(state.particles);
@@ -702,8 +793,8 @@ Simulation::Simulation(const Scene& scene, SimulationState state) : impl_(std::m
   m.grow = state.grow;
   double d_max = 0;
   for (double d : m.p.diameter) d_max = std::max(d_max, d);
-  m.nl.configure(scene.drum.diameter, scene.drum.length, scene.drum.periodic, d_max + scene.neighbour.skin,
-                 scene.neighbour.skin);
+  m.nl.configure(scene.drum.diameter, scene.drum.length, scene.drum.periodic,
+                 d_max + scene.neighbour.skin, scene.neighbour.skin);
   m.ref_x = std::move(state.ref_x);
   m.ref_y = std::move(state.ref_y);
   m.ref_z = std::move(state.ref_z);
@@ -738,9 +829,17 @@ Simulation::Simulation(const Scene& scene, SimulationState state) : impl_(std::m
         const std::uint64_t a = m.p.id[i], b = m.p.id[m.nl.partner[q]];
         double sgn = 1.0;
         auto it = by_pair.find((a << 32) | b);
-        if (it == by_pair.end()) { it = by_pair.find((b << 32) | a); sgn = -1.0; }
-        if (it == by_pair.end()) { m.hux[q] = m.huy[q] = m.huz[q] = 0.0; continue; }
-        m.hux[q] = sgn * it->second->ux; m.huy[q] = sgn * it->second->uy; m.huz[q] = sgn * it->second->uz;
+        if (it == by_pair.end()) {
+          it = by_pair.find((b << 32) | a);
+          sgn = -1.0;
+        }
+        if (it == by_pair.end()) {
+          m.hux[q] = m.huy[q] = m.huz[q] = 0.0;
+          continue;
+        }
+        m.hux[q] = sgn * it->second->ux;
+        m.huy[q] = sgn * it->second->uy;
+        m.huz[q] = sgn * it->second->uz;
       }
   }
 }
@@ -749,19 +848,39 @@ Simulation::~Simulation() = default;
 Simulation::Simulation(Simulation&&) noexcept = default;
 Simulation& Simulation::operator=(Simulation&&) noexcept = default;
 
-void Simulation::step() { impl_->do_step(); }
+void Simulation::step() {
+  impl_->do_step();
+}
 void Simulation::run(std::int64_t steps) {
   for (std::int64_t k = 0; k < steps; ++k) impl_->do_step();
 }
-std::int64_t Simulation::step_count() const { return impl_->step; }
-double Simulation::time() const { return impl_->time; }
-double Simulation::revolutions() const { return impl_->phase / (2.0 * std::numbers::pi); }
-double Simulation::omega() const { return impl_->omega; }
-void Simulation::set_omega(double w) { impl_->omega = w; }
-const Scene& Simulation::scene() const { return impl_->scene; }
-const Particles& Simulation::particles() const { return impl_->p; }
-int Simulation::threads() const { return impl_->threads; }
-void Simulation::set_threads(int t) { impl_->threads = t > 0 ? t : omp_get_max_threads(); }
+std::int64_t Simulation::step_count() const {
+  return impl_->step;
+}
+double Simulation::time() const {
+  return impl_->time;
+}
+double Simulation::revolutions() const {
+  return impl_->phase / (2.0 * std::numbers::pi);
+}
+double Simulation::omega() const {
+  return impl_->omega;
+}
+void Simulation::set_omega(double w) {
+  impl_->omega = w;
+}
+const Scene& Simulation::scene() const {
+  return impl_->scene;
+}
+const Particles& Simulation::particles() const {
+  return impl_->p;
+}
+int Simulation::threads() const {
+  return impl_->threads;
+}
+void Simulation::set_threads(int t) {
+  impl_->threads = t > 0 ? t : omp_get_max_threads();
+}
 
 std::vector<ContactRecord> Simulation::contact_history() const {
   const auto& m = *impl_;
@@ -817,11 +936,12 @@ NeighbourStats Simulation::neighbour_stats() const {
   auto cap = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
   const auto& p = m.p;
   std::size_t bytes = 0;
-  for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy,
-                        &p.fz, &p.tx, &p.ty, &p.tz, &p.diameter, &p.inv_mass, &p.inv_inertia,
-                        &p.uwx, &p.uwy, &p.uwz, &m.hux, &m.huy, &m.huz, &m.pfx, &m.pfy, &m.pfz,
-                        &m.pwx, &m.pwy, &m.pwz, &m.old_hux, &m.old_huy, &m.old_huz, &m.ref_x,
-                        &m.ref_y, &m.ref_z, &m.scratch})
+  for (const auto* v :
+       {&p.x,        &p.y,           &p.z,     &p.vx,    &p.vy,     &p.vz,  &p.wx,      &p.wy,
+        &p.wz,       &p.fx,          &p.fy,    &p.fz,    &p.tx,     &p.ty,  &p.tz,      &p.diameter,
+        &p.inv_mass, &p.inv_inertia, &p.uwx,   &p.uwy,   &p.uwz,    &m.hux, &m.huy,     &m.huz,
+        &m.pfx,      &m.pfy,         &m.pfz,   &m.pwx,   &m.pwy,    &m.pwz, &m.old_hux, &m.old_huy,
+        &m.old_huz,  &m.ref_x,       &m.ref_y, &m.ref_z, &m.scratch})
     bytes += cap(*v);
   bytes += cap(p.species) + cap(p.id) + cap(m.old_start) + cap(m.old_partner) + cap(m.wall_list) +
            cap(m.cap_list) + cap(m.perm) + cap(m.inv_perm) + cap(m.scratch_u32) + cap(m.owner) +
@@ -866,7 +986,8 @@ double Simulation::potential_energy() const {
     if (gap < dd) e += 0.5 * m.scene.force.k_n * (dd - gap) * (dd - gap);
     if (!m.features.periodic) {
       if (p.z[i] < dd) e += 0.5 * m.scene.force.k_n * (dd - p.z[i]) * (dd - p.z[i]);
-      if (m.L - p.z[i] < dd) e += 0.5 * m.scene.force.k_n * (dd - m.L + p.z[i]) * (dd - m.L + p.z[i]);
+      if (m.L - p.z[i] < dd)
+        e += 0.5 * m.scene.force.k_n * (dd - m.L + p.z[i]) * (dd - m.L + p.z[i]);
     }
   }
   return e;

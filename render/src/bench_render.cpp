@@ -76,14 +76,20 @@ int main(int argc, char** argv) {
       }
       return argv[++i];
     };
-    if (arg == "--threads") threads = std::atoi(next().c_str());
-    else if (arg == "--repeat") repeat = std::max(1, std::atoi(next().c_str()));
-    else if (arg == "--out") out = next();
-    else if (arg == "--size") std::sscanf(next().c_str(), "%dx%d", &width, &height);
-    else if (!arg.empty() && arg[0] != '-') file = arg;
+    if (arg == "--threads")
+      threads = std::atoi(next().c_str());
+    else if (arg == "--repeat")
+      repeat = std::max(1, std::atoi(next().c_str()));
+    else if (arg == "--out")
+      out = next();
+    else if (arg == "--size")
+      std::sscanf(next().c_str(), "%dx%d", &width, &height);
+    else if (!arg.empty() && arg[0] != '-')
+      file = arg;
     else {
-      std::fprintf(stderr, "usage: bench_render [--threads N] [--repeat R] [--out DIR] "
-                           "[--size WxH] [FILE.h5md]\n");
+      std::fprintf(stderr,
+                   "usage: bench_render [--threads N] [--repeat R] [--out DIR] "
+                   "[--size WxH] [FILE.h5md]\n");
       return 2;
     }
   }
@@ -94,8 +100,11 @@ int main(int argc, char** argv) {
   gr::ParticleView view;
   if (file.empty()) {
     bed = synthetic_bed(drum.diameter, drum.length, 71600, 12);
-    view.x = bed.x; view.y = bed.y; view.z = bed.z;
-    view.diameter = bed.d; view.species = bed.species;
+    view.x = bed.x;
+    view.y = bed.y;
+    view.z = bed.z;
+    view.diameter = bed.d;
+    view.species = bed.species;
   } else {
     const grancyl::io::H5mdReader reader(file);
     drum = gr::drum_of(reader.info());
@@ -145,7 +154,6 @@ int main(int argc, char** argv) {
       }
     }
   }
-  std::printf("slowest view without supersampling: %.1f ms (target < 2000 ms)\n",
-              1e3 * worst_ss1);
+  std::printf("slowest view without supersampling: %.1f ms (target < 2000 ms)\n", 1e3 * worst_ss1);
   return 0;
 }

@@ -2,7 +2,6 @@
 #include "grancyl/render/cli.hpp"
 
 #include <CLI/CLI.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -134,15 +133,18 @@ void define_render_options(CLI::App& cmd, RenderArgs& a) {
   cmd.add_option("file", a.file, "H5MD snapshot file (grancyl run's snapshots)")->required();
   cmd.add_option("-o,--out", a.out,
                  "output: a .png file, or a directory (frame_NNNNNN.png; needed for --every)");
-  cmd.add_option("--frame", a.frame, "frame to draw (index; negative counts from the end; "
-                                     "default: the last)");
+  cmd.add_option("--frame", a.frame,
+                 "frame to draw (index; negative counts from the end; "
+                 "default: the last)");
   cmd.add_option("--every", a.every, "draw every k-th frame as a numbered sequence")
       ->check(CLI::PositiveNumber);
   cmd.add_option("--first", a.first, "with --every: first frame index")->capture_default_str();
-  cmd.add_option("--last", a.last, "with --every: last frame index (inclusive; negative "
-                                   "counts from the end)");
-  cmd.add_option("--view", a.view, "oblique, top (normal to the fitted free surface), bottom, "
-                                   "axial (along the axis) or slice")
+  cmd.add_option("--last", a.last,
+                 "with --every: last frame index (inclusive; negative "
+                 "counts from the end)");
+  cmd.add_option("--view", a.view,
+                 "oblique, top (normal to the fitted free surface), bottom, "
+                 "axial (along the axis) or slice")
       ->check(CLI::IsMember({"oblique", "top", "bottom", "axial", "slice"}))
       ->capture_default_str();
   cmd.add_option("--size", a.size, "image size WxH in pixels")->capture_default_str();
@@ -152,8 +154,9 @@ void define_render_options(CLI::App& cmd, RenderArgs& a) {
   cmd.add_option("--from", a.from, "oblique: direction towards the camera, x,y,z")
       ->expected(3)
       ->delimiter(',');
-  cmd.add_option("--slice-at", a.slice_at, "slice: centre z (a number, or a fraction of L "
-                                           "such as 0.1L)")
+  cmd.add_option("--slice-at", a.slice_at,
+                 "slice: centre z (a number, or a fraction of L "
+                 "such as 0.1L)")
       ->capture_default_str();
   cmd.add_option("--slice-width", a.slice_width, "slice: thickness (number or fraction of L)")
       ->capture_default_str();
@@ -163,10 +166,12 @@ void define_render_options(CLI::App& cmd, RenderArgs& a) {
       ->each([&a](const std::string&) { a.have_slope = true; });
   cmd.add_option("--species", a.species, "draw only small or big particles")
       ->check(CLI::IsMember({"small", "big"}));
-  cmd.add_option("--z", a.z_range, "draw only z in lo:hi (numbers or fractions of L, e.g. "
-                                   "0.25L:0.5L; either side may be empty)");
-  cmd.add_option("--trim-ends", a.trim_ends, "remove end slices of this fraction of L "
-                                             "(the paper's 0.1)")
+  cmd.add_option("--z", a.z_range,
+                 "draw only z in lo:hi (numbers or fractions of L, e.g. "
+                 "0.25L:0.5L; either side may be empty)");
+  cmd.add_option("--trim-ends", a.trim_ends,
+                 "remove end slices of this fraction of L "
+                 "(the paper's 0.1)")
       ->check(CLI::Range(0.0, 0.5));
   cmd.add_option("--ids", a.ids, "draw only these particle ids: 3,17,100-199");
   cmd.add_option("--ids-file", a.ids_file, "draw only the ids listed in this file");
@@ -182,8 +187,9 @@ void define_render_options(CLI::App& cmd, RenderArgs& a) {
                  "or in --select-frame)")
       ->check(CLI::IsMember({"species", "speed", "vz", "z0"}))
       ->capture_default_str();
-  cmd.add_option("--palette", a.palette, "species colours: paper (gold small, silver big) or "
-                                         "red-blue (red small, blue big)")
+  cmd.add_option("--palette", a.palette,
+                 "species colours: paper (gold small, silver big) or "
+                 "red-blue (red small, blue big)")
       ->check(CLI::IsMember({"paper", "red-blue"}))
       ->capture_default_str();
   cmd.add_option("--range", a.range, "scalar colour range min:max (default: the data's)");
@@ -249,8 +255,8 @@ int run_render(const RenderArgs& a, const std::string& program) {
     style.run_id = a.run_id.empty() ? run_id_of(reader, a.file) : a.run_id;
     if (a.colour != "species") style.scalar = *parse_scalar_field(a.colour);
 
-    const bool selecting = a.select_frame != kUnsetFrame || !a.select_species.empty() ||
-                           !a.select_z.empty();
+    const bool selecting =
+        a.select_frame != kUnsetFrame || !a.select_species.empty() || !a.select_z.empty();
     if (selecting) {
       if (!o.filters.ids.empty()) throw UsageError("use either --ids/--ids-file or --select-*");
       const std::size_t k = frame_index(a.select_frame == kUnsetFrame ? 0 : a.select_frame,
@@ -261,8 +267,7 @@ int run_render(const RenderArgs& a, const std::string& program) {
       o.filters.ids = select_ids(reader.frame(k), drum, sel);
       if (o.filters.ids.empty()) throw UsageError("the selection holds no particles");
       style.reference_frame = k;
-      if (!a.quiet)
-        std::printf("selected %zu particles in frame %zu\n", o.filters.ids.size(), k);
+      if (!a.quiet) std::printf("selected %zu particles in frame %zu\n", o.filters.ids.size(), k);
       if (!a.save_ids.empty()) {
         std::ofstream out(a.save_ids);
         out << "# " << o.filters.ids.size() << " ids selected in frame " << k << " of "
@@ -327,8 +332,9 @@ CLI::App* add_render_subcommand(CLI::App& parent, std::function<int()>& action,
                                 const std::string& program) {
   auto args = std::make_shared<RenderArgs>();
   CLI::App* cmd = parent.add_subcommand(
-      "render", "draw particle pictures (PNG) from an H5MD snapshot file: oblique, top, "
-                "axial and slice views, filters, tracked selections, frame sequences");
+      "render",
+      "draw particle pictures (PNG) from an H5MD snapshot file: oblique, top, "
+      "axial and slice views, filters, tracked selections, frame sequences");
   define_render_options(*cmd, *args);
   cmd->callback([&action, args, program] {
     action = [args, program] { return run_render(*args, program); };

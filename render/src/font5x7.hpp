@@ -20,7 +20,9 @@ const std::array<std::uint8_t, kGlyphHeight>& glyph(char c);
 inline int text_width(std::string_view s, int scale) {
   return s.empty() ? 0 : (static_cast<int>(s.size()) * kCellWidth - 1) * scale;
 }
-inline int text_height(int scale) { return kGlyphHeight * scale; }
+inline int text_height(int scale) {
+  return kGlyphHeight * scale;
+}
 
 // Draws text with its top-left corner at (x, y), clipped to the image. A shadow colour, when
 // given, is drawn one pixel (times scale / 2) down and right first.

@@ -16,7 +16,9 @@ Image::Image(int w, int h, Rgb fill) : width(w), height(h) {
   if (w <= 0 || h <= 0) throw std::invalid_argument("image size must be positive");
   rgb.resize(static_cast<std::size_t>(w) * h * 3);
   for (std::size_t i = 0; i < rgb.size(); i += 3) {
-    rgb[i] = fill.r; rgb[i + 1] = fill.g; rgb[i + 2] = fill.b;
+    rgb[i] = fill.r;
+    rgb[i + 1] = fill.g;
+    rgb[i + 2] = fill.b;
   }
 }
 

@@ -21,12 +21,18 @@ namespace {
 
 using Vec3 = std::array<double, 3>;
 
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+double dot(const Vec3& a, const Vec3& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 Vec3 cross(const Vec3& a, const Vec3& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
-Vec3 scaled(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-Vec3 minus(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+Vec3 scaled(const Vec3& a, double s) {
+  return {a[0] * s, a[1] * s, a[2] * s};
+}
+Vec3 minus(const Vec3& a, const Vec3& b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
 Vec3 normalized(const Vec3& a) {
   const double n = std::sqrt(dot(a, a));
   if (!(n > 0) || !std::isfinite(n)) throw std::invalid_argument("zero or non-finite direction");
@@ -58,9 +64,9 @@ Camera camera_towards(const Vec3& toward_in) {
 }
 
 struct Disc {
-  float px, py, r, w;    // supersampled pixel coordinates, radius and depth (pixel units)
-  float cr, cg, cb;      // base colour, 0..1
-  std::int32_t index;    // into the ParticleView
+  float px, py, r, w;  // supersampled pixel coordinates, radius and depth (pixel units)
+  float cr, cg, cb;    // base colour, 0..1
+  std::int32_t index;  // into the ParticleView
 };
 
 std::string fmt_num(double v) {
@@ -127,11 +133,16 @@ void rasterise_segment(const Segment& s, double half_width, const std::vector<fl
 
 std::string_view view_name(View v) {
   switch (v) {
-    case View::kOblique: return "oblique";
-    case View::kTop: return "top";
-    case View::kBottom: return "bottom";
-    case View::kAxial: return "axial";
-    case View::kSlice: return "slice";
+    case View::kOblique:
+      return "oblique";
+    case View::kTop:
+      return "top";
+    case View::kBottom:
+      return "bottom";
+    case View::kAxial:
+      return "axial";
+    case View::kSlice:
+      return "slice";
   }
   return "?";
 }
@@ -144,8 +155,10 @@ std::optional<View> parse_view(std::string_view name) {
 
 std::array<Rgb, 2> palette_colours(Palette p) {
   switch (p) {
-    case Palette::kRedBlue: return {Rgb{206, 48, 40}, Rgb{52, 100, 222}};
-    case Palette::kPaper: break;
+    case Palette::kRedBlue:
+      return {Rgb{206, 48, 40}, Rgb{52, 100, 222}};
+    case Palette::kPaper:
+      break;
   }
   return {Rgb{234, 184, 52}, Rgb{200, 202, 210}};  // gold small, silver big
 }
@@ -255,7 +268,9 @@ Image render(const ParticleView& p, const DrumGeometry& drum, const RenderOption
   // Camera.
   Camera cam;
   switch (o.view) {
-    case View::kOblique: cam = camera_towards(o.oblique_from); break;
+    case View::kOblique:
+      cam = camera_towards(o.oblique_from);
+      break;
     case View::kTop:
     case View::kBottom: {
       double slope = 0;
@@ -263,9 +278,13 @@ Image render(const ParticleView& p, const DrumGeometry& drum, const RenderOption
         slope = *o.surface_slope;
       } else {
         ConfigView c;
-        c.x = p.x; c.y = p.y; c.z = p.z;
-        c.diameter = p.diameter; c.species = p.species;
-        c.drum_diameter = drum.diameter; c.drum_length = drum.length;
+        c.x = p.x;
+        c.y = p.y;
+        c.z = p.z;
+        c.diameter = p.diameter;
+        c.species = p.species;
+        c.drum_diameter = drum.diameter;
+        c.drum_length = drum.length;
         const SurfaceFit fit = fit_free_surface(c);
         if (fit.valid) {
           slope = fit.slope;
@@ -281,7 +300,9 @@ Image render(const ParticleView& p, const DrumGeometry& drum, const RenderOption
       break;
     }
     case View::kAxial:
-    case View::kSlice: cam = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}; break;
+    case View::kSlice:
+      cam = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+      break;
   }
 
   // Framing: the drum's projected extent fills the area below the legend.
@@ -365,7 +386,9 @@ Image render(const ParticleView& p, const DrumGeometry& drum, const RenderOption
     } else {
       base = o.species_colour[p.species.empty() ? 0 : std::min<int>(p.species[i], 1)];
     }
-    c.cr = base.r / 255.0f; c.cg = base.g / 255.0f; c.cb = base.b / 255.0f;
+    c.cr = base.r / 255.0f;
+    c.cg = base.g / 255.0f;
+    c.cb = base.b / 255.0f;
     c.index = static_cast<std::int32_t>(i);
     if (c.px + c.r < 0 || c.py + c.r < 0 || c.px - c.r > SW || c.py - c.r > SH) continue;
     discs.push_back(c);
@@ -391,10 +414,8 @@ Image render(const ParticleView& p, const DrumGeometry& drum, const RenderOption
   std::vector<std::vector<std::int32_t>> band_discs(nbands);
   for (std::size_t k = 0; k < discs.size(); ++k) {
     const Disc& c = discs[k];
-    const int b0 =
-        std::clamp(static_cast<int>(std::floor((c.py - c.r) / band_ss)), 0, nbands - 1);
-    const int b1 =
-        std::clamp(static_cast<int>(std::floor((c.py + c.r) / band_ss)), 0, nbands - 1);
+    const int b0 = std::clamp(static_cast<int>(std::floor((c.py - c.r) / band_ss)), 0, nbands - 1);
+    const int b1 = std::clamp(static_cast<int>(std::floor((c.py + c.r) / band_ss)), 0, nbands - 1);
     for (int b = b0; b <= b1; ++b) band_discs[b].push_back(static_cast<std::int32_t>(k));
   }
 
@@ -412,8 +433,7 @@ Image render(const ParticleView& p, const DrumGeometry& drum, const RenderOption
   constexpr float kAmbient = 0.22f, kDiffuse = 0.78f, kSpecular = 0.32f;
   const float cue = static_cast<float>(std::clamp(o.depth_cue, 0.0, 1.0));
   const float wspan = wmax > wmin ? wmax - wmin : 1.0f;
-  const float bg[3] = {o.background.r / 255.0f, o.background.g / 255.0f,
-                       o.background.b / 255.0f};
+  const float bg[3] = {o.background.r / 255.0f, o.background.g / 255.0f, o.background.b / 255.0f};
   const float out_scale = 255.0f / static_cast<float>(ss * ss);
   const int threads = worker_count(o.threads);
 
@@ -464,7 +484,9 @@ Image render(const ParticleView& p, const DrumGeometry& drum, const RenderOption
                   static_cast<std::size_t>(y * ss + sy - y_lo) * SW + (x * ss + sx);
               const std::int32_t k = owner[q];
               if (k < 0) {
-                acc[0] += bg[0]; acc[1] += bg[1]; acc[2] += bg[2];
+                acc[0] += bg[0];
+                acc[1] += bg[1];
+                acc[2] += bg[2];
                 continue;
               }
               const Disc& c = discs[k];
@@ -474,7 +496,11 @@ Image render(const ParticleView& p, const DrumGeometry& drum, const RenderOption
               const float nz = std::sqrt(std::max(0.0f, 1.0f - nx * nx - ny * ny));
               const float ndl = std::max(0.0f, nx * lx + ny * ly + nz * lz);
               float spec = std::max(0.0f, nx * hx + ny * hy + nz * hz);
-              spec *= spec; spec *= spec; spec *= spec; spec *= spec; spec *= spec;  // ^32
+              spec *= spec;
+              spec *= spec;
+              spec *= spec;
+              spec *= spec;
+              spec *= spec;  // ^32
               const float dim = 1.0f - cue * (wmax - depth[q]) / wspan;
               const float diffuse = (kAmbient + kDiffuse * ndl) * dim;
               const float hl = kSpecular * spec * dim;
@@ -563,9 +589,9 @@ Image render(const ParticleView& p, const DrumGeometry& drum, const RenderOption
       }
       if (!o.scalar_label.empty()) {
         const std::string lab = upper(o.scalar_label);
-        font::draw_text_shadowed(img, x_lo - 2 * font::kCellWidth * text_scale -
-                                          font::text_width(lab, text_scale),
-                                 margin, lab, text_scale, ink, shadow);
+        font::draw_text_shadowed(
+            img, x_lo - 2 * font::kCellWidth * text_scale - font::text_width(lab, text_scale),
+            margin, lab, text_scale, ink, shadow);
       }
     }
   }

@@ -41,8 +41,12 @@ std::vector<double> magnitudes(const std::vector<double>& a, const std::vector<d
 }
 }  // namespace
 
-std::vector<double> speed_of(const Particles& p) { return magnitudes(p.vx, p.vy, p.vz); }
-std::vector<double> spin_of(const Particles& p) { return magnitudes(p.wx, p.wy, p.wz); }
+std::vector<double> speed_of(const Particles& p) {
+  return magnitudes(p.vx, p.vy, p.vz);
+}
+std::vector<double> spin_of(const Particles& p) {
+  return magnitudes(p.wx, p.wy, p.wz);
+}
 
 DrumGeometry drum_of(const io::SnapshotInfo& info) {
   DrumGeometry d;
@@ -60,10 +64,14 @@ std::optional<ScalarField> parse_scalar_field(std::string_view name) {
 
 std::string_view scalar_field_label(ScalarField f) {
   switch (f) {
-    case ScalarField::kSpeed: return "SPEED";
-    case ScalarField::kAxialVelocity: return "VZ";
-    case ScalarField::kStartZ: return "Z0";
-    case ScalarField::kNone: break;
+    case ScalarField::kSpeed:
+      return "SPEED";
+    case ScalarField::kAxialVelocity:
+      return "VZ";
+    case ScalarField::kStartZ:
+      return "Z0";
+    case ScalarField::kNone:
+      break;
   }
   return "";
 }
@@ -155,7 +163,8 @@ Image render_frame(const io::H5mdReader& reader, std::size_t index, RenderOption
         if (!options.scalar_max) options.scalar_max = drum.length;
         break;
       }
-      case ScalarField::kNone: break;
+      case ScalarField::kNone:
+        break;
     }
     v.scalar = scalar;
     options.colour = ColourMode::kScalar;

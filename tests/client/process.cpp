@@ -66,9 +66,9 @@ std::string read_text(const fs::path& file) {
 
 ProcessResult run_process(const std::vector<std::string>& argv, std::chrono::milliseconds timeout) {
   static int counter = 0;
-  const fs::path base = fs::temp_directory_path() /
-                        ("grancyl_client_proc_" + std::to_string(getpid()) + "_" +
-                         std::to_string(counter++));
+  const fs::path base =
+      fs::temp_directory_path() /
+      ("grancyl_client_proc_" + std::to_string(getpid()) + "_" + std::to_string(counter++));
   const fs::path out = base.string() + ".out", err = base.string() + ".err";
   const pid_t pid = spawn(argv, out, err);
   ProcessResult r;
@@ -113,7 +113,11 @@ int BackgroundProcess::wait(std::chrono::milliseconds timeout) {
   return status_;
 }
 
-std::string BackgroundProcess::out() const { return read_text(out_); }
-std::string BackgroundProcess::err() const { return read_text(err_); }
+std::string BackgroundProcess::out() const {
+  return read_text(out_);
+}
+std::string BackgroundProcess::err() const {
+  return read_text(err_);
+}
 
 }  // namespace grancyl::test

@@ -11,7 +11,7 @@
 namespace grancyl::test {
 
 struct ProcessResult {
-  int exit_code = -1;    // 128 + signal if killed by one
+  int exit_code = -1;  // 128 + signal if killed by one
   bool timed_out = false;
   std::string out, err;
 };
@@ -26,7 +26,7 @@ class BackgroundProcess {
  public:
   BackgroundProcess(const std::vector<std::string>& argv, const std::filesystem::path& dir,
                     const std::string& tag);
-  ~BackgroundProcess();   // SIGKILL if still running
+  ~BackgroundProcess();  // SIGKILL if still running
   BackgroundProcess(const BackgroundProcess&) = delete;
   BackgroundProcess& operator=(const BackgroundProcess&) = delete;
 

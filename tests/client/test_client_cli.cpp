@@ -40,17 +40,17 @@ TEST(ClientCli, HelpEverywhere) {
 
 TEST(ClientCli, UsageErrorsExit2) {
   const std::vector<std::vector<std::string>> bad = {
-      {},                                        // no command
-      {"frobnicate"},                            // unknown command
-      {"status"},                                // missing id
-      {"submit"},                                // missing scene
-      {"submit", "x.toml", "--start", "--wait"}, // exclusive flags
-      {"fetch", "r1"},                           // missing --out
+      {},                                         // no command
+      {"frobnicate"},                             // unknown command
+      {"status"},                                 // missing id
+      {"submit"},                                 // missing scene
+      {"submit", "x.toml", "--start", "--wait"},  // exclusive flags
+      {"fetch", "r1"},                            // missing --out
       {"snapshot", "r1", "--out", "f.h5", "--species", "medium"},
       {"list", "--timeout", "-3"},
-      {"plot", "--out", "dir"},                  // neither id nor --file
+      {"plot", "--out", "dir"},  // neither id nor --file
       {"plot", "r1", "--file", "t.h5", "--out", "dir"},
-      {"submit", "/nonexistent/scene.toml"},     // unreadable input
+      {"submit", "/nonexistent/scene.toml"},  // unreadable input
       {"--tls-ca", "/nonexistent/ca.pem", "list"},
       {"--server", closed_port_address(), "snapshot", "r1", "--out", "f.h5", "--slab", "9:1"},
   };

@@ -1,7 +1,7 @@
 // Connection against an in-process stand-in for grancyld: the bearer token travels as
 // `authorization` metadata, --timeout bounds each call, and failures map to exit codes.
-#include <gtest/gtest.h>
 #include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
 
 #include <chrono>
 #include <thread>
@@ -84,7 +84,7 @@ TEST_F(ClientConnection, ServerErrorsExit3) {
 TEST_F(ClientConnection, DeadlineOnAConnectedServerIsAServerError) {
   options_.timeout = 0.3;
   gc::Connection c(options_);
-  get(c, "r1");   // connects
+  get(c, "r1");  // connects
   try {
     get(c, "slow");
     FAIL();

@@ -46,8 +46,15 @@ class ClientSecurity : public ::testing::Test {
 
   void start(std::vector<std::string> extra) {
     const fs::path port_file = dir_ / "port";
-    std::vector<std::string> argv{kDaemon, "--listen", "127.0.0.1:0", "--port-file", port_file.string(),
-                                  "--data-dir", (dir_ / "data").string(), "--log-level", "info"};
+    std::vector<std::string> argv{kDaemon,
+                                  "--listen",
+                                  "127.0.0.1:0",
+                                  "--port-file",
+                                  port_file.string(),
+                                  "--data-dir",
+                                  (dir_ / "data").string(),
+                                  "--log-level",
+                                  "info"};
     argv.insert(argv.end(), extra.begin(), extra.end());
     daemon_ = std::make_unique<BackgroundProcess>(argv, dir_, "grancyld");
     for (int i = 0; i < 300 && address_.empty(); ++i) {
@@ -57,7 +64,8 @@ class ClientSecurity : public ::testing::Test {
         address_ = "127.0.0.1:" + port;
         break;
       }
-      ASSERT_EQ(daemon_->wait(std::chrono::milliseconds(0)), -1) << "grancyld exited: " << daemon_->err();
+      ASSERT_EQ(daemon_->wait(std::chrono::milliseconds(0)), -1)
+          << "grancyld exited: " << daemon_->err();
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     ASSERT_FALSE(address_.empty());
@@ -89,14 +97,15 @@ TEST_F(ClientSecurity, HealthOnPlaintext) {
 }
 
 TEST(ClientHealth, NoServerIsUnreachable) {
-  const ProcessResult r = run_process({kClient, "--server", "127.0.0.1:1", "--timeout", "2", "health"});
+  const ProcessResult r =
+      run_process({kClient, "--server", "127.0.0.1:1", "--timeout", "2", "health"});
   EXPECT_EQ(r.exit_code, 4) << r.err;
 }
 
 TEST_F(ClientSecurity, TlsAndTokens) {
   if (!pki_.ok) GTEST_SKIP() << pki_.error;
-  start({"--tls-cert", pki_.server_cert.string(), "--tls-key", pki_.server_key.string(), "--token-file",
-         (dir_ / "tokens").string()});
+  start({"--tls-cert", pki_.server_cert.string(), "--tls-key", pki_.server_key.string(),
+         "--token-file", (dir_ / "tokens").string()});
   const std::string ca = pki_.ca.string();
   // Health needs TLS, not a token.
   ProcessResult r = client({"--tls-ca", ca, "health"});
@@ -104,7 +113,8 @@ TEST_F(ClientSecurity, TlsAndTokens) {
   // The right token works, from the flag or from $GRANCYL_TOKEN.
   r = client({"--tls-ca", ca, "--token", kToken, "list"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  r = run_process({"/usr/bin/env", "GRANCYL_TOKEN=" + kToken, kClient, "--server", address_, "--tls-ca", ca, "list"});
+  r = run_process({"/usr/bin/env", "GRANCYL_TOKEN=" + kToken, kClient, "--server", address_,
+                   "--tls-ca", ca, "list"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   // No token, a wrong one: UNAUTHENTICATED, with the hint.
   r = client({"--tls-ca", ca, "list"});
@@ -125,8 +135,9 @@ TEST_F(ClientSecurity, TlsAndTokens) {
   r = client({"--tls-ca", ca, "--tls-server-name", "localhost", "--token", kToken, "list"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   // A stream with the token (submit --wait follows the run).
-  std::ofstream(dir_ / "s.toml") << "revolutions = 0.05\nthreads = 1\n[drum]\ndiameter = 10.0\nlength = 8.0\n"
-                                    "omega = 0.5\n[fill]\nn = 100\n[output]\nsample_interval = 0.01\n";
+  std::ofstream(dir_ / "s.toml")
+      << "revolutions = 0.05\nthreads = 1\n[drum]\ndiameter = 10.0\nlength = 8.0\n"
+         "omega = 0.5\n[fill]\nn = 100\n[output]\nsample_interval = 0.01\n";
   r = client({"--tls-ca", ca, "--token", kToken, "submit", (dir_ / "s.toml").string(), "--wait"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   // The daemon's log has the refusals and never the token.
@@ -137,8 +148,8 @@ TEST_F(ClientSecurity, TlsAndTokens) {
 
 TEST_F(ClientSecurity, ClientCertificates) {
   if (!pki_.ok) GTEST_SKIP() << pki_.error;
-  start({"--tls-cert", pki_.server_cert.string(), "--tls-key", pki_.server_key.string(), "--tls-client-ca",
-         pki_.ca.string()});
+  start({"--tls-cert", pki_.server_cert.string(), "--tls-key", pki_.server_key.string(),
+         "--tls-client-ca", pki_.ca.string()});
   const std::string ca = pki_.ca.string();
   ProcessResult r = client({"--tls-ca", ca, "--tls-cert", pki_.client_cert.string(), "--tls-key",
                             pki_.client_key.string(), "list"});
@@ -148,7 +159,8 @@ TEST_F(ClientSecurity, ClientCertificates) {
   // Usage errors: a certificate without its key, or without TLS.
   r = client({"--tls-ca", ca, "--tls-cert", pki_.client_cert.string(), "list"});
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  r = client({"--tls-cert", pki_.client_cert.string(), "--tls-key", pki_.client_key.string(), "list"});
+  r = client(
+      {"--tls-cert", pki_.client_cert.string(), "--tls-key", pki_.client_key.string(), "list"});
   EXPECT_EQ(r.exit_code, 2) << r.err;
   r = client({"--tls-ca", (dir_ / "missing.pem").string(), "list"});
   EXPECT_EQ(r.exit_code, 2) << r.err;

@@ -26,7 +26,9 @@ const std::string kDaemon = GRANCYLD_BIN;
 // A drum small enough that a revolution takes well under a second on one core.
 std::string tiny_scene(double revolutions) {
   return "name = \"tiny\"\n"
-         "revolutions = " + std::to_string(revolutions) + "\n"
+         "revolutions = " +
+         std::to_string(revolutions) +
+         "\n"
          "threads = 1\n"
          "[drum]\ndiameter = 8.0\nlength = 10.0\nomega = 0.2\n"
          "[fill]\nn = 150\ninitial = \"mixed\"\nseed = 3\n"
@@ -72,8 +74,8 @@ class ClientServer : public ::testing::Test {
     fs::remove_all(dir_);
   }
 
-  ProcessResult client(std::vector<std::string> args, std::chrono::seconds timeout =
-                                                          std::chrono::seconds(120)) const {
+  ProcessResult client(std::vector<std::string> args,
+                       std::chrono::seconds timeout = std::chrono::seconds(120)) const {
     std::vector<std::string> full{kClient, "--server", address_, "--timeout", "20"};
     full.insert(full.end(), args.begin(), args.end());
     return run_process(full, timeout);
@@ -142,7 +144,8 @@ int count_lines(const std::string& s, const std::string& containing) {
   std::size_t start = 0;
   while (start < s.size()) {
     const auto end = s.find('\n', start);
-    const std::string line = s.substr(start, end == std::string::npos ? std::string::npos : end - start);
+    const std::string line =
+        s.substr(start, end == std::string::npos ? std::string::npos : end - start);
     if (line.find(containing) != std::string::npos) ++n;
     if (end == std::string::npos) break;
     start = end + 1;
@@ -161,7 +164,7 @@ TEST_F(ClientServer, SubmitWatchEventsFetchPlot) {
   const auto w = client({"watch", id});
   EXPECT_EQ(w.exit_code, 0) << w.err;
   EXPECT_GE(count_lines(w.out, "S_a"), 1) << w.out;
-  EXPECT_EQ(w.out.find('\r'), std::string::npos);   // no progress bar into a pipe
+  EXPECT_EQ(w.out.find('\r'), std::string::npos);  // no progress bar into a pipe
   EXPECT_NE(w.out.find("/1.00"), std::string::npos) << w.out;
   EXPECT_NE(w.err.find("finished"), std::string::npos) << w.err;
   EXPECT_EQ(state_of(id), "finished");
@@ -230,8 +233,8 @@ TEST_F(ClientServer, SubmitWatchEventsFetchPlot) {
   const fs::path pics = dir_ / "pics";
   const auto p = client({"plot", id, "--out", pics.string()});
   EXPECT_EQ(p.exit_code, 0) << p.err;
-  for (const char* name : {"axial_spacetime.png", "radial_spacetime.png", "segregation.png",
-                           "surface_profile.png"}) {
+  for (const char* name :
+       {"axial_spacetime.png", "radial_spacetime.png", "segregation.png", "surface_profile.png"}) {
     Png png;
     EXPECT_TRUE(read_png(pics / name, png)) << name << "\n" << p.out << p.err;
   }
@@ -245,7 +248,8 @@ TEST_F(ClientServer, SubmitWatchEventsFetchPlot) {
   // plot --file on the fetched time series gives the same space-time picture size.
   fs::path series;
   for (const auto& e : fs::recursive_directory_iterator(out))
-    if (e.path().extension() == ".h5" && e.path().filename().string().find("timeseries") != std::string::npos)
+    if (e.path().extension() == ".h5" &&
+        e.path().filename().string().find("timeseries") != std::string::npos)
       series = e.path();
   if (!series.empty()) {
     const auto pf = client({"plot", "--file", series.string(), "--out", (dir_ / "pics2").string()});
@@ -314,15 +318,15 @@ TEST_F(ClientServer, ControlCommands) {
 }
 
 TEST_F(ClientServer, SubmitWaitAndServerErrors) {
-  const auto wait = client({"submit", write_scene("w.toml", tiny_scene(0.3)).string(), "--wait",
-                            "--id", "wait-run"});
+  const auto wait = client(
+      {"submit", write_scene("w.toml", tiny_scene(0.3)).string(), "--wait", "--id", "wait-run"});
   EXPECT_EQ(wait.exit_code, 0) << wait.err;
-  EXPECT_EQ(wait.out, "wait-run\n");   // progress goes to stderr
+  EXPECT_EQ(wait.out, "wait-run\n");  // progress goes to stderr
   EXPECT_NE(wait.err.find("finished"), std::string::npos) << wait.err;
 
   // Same id again: ALREADY_EXISTS from the server.
-  const auto dup = client({"submit", write_scene("w.toml", tiny_scene(0.3)).string(), "--id",
-                           "wait-run"});
+  const auto dup =
+      client({"submit", write_scene("w.toml", tiny_scene(0.3)).string(), "--id", "wait-run"});
   EXPECT_EQ(dup.exit_code, 3);
   EXPECT_NE(dup.err.find("ALREADY_EXISTS"), std::string::npos) << dup.err;
 
@@ -332,8 +336,8 @@ TEST_F(ClientServer, SubmitWaitAndServerErrors) {
   EXPECT_NE(bad.err.find("INVALID_ARGUMENT"), std::string::npos) << bad.err;
   EXPECT_NE(bad.err.find("fill.rho"), std::string::npos) << bad.err;
 
-  const auto validate = client({"submit", write_scene("v.toml", tiny_scene(2)).string(),
-                                "--validate"});
+  const auto validate =
+      client({"submit", write_scene("v.toml", tiny_scene(2)).string(), "--validate"});
   EXPECT_EQ(validate.exit_code, 0) << validate.err;
   EXPECT_NE(validate.out.find("[drum]"), std::string::npos) << validate.out;
   EXPECT_EQ(validate.err.find("warning"), std::string::npos) << validate.err;
@@ -359,8 +363,8 @@ TEST_F(ClientServer, RenderLiveRunAndFile) {
   ASSERT_TRUE(wait_for_state(id, "finished"));
   // A live run through the snapshot stream: a picture of the drum.
   const fs::path live = dir_ / "live.png";
-  const auto r = client({"render", "--run", id, "--view", "axial", "--size", "320x240",
-                         "-o", live.string()});
+  const auto r =
+      client({"render", "--run", id, "--view", "axial", "--size", "320x240", "-o", live.string()});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   Png png;
   ASSERT_TRUE(read_png(live, png));

@@ -114,7 +114,7 @@ TEST(ClientProgress, LinesAndBar) {
   const auto close = bar.find(']');
   const std::string cells = bar.substr(1, close - 1);
   EXPECT_EQ(std::count(cells.begin(), cells.end(), '#'), static_cast<long>(cells.size() / 2));
-  EXPECT_LE(gc::progress_bar_line(v, 60).size(), 60u);   // narrow terminal: cut, not wrapped
+  EXPECT_LE(gc::progress_bar_line(v, 60).size(), 60u);  // narrow terminal: cut, not wrapped
 }
 
 TEST(ClientProgress, EtaFromObservedRate) {
@@ -122,8 +122,8 @@ TEST(ClientProgress, EtaFromObservedRate) {
   EXPECT_EQ(eta.eta_seconds(), -1);
   eta.set_server_estimate(500);
   eta.add(0, 10);
-  EXPECT_EQ(eta.eta_seconds(), 500);   // one point gives no rate yet
-  eta.add(10, 20);                      // 1 revolution per second
+  EXPECT_EQ(eta.eta_seconds(), 500);  // one point gives no rate yet
+  eta.add(10, 20);                    // 1 revolution per second
   EXPECT_DOUBLE_EQ(eta.eta_seconds(), 80);
   eta.add(20, 100);
   EXPECT_DOUBLE_EQ(eta.eta_seconds(), 0);
@@ -138,18 +138,18 @@ TEST(ClientFetch, Plan) {
   EXPECT_EQ(p.action, FetchAction::kSkip);
   p = gc::plan_fetch(100, "", 100, "e1");
   EXPECT_EQ(p.action, FetchAction::kSkip);
-  p = gc::plan_fetch(100, "old", 100, "e1");   // same size, different contents
+  p = gc::plan_fetch(100, "old", 100, "e1");  // same size, different contents
   EXPECT_EQ(p.action, FetchAction::kRestart);
   p = gc::plan_fetch(40, "e1", 100, "e1");
   EXPECT_EQ(p.action, FetchAction::kResume);
   EXPECT_EQ(p.offset, 40);
   EXPECT_TRUE(p.check_etag);
-  p = gc::plan_fetch(40, "", 100, "e1");       // unknown etag: trust the prefix
+  p = gc::plan_fetch(40, "", 100, "e1");  // unknown etag: trust the prefix
   EXPECT_EQ(p.action, FetchAction::kResume);
   EXPECT_FALSE(p.check_etag);
   p = gc::plan_fetch(40, "old", 100, "e1");
   EXPECT_EQ(p.action, FetchAction::kRestart);
-  p = gc::plan_fetch(140, "e1", 100, "e1");    // longer than the original
+  p = gc::plan_fetch(140, "e1", 100, "e1");  // longer than the original
   EXPECT_EQ(p.action, FetchAction::kRestart);
 }
 
@@ -212,12 +212,13 @@ TEST(ClientSnapshot, Requests) {
 }
 
 TEST(ClientScene, Geometry) {
-  const auto g = gc::scene_geometry("name = \"x\"\n[drum]\ndiameter = 20.0\nlength = 24.0\n"
-                                    "[output]\nradial_bin = 0.5\n");
+  const auto g = gc::scene_geometry(
+      "name = \"x\"\n[drum]\ndiameter = 20.0\nlength = 24.0\n"
+      "[output]\nradial_bin = 0.5\n");
   EXPECT_DOUBLE_EQ(g.drum_diameter, 20);
   EXPECT_DOUBLE_EQ(g.drum_length, 24);
   EXPECT_DOUBLE_EQ(g.radial_bin, 0.5);
-  EXPECT_DOUBLE_EQ(g.axial_bin, 2.5);   // default
+  EXPECT_DOUBLE_EQ(g.axial_bin, 2.5);  // default
   EXPECT_THROW(gc::scene_geometry("[drum\n"), std::runtime_error);
 }
 
@@ -306,8 +307,8 @@ TEST(ClientPlots, WritesThePictures) {
   fs::remove_all(dir);
   const auto files = gc::write_plots(d, dir);
   ASSERT_EQ(files.size(), 4u);
-  for (const char* name : {"axial_spacetime.png", "radial_spacetime.png", "segregation.png",
-                           "surface_profile.png"}) {
+  for (const char* name :
+       {"axial_spacetime.png", "radial_spacetime.png", "segregation.png", "surface_profile.png"}) {
     int w = 0, h = 0;
     EXPECT_TRUE(decodes_as_png(dir / name, w, h)) << name;
     EXPECT_GT(w, 100);
@@ -316,6 +317,6 @@ TEST(ClientPlots, WritesThePictures) {
   fs::remove_all(dir);
   d.surface.reset();
   d.axial.assign(d.axial.size(), {});
-  EXPECT_EQ(gc::write_plots(d, dir).size(), 2u);   // no axial data, no surface: skipped
+  EXPECT_EQ(gc::write_plots(d, dir).size(), 2u);  // no axial data, no surface: skipped
   fs::remove_all(dir);
 }

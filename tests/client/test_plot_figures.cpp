@@ -41,8 +41,12 @@ Decoded decode(const fs::path& path) {
   return d;
 }
 
-bool reddish(gp::Rgb c) { return c.r > c.b + 80 && c.r > c.g + 80; }
-bool bluish(gp::Rgb c) { return c.b > c.r + 80 && c.b > c.g + 60; }
+bool reddish(gp::Rgb c) {
+  return c.r > c.b + 80 && c.r > c.g + 80;
+}
+bool bluish(gp::Rgb c) {
+  return c.b > c.r + 80 && c.b > c.g + 60;
+}
 
 // Whether a pixel of exactly `c` lies within `radius` pixels of (x, y).
 bool colour_near(const Decoded& d, double x, double y, gp::Rgb c, int radius = 2) {
@@ -56,7 +60,8 @@ class PlotFigures : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::path(::testing::TempDir()) /
-           ("grancyl_plot_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+           ("grancyl_plot_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -90,15 +95,15 @@ Pattern banded_pattern() {
 TEST_F(PlotFigures, SpacetimeShowsBigRichRedAndSmallRichBlue) {
   const Pattern p = banded_pattern();
   const fs::path file = dir_ / "axial.png";
-  const gp::Axes ax = gp::write_spacetime_png(file, p.columns, p.revolutions, 120.0,
-                                              "axial", "axial position");
+  const gp::Axes ax =
+      gp::write_spacetime_png(file, p.columns, p.revolutions, 120.0, "axial", "axial position");
   const Decoded d = decode(file);
   ASSERT_EQ(d.width, gp::SpacetimeOptions{}.width);
   ASSERT_EQ(d.height, gp::SpacetimeOptions{}.height);
 
   for (double rev : {2.0, 10.0, 19.0}) {
-    EXPECT_TRUE(reddish(d.at(ax.px(rev), ax.py(25.0)))) << rev;   // slice 2: big-rich
-    EXPECT_TRUE(bluish(d.at(ax.px(rev), ax.py(95.0)))) << rev;    // slice 9: small-rich
+    EXPECT_TRUE(reddish(d.at(ax.px(rev), ax.py(25.0)))) << rev;  // slice 2: big-rich
+    EXPECT_TRUE(bluish(d.at(ax.px(rev), ax.py(95.0)))) << rev;   // slice 9: small-rich
   }
   for (double rev : {22.0, 30.0, 40.0}) {
     EXPECT_TRUE(bluish(d.at(ax.px(rev), ax.py(25.0)))) << rev;
@@ -120,12 +125,12 @@ TEST_F(PlotFigures, SpacetimeDepthAxisPutsTheFirstBinOnTop) {
   gp::SpacetimeOptions o;
   o.origin_at_top = true;
   const fs::path file = dir_ / "radial.png";
-  const gp::Axes ax = gp::write_spacetime_png(file, p.columns, p.revolutions, 12.0, "radial",
-                                              "depth", o);
+  const gp::Axes ax =
+      gp::write_spacetime_png(file, p.columns, p.revolutions, 12.0, "radial", "depth", o);
   const Decoded d = decode(file);
   const double top = ax.area().y0 + 5, bottom = ax.area().y1 - 5;
   EXPECT_NEAR(ax.py(0.0), ax.area().y0, 1e-9);
-  EXPECT_TRUE(reddish(d.at(ax.px(5.0), top)));      // bin 0 (big-rich early) at the top
+  EXPECT_TRUE(reddish(d.at(ax.px(5.0), top)));  // bin 0 (big-rich early) at the top
   EXPECT_TRUE(bluish(d.at(ax.px(5.0), bottom)));
   EXPECT_TRUE(bluish(d.at(ax.px(30.0), top)));
 }
@@ -147,10 +152,10 @@ TEST_F(PlotFigures, SeriesLinesPassThroughTheirData) {
   std::vector<double> x, sa, sr;
   for (int i = 0; i <= 100; ++i) {
     x.push_back(i * 10.0);
-    sa.push_back(0.1 + 0.005 * i);     // rising to 0.6
-    sr.push_back(0.4 - 0.003 * i);     // falling to 0.1
+    sa.push_back(0.1 + 0.005 * i);  // rising to 0.6
+    sr.push_back(0.4 - 0.003 * i);  // falling to 0.1
   }
-  sr[60] = NAN;                        // a gap in S_r
+  sr[60] = NAN;  // a gap in S_r
   const fs::path file = dir_ / "segregation.png";
   gp::SeriesOptions o;
   o.title = "segregation";
@@ -182,9 +187,9 @@ TEST_F(PlotFigures, SurfaceProfileDrawsBigAndSmallPoints) {
   for (int k = 0; k < 30; ++k) {
     x.push_back(-14.5 + k);
     small.push_back(0.4 * x.back() + 1.0);
-    big.push_back(0.4 * x.back() + 0.2);   // centres of big particles sit a little lower
+    big.push_back(0.4 * x.back() + 0.2);  // centres of big particles sit a little lower
   }
-  big[3] = NAN;   // no big particle in that column
+  big[3] = NAN;  // no big particle in that column
   const fs::path file = dir_ / "surface.png";
   const gp::Axes ax = gp::write_surface_profile_png(file, x, small, big);
   const Decoded d = decode(file);

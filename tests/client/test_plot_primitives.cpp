@@ -20,7 +20,7 @@ TEST(PlotCanvas, FillRectAndClip) {
   EXPECT_EQ(c.at(5, 5), gp::colours::kRed);
   EXPECT_EQ(c.at(6, 6), gp::colours::kWhite);
   c.reset_clip();
-  c.set(-1, 3, gp::colours::kBlue);   // off the canvas: ignored
+  c.set(-1, 3, gp::colours::kBlue);  // off the canvas: ignored
   EXPECT_THROW(c.at(10, 0), std::out_of_range);
 }
 
@@ -78,7 +78,7 @@ TEST(PlotAxes, MapsRangeOntoArea) {
   EXPECT_DOUBLE_EQ(ax.py(1), 20);
   EXPECT_DOUBLE_EQ(ax.py(0), 69);
   EXPECT_NEAR(ax.x_at(ax.px(3.3)), 3.3, 1e-12);
-  const gp::Axes depth({0, 0, 10, 11}, {0, 1}, {5, 0});   // 0 at the top
+  const gp::Axes depth({0, 0, 10, 11}, {0, 1}, {5, 0});  // 0 at the top
   EXPECT_DOUBLE_EQ(depth.py(0), 0);
   EXPECT_DOUBLE_EQ(depth.py(5), 10);
 }
@@ -90,7 +90,7 @@ TEST(PlotColourMap, BlueWhiteRed) {
   EXPECT_EQ(mixed, gp::colours::kWhite);
   EXPECT_GT(big.r, big.b + 100);
   EXPECT_EQ(map(-1.0), map.no_data);
-  const gp::Rgb pale = map(0.8);   // halfway to red: lighter than full red
+  const gp::Rgb pale = map(0.8);  // halfway to red: lighter than full red
   EXPECT_GT(pale.g, big.g);
   EXPECT_GT(pale.r, pale.b);
 }

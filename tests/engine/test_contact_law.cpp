@@ -24,7 +24,9 @@ ContactCoefficients coeffs() {
   return c;
 }
 
-double norm(Vec3 a) { return std::sqrt(dot(a, a)); }
+double norm(Vec3 a) {
+  return std::sqrt(dot(a, a));
+}
 
 }  // namespace
 
@@ -82,7 +84,8 @@ TEST(ContactLaw, HistoryAccumulatesAndRestores) {
   const double dt = 0.005;
   const Vec3 vs{0, 0.4, 0};
   for (int k = 1; k <= 10; ++k) {
-    const auto r = evaluate_contact<true, true, true>({0.9, 0, 0}, 0.9, 1.0, vs, {0, 0, 0}, c, dt, u);
+    const auto r =
+        evaluate_contact<true, true, true>({0.9, 0, 0}, 0.9, 1.0, vs, {0, 0, 0}, c, dt, u);
     EXPECT_NEAR(u.y, 0.4 * dt * k, 1e-14);
     // |f_g| = k_g |u| = 500 * 0.002 k, below the cap mu |f_n| = 0.5 * 100 = 50 for k <= 50.
     EXPECT_NEAR(r.ft.y, -500 * u.y, 1e-12);
@@ -112,8 +115,9 @@ TEST(ContactLaw, TotalTransverseForceIsSumOfParts) {
   auto c = coeffs();
   Vec3 u{0, 0.01, 0};
   const Vec3 vs{0, 0.2, 0};
-  const auto r = evaluate_contact<true, true, true>({0.9, 0, 0}, 0.9, 1.0, vs, {0, 0, 0}, c, 0.005, u);
-  const double fs = -2 * 0.2;              // gamma_s |v_s| = 0.4 < cap 50
+  const auto r =
+      evaluate_contact<true, true, true>({0.9, 0, 0}, 0.9, 1.0, vs, {0, 0, 0}, c, 0.005, u);
+  const double fs = -2 * 0.2;               // gamma_s |v_s| = 0.4 < cap 50
   const double fg = -500 * (0.01 + 0.001);  // u after this step
   EXPECT_NEAR(r.ft.y, fs + fg, 1e-12);
 }

@@ -17,7 +17,9 @@ struct Config {
   std::vector<std::uint8_t> s;
   double D = 30, L = 120, b = 1.8;
   void add(double xx, double yy, double zz, bool big) {
-    x.push_back(xx); y.push_back(yy); z.push_back(zz);
+    x.push_back(xx);
+    y.push_back(yy);
+    z.push_back(zz);
     d.push_back(big ? b : 1.0);
     s.push_back(big ? 1 : 0);
   }
@@ -33,8 +35,8 @@ Config layered(int slices, const std::vector<std::pair<int, int>>& per_slice) {
     for (int k = 0; k < nb + ns; ++k) {
       const double a = std::numbers::pi * (k + 0.5) / (nb + ns);
       const double r = 5 + 8 * ((k * 7) % 11) / 11.0;
-      c.add(r * std::cos(a + std::numbers::pi), r * std::sin(a + std::numbers::pi),
-            2.5 * q + 1.25, k < nb);
+      c.add(r * std::cos(a + std::numbers::pi), r * std::sin(a + std::numbers::pi), 2.5 * q + 1.25,
+            k < nb);
     }
   }
   return c;

@@ -29,7 +29,8 @@ Scene tiny() {
 }
 
 fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("grancyl-test-" + name + "-" + std::to_string(::getpid()));
+  const fs::path d =
+      fs::temp_directory_path() / ("grancyl-test-" + name + "-" + std::to_string(::getpid()));
   fs::remove_all(d);
   return d;
 }
@@ -63,7 +64,7 @@ TEST(RunDriver, FinishesPlanWithSamplesAndCheckpoints) {
   RunDriver d(tiny(), dir, obs);
   EXPECT_EQ(d.run(), RunOutcome::kFinished);
   EXPECT_GE(d.revolutions_done(), 0.6);
-  EXPECT_EQ(samples, 7);  // t = 0 and every 0.1 revolution up to 0.6
+  EXPECT_EQ(samples, 7);      // t = 0 and every 0.1 revolution up to 0.6
   EXPECT_EQ(checkpoints, 3);  // 0.25, 0.5 and the final one
   EXPECT_EQ(finished, 1);
   const auto ts = io::read_timeseries(dir / "timeseries.h5");
@@ -119,7 +120,8 @@ TEST(RunDriver, PauseDropResumeIsBitwiseIdenticalToStraightRun) {
   EXPECT_TRUE(same(sa.particles.x, sb.particles.x));
   EXPECT_TRUE(same(sa.particles.vy, sb.particles.vy));
   EXPECT_TRUE(same(sa.particles.wz, sb.particles.wz));
-  const auto ta = io::read_timeseries(a / "timeseries.h5"), tb = io::read_timeseries(b / "timeseries.h5");
+  const auto ta = io::read_timeseries(a / "timeseries.h5"),
+             tb = io::read_timeseries(b / "timeseries.h5");
   ASSERT_EQ(ta.rows(), tb.rows());
   EXPECT_EQ(ta.step, tb.step);
   EXPECT_TRUE(same(ta.s_r, tb.s_r));

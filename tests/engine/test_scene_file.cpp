@@ -397,7 +397,8 @@ TEST(SceneFileRoundTrip, UnusualValuesSurviveBitForBit) {
 
 TEST(SceneFileRoundTrip, LatticeWall) {
   Scene s = parse_scene(with_n("drum.wall = \"grains\"\ndrum.wall_grain_diameter = 1.3\n"
-                               "forces.k_g_wall = 0"), "wall.toml");
+                               "forces.k_g_wall = 0"),
+                        "wall.toml");
   EXPECT_EQ(s.drum.wall, WallKind::kGrains);
   EXPECT_EQ(s.drum.wall_grain_diameter, 1.3);
   expect_round_trip(s);

@@ -95,7 +95,7 @@ TEST(RotatingWall, RollingGrainReachesNoSlip) {
     // Contact point at gap/2 from the centre, radius R - gap/2 from the axis.
     const double rc = R - 0.5 * gap;
     const double wall_vx = -W * rc * ny, wall_vy = W * rc * nx;
-    const double surf_vx = p.vx[0] - p.wz[0] * (0.5 * gap) * ny;   // v + w x (a rho_hat)
+    const double surf_vx = p.vx[0] - p.wz[0] * (0.5 * gap) * ny;  // v + w x (a rho_hat)
     const double surf_vy = p.vy[0] + p.wz[0] * (0.5 * gap) * nx;
     const double slip_t = (surf_vx - wall_vx) * (-ny) + (surf_vy - wall_vy) * nx;
     worst_late = std::max(worst_late, std::abs(slip_t));
@@ -218,17 +218,28 @@ TEST(ContactHistory, SurvivesNeighbourRebuildsAndIsDroppedOnSeparation) {
 namespace {
 
 using V = std::array<double, 3>;
-V sub(V a, V b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-V add(V a, V b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-V mul(double s, V a) { return {s * a[0], s * a[1], s * a[2]}; }
-double dt3(V a, V b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-V crs(V a, V b) { return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]}; }
+V sub(V a, V b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
+V add(V a, V b) {
+  return {a[0] + b[0], a[1] + b[1], a[2] + b[2]};
+}
+V mul(double s, V a) {
+  return {s * a[0], s * a[1], s * a[2]};
+}
+double dt3(V a, V b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+V crs(V a, V b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
 
 struct RefContact {
   V f_i, ft;
 };
 // One contact at t = 0 (u starts at zero, so after the first update u = v_s dt).
-RefContact ref_contact(V rij, double dij, V vij, V wbar, double gs, double mu, double kg, double dt) {
+RefContact ref_contact(V rij, double dij, V vij, V wbar, double gs, double mu, double kg,
+                       double dt) {
   const double r = std::sqrt(dt3(rij, rij));
   const V n = mul(1 / r, rij);
   const V fn = mul(1000 * (dij - r) - 5 * dt3(n, vij), n);
@@ -313,8 +324,14 @@ TEST(ReferenceKernel, CellListForcesMatchAllPairs) {
       T[i] = add(T[i], crs(mul(-0.5, sub(ps[i].r, image)), c.ft));
     }
     const double z = ps[i].r[2];
-    if (z < di) { ++cap_contacts; F[i][2] += 1000 * (di - z) - 5 * ps[i].v[2]; }
-    if (L - z < di) { ++cap_contacts; F[i][2] -= 1000 * (di - (L - z)) + 5 * ps[i].v[2]; }
+    if (z < di) {
+      ++cap_contacts;
+      F[i][2] += 1000 * (di - z) - 5 * ps[i].v[2];
+    }
+    if (L - z < di) {
+      ++cap_contacts;
+      F[i][2] -= 1000 * (di - (L - z)) + 5 * ps[i].v[2];
+    }
   }
   ASSERT_GT(contacts, 500);
   ASSERT_GT(wall_contacts, 20);

@@ -279,5 +279,6 @@ TEST(WallGrains, SlipsStayWithTheirGrainAndLatticeGrainAcrossRebuilds) {
   }
   EXPECT_EQ(sim.neighbour_stats().wall_slot_overflows, 0);
   // The backstop only catches grains that are still growing (or just grown out of a hole).
-  EXPECT_EQ(sim.neighbour_stats().wall_backstop_contacts, after_growth) << after_growth << " before";
+  EXPECT_EQ(sim.neighbour_stats().wall_backstop_contacts, after_growth)
+      << after_growth << " before";
 }

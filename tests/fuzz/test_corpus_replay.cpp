@@ -21,9 +21,9 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstring>
 #include <chrono>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -78,7 +78,8 @@ std::vector<Input> damaged_variants(const fs::path& seed, const std::vector<fs::
   // Truncations: the first bytes, around the superblock, then spread over the file.
   for (std::size_t len : {0, 1, 7, 8, 16, 47, 48, 95, 96, 511, 512, 1023, 2048, 4095})
     if (len < n) out.push_back({"cut-" + std::to_string(len), good.substr(0, len)});
-  for (int k = 1; k < 24; ++k) out.push_back({"cut-" + std::to_string(n * k / 24), good.substr(0, n * k / 24)});
+  for (int k = 1; k < 24; ++k)
+    out.push_back({"cut-" + std::to_string(n * k / 24), good.substr(0, n * k / 24)});
   // One byte inverted: every byte of the superblock, then bytes spread by an LCG.
   std::uint64_t x = 0x9e3779b97f4a7c15ull;
   std::vector<std::size_t> offsets;
@@ -97,7 +98,10 @@ std::vector<Input> damaged_variants(const fs::path& seed, const std::vector<fs::
     x = x * 6364136223846793005ull + 1442695040888963407ull;
     const std::size_t off = static_cast<std::size_t>((x >> 13) % (n > 8 ? n - 8 : 1));
     std::string b = good;
-    const std::uint64_t v = (i % 4 == 0) ? ~0ull : (i % 4 == 1) ? 0 : (i % 4 == 2) ? 0x7fffffffull : (x >> 40);
+    const std::uint64_t v = (i % 4 == 0)   ? ~0ull
+                            : (i % 4 == 1) ? 0
+                            : (i % 4 == 2) ? 0x7fffffffull
+                                           : (x >> 40);
     std::memcpy(b.data() + off, &v, std::min<std::size_t>(8, n - off));
     out.push_back({"word-" + std::to_string(off), std::move(b)});
   }
@@ -118,7 +122,8 @@ std::vector<Input> damaged_variants(const fs::path& seed, const std::vector<fs::
   }
   out.push_back({"garbage", garbage});
   out.push_back({"signature-then-garbage", good.substr(0, 8) + garbage});
-  for (const fs::path& f : foreign) out.push_back({"foreign-" + f.filename().string(), read_bytes(f)});
+  for (const fs::path& f : foreign)
+    out.push_back({"foreign-" + f.filename().string(), read_bytes(f)});
   return out;
 }
 
@@ -190,18 +195,22 @@ class FileCorpus : public ::testing::Test {
     for (const Input& in : inputs) {
       // A reader answers a damaged file within milliseconds; 5 s is for a loaded machine.
       const std::string why = in_child(in.bytes, file, body, 5000);
-      EXPECT_TRUE(why.empty()) << kind << " input " << in.name << " (" << in.bytes.size() << " bytes): " << why;
+      EXPECT_TRUE(why.empty()) << kind << " input " << in.name << " (" << in.bytes.size()
+                               << " bytes): " << why;
       if (in.name.starts_with("found-")) ++found;
     }
-    std::cerr << kind << ": " << inputs.size() << " inputs (" << found << " reproducers of fixed findings) in "
-              << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s\n";
+    std::cerr << kind << ": " << inputs.size() << " inputs (" << found
+              << " reproducers of fixed findings) in "
+              << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
+              << " s\n";
     // What cannot be fixed here (a crash inside HDF5): reported. A hang or a wrong exception
     // would be ours, and fails.
     for (const fs::path& f : files_in(kCorpus / "open-issues" / kind)) {
       const std::string why = in_child(read_bytes(f), file, body, 5000);
       std::cerr << kind << " open issue (HDF5) " << f.filename().string() << ": "
                 << (why.empty() ? "no crash in this build (it crashes under ASan)" : why) << "\n";
-      EXPECT_FALSE(why.starts_with("hung") || why.starts_with("exit")) << f.filename() << ": " << why;
+      EXPECT_FALSE(why.starts_with("hung") || why.starts_with("exit"))
+          << f.filename() << ": " << why;
       if (strict()) {
         EXPECT_TRUE(why.empty()) << f.filename() << ": " << why;
       }
@@ -257,10 +266,15 @@ TEST_F(FileCorpus, TimeSeries) {
 // Scene files that a parser must accept although they look odd.
 // (Several are refused by grancyld's own checks instead: omega 0, a run too long to count,
 // profile bins too fine.)
-const std::set<std::string> kOddButValid = {
-    "syntax-bom-and-crlf.toml",      "particles-too-dense.toml",     "range-huge-revolutions.toml",
-    "range-omega-huge.toml",         "range-omega-zero.toml",        "range-radial-bin-tiny.toml",
-    "range-sample-interval-tiny.toml", "range-subnormal-revolutions.toml", "schema-name-huge.toml"};
+const std::set<std::string> kOddButValid = {"syntax-bom-and-crlf.toml",
+                                            "particles-too-dense.toml",
+                                            "range-huge-revolutions.toml",
+                                            "range-omega-huge.toml",
+                                            "range-omega-zero.toml",
+                                            "range-radial-bin-tiny.toml",
+                                            "range-sample-interval-tiny.toml",
+                                            "range-subnormal-revolutions.toml",
+                                            "schema-name-huge.toml"};
 
 TEST(SceneCorpus, EveryFileIsASceneOrASceneError) {
   int accepted = 0, refused = 0;
@@ -279,7 +293,8 @@ TEST(SceneCorpus, EveryFileIsASceneOrASceneError) {
     } catch (const std::exception& e) {
       ADD_FAILURE() << name << ": not a SceneError: " << e.what();
     }
-    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0) << name;
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0)
+        << name;
     const bool want_ok = name.starts_with("valid-") || kOddButValid.count(name);
     if (!name.starts_with("found-") && !name.starts_with("file-")) {
       EXPECT_EQ(ok, want_ok) << name << (ok ? " was accepted" : " was refused");
@@ -307,12 +322,12 @@ bool valid_utf8(const std::string& s) {
 TEST(RequestCorpus, ThroughTheDaemon) {
   grancyl::test::TempDir tmp;
   grancyl::test::Daemon daemon(tmp.path() / "data",
-                               {"--max-particles", "20000", "--max-particle-steps", "2000000", "--max-concurrent-runs", "2",
-                                "--threads-per-run", "1"});
+                               {"--max-particles", "20000", "--max-particle-steps", "2000000",
+                                "--max-concurrent-runs", "2", "--threads-per-run", "1"});
   auto stub = v1::Grancyl::NewStub(daemon.channel());
-  const std::set<grpc::StatusCode> clean = {grpc::StatusCode::OK, grpc::StatusCode::INVALID_ARGUMENT,
-                                            grpc::StatusCode::RESOURCE_EXHAUSTED,
-                                            grpc::StatusCode::ALREADY_EXISTS};
+  const std::set<grpc::StatusCode> clean = {
+      grpc::StatusCode::OK, grpc::StatusCode::INVALID_ARGUMENT,
+      grpc::StatusCode::RESOURCE_EXHAUSTED, grpc::StatusCode::ALREADY_EXISTS};
   std::map<int, int> codes;
   int calls = 0;
   int started = 0;
@@ -330,10 +345,12 @@ TEST(RequestCorpus, ThroughTheDaemon) {
       ++codes[st.error_code()];
       // A string field that is not UTF-8 makes the request unparsable: gRPC itself refuses it
       // (INTERNAL, before any handler runs).
-      const bool unparsable = st.error_code() == grpc::StatusCode::INTERNAL && !valid_utf8(req.scene_toml());
+      const bool unparsable =
+          st.error_code() == grpc::StatusCode::INTERNAL && !valid_utf8(req.scene_toml());
       EXPECT_TRUE(clean.count(st.error_code()) || unparsable)
           << what << ": " << st.error_code() << " " << st.error_message();
-      EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 10.0) << what;
+      EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 10.0)
+          << what;
       if (st.error_code() == grpc::StatusCode::INVALID_ARGUMENT) {
         EXPECT_FALSE(st.error_message().empty()) << what;
       }
@@ -360,7 +377,8 @@ TEST(RequestCorpus, ThroughTheDaemon) {
       v1::RunInfo info;
       auto c = grancyl::test::context(10);
       const grpc::Status gs = stub->GetRun(c.get(), g, &info);
-      ASSERT_TRUE(gs.ok()) << what << ": the daemon stopped answering: " << gs.error_message() << "\n"
+      ASSERT_TRUE(gs.ok()) << what << ": the daemon stopped answering: " << gs.error_message()
+                           << "\n"
                            << daemon.log();
       if (info.state() >= v1::RUN_STATE_FINISHED) {
         ++outcomes[info.state()];
@@ -389,16 +407,19 @@ TEST(RequestCorpus, ThroughTheDaemon) {
   EXPECT_EQ(hresp.status(), grpc::health::v1::HealthCheckResponse::SERVING);
   const std::string log = daemon.log();
   // (Runs that fail log an error; anything else logged as an error is a finding.)
-  for (std::size_t p = log.find("[error]"); p != std::string::npos; p = log.find("[error]", p + 1)) {
+  for (std::size_t p = log.find("[error]"); p != std::string::npos;
+       p = log.find("[error]", p + 1)) {
     const std::string line = log.substr(p, log.find('\n', p) - p);
-    EXPECT_TRUE(line.find("failed at step") != std::string::npos || line.find("cannot start") != std::string::npos)
+    EXPECT_TRUE(line.find("failed at step") != std::string::npos ||
+                line.find("cannot start") != std::string::npos)
         << line;
   }
   EXPECT_EQ(log.find("[critical]"), std::string::npos) << log;
   std::cerr << "requests: " << calls << " SubmitRun calls;";
   for (const auto& [code, n] : codes) std::cerr << " code " << code << " x" << n;
   std::cerr << "; " << started << " accepted scenes run briefly, ended:";
-  for (const auto& [state, n] : outcomes) std::cerr << " " << v1::RunState_Name(static_cast<v1::RunState>(state)) << " x" << n;
+  for (const auto& [state, n] : outcomes)
+    std::cerr << " " << v1::RunState_Name(static_cast<v1::RunState>(state)) << " x" << n;
   std::cerr << "\n";
 }
 

@@ -110,8 +110,8 @@ inline SimulationState random_state(std::size_t n, std::size_t contacts, std::ui
   s.phase = u(rng);
   s.wall_angle = -u(rng);
   for (std::size_t k = 0; k < contacts / 2; ++k)
-    s.wall_contacts.push_back({static_cast<std::uint32_t>(rng() % n), static_cast<std::uint32_t>(rng() % 5000),
-                               u(rng), u(rng), u(rng)});
+    s.wall_contacts.push_back({static_cast<std::uint32_t>(rng() % n),
+                               static_cast<std::uint32_t>(rng() % 5000), u(rng), u(rng), u(rng)});
   s.grow = 0.75;
   return s;
 }

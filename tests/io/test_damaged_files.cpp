@@ -44,21 +44,23 @@ std::string in_child(const std::function<void()>& body, int seconds = 10) {
   ::waitpid(pid, &status, 0);
   if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return {};
   if (WIFSIGNALED(status))
-    return WTERMSIG(status) == SIGALRM ? "no answer in " + std::to_string(seconds) + " s"
-                                       : std::string("killed by signal ") + std::to_string(WTERMSIG(status));
+    return WTERMSIG(status) == SIGALRM
+               ? "no answer in " + std::to_string(seconds) + " s"
+               : std::string("killed by signal ") + std::to_string(WTERMSIG(status));
   return "exit " + std::to_string(WEXITSTATUS(status));
 }
 
 // Replaces dataset `path` by an empty chunked one of `dims` (extendible first axis): the
 // dataspace claims data the file never stored.
-void replace_by_unwritten(const std::filesystem::path& file, const char* path, std::vector<hsize_t> dims,
-                          hid_t type) {
+void replace_by_unwritten(const std::filesystem::path& file, const char* path,
+                          std::vector<hsize_t> dims, hid_t type) {
   iotest::Rw f(file);
   ASSERT_GE(f.id(), 0);
   H5Ldelete(f.id(), path, H5P_DEFAULT);
   std::vector<hsize_t> max = dims, chunk = dims;
   for (std::size_t i = 0; i < dims.size(); ++i) {
-    if (i == 0 || dims[i] == 0) max[i] = H5S_UNLIMITED;  // (a zero-length axis must be extendible to be chunked)
+    if (i == 0 || dims[i] == 0)
+      max[i] = H5S_UNLIMITED;  // (a zero-length axis must be extendible to be chunked)
     chunk[i] = i == 0 ? 1 : std::max<hsize_t>(std::min<hsize_t>(dims[i], 1u << 16), 1);
   }
   hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), max.data());
@@ -89,11 +91,13 @@ TEST(DamagedFiles, CheckpointWithAHugeDataspaceIsAFormatError) {
   io::write_checkpoint(dir / "ckpt.h5", iotest::random_state(50, 1, 1), scene, "");
   // 2^40 particles, stored nowhere: reading it used to ask for 8 TiB.
   replace_by_unwritten(dir / "ckpt.h5", "/particles/x", {hsize_t{1} << 40}, H5T_NATIVE_DOUBLE);
-  EXPECT_EQ(format_error_object([&] { io::read_checkpoint_unchecked(dir / "ckpt.h5"); }), "/particles/x");
+  EXPECT_EQ(format_error_object([&] { io::read_checkpoint_unchecked(dir / "ckpt.h5"); }),
+            "/particles/x");
   // One array longer than the particle count: refused by its shape before it is read.
   io::write_checkpoint(dir / "b.h5", iotest::random_state(50, 1, 1), scene, "");
   replace_by_unwritten(dir / "b.h5", "/particles/vx", {hsize_t{1} << 40}, H5T_NATIVE_DOUBLE);
-  EXPECT_EQ(format_error_object([&] { io::read_checkpoint_unchecked(dir / "b.h5"); }), "/particles/vx");
+  EXPECT_EQ(format_error_object([&] { io::read_checkpoint_unchecked(dir / "b.h5"); }),
+            "/particles/vx");
 }
 
 TEST(DamagedFiles, SnapshotWithHugeDataspacesIsAFormatError) {
@@ -104,26 +108,31 @@ TEST(DamagedFiles, SnapshotWithHugeDataspacesIsAFormatError) {
   }
   std::filesystem::copy_file(dir / "s.h5", dir / "frames.h5");
   // 2^32 frames of 40 particles: 2 TB of positions that are not in the file.
-  replace_by_unwritten(dir / "frames.h5", "/particles/all/position/value", {hsize_t{1} << 32, 40, 3},
-                       H5T_NATIVE_FLOAT);
-  EXPECT_EQ(format_error_object([&] { io::H5mdReader r(dir / "frames.h5"); }), "/particles/all/position/value");
+  replace_by_unwritten(dir / "frames.h5", "/particles/all/position/value",
+                       {hsize_t{1} << 32, 40, 3}, H5T_NATIVE_FLOAT);
+  EXPECT_EQ(format_error_object([&] { io::H5mdReader r(dir / "frames.h5"); }),
+            "/particles/all/position/value");
   // The per-frame step array: 2^40 entries.
   std::filesystem::copy_file(dir / "s.h5", dir / "step.h5");
-  replace_by_unwritten(dir / "step.h5", "/particles/all/position/step", {hsize_t{1} << 40}, H5T_NATIVE_INT64);
-  EXPECT_EQ(format_error_object([&] { io::H5mdReader r(dir / "step.h5"); }), "/particles/all/position/step");
+  replace_by_unwritten(dir / "step.h5", "/particles/all/position/step", {hsize_t{1} << 40},
+                       H5T_NATIVE_INT64);
+  EXPECT_EQ(format_error_object([&] { io::H5mdReader r(dir / "step.h5"); }),
+            "/particles/all/position/step");
   // Zero particles, but 2^50 frames: empty rows must not make every per-frame array that long.
   std::filesystem::copy_file(dir / "s.h5", dir / "empty.h5");
   replace_by_unwritten(dir / "empty.h5", "/particles/all/position/value", {hsize_t{1} << 50, 0, 3},
                        H5T_NATIVE_FLOAT);
-  EXPECT_EQ(format_error_object([&] { io::H5mdReader r(dir / "empty.h5"); }), "/particles/all/position/value");
+  EXPECT_EQ(format_error_object([&] { io::H5mdReader r(dir / "empty.h5"); }),
+            "/particles/all/position/value");
   // Box edges whose dimensions multiply past 2^64: a wrapped element count would size the
   // buffer that HDF5 then fills (in a child: without the check this overruns the heap).
   std::filesystem::copy_file(dir / "s.h5", dir / "edges.h5");
   iotest::delete_link(dir / "edges.h5", "/particles/all/box/edges");
-  replace_by_unwritten(dir / "edges.h5", "/particles/all/box/edges", {(hsize_t{1} << 40) + 1, hsize_t{1} << 24},
-                       H5T_NATIVE_DOUBLE);
+  replace_by_unwritten(dir / "edges.h5", "/particles/all/box/edges",
+                       {(hsize_t{1} << 40) + 1, hsize_t{1} << 24}, H5T_NATIVE_DOUBLE);
   EXPECT_EQ(in_child([&] {
-              const std::string o = format_error_object([&] { io::H5mdReader r(dir / "edges.h5"); });
+              const std::string o =
+                  format_error_object([&] { io::H5mdReader r(dir / "edges.h5"); });
               if (o != "/particles/all/box/edges") throw std::runtime_error(o);
             }),
             "");
@@ -144,7 +153,8 @@ TEST(DamagedFiles, ChunkShorterThanItsShapeIsAFormatError) {
     ASSERT_GE(f.id(), 0);
     const char* path = "/particles/all/position/value";
     H5Ldelete(f.id(), path, H5P_DEFAULT);
-    hsize_t dims[3] = {2, hsize_t(n), 3}, max[3] = {H5S_UNLIMITED, hsize_t(n), 3}, chunk[3] = {1, hsize_t(n), 3};
+    hsize_t dims[3] = {2, hsize_t(n), 3}, max[3] = {H5S_UNLIMITED, hsize_t(n), 3},
+            chunk[3] = {1, hsize_t(n), 3};
     hid_t space = H5Screate_simple(3, dims, max);
     hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
     H5Pset_chunk(dcpl, 3, chunk);
@@ -153,7 +163,8 @@ TEST(DamagedFiles, ChunkShorterThanItsShapeIsAFormatError) {
     ASSERT_GE(d, 0);
     std::vector<float> whole(n * 3, 1.0f);
     hsize_t at0[3] = {0, 0, 0}, at1[3] = {1, 0, 0};
-    ASSERT_GE(H5Dwrite_chunk(d, H5P_DEFAULT, 0, at0, whole.size() * sizeof(float), whole.data()), 0);
+    ASSERT_GE(H5Dwrite_chunk(d, H5P_DEFAULT, 0, at0, whole.size() * sizeof(float), whole.data()),
+              0);
     // Frame 1: 121 bytes where 480 belong.
     ASSERT_GE(H5Dwrite_chunk(d, H5P_DEFAULT, 0, at1, 121, whole.data()), 0);
     H5Dclose(d);
@@ -197,7 +208,8 @@ TEST(DamagedFiles, TimeSeriesWithADamagedSuperblockAnswersAtOnce) {
               }),
               "")
         << name;
-    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0) << name;
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0)
+        << name;
   }
   // The writer's resume (RunDriver reading timeseries.h5 after a restart) goes through the same
   // reader: it sets the file aside instead of waiting for it.

@@ -1,5 +1,6 @@
 // Renderer tests: pictures checked pixel by pixel, through the decoded PNG and through the
 // per-pixel record of which particle is seen (RenderInfo::visible).
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -9,8 +10,6 @@
 #include <random>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "grancyl/render/image.hpp"
 #include "grancyl/render/renderer.hpp"
@@ -23,9 +22,9 @@ class Scratch {
  public:
   Scratch() {
     const auto* t = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = std::filesystem::temp_directory_path() /
-            ("grancyl-render-" + std::to_string(::getpid()) + "-" + t->test_suite_name() + "." +
-             t->name());
+    path_ =
+        std::filesystem::temp_directory_path() / ("grancyl-render-" + std::to_string(::getpid()) +
+                                                  "-" + t->test_suite_name() + "." + t->name());
     std::filesystem::remove_all(path_);
     std::filesystem::create_directories(path_);
   }
@@ -46,12 +45,20 @@ struct Bed {
   std::vector<std::uint32_t> id;
   gr::ParticleView view() const {
     gr::ParticleView v;
-    v.x = x; v.y = y; v.z = z; v.diameter = d; v.species = species; v.id = id;
+    v.x = x;
+    v.y = y;
+    v.z = z;
+    v.diameter = d;
+    v.species = species;
+    v.id = id;
     if (!scalar.empty()) v.scalar = scalar;
     return v;
   }
   void add(double px, double py, double pz, double dia, int s) {
-    x.push_back(px); y.push_back(py); z.push_back(pz); d.push_back(dia);
+    x.push_back(px);
+    y.push_back(py);
+    z.push_back(pz);
+    d.push_back(dia);
     species.push_back(static_cast<std::uint8_t>(s));
     id.push_back(static_cast<std::uint32_t>(1000 + id.size()));  // ids are not indices
   }
@@ -155,10 +162,16 @@ TEST(Render, TopViewShowsTheTwoBandsInTheirHalves) {
     for (int x = 0; x < img.width; ++x) {
       const int half = x < img.width / 2 ? 0 : 1;
       switch (paper_hue(img.at(x, y))) {
-        case Hue::kSilver: ++silver[half]; break;
-        case Hue::kGold: ++gold[half]; break;
-        case Hue::kBackground: break;
-        default: ++other;
+        case Hue::kSilver:
+          ++silver[half];
+          break;
+        case Hue::kGold:
+          ++gold[half];
+          break;
+        case Hue::kBackground:
+          break;
+        default:
+          ++other;
       }
       // Exact: the particle seen left of the middle is big, right of it small (one column of
       // slack where the bands meet).
@@ -167,8 +180,8 @@ TEST(Render, TopViewShowsTheTwoBandsInTheirHalves) {
         EXPECT_EQ(bed.species[k], half == 0 ? 1 : 0) << "pixel " << x << "," << y;
       }
     }
-  EXPECT_GT(silver[0], 5000);  // big (silver) on the left, z < L/2
-  EXPECT_GT(gold[1], 5000);    // small (gold) on the right
+  EXPECT_GT(silver[0], 5000);          // big (silver) on the left, z < L/2
+  EXPECT_GT(gold[1], 5000);            // small (gold) on the right
   EXPECT_LT(gold[0], silver[0] / 50);  // big grains reach a little past z = L/2
   EXPECT_LT(silver[1], gold[1] / 20);
   EXPECT_EQ(other, 0);
@@ -185,8 +198,8 @@ TEST(Render, SpeciesFilterLeavesNoPixelOfTheOtherColour) {
       o.filters.species = s;
       gr::RenderInfo info;
       const gr::Image img = png_round_trip(gr::render(bed.view(), kDrum, o, &info), dir, "s.png");
-      EXPECT_EQ(info.drawn, static_cast<std::size_t>(std::count(
-                                bed.species.begin(), bed.species.end(), s)));
+      EXPECT_EQ(info.drawn,
+                static_cast<std::size_t>(std::count(bed.species.begin(), bed.species.end(), s)));
       long wanted = 0, unwanted = 0;
       for (int y = 0; y < img.height; ++y)
         for (int x = 0; x < img.width; ++x) {
@@ -228,8 +241,8 @@ TEST(Render, SliceShowsOnlyParticlesInsideIt) {
     }
   EXPECT_GT(blue, 5000);
   EXPECT_EQ(red, 0);
-  const auto inside = static_cast<std::size_t>(
-      std::count(bed.scalar.begin(), bed.scalar.end(), 0.0));
+  const auto inside =
+      static_cast<std::size_t>(std::count(bed.scalar.begin(), bed.scalar.end(), 0.0));
   EXPECT_EQ(info.drawn, inside);
   for (std::int32_t k : info.visible)
     if (k >= 0) {
@@ -296,14 +309,14 @@ TEST(Render, NearSphereOccludesFarOne) {
     const gr::Image img = gr::render(b.view(), kDrum, plain(gr::View::kAxial), &info);
     auto seen_at = [&](double x, double y, double z) {
       const auto p = info.to_pixel(x, y, z);
-      return info.visible[static_cast<std::size_t>(p[1]) * img.width +
-                          static_cast<std::size_t>(p[0])];
+      return info
+          .visible[static_cast<std::size_t>(p[1]) * img.width + static_cast<std::size_t>(p[0])];
     };
     EXPECT_EQ(seen_at(0, 0, 0), near);
     EXPECT_EQ(paper_hue(img.at(static_cast<int>(info.to_pixel(0, 0, 0)[0]),
                                static_cast<int>(info.to_pixel(0, 0, 0)[1]))),
               Hue::kGold);
-    EXPECT_EQ(seen_at(3.0, 0, 0), far);   // outside the near disc, inside the far one
+    EXPECT_EQ(seen_at(3.0, 0, 0), far);  // outside the near disc, inside the far one
     EXPECT_EQ(seen_at(0, -3.0, 0), far);
     EXPECT_EQ(seen_at(5.0, 0, 0), -1);
   }
@@ -313,15 +326,15 @@ TEST(Render, IntersectingSpheresUsePerPixelDepth) {
   // A's centre is nearer, but near A's rim B's surface is in front: one depth per disc would
   // show A there.
   Bed b;
-  b.add(0, 0, 20, 4, 0);    // A: radius 2, centre depth 20
-  b.add(1, 0, 19, 4, 1);    // B: radius 2, centre depth 19
+  b.add(0, 0, 20, 4, 0);  // A: radius 2, centre depth 20
+  b.add(1, 0, 19, 4, 1);  // B: radius 2, centre depth 19
   gr::RenderInfo info;
   gr::RenderOptions o = plain(gr::View::kAxial);
   const gr::Image img = gr::render(b.view(), kDrum, o, &info);
   auto seen_at = [&](double x) {
     const auto p = info.to_pixel(x, 0, 0);
-    return info.visible[static_cast<std::size_t>(p[1]) * img.width +
-                        static_cast<std::size_t>(p[0])];
+    return info
+        .visible[static_cast<std::size_t>(p[1]) * img.width + static_cast<std::size_t>(p[0])];
   };
   EXPECT_EQ(seen_at(0.0), 0);   // depth A 22.0, B 20.7
   EXPECT_EQ(seen_at(1.95), 1);  // depth A 20.44, B 20.76

@@ -1,15 +1,14 @@
 // Rendering H5MD files: frame series, selections followed across frames, the command line.
+#include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
-#include <gtest/gtest.h>
 
 #include "grancyl/io/h5md.hpp"
 #include "grancyl/render/cli.hpp"
@@ -171,7 +170,8 @@ TEST(Series, ScalarColouringFromTheFrame) {
   for (int y = 40; y < img.height; ++y)
     for (int x = 0; x < img.width; ++x) {
       const gr::Rgb c = img.at(x, y);
-      if (c.r > 1.5 * c.b && c.r > 1.5 * c.g && c.r > 60) (x < img.width / 2 ? left_red : right_red)++;
+      if (c.r > 1.5 * c.b && c.r > 1.5 * c.g && c.r > 60)
+        (x < img.width / 2 ? left_red : right_red)++;
     }
   EXPECT_GT(right_red, 200);
   EXPECT_EQ(left_red, 0);
@@ -203,8 +203,8 @@ TEST(Cli, SingleFrameSeriesAndErrors) {
             0);
   EXPECT_TRUE(std::filesystem::exists(dir / "seq" / "frame_000002.png"));
 
-  EXPECT_EQ(run_cli({file, "-o", (dir / "sel.png").string(), "--select-frame", "0",
-                     "--select-z", "0.1L:0.3L", "--select-species", "big", "--save-ids",
+  EXPECT_EQ(run_cli({file, "-o", (dir / "sel.png").string(), "--select-frame", "0", "--select-z",
+                     "0.1L:0.3L", "--select-species", "big", "--save-ids",
                      (dir / "ids.txt").string(), "--size", "200x120", "-q"}),
             0);
   EXPECT_TRUE(std::filesystem::exists(dir / "ids.txt"));
@@ -232,8 +232,8 @@ TEST(Cli, SubcommandForAParentProgram) {
   CLI::App* cmd = gr::add_render_subcommand(app, action);
   EXPECT_EQ(cmd->get_name(), "render");
   const std::string out = (dir / "sub.png").string();
-  std::vector<std::string> args = {"grancyl-client", "render", file, "-o", out, "--view",
-                                   "axial", "--size", "160x90", "-q"};
+  std::vector<std::string> args = {"grancyl-client", "render", file,     "-o",     out,
+                                   "--view",         "axial",  "--size", "160x90", "-q"};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   app.parse(static_cast<int>(argv.size()), argv.data());

@@ -53,14 +53,15 @@ Daemon::Daemon(const fs::path& data_dir, std::vector<std::string> args,
   static int counter = 0;  // distinct log and port files within one test process
   const int n = ++counter;
   fs::create_directories(data_dir);
-  const fs::path port_file = data_dir.parent_path() / ("port-" + std::to_string(::getpid()) + "-" + std::to_string(n));
+  const fs::path port_file =
+      data_dir.parent_path() / ("port-" + std::to_string(::getpid()) + "-" + std::to_string(n));
   fs::remove(port_file);
   log_file_ = data_dir.parent_path() / ("grancyld-" + std::to_string(n) + ".log");
 
   const std::string bin = daemon_path();
-  std::vector<std::string> argv_s = {bin, "--listen", "127.0.0.1:0", "--data-dir",
-                                     data_dir.string(), "--port-file", port_file.string(),
-                                     "--log-level", "debug"};
+  std::vector<std::string> argv_s = {
+      bin,           "--listen",         "127.0.0.1:0", "--data-dir", data_dir.string(),
+      "--port-file", port_file.string(), "--log-level", "debug"};
   argv_s.insert(argv_s.end(), args.begin(), args.end());
   argv_s.insert(argv_s.begin(), launcher.begin(), launcher.end());
   std::vector<char*> argv;
@@ -71,8 +72,9 @@ Daemon::Daemon(const fs::path& data_dir, std::vector<std::string> args,
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, 1, log_file_.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
   posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  const int rc = launcher.empty() ? posix_spawn(&pid_, bin.c_str(), &fa, nullptr, argv.data(), environ)
-                                  : posix_spawnp(&pid_, argv[0], &fa, nullptr, argv.data(), environ);
+  const int rc = launcher.empty()
+                     ? posix_spawn(&pid_, bin.c_str(), &fa, nullptr, argv.data(), environ)
+                     : posix_spawnp(&pid_, argv[0], &fa, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
   if (rc != 0) throw std::runtime_error("cannot start " + bin + ": " + std::strerror(rc));
 
@@ -165,8 +167,8 @@ double Daemon::cpu_seconds() const {
 
 int run_grancyld_to_exit(const std::vector<std::string>& args, std::string& log, double seconds) {
   static int counter = 0;
-  const fs::path out = fs::temp_directory_path() /
-                       ("grancyld-exit-" + std::to_string(::getpid()) + "-" + std::to_string(++counter) + ".log");
+  const fs::path out = fs::temp_directory_path() / ("grancyld-exit-" + std::to_string(::getpid()) +
+                                                    "-" + std::to_string(++counter) + ".log");
   const std::string bin = daemon_path();
   std::vector<std::string> argv_s = {bin};
   argv_s.insert(argv_s.end(), args.begin(), args.end());

@@ -47,7 +47,7 @@ class Daemon {
   int terminate();          // SIGTERM, wait; the exit status (-1: killed by a signal)
   std::string log() const;  // the daemon's output so far
   const std::filesystem::path& log_file() const { return log_file_; }
-  long rss_kib() const;     // resident set size from /proc (-1 if unknown)
+  long rss_kib() const;        // resident set size from /proc (-1 if unknown)
   double cpu_seconds() const;  // user + system CPU time so far, all threads (-1 if unknown)
 
  private:
@@ -59,7 +59,8 @@ class Daemon {
 
 // Runs grancyld with `args` (nothing added) until it exits, at most `seconds`. Returns the
 // exit status (-1: killed or timed out) and its output in `log`.
-int run_grancyld_to_exit(const std::vector<std::string>& args, std::string& log, double seconds = 30);
+int run_grancyld_to_exit(const std::vector<std::string>& args, std::string& log,
+                         double seconds = 30);
 
 // A client context whose deadline is `seconds` from now.
 std::unique_ptr<grpc::ClientContext> context(double seconds = 10);

@@ -47,7 +47,8 @@ static int should_fail(int fd) {
       long count = 0;
       char suffix[4096] = {0};
       const size_t plen = strlen(path);
-      if (got > 0 && sscanf(text, "%d %ld %4095s", &err, &count, suffix) == 3 && err > 0 && count != 0) {
+      if (got > 0 && sscanf(text, "%d %ld %4095s", &err, &count, suffix) == 3 && err > 0 &&
+          count != 0) {
         const size_t slen = strlen(suffix);
         if (plen >= slen && strcmp(path + plen - slen, suffix) == 0) {
           fail = err;

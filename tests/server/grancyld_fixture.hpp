@@ -2,8 +2,8 @@
 // fixture with a real grancyld and helpers over its stub.
 #pragma once
 
-#include <gtest/gtest.h>
 #include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
 
 #include <chrono>
 #include <set>
@@ -38,7 +38,8 @@ class DaemonFixture : public ::testing::Test {
  protected:
   std::filesystem::path data_dir() const { return tmp_.path() / "data"; }
 
-  void start_daemon(std::vector<std::string> args = {"--max-concurrent-runs", "1", "--threads-per-run", "1"},
+  void start_daemon(std::vector<std::string> args = {"--max-concurrent-runs", "1",
+                                                     "--threads-per-run", "1"},
                     std::shared_ptr<grpc::ChannelCredentials> creds = nullptr) {
     daemon_.reset();
     daemon_ = std::make_unique<Daemon>(data_dir(), args, creds);

@@ -6,8 +6,8 @@
 //
 // GRANCYL_KILL_ROUNDS (default 20) and GRANCYL_KILL_SECONDS (default 60) size the kill loop;
 // GRANCYL_KILL_SEED repeats a sequence of kill moments.
-#include <gtest/gtest.h>
 #include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
 #include <sys/mount.h>
 #include <unistd.h>
 
@@ -55,11 +55,13 @@ std::vector<EventKey> replayable(const std::vector<v1::Event>& evs) {
         if (!m.ends_with(" (interval)") && !m.ends_with(" (finished)")) continue;
         break;
       case v1::EVENT_KIND_SNAPSHOT:
-      case v1::EVENT_KIND_FINISHED: break;
+      case v1::EVENT_KIND_FINISHED:
+        break;
       case v1::EVENT_KIND_MILESTONE:
         if (!m.starts_with("revolution ")) continue;
         break;
-      default: continue;
+      default:
+        continue;
     }
     out.emplace_back(e.kind(), e.step(), m);
   }
@@ -70,7 +72,8 @@ std::vector<EventKey> replayable(const std::vector<v1::Event>& evs) {
 std::string describe(const std::vector<EventKey>& v) {
   std::string s;
   for (const auto& [k, step, m] : v)
-    s += "  " + v1::EventKind_Name(static_cast<v1::EventKind>(k)) + " @" + std::to_string(step) + " " + m + "\n";
+    s += "  " + v1::EventKind_Name(static_cast<v1::EventKind>(k)) + " @" + std::to_string(step) +
+         " " + m + "\n";
   return s;
 }
 
@@ -85,7 +88,8 @@ struct Outcome {
 
 // `got` is the end of `ref`: what a file started anew after a crash holds.
 bool is_tail_of(const std::vector<std::int64_t>& got, const std::vector<std::int64_t>& ref) {
-  return got.size() <= ref.size() && std::equal(got.begin(), got.end(), ref.end() - static_cast<std::ptrdiff_t>(got.size()));
+  return got.size() <= ref.size() &&
+         std::equal(got.begin(), got.end(), ref.end() - static_cast<std::ptrdiff_t>(got.size()));
 }
 
 class FaultTest : public DaemonFixture {
@@ -106,7 +110,8 @@ class FaultTest : public DaemonFixture {
           fs::copy_file(data_dir() / "runs" / id / name, fs::path(keep) / (id + "-" + name),
                         fs::copy_options::overwrite_existing, ec);
     for (const auto& e : evs)
-      if (e.kind() == v1::EVENT_KIND_WARNING && e.message().find(".damaged") != std::string::npos) o.file_set_aside = true;
+      if (e.kind() == v1::EVENT_KIND_WARNING && e.message().find(".damaged") != std::string::npos)
+        o.file_set_aside = true;
     const fs::path dir = data_dir() / "runs" / id;
     try {
       const auto ts = grancyl::io::read_timeseries(dir / "timeseries.h5");
@@ -117,7 +122,8 @@ class FaultTest : public DaemonFixture {
     if (fs::exists(dir / "snapshots.h5")) {
       try {
         grancyl::io::H5mdReader r(dir / "snapshots.h5");
-        for (std::size_t i = 0; i < r.info().frames; ++i) o.snapshot_steps.push_back(r.frame(i).step);
+        for (std::size_t i = 0; i < r.info().frames; ++i)
+          o.snapshot_steps.push_back(r.frame(i).step);
       } catch (const std::exception& e) {
         ADD_FAILURE() << id << ": snapshots.h5 unreadable: " << e.what();
       }
@@ -142,14 +148,18 @@ class FaultTest : public DaemonFixture {
       EXPECT_EQ(got.samples[i].step(), ref.samples[i].step()) << id << " sample " << i;
       EXPECT_EQ(got.samples[i].s_a(), ref.samples[i].s_a()) << id << " sample " << i;
       EXPECT_EQ(got.samples[i].s_r(), ref.samples[i].s_r()) << id << " sample " << i;
-      EXPECT_EQ(got.samples[i].kinetic_energy(), ref.samples[i].kinetic_energy()) << id << " sample " << i;
+      EXPECT_EQ(got.samples[i].kinetic_energy(), ref.samples[i].kinetic_energy())
+          << id << " sample " << i;
     }
-    EXPECT_EQ(got.events, ref.events) << id << ": engine events differ from the uninterrupted run\n got:\n"
-                                      << describe(got.events) << " want:\n" << describe(ref.events);
+    EXPECT_EQ(got.events, ref.events)
+        << id << ": engine events differ from the uninterrupted run\n got:\n"
+        << describe(got.events) << " want:\n"
+        << describe(ref.events);
     if (got.file_set_aside) {
       // The file begun anew holds the frames / rows from the restart on.
       EXPECT_TRUE(is_tail_of(got.series_steps, ref.series_steps)) << id << ": timeseries.h5 rows";
-      EXPECT_TRUE(is_tail_of(got.snapshot_steps, ref.snapshot_steps)) << id << ": snapshots.h5 frames";
+      EXPECT_TRUE(is_tail_of(got.snapshot_steps, ref.snapshot_steps))
+          << id << ": snapshots.h5 frames";
     } else {
       EXPECT_EQ(got.series_steps, ref.series_steps) << id << ": timeseries.h5 rows";
       EXPECT_EQ(got.snapshot_steps, ref.snapshot_steps) << id << ": snapshots.h5 frames";
@@ -164,7 +174,8 @@ class Watchers {
     auto start = [&](auto body) {
       auto ctx = std::make_shared<grpc::ClientContext>();
       ctxs_.push_back(ctx);
-      threads_.emplace_back([this, ch, id, ctx, body] { body(*v1::Grancyl::NewStub(ch), ctx.get(), id); });
+      threads_.emplace_back(
+          [this, ch, id, ctx, body] { body(*v1::Grancyl::NewStub(ch), ctx.get(), id); });
     };
     start([this](v1::Grancyl::Stub& s, grpc::ClientContext* ctx, const std::string& id) {
       v1::WatchSamplesRequest req;
@@ -208,7 +219,8 @@ class Watchers {
 TEST_F(FaultTest, RandomKillsResumeExactly) {
   const int target = static_cast<int>(env_number("GRANCYL_KILL_ROUNDS", 20));
   const double budget = env_number("GRANCYL_KILL_SECONDS", 60);
-  const unsigned seed = static_cast<unsigned>(env_number("GRANCYL_KILL_SEED", std::random_device{}()));
+  const unsigned seed =
+      static_cast<unsigned>(env_number("GRANCYL_KILL_SEED", std::random_device{}()));
   std::mt19937 rng(seed);
   std::cerr << "kill seed " << seed << " (GRANCYL_KILL_SEED repeats it)\n";
   const std::vector<std::string> args = {"--max-concurrent-runs", "1", "--threads-per-run", "1"};
@@ -223,7 +235,9 @@ TEST_F(FaultTest, RandomKillsResumeExactly) {
   ASSERT_FALSE(ref.events.empty());
 
   const auto t0 = std::chrono::steady_clock::now();
-  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
   std::vector<std::string> in_flight;
   int next = 0, kills = 0, in_checkpoint_write = 0, verified = 0, set_aside = 0;
   long streamed = 0;
@@ -242,7 +256,8 @@ TEST_F(FaultTest, RandomKillsResumeExactly) {
         ADD_FAILURE() << *it << " failed: " << info.last_error();
         if (const char* keep = std::getenv("GRANCYL_FAULT_ARTIFACTS")) {  // for a post-mortem
           std::error_code ec;
-          fs::copy(data_dir() / "runs" / *it, fs::path(keep) / *it, fs::copy_options::recursive, ec);
+          fs::copy(data_dir() / "runs" / *it, fs::path(keep) / *it, fs::copy_options::recursive,
+                   ec);
         }
         it = in_flight.erase(it);
       } else if (info.state() == v1::RUN_STATE_FINISHED) {
@@ -292,7 +307,8 @@ TEST_F(FaultTest, RandomKillsResumeExactly) {
         if (seen.size() == 2) {
           const auto period = seen[1] - seen[0];
           const auto early = std::chrono::microseconds(rng() % 4000);
-          std::this_thread::sleep_until(seen[1] + period - std::min<std::chrono::steady_clock::duration>(early, period));
+          std::this_thread::sleep_until(
+              seen[1] + period - std::min<std::chrono::steady_clock::duration>(early, period));
         }
         daemon_->kill9();
         ctx->TryCancel();
@@ -319,9 +335,10 @@ TEST_F(FaultTest, RandomKillsResumeExactly) {
     const v1::RunInfo info = wait_for(id, {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED}, 60);
     if (info.state() != v1::RUN_STATE_FINISHED) {
       for (const auto& e : events(id))
-        if (e.kind() == v1::EVENT_KIND_ERROR || e.kind() == v1::EVENT_KIND_WARNING || e.kind() == v1::EVENT_KIND_PAUSED)
-          std::cerr << id << " event " << e.seq() << " " << v1::EventKind_Name(e.kind()) << " @" << e.step() << ": "
-                    << e.message() << "\n";
+        if (e.kind() == v1::EVENT_KIND_ERROR || e.kind() == v1::EVENT_KIND_WARNING ||
+            e.kind() == v1::EVENT_KIND_PAUSED)
+          std::cerr << id << " event " << e.seq() << " " << v1::EventKind_Name(e.kind()) << " @"
+                    << e.step() << ": " << e.message() << "\n";
       if (const char* keep = std::getenv("GRANCYL_FAULT_ARTIFACTS")) {
         std::error_code ec;
         fs::copy(data_dir() / "runs" / id, fs::path(keep) / id, fs::copy_options::recursive, ec);
@@ -332,9 +349,9 @@ TEST_F(FaultTest, RandomKillsResumeExactly) {
   EXPECT_TRUE(in_flight.empty());
   std::cerr << "kills: " << kills << " (any moment " << modes[0] << ", aimed at a checkpoint write "
             << modes[1] << ", at a snapshot write " << modes[2] << "); " << in_checkpoint_write
-            << " left a checkpoint half-written; " << verified << " runs verified against the reference; "
-            << streamed << " stream messages read; " << set_aside
-            << " runs had a damaged output file set aside; " << elapsed() << " s\n";
+            << " left a checkpoint half-written; " << verified
+            << " runs verified against the reference; " << streamed << " stream messages read; "
+            << set_aside << " runs had a damaged output file set aside; " << elapsed() << " s\n";
   EXPECT_GE(kills, std::min(target, 10));
   EXPECT_GE(verified, 1);
 }
@@ -346,8 +363,8 @@ class Tmpfs {
  public:
   Tmpfs(const fs::path& at, const std::string& size) : at_(at) {
     fs::create_directories(at);
-    mounted_ = ::geteuid() == 0 &&
-               ::mount("tmpfs", at.c_str(), "tmpfs", 0, ("size=" + size + ",mode=0755").c_str()) == 0;
+    mounted_ = ::geteuid() == 0 && ::mount("tmpfs", at.c_str(), "tmpfs", 0,
+                                           ("size=" + size + ",mode=0755").c_str()) == 0;
   }
   ~Tmpfs() {
     if (mounted_) ::umount2(at_.c_str(), MNT_DETACH);
@@ -389,14 +406,17 @@ TEST_F(FaultTest, DiskFullPausesAndResumes) {
   for (int i = 0; i < 1000 && get("full").latest_checkpoint().empty(); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   const fs::path filler = fill_up(data_dir() / "runs");
-  const v1::RunInfo paused = wait_for("full", {v1::RUN_STATE_PAUSED, v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED}, 60);
+  const v1::RunInfo paused =
+      wait_for("full", {v1::RUN_STATE_PAUSED, v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED}, 60);
   ASSERT_EQ(paused.state(), v1::RUN_STATE_PAUSED) << paused.last_error();
   // The engine's free-space guard ("disk full: N bytes free") or the failed write itself.
   const std::string& why = paused.last_error();
-  EXPECT_TRUE(why.find("disk full") != std::string::npos || why.find("No space left") != std::string::npos)
+  EXPECT_TRUE(why.find("disk full") != std::string::npos ||
+              why.find("No space left") != std::string::npos)
       << why;
   const std::vector<v1::Event> evs = events("full");
-  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_ERROR, "write failed, run paused")) << describe(replayable(evs));
+  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_ERROR, "write failed, run paused"))
+      << describe(replayable(evs));
   // The daemon goes on serving.
   EXPECT_EQ(get("reference").state(), v1::RUN_STATE_FINISHED);
   // Room again: the run continues from memory and ends as the uninterrupted one did.
@@ -406,7 +426,8 @@ TEST_F(FaultTest, DiskFullPausesAndResumes) {
   v1::RunInfo info;
   auto ctx = context();
   ASSERT_TRUE(stub_->ResumeRun(ctx.get(), req, &info).ok());
-  const v1::RunInfo done = wait_for("full", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED, v1::RUN_STATE_PAUSED});
+  const v1::RunInfo done =
+      wait_for("full", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED, v1::RUN_STATE_PAUSED});
   ASSERT_EQ(done.state(), v1::RUN_STATE_FINISHED) << done.last_error();
   EXPECT_EQ(done.final_state_digest(), ref.info.final_state_digest());
   EXPECT_EQ(done.step(), ref.info.step());
@@ -423,14 +444,17 @@ TEST_F(FaultTest, DiskFullPausesAndResumes) {
 TEST_F(FaultTest, UnwritableRunDirectoryPauses) {
   // Root ignores permission bits; run the daemon without CAP_DAC_OVERRIDE then.
   const bool root = ::geteuid() == 0;
-  if (root && std::system("setpriv --bounding-set=-dac_override,-dac_read_search true >/dev/null 2>&1") != 0)
+  if (root &&
+      std::system("setpriv --bounding-set=-dac_override,-dac_read_search true >/dev/null 2>&1") !=
+          0)
     GTEST_SKIP() << "running as root and setpriv cannot drop CAP_DAC_OVERRIDE";
   auto start = [&] {
     daemon_.reset();
     std::vector<std::string> launcher;
     if (root) launcher = {"setpriv", "--bounding-set=-dac_override,-dac_read_search", "--"};
     daemon_ = std::make_unique<grancyl::test::Daemon>(
-        data_dir(), std::vector<std::string>{"--max-concurrent-runs", "1", "--threads-per-run", "1"}, nullptr,
+        data_dir(),
+        std::vector<std::string>{"--max-concurrent-runs", "1", "--threads-per-run", "1"}, nullptr,
         launcher);
     stub_ = v1::Grancyl::NewStub(daemon_->channel());
   };
@@ -445,8 +469,10 @@ TEST_F(FaultTest, UnwritableRunDirectoryPauses) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   const fs::path ckpts = data_dir() / "runs" / "ro" / "checkpoints";
   fs::permissions(ckpts, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
-                             fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
-  const v1::RunInfo paused = wait_for("ro", {v1::RUN_STATE_PAUSED, v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED}, 60);
+                             fs::perms::group_exec | fs::perms::others_read |
+                             fs::perms::others_exec);
+  const v1::RunInfo paused =
+      wait_for("ro", {v1::RUN_STATE_PAUSED, v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED}, 60);
   fs::permissions(ckpts, fs::perms::owner_all, fs::perm_options::add);
   ASSERT_EQ(paused.state(), v1::RUN_STATE_PAUSED) << paused.last_error();
   EXPECT_NE(paused.last_error().find("ermission denied"), std::string::npos) << paused.last_error();
@@ -456,7 +482,8 @@ TEST_F(FaultTest, UnwritableRunDirectoryPauses) {
   v1::RunInfo info;
   auto ctx = context();
   ASSERT_TRUE(stub_->ResumeRun(ctx.get(), req, &info).ok());
-  const v1::RunInfo done = wait_for("ro", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED, v1::RUN_STATE_PAUSED});
+  const v1::RunInfo done =
+      wait_for("ro", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED, v1::RUN_STATE_PAUSED});
   ASSERT_EQ(done.state(), v1::RUN_STATE_FINISHED) << done.last_error();
   EXPECT_EQ(done.final_state_digest(), ref_digest);
   outcome("ro");  // every file still reads
@@ -469,7 +496,8 @@ class FailingWrites {
  public:
   explicit FailingWrites(fs::path control) : control_(std::move(control)) {}
   std::vector<std::string> launcher() const {
-    return {"env", std::string("LD_PRELOAD=") + GRANCYL_FAIL_WRITES_SHIM, "GRANCYL_FAIL_WRITES=" + control_.string()};
+    return {"env", std::string("LD_PRELOAD=") + GRANCYL_FAIL_WRITES_SHIM,
+            "GRANCYL_FAIL_WRITES=" + control_.string()};
   }
   void fail_next(int err, const std::string& suffix) {
     const fs::path tmp = control_.string() + ".tmp";
@@ -496,8 +524,8 @@ int count_events(const std::vector<v1::Event>& evs, v1::EventKind kind, const st
 TEST_F(FaultTest, DamagedOutputIsSetAsideAndTheRunGoesOn) {
   FailingWrites fail(tmp_.path() / "fail-writes");
   daemon_ = std::make_unique<grancyl::test::Daemon>(
-      data_dir(), std::vector<std::string>{"--max-concurrent-runs", "1", "--threads-per-run", "1"}, nullptr,
-      fail.launcher());
+      data_dir(), std::vector<std::string>{"--max-concurrent-runs", "1", "--threads-per-run", "1"},
+      nullptr, fail.launcher());
   stub_ = v1::Grancyl::NewStub(daemon_->channel());
   const std::string scene = tiny_scene(6.0, 0.1, 1, "dmg", 0.05);
   submit("reference", scene, true);
@@ -507,7 +535,8 @@ TEST_F(FaultTest, DamagedOutputIsSetAsideAndTheRunGoesOn) {
 
   // Arms one failing write once the run has a checkpoint beyond `after`; waits until the write
   // has failed. Returns the checkpoint the run had.
-  auto fail_once = [&](const std::string& id, int err, const std::string& file, const std::string& after) {
+  auto fail_once = [&](const std::string& id, int err, const std::string& file,
+                       const std::string& after) {
     std::string ckpt;
     for (int i = 0; i < 2000; ++i) {
       const v1::RunInfo info = get(id);
@@ -516,7 +545,8 @@ TEST_F(FaultTest, DamagedOutputIsSetAsideAndTheRunGoesOn) {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     fail.fail_next(err, "/runs/" + id + "/" + file);
-    for (int i = 0; i < 2000 && fail.armed(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    for (int i = 0; i < 2000 && fail.armed(); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
     EXPECT_FALSE(fail.armed()) << id << ": no write to " << file << " was attempted";
     return ckpt;
   };
@@ -526,12 +556,16 @@ TEST_F(FaultTest, DamagedOutputIsSetAsideAndTheRunGoesOn) {
   submit("dmg", scene, true);
   const std::string first = fail_once("dmg", EINVAL, "snapshots.h5", "");
   fail_once("dmg", EINVAL, "timeseries.h5", first);
-  v1::RunInfo done = wait_for("dmg", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED, v1::RUN_STATE_PAUSED});
+  v1::RunInfo done =
+      wait_for("dmg", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED, v1::RUN_STATE_PAUSED});
   ASSERT_EQ(done.state(), v1::RUN_STATE_FINISHED) << done.last_error();
   std::vector<v1::Event> evs = events("dmg");
-  EXPECT_EQ(count_events(evs, v1::EVENT_KIND_ERROR, "write failed, run paused"), 2) << describe(replayable(evs));
-  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "snapshots.h5 is damaged")) << describe(replayable(evs));
-  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "timeseries.h5 is damaged")) << describe(replayable(evs));
+  EXPECT_EQ(count_events(evs, v1::EVENT_KIND_ERROR, "write failed, run paused"), 2)
+      << describe(replayable(evs));
+  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "snapshots.h5 is damaged"))
+      << describe(replayable(evs));
+  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "timeseries.h5 is damaged"))
+      << describe(replayable(evs));
   EXPECT_FALSE(has_event(evs, v1::EVENT_KIND_WARNING, "paused by a failed write"));
   EXPECT_TRUE(fs::exists(data_dir() / "runs" / "dmg" / "snapshots.h5.damaged"));
   EXPECT_TRUE(fs::exists(data_dir() / "runs" / "dmg" / "timeseries.h5.damaged"));
@@ -544,13 +578,16 @@ TEST_F(FaultTest, DamagedOutputIsSetAsideAndTheRunGoesOn) {
   // 2. A full disk is not damage: paused, the file stays where it is; ResumeRun finishes it.
   submit("full", scene, true);
   fail_once("full", ENOSPC, "snapshots.h5", "");
-  v1::RunInfo paused = wait_for("full", {v1::RUN_STATE_PAUSED, v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED}, 60);
+  v1::RunInfo paused =
+      wait_for("full", {v1::RUN_STATE_PAUSED, v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED}, 60);
   ASSERT_EQ(paused.state(), v1::RUN_STATE_PAUSED) << paused.last_error();
-  EXPECT_NE(paused.last_error().find("No space left on device"), std::string::npos) << paused.last_error();
+  EXPECT_NE(paused.last_error().find("No space left on device"), std::string::npos)
+      << paused.last_error();
   EXPECT_NE(paused.last_error().find("snapshots.h5"), std::string::npos) << paused.last_error();
   EXPECT_FALSE(fs::exists(data_dir() / "runs" / "full" / "snapshots.h5.damaged"));
   evs = events("full");
-  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "paused by a failed write")) << describe(replayable(evs));
+  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "paused by a failed write"))
+      << describe(replayable(evs));
   EXPECT_EQ(count_events(evs, v1::EVENT_KIND_WARNING, "is damaged"), 0);
   auto resume = [&](const std::string& id) {
     v1::ResumeRunRequest req;
@@ -572,15 +609,19 @@ TEST_F(FaultTest, DamagedOutputIsSetAsideAndTheRunGoesOn) {
     last = fail_once("again", EINVAL, "snapshots.h5", last);
     if (k < 3) {
       // Requeued and running again (or already through) before the next one is armed.
-      for (int i = 0; i < 2000 && count_events(events("again"), v1::EVENT_KIND_WARNING, "is damaged") <= k; ++i)
+      for (int i = 0;
+           i < 2000 && count_events(events("again"), v1::EVENT_KIND_WARNING, "is damaged") <= k;
+           ++i)
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
   }
-  paused = wait_for("again", {v1::RUN_STATE_PAUSED, v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED}, 60);
+  paused =
+      wait_for("again", {v1::RUN_STATE_PAUSED, v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED}, 60);
   ASSERT_EQ(paused.state(), v1::RUN_STATE_PAUSED) << paused.last_error();
   EXPECT_NE(paused.last_error().find("snapshots.h5"), std::string::npos) << paused.last_error();
   evs = events("again");
-  EXPECT_EQ(count_events(evs, v1::EVENT_KIND_WARNING, "snapshots.h5 is damaged"), 3) << describe(replayable(evs));
+  EXPECT_EQ(count_events(evs, v1::EVENT_KIND_WARNING, "snapshots.h5 is damaged"), 3)
+      << describe(replayable(evs));
   EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "paused by a failed write"));
   resume("again");
   done = wait_for("again", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED, v1::RUN_STATE_PAUSED});
@@ -609,7 +650,8 @@ TEST_F(FaultTest, UnusableDataDirectoryStopsTheDaemonCleanly) {
   EXPECT_NE(log.find("registry"), std::string::npos) << log;
   // Two daemons on one data directory: the second refuses.
   start_daemon();
-  EXPECT_EQ(grancyl::test::run_grancyld_to_exit({"--listen", "127.0.0.1:0", "--data-dir", data_dir().string()}, log),
+  EXPECT_EQ(grancyl::test::run_grancyld_to_exit(
+                {"--listen", "127.0.0.1:0", "--data-dir", data_dir().string()}, log),
             1);
   EXPECT_NE(log.find("another grancyld"), std::string::npos) << log;
 }

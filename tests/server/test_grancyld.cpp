@@ -1,7 +1,7 @@
 // Integration tests: a real grancyld on 127.0.0.1, driven through the generated stubs.
 // Scenes are tiny (D = 10, L = 8, 200 particles) so a run takes about a second.
-#include <gtest/gtest.h>
 #include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <fstream>
@@ -199,7 +199,8 @@ TEST_F(GrancyldTest, InvalidRequestsMapToStatusCodes) {
     req.mutable_scene()->mutable_drum()->set_diameter(1.0);
     const grpc::Status st = call_submit(req);
     EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-    EXPECT_NE(st.error_message().find("scene.drum.diameter"), std::string::npos) << st.error_message();
+    EXPECT_NE(st.error_message().find("scene.drum.diameter"), std::string::npos)
+        << st.error_message();
     EXPECT_NE(st.error_message().find("range"), std::string::npos) << st.error_message();
   }
   {  // Structured only, a force-law coefficient out of range.
@@ -208,7 +209,8 @@ TEST_F(GrancyldTest, InvalidRequestsMapToStatusCodes) {
     req.mutable_scene()->mutable_force()->mutable_mu()->set_big_big(-1);
     const grpc::Status st = call_submit(req);
     EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-    EXPECT_NE(st.error_message().find("scene.force.mu.big_big"), std::string::npos) << st.error_message();
+    EXPECT_NE(st.error_message().find("scene.force.mu.big_big"), std::string::npos)
+        << st.error_message();
   }
   {  // TOML: named by its TOML key.
     v1::SubmitRunRequest req;
@@ -229,7 +231,8 @@ TEST_F(GrancyldTest, InvalidRequestsMapToStatusCodes) {
     req.mutable_scene()->mutable_fill()->set_from_file("../../etc/passwd");
     const grpc::Status st2 = call_submit(req);
     EXPECT_EQ(st2.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-    EXPECT_NE(st2.error_message().find("scene.fill.from_file"), std::string::npos) << st2.error_message();
+    EXPECT_NE(st2.error_message().find("scene.fill.from_file"), std::string::npos)
+        << st2.error_message();
   }
   {  // validate_only returns the canonical scene and creates nothing.
     v1::SubmitRunRequest req;
@@ -257,11 +260,13 @@ TEST_F(GrancyldTest, InvalidRequestsMapToStatusCodes) {
     v1::ResumeRunRequest req;
     req.set_run_id("states");
     auto ctx = context();
-    EXPECT_EQ(stub_->ResumeRun(ctx.get(), req, &info).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+    EXPECT_EQ(stub_->ResumeRun(ctx.get(), req, &info).error_code(),
+              grpc::StatusCode::FAILED_PRECONDITION);
     v1::CheckpointRunRequest c;
     c.set_run_id("states");
     auto ctx2 = context();
-    EXPECT_EQ(stub_->CheckpointRun(ctx2.get(), c, &info).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+    EXPECT_EQ(stub_->CheckpointRun(ctx2.get(), c, &info).error_code(),
+              grpc::StatusCode::FAILED_PRECONDITION);
   }
   {  // Unknown run; malformed run id.
     v1::GetRunRequest req;
@@ -270,7 +275,8 @@ TEST_F(GrancyldTest, InvalidRequestsMapToStatusCodes) {
     EXPECT_EQ(stub_->GetRun(ctx.get(), req, &info).error_code(), grpc::StatusCode::NOT_FOUND);
     req.set_run_id("../x");
     auto ctx2 = context();
-    EXPECT_EQ(stub_->GetRun(ctx2.get(), req, &info).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_EQ(stub_->GetRun(ctx2.get(), req, &info).error_code(),
+              grpc::StatusCode::INVALID_ARGUMENT);
   }
   {  // Cancel, then everything but reading is illegal.
     v1::CancelRunRequest req;
@@ -279,11 +285,13 @@ TEST_F(GrancyldTest, InvalidRequestsMapToStatusCodes) {
     ASSERT_TRUE(stub_->CancelRun(ctx.get(), req, &info).ok());
     EXPECT_EQ(info.state(), v1::RUN_STATE_CANCELLED);
     auto ctx2 = context();
-    EXPECT_EQ(stub_->CancelRun(ctx2.get(), req, &info).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+    EXPECT_EQ(stub_->CancelRun(ctx2.get(), req, &info).error_code(),
+              grpc::StatusCode::FAILED_PRECONDITION);
     v1::StartRunRequest s;
     s.set_run_id("states");
     auto ctx3 = context();
-    EXPECT_EQ(stub_->StartRun(ctx3.get(), s, &info).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+    EXPECT_EQ(stub_->StartRun(ctx3.get(), s, &info).error_code(),
+              grpc::StatusCode::FAILED_PRECONDITION);
   }
   {  // Artifact names that leave the run directory.
     for (const std::string name : {"../registry.sqlite3", "/etc/passwd", "a/../../b", ""}) {
@@ -334,13 +342,14 @@ TEST_F(GrancyldTest, RunLifecycle) {
     req.set_wait(true);
     auto ctx = context(30);
     const grpc::Status st = stub_->PauseRun(ctx.get(), req, &info);
-    ASSERT_TRUE(st.ok() || st.error_code() == grpc::StatusCode::FAILED_PRECONDITION) << st.error_message();
+    ASSERT_TRUE(st.ok() || st.error_code() == grpc::StatusCode::FAILED_PRECONDITION)
+        << st.error_message();
   }
   const bool paused = info.state() == v1::RUN_STATE_PAUSED;
   if (paused) {
     const std::int64_t step = info.step();
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    EXPECT_EQ(get(id).step(), step);  // really stopped
+    EXPECT_EQ(get(id).step(), step);                 // really stopped
     EXPECT_FALSE(info.latest_checkpoint().empty());  // pausing writes a checkpoint
     v1::ResumeRunRequest req;
     req.set_run_id(id);
@@ -352,7 +361,8 @@ TEST_F(GrancyldTest, RunLifecycle) {
     wait_for(id, {v1::RUN_STATE_RUNNING, v1::RUN_STATE_FINISHED});
     auto ctx2 = context(30);
     const grpc::Status st = stub_->CheckpointRun(ctx2.get(), c, &info);
-    EXPECT_TRUE(st.ok() || st.error_code() == grpc::StatusCode::FAILED_PRECONDITION) << st.error_message();
+    EXPECT_TRUE(st.ok() || st.error_code() == grpc::StatusCode::FAILED_PRECONDITION)
+        << st.error_message();
   }
   {  // Steering is accepted while live and logged.
     v1::SetOmegaRequest req;
@@ -360,7 +370,8 @@ TEST_F(GrancyldTest, RunLifecycle) {
     req.set_omega(0.5);
     auto ctx = context();
     const grpc::Status st = stub_->SetOmega(ctx.get(), req, &info);
-    EXPECT_TRUE(st.ok() || st.error_code() == grpc::StatusCode::FAILED_PRECONDITION) << st.error_message();
+    EXPECT_TRUE(st.ok() || st.error_code() == grpc::StatusCode::FAILED_PRECONDITION)
+        << st.error_message();
   }
   info = wait_for(id, {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED});
   ASSERT_EQ(info.state(), v1::RUN_STATE_FINISHED) << info.last_error();
@@ -498,7 +509,8 @@ TEST_F(GrancyldTest, SnapshotStreamDownsamples) {
     // Dequantised positions lie inside the drum.
     for (int k = 0; k < n; ++k) {
       auto q = [&](int axis) {
-        const auto* b = reinterpret_cast<const unsigned char*>(f.xyz_u16().data()) + 6 * k + 2 * axis;
+        const auto* b =
+            reinterpret_cast<const unsigned char*>(f.xyz_u16().data()) + 6 * k + 2 * axis;
         return static_cast<double>(b[0] | (b[1] << 8));
       };
       const double x = f.quant_origin().x() + q(0) * f.quant_scale().x();
@@ -571,7 +583,7 @@ TEST_F(GrancyldTest, SlowSnapshotClientGetsFewerFrames) {
   const v1::RunInfo info = get(id);
   EXPECT_EQ(info.state(), v1::RUN_STATE_FINISHED);
   EXPECT_EQ(last_step, info.step());  // the stream ends with the final state
-  const auto n = samples(id).size();   // one frame per sample was produced
+  const auto n = samples(id).size();  // one frame per sample was produced
   std::cerr << "slow client: " << frames << " frames received, " << dropped << " dropped, of " << n
             << " produced\n";
   EXPECT_LT(static_cast<std::size_t>(frames), n);
@@ -625,7 +637,8 @@ TEST_F(GrancyldTest, QueueAndLimits) {
   req.set_start(true);
   v1::SubmitRunResponse resp;
   auto ctx = context();
-  EXPECT_EQ(stub_->SubmitRun(ctx.get(), req, &resp).error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_EQ(stub_->SubmitRun(ctx.get(), req, &resp).error_code(),
+            grpc::StatusCode::RESOURCE_EXHAUSTED);
   // Too many particles for this server.
   req.set_run_id("big");
   req.set_start(false);
@@ -633,7 +646,8 @@ TEST_F(GrancyldTest, QueueAndLimits) {
   req.mutable_scene()->mutable_drum()->set_diameter(30);
   req.mutable_scene()->mutable_drum()->set_length(30);
   auto ctx2 = context();
-  EXPECT_EQ(stub_->SubmitRun(ctx2.get(), req, &resp).error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_EQ(stub_->SubmitRun(ctx2.get(), req, &resp).error_code(),
+            grpc::StatusCode::RESOURCE_EXHAUSTED);
   // Pausing the queued run takes it out of the queue.
   v1::PauseRunRequest p;
   p.set_run_id("q2");

@@ -1,7 +1,7 @@
 // Server limits of a real grancyld: every breach is a clear RESOURCE_EXHAUSTED or
 // INVALID_ARGUMENT that names the limit (its flag), and nothing is created by a refused call.
-#include <gtest/gtest.h>
 #include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
 
 #include <chrono>
 #include <thread>
@@ -23,8 +23,8 @@ class LimitsTest : public DaemonFixture {};
 
 TEST_F(LimitsTest, RunSizeAndLength) {
   // tiny_scene: 200 particles, omega 0.5, dt 0.005 -> 1257 steps per 0.5 revolution.
-  start_daemon({"--max-particles", "1000", "--max-particle-steps", "300000", "--max-concurrent-runs", "1",
-                "--threads-per-run", "1"});
+  start_daemon({"--max-particles", "1000", "--max-particle-steps", "300000",
+                "--max-concurrent-runs", "1", "--threads-per-run", "1"});
   EXPECT_TRUE(try_submit("short", tiny_scene(0.5), false).ok());
   grpc::Status st = try_submit("long", tiny_scene(1.0), false);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
@@ -82,7 +82,8 @@ TEST_F(LimitsTest, ConcurrentQueuedAndActiveRuns) {
                 "--max-active-runs", "3"});
   submit("a", tiny_scene(30.0), true);  // holds the only worker
   wait_for("a", {v1::RUN_STATE_RUNNING});
-  EXPECT_EQ(submit("b", tiny_scene(0.1), true).state(), v1::RUN_STATE_QUEUED);  // one runs at a time
+  EXPECT_EQ(submit("b", tiny_scene(0.1), true).state(),
+            v1::RUN_STATE_QUEUED);  // one runs at a time
   EXPECT_EQ(get("a").state(), v1::RUN_STATE_RUNNING);
   grpc::Status st = try_submit("c", tiny_scene(0.1), true);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
@@ -172,7 +173,8 @@ TEST_F(LimitsTest, StreamsPerClient) {
   start_daemon({"--max-streams", "10", "--max-streams-per-client", "2"});
   submit("idle", tiny_scene(0.1), false);
   // Separate channels from the same address count together.
-  auto other = v1::Grancyl::NewStub(grpc::CreateChannel(daemon_->address(), grpc::InsecureChannelCredentials()));
+  auto other = v1::Grancyl::NewStub(
+      grpc::CreateChannel(daemon_->address(), grpc::InsecureChannelCredentials()));
   bool ok1 = false, ok2 = false, ok3 = true;
   OpenStream a = open_watch(*stub_, "idle", &ok1);
   OpenStream b = open_watch(*other, "idle", &ok2);

@@ -9,9 +9,8 @@
 // default 0.15); wall time only has a loose bound (GRANCYL_LOAD_MAX_SLOWDOWN, default 2.0, at
 // most three times as long). What the streams cost the daemon is asserted as CPU time per
 // message streamed. All are printed for docs/reliability.md.
-#include <gtest/gtest.h>
 #include <grpcpp/grpcpp.h>
-
+#include <gtest/gtest.h>
 #include <sched.h>
 
 #include <atomic>
@@ -63,7 +62,8 @@ void open_streams(Streams& s, const std::string& address, const std::string& id,
   for (int i = 0; i < 4; ++i) {
     grpc::ChannelArguments args;
     args.SetInt("grpc.channel_id", i);  // distinct connections
-    channels.push_back(grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args));
+    channels.push_back(
+        grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args));
   }
   for (int i = 0; i < watchers + viewers; ++i) {
     auto ctx = std::make_shared<grpc::ClientContext>();
@@ -162,7 +162,8 @@ struct SchedTimes {
 };
 SchedTimes sched_times(pid_t daemon, pid_t tid) {
   SchedTimes t;
-  std::ifstream in("/proc/" + std::to_string(daemon) + "/task/" + std::to_string(tid) + "/schedstat");
+  std::ifstream in("/proc/" + std::to_string(daemon) + "/task/" + std::to_string(tid) +
+                   "/schedstat");
   unsigned long long run = 0, wait = 0;
   if (in >> run >> wait) t = {run / 1e9, wait / 1e9};
   return t;
@@ -178,7 +179,9 @@ class LoadTest : public DaemonFixture {
   double run_seconds(const std::string& id) {
     const v1::RunInfo info = wait_for(id, {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED}, 300);
     EXPECT_EQ(info.state(), v1::RUN_STATE_FINISHED) << info.last_error();
-    const auto ms = [](const google::protobuf::Timestamp& t) { return t.seconds() * 1000.0 + t.nanos() / 1e6; };
+    const auto ms = [](const google::protobuf::Timestamp& t) {
+      return t.seconds() * 1000.0 + t.nanos() / 1e6;
+    };
     return (ms(info.finished_at()) - ms(info.started_at())) / 1000.0;
   }
   void start_run(const std::string& id) {
@@ -203,8 +206,9 @@ TEST_F(LoadTest, HundredWatchersAndViewersCostLittle) {
   // machine another job's thread that the kernel cannot move then competes with the run alone
   // (a single-threaded benchmark made the run wait for its core 6.4 s of 11.6).
   const bool pinned = env_number("GRANCYL_LOAD_PIN", 0) != 0 && pin_run_thread(daemon_->pid());
-  std::cerr << (pinned ? "the run's thread pinned to a core of its own, everything else to the others\n"
-                       : "nothing pinned: the run competes with the clients for the same cores\n");
+  std::cerr
+      << (pinned ? "the run's thread pinned to a core of its own, everything else to the others\n"
+                 : "nothing pinned: the run competes with the clients for the same cores\n");
   const long rss_idle = daemon_->rss_kib();
   std::vector<double> quiet, loaded, cpu_quiet, cpu_loaded;
   // The run's thread: its time waiting for a CPU (taken by other jobs on a shared machine, or
@@ -227,7 +231,8 @@ TEST_F(LoadTest, HundredWatchersAndViewersCostLittle) {
     Streams s;
     open_streams(s, daemon_->address(), b, watchers, viewers);
     // Every stream is open (the watchers have their backlog, the viewers wait for a frame).
-    for (int i = 0; i < 500 && s.open < watchers; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    for (int i = 0; i < 500 && s.open < watchers; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
     cpu0 = daemon_->cpu_seconds();
     s0 = sched_times(daemon_->pid(), worker);
     start_run(b);
@@ -260,9 +265,10 @@ TEST_F(LoadTest, HundredWatchersAndViewersCostLittle) {
   // The run's wall time less the time it waited for a CPU: what the streams cost the run
   // (its own work made slower, the locks it waited for), without the competition for cores.
   const double slowdown_own = (tl - wl) / (tq - wq) - 1;
-  std::cerr << "run thread: on a CPU " << cq << " s quiet, " << cl << " s loaded; waiting for one " << wq
-            << " s quiet, " << wl << " s loaded; neither (locks, I/O) " << tq - cq - wq << " s quiet, "
-            << tl - cl - wl << " s loaded; slowdown without the waits for a CPU " << 100 * slowdown_own << " %\n";
+  std::cerr << "run thread: on a CPU " << cq << " s quiet, " << cl << " s loaded; waiting for one "
+            << wq << " s quiet, " << wl << " s loaded; neither (locks, I/O) " << tq - cq - wq
+            << " s quiet, " << tl - cl - wl << " s loaded; slowdown without the waits for a CPU "
+            << 100 * slowdown_own << " %\n";
   std::cerr << "run wall time, quiet:";
   for (double t : quiet) std::cerr << " " << t;
   std::cerr << " s; with " << watchers << " watchers + " << viewers << " viewers:";
@@ -272,19 +278,21 @@ TEST_F(LoadTest, HundredWatchersAndViewersCostLittle) {
   std::cerr << " s, loaded";
   for (double t : cpu_loaded) std::cerr << " " << t;
   std::cerr << " s; " << samples << " samples and " << frames
-            << " frames streamed; daemon RSS idle " << rss_idle / 1024 << " MiB, peak " << peak / 1024
-            << " MiB, after " << rss_after / 1024 << " MiB\n";
+            << " frames streamed; daemon RSS idle " << rss_idle / 1024 << " MiB, peak "
+            << peak / 1024 << " MiB, after " << rss_after / 1024 << " MiB\n";
   double extra_cpu = 0;
   for (std::size_t i = 0; i < cpu_quiet.size(); ++i) extra_cpu += cpu_loaded[i] - cpu_quiet[i];
-  const double per_message_us = 1e6 * extra_cpu / static_cast<double>(std::max(1L, samples + frames));
+  const double per_message_us =
+      1e6 * extra_cpu / static_cast<double>(std::max(1L, samples + frames));
   std::cerr << "daemon CPU per streamed message: " << per_message_us << " us\n";
   // On a shared machine other jobs still land on the run's core now and then; the bound is
   // loose, the figure is what docs/reliability.md reports.
   // The target (at most 5 %) holds for what the streams cost the run itself; the bound
   // leaves room for the noise of a shared machine. Wall time, which includes the competition
   // for two shared cores, only has to stay within three times.
-  if (worker > 0 && cq > 0)
+  if (worker > 0 && cq > 0) {
     EXPECT_LT(slowdown_own, env_number("GRANCYL_LOAD_MAX_OWN_SLOWDOWN", 0.15));
+  }
   EXPECT_LT(slowdown, env_number("GRANCYL_LOAD_MAX_SLOWDOWN", 2.0));
   EXPECT_LT(per_message_us, env_number("GRANCYL_LOAD_MAX_US_PER_MESSAGE", 250));
   EXPECT_LT(peak - rss_idle, 256 * 1024) << "KiB";
@@ -302,7 +310,8 @@ TEST_F(LoadTest, SlowConsumersAreThinnedNotBuffered) {
   const long rss_idle = daemon_->rss_kib();
   Streams s;
   open_streams(s, daemon_->address(), id, 100, 100, std::chrono::milliseconds(2000));
-  for (int i = 0; i < 500 && s.open < 100; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  for (int i = 0; i < 500 && s.open < 100; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   start_run(id);
   long peak = rss_idle;
   v1::RunInfo info;
@@ -333,7 +342,8 @@ TEST_F(LoadTest, StalledConsumerIsDropped) {
   grpc::ChannelArguments args;
   args.SetInt(GRPC_ARG_HTTP2_BDP_PROBE, 0);
   args.SetInt(GRPC_ARG_HTTP2_STREAM_LOOKAHEAD_BYTES, 4096);
-  auto stub = v1::Grancyl::NewStub(grpc::CreateCustomChannel(daemon_->address(), grpc::InsecureChannelCredentials(), args));
+  auto stub = v1::Grancyl::NewStub(
+      grpc::CreateCustomChannel(daemon_->address(), grpc::InsecureChannelCredentials(), args));
   v1::StreamSnapshotsRequest req;
   req.set_run_id("stall");
   req.set_include_velocities(true);

@@ -46,13 +46,18 @@ inline TestPki make_test_pki(const std::filesystem::path& dir) {
   }
   const std::string key = "-newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes";
   const bool ok =
-      run("openssl req -x509 " + key + " -keyout ca.key -out ca.pem -days 2 -subj '/CN=grancyl test CA'") &&
-      run("openssl req -x509 " + key + " -keyout other-ca.key -out other-ca.pem -days 2 -subj '/CN=other CA'") &&
+      run("openssl req -x509 " + key +
+          " -keyout ca.key -out ca.pem -days 2 -subj '/CN=grancyl test CA'") &&
+      run("openssl req -x509 " + key +
+          " -keyout other-ca.key -out other-ca.pem -days 2 -subj '/CN=other CA'") &&
       run("openssl req " + key + " -keyout server.key -out server.csr -subj '/CN=localhost'") &&
-      run("openssl x509 -req -in server.csr -CA ca.pem -CAkey ca.key -CAcreateserial -out server.pem "
+      run("openssl x509 -req -in server.csr -CA ca.pem -CAkey ca.key -CAcreateserial -out "
+          "server.pem "
           "-days 2 -extfile server.ext") &&
-      run("openssl req " + key + " -keyout client.key -out client.csr -subj '/CN=grancyl test client'") &&
-      run("openssl x509 -req -in client.csr -CA ca.pem -CAkey ca.key -CAcreateserial -out client.pem "
+      run("openssl req " + key +
+          " -keyout client.key -out client.csr -subj '/CN=grancyl test client'") &&
+      run("openssl x509 -req -in client.csr -CA ca.pem -CAkey ca.key -CAcreateserial -out "
+          "client.pem "
           "-days 2 -extfile client.ext");
   if (!ok) {
     p.error = "openssl failed: " + slurp(dir / "openssl.log");

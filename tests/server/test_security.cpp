@@ -1,8 +1,8 @@
 // Access control and name validation of a real grancyld: TLS (server and client
 // certificates, made with openssl at test time), bearer tokens, unauthenticated health
 // checks, tokens kept out of the log, and path traversal through every RPC that takes a name.
-#include <gtest/gtest.h>
 #include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
@@ -117,10 +117,12 @@ TEST_F(SecurityTest, TlsWithTokens) {
     v1::ListRunsResponse resp;
     auto ctx = context();
     ctx->AddMetadata("authorization", "Basic " + kToken1);
-    EXPECT_EQ(stub_->ListRuns(ctx.get(), req, &resp).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+    EXPECT_EQ(stub_->ListRuns(ctx.get(), req, &resp).error_code(),
+              grpc::StatusCode::UNAUTHENTICATED);
     auto ctx2 = context();
     ctx2->AddMetadata("authorization", kToken1);
-    EXPECT_EQ(stub_->ListRuns(ctx2.get(), req, &resp).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+    EXPECT_EQ(stub_->ListRuns(ctx2.get(), req, &resp).error_code(),
+              grpc::StatusCode::UNAUTHENTICATED);
   }
   // Streams and mutating calls are checked the same way (and do nothing without a token).
   EXPECT_EQ(watch_events_status(*stub_, "").error_code(), grpc::StatusCode::UNAUTHENTICATED);
@@ -131,7 +133,8 @@ TEST_F(SecurityTest, TlsWithTokens) {
     req.set_scene_toml(tiny_scene(0.1));
     v1::SubmitRunResponse resp;
     auto ctx = ctx_with("");
-    EXPECT_EQ(stub_->SubmitRun(ctx.get(), req, &resp).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+    EXPECT_EQ(stub_->SubmitRun(ctx.get(), req, &resp).error_code(),
+              grpc::StatusCode::UNAUTHENTICATED);
     auto ctx2 = ctx_with(kToken2);
     EXPECT_TRUE(stub_->SubmitRun(ctx2.get(), req, &resp).ok());
     v1::GetRunRequest g;
@@ -145,7 +148,8 @@ TEST_F(SecurityTest, TlsWithTokens) {
   EXPECT_TRUE(reflection_status(daemon_->channel(), kToken1).ok());
 
   // A plaintext client gets nowhere; nor does TLS with another CA.
-  auto plain = v1::Grancyl::NewStub(grpc::CreateChannel(daemon_->address(), grpc::InsecureChannelCredentials()));
+  auto plain = v1::Grancyl::NewStub(
+      grpc::CreateChannel(daemon_->address(), grpc::InsecureChannelCredentials()));
   const grpc::Status p = list_runs(*plain, kToken1);
   EXPECT_EQ(p.error_code(), grpc::StatusCode::UNAVAILABLE) << p.error_message();
   auto foreign = v1::Grancyl::NewStub(grpc::CreateChannel(daemon_->address(), tls(pki_.other_ca)));
@@ -153,10 +157,12 @@ TEST_F(SecurityTest, TlsWithTokens) {
 
   // Refusals are logged with the peer address and the reason, never with a token.
   const std::string log = daemon_->log();
-  EXPECT_NE(log.find("unauthenticated call to /grancyl.v1.Grancyl/ListRuns from ipv4:127.0.0.1:"), std::string::npos)
+  EXPECT_NE(log.find("unauthenticated call to /grancyl.v1.Grancyl/ListRuns from ipv4:127.0.0.1:"),
+            std::string::npos)
       << log;
   EXPECT_NE(log.find("invalid bearer token"), std::string::npos);
-  EXPECT_NE(log.find("/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo"), std::string::npos);
+  EXPECT_NE(log.find("/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo"),
+            std::string::npos);
   EXPECT_EQ(log.find(kToken1), std::string::npos);
   EXPECT_EQ(log.find(kToken2), std::string::npos);
   EXPECT_EQ(log.find("alpha-7Fq2"), std::string::npos);
@@ -190,7 +196,8 @@ TEST_F(SecurityTest, TokensOverPlaintext) {
   EXPECT_EQ(log.find(kToken2), std::string::npos);
   EXPECT_EQ(log.find("wrong-"), std::string::npos);
   std::size_t lines = 0;
-  for (std::size_t p = 0; (p = log.find("unauthenticated call", p)) != std::string::npos; ++p) ++lines;
+  for (std::size_t p = 0; (p = log.find("unauthenticated call", p)) != std::string::npos; ++p)
+    ++lines;
   EXPECT_LE(lines, 25u);
 }
 
@@ -233,82 +240,128 @@ TEST_F(SecurityTest, PathTraversalThroughEveryNamedRpc) {
   fs::create_symlink(data_dir() / "secret.txt", data_dir() / "runs" / "victim" / "link.toml");
   fs::create_directory_symlink(data_dir(), data_dir() / "runs" / "victim" / "up");
 
-  const std::vector<std::string> bad_ids = {
-      "..", ".", "../victim", "victim/..", "victim/../victim", "/etc", "victim/", "a\\..\\b",
-      "%2e%2e", "VICTIM", std::string("vic\0tim", 7), std::string(65, 'a'), "v\xc3\xa9", "victim ",
-      "", "-/.."};
+  const std::vector<std::string> bad_ids = {"..",
+                                            ".",
+                                            "../victim",
+                                            "victim/..",
+                                            "victim/../victim",
+                                            "/etc",
+                                            "victim/",
+                                            "a\\..\\b",
+                                            "%2e%2e",
+                                            "VICTIM",
+                                            std::string("vic\0tim", 7),
+                                            std::string(65, 'a'),
+                                            "v\xc3\xa9",
+                                            "victim ",
+                                            "",
+                                            "-/.."};
   int calls = 0;
   auto expect_invalid = [&](const grpc::Status& st, const std::string& rpc, const std::string& id) {
     ++calls;
     // An empty id is refused too, and anything refused says which field.
-    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << rpc << " '" << id << "': " << st.error_message();
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT)
+        << rpc << " '" << id << "': " << st.error_message();
     EXPECT_EQ(st.error_message().find(secret), std::string::npos);
   };
   for (const std::string& id : bad_ids) {
     v1::RunInfo info;
     {
-      v1::StartRunRequest r; r.set_run_id(id); auto c = context();
+      v1::StartRunRequest r;
+      r.set_run_id(id);
+      auto c = context();
       expect_invalid(stub_->StartRun(c.get(), r, &info), "StartRun", id);
     }
     {
-      v1::PauseRunRequest r; r.set_run_id(id); auto c = context();
+      v1::PauseRunRequest r;
+      r.set_run_id(id);
+      auto c = context();
       expect_invalid(stub_->PauseRun(c.get(), r, &info), "PauseRun", id);
     }
     {
-      v1::ResumeRunRequest r; r.set_run_id(id); auto c = context();
+      v1::ResumeRunRequest r;
+      r.set_run_id(id);
+      auto c = context();
       expect_invalid(stub_->ResumeRun(c.get(), r, &info), "ResumeRun", id);
     }
     {
-      v1::CheckpointRunRequest r; r.set_run_id(id); auto c = context();
+      v1::CheckpointRunRequest r;
+      r.set_run_id(id);
+      auto c = context();
       expect_invalid(stub_->CheckpointRun(c.get(), r, &info), "CheckpointRun", id);
     }
     {
-      v1::CancelRunRequest r; r.set_run_id(id); auto c = context();
+      v1::CancelRunRequest r;
+      r.set_run_id(id);
+      auto c = context();
       expect_invalid(stub_->CancelRun(c.get(), r, &info), "CancelRun", id);
     }
     {
-      v1::SetOmegaRequest r; r.set_run_id(id); r.set_omega(0.3); auto c = context();
+      v1::SetOmegaRequest r;
+      r.set_run_id(id);
+      r.set_omega(0.3);
+      auto c = context();
       expect_invalid(stub_->SetOmega(c.get(), r, &info), "SetOmega", id);
     }
     {
-      v1::GetRunRequest r; r.set_run_id(id); auto c = context();
+      v1::GetRunRequest r;
+      r.set_run_id(id);
+      auto c = context();
       expect_invalid(stub_->GetRun(c.get(), r, &info), "GetRun", id);
     }
     {
-      v1::GetSamplesRequest r; r.set_run_id(id); v1::GetSamplesResponse resp; auto c = context();
+      v1::GetSamplesRequest r;
+      r.set_run_id(id);
+      v1::GetSamplesResponse resp;
+      auto c = context();
       expect_invalid(stub_->GetSamples(c.get(), r, &resp), "GetSamples", id);
     }
     {
-      v1::GetEventsRequest r; r.set_run_id(id); v1::GetEventsResponse resp; auto c = context();
+      v1::GetEventsRequest r;
+      r.set_run_id(id);
+      v1::GetEventsResponse resp;
+      auto c = context();
       expect_invalid(stub_->GetEvents(c.get(), r, &resp), "GetEvents", id);
     }
     {
-      v1::ListArtifactsRequest r; r.set_run_id(id); v1::ListArtifactsResponse resp; auto c = context();
+      v1::ListArtifactsRequest r;
+      r.set_run_id(id);
+      v1::ListArtifactsResponse resp;
+      auto c = context();
       expect_invalid(stub_->ListArtifacts(c.get(), r, &resp), "ListArtifacts", id);
     }
     {
-      v1::WatchSamplesRequest r; r.set_run_id(id); auto c = context();
+      v1::WatchSamplesRequest r;
+      r.set_run_id(id);
+      auto c = context();
       auto rd = stub_->WatchSamples(c.get(), r);
       v1::Sample s;
       EXPECT_FALSE(rd->Read(&s));
       expect_invalid(rd->Finish(), "WatchSamples", id);
     }
     {
-      v1::WatchEventsRequest r; r.set_run_id(id); auto c = context();
+      v1::WatchEventsRequest r;
+      r.set_run_id(id);
+      auto c = context();
       auto rd = stub_->WatchEvents(c.get(), r);
       v1::Event e;
       EXPECT_FALSE(rd->Read(&e));
       expect_invalid(rd->Finish(), "WatchEvents", id);
     }
     {
-      v1::StreamSnapshotsRequest r; r.set_run_id(id); auto c = context();
+      v1::StreamSnapshotsRequest r;
+      r.set_run_id(id);
+      auto c = context();
       auto rd = stub_->StreamSnapshots(c.get(), r);
       v1::Frame f;
       EXPECT_FALSE(rd->Read(&f));
       expect_invalid(rd->Finish(), "StreamSnapshots", id);
     }
     {
-      v1::FetchArtifactRequest r; r.set_run_id(id); r.set_name("scene.toml"); auto c = context();
+      v1::FetchArtifactRequest r;
+      r.set_run_id(id);
+      r.set_name("scene.toml");
+      auto c = context();
       auto rd = stub_->FetchArtifact(c.get(), r);
       v1::ArtifactChunk ch;
       EXPECT_FALSE(rd->Read(&ch));
@@ -321,11 +374,25 @@ TEST_F(SecurityTest, PathTraversalThroughEveryNamedRpc) {
   }
 
   // Artifact names.
-  const std::vector<std::string> bad_names = {
-      "../secret.txt", "../../secret.txt", "/etc/passwd", "a/../../b", "", ".", "..", "./scene.toml",
-      "checkpoints/../../secret.txt", "scene.toml/..", "checkpoints//x", "..\\secret.txt",
-      std::string("scene.toml\0../x", 15), std::string(513, 'a'), "scene.toml ", "%2e%2e/secret.txt",
-      "/", "//etc/passwd", "up/secret.txt/"};
+  const std::vector<std::string> bad_names = {"../secret.txt",
+                                              "../../secret.txt",
+                                              "/etc/passwd",
+                                              "a/../../b",
+                                              "",
+                                              ".",
+                                              "..",
+                                              "./scene.toml",
+                                              "checkpoints/../../secret.txt",
+                                              "scene.toml/..",
+                                              "checkpoints//x",
+                                              "..\\secret.txt",
+                                              std::string("scene.toml\0../x", 15),
+                                              std::string(513, 'a'),
+                                              "scene.toml ",
+                                              "%2e%2e/secret.txt",
+                                              "/",
+                                              "//etc/passwd",
+                                              "up/secret.txt/"};
   for (const std::string& name : bad_names) {
     v1::FetchArtifactRequest r;
     r.set_run_id("victim");
@@ -339,7 +406,8 @@ TEST_F(SecurityTest, PathTraversalThroughEveryNamedRpc) {
     EXPECT_EQ(got.find(secret), std::string::npos) << name;
   }
   // Links: valid names, but never followed (NOT_FOUND), and never listed.
-  for (const std::string name : {"link.toml", "up/secret.txt", "up/runs/secret.txt", "up/registry.sqlite3"}) {
+  for (const std::string name :
+       {"link.toml", "up/secret.txt", "up/runs/secret.txt", "up/registry.sqlite3"}) {
     v1::FetchArtifactRequest r;
     r.set_run_id("victim");
     r.set_name(name);
@@ -363,9 +431,10 @@ TEST_F(SecurityTest, PathTraversalThroughEveryNamedRpc) {
     }
   }
   // fill.from_file, as TOML and as a structured field: only "<run-id>/<artifact>" of a run here.
-  for (const std::string ref : {"../secret.txt", "victim/../../secret.txt", "/etc/passwd", "victim",
-                                "victim/link.toml", "victim/up/secret.txt", "../runs/victim/scene.toml",
-                                "victim/./scene.toml", "nosuchrun/scene.toml"}) {
+  for (const std::string ref :
+       {"../secret.txt", "victim/../../secret.txt", "/etc/passwd", "victim", "victim/link.toml",
+        "victim/up/secret.txt", "../runs/victim/scene.toml", "victim/./scene.toml",
+        "nosuchrun/scene.toml"}) {
     v1::SubmitRunRequest req;
     req.set_scene_toml(tiny_scene(0.05));
     req.mutable_scene()->mutable_fill()->set_from_file(ref);
@@ -374,7 +443,8 @@ TEST_F(SecurityTest, PathTraversalThroughEveryNamedRpc) {
     auto c = context();
     const grpc::Status st = stub_->SubmitRun(c.get(), req, &resp);
     EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << ref;
-    EXPECT_NE(st.error_message().find("scene.fill.from_file"), std::string::npos) << st.error_message();
+    EXPECT_NE(st.error_message().find("scene.fill.from_file"), std::string::npos)
+        << st.error_message();
   }
   {  // The TOML form of from_file goes through the same check.
     const std::string toml =
@@ -392,7 +462,8 @@ TEST_F(SecurityTest, PathTraversalThroughEveryNamedRpc) {
   ASSERT_TRUE(stub_->ListRuns(c.get(), lr, &lresp).ok());
   EXPECT_EQ(lresp.runs_size(), 1);
   std::set<std::string> dirs;
-  for (const auto& e : fs::directory_iterator(data_dir() / "runs")) dirs.insert(e.path().filename().string());
+  for (const auto& e : fs::directory_iterator(data_dir() / "runs"))
+    dirs.insert(e.path().filename().string());
   EXPECT_EQ(dirs, (std::set<std::string>{"victim", "secret.txt"}));
 }
 

@@ -61,8 +61,8 @@ TEST(Ids, RunIds) {
 TEST(Ids, ArtifactNames) {
   EXPECT_FALSE(gs::check_artifact_name("scene.toml"));
   EXPECT_FALSE(gs::check_artifact_name("checkpoints/ckpt-000100.h5"));
-  for (const char* bad : {"", "/etc/passwd", "..", "../x", "a/../b", "a//b", "a/", "./a", "a b",
-                          "a\\b"})
+  for (const char* bad :
+       {"", "/etc/passwd", "..", "../x", "a/../b", "a//b", "a/", "./a", "a b", "a\\b"})
     EXPECT_TRUE(gs::check_artifact_name(bad)) << bad;
 }
 
@@ -223,7 +223,8 @@ TEST(FrameFilter, QuantisationAndDigest) {
   const std::vector<float>* axes[3] = {&f.x, &f.y, &f.z};
   for (std::size_t k = 0; k < idx.size(); ++k)
     for (int a = 0; a < 3; ++a)
-      EXPECT_NEAR(q.origin[a] + q.xyz[3 * k + a] * q.scale[a], (*axes[a])[k], 0.5 * q.scale[a] + 1e-6);
+      EXPECT_NEAR(q.origin[a] + q.xyz[3 * k + a] * q.scale[a], (*axes[a])[k],
+                  0.5 * q.scale[a] + 1e-6);
 
   const std::string d = gs::frame_digest(f);
   EXPECT_EQ(d.size(), 64u);
@@ -414,12 +415,13 @@ TEST(Config, DefaultsFileAndFlags) {
   const gs::CommandLine plain = parse({});
   ASSERT_TRUE(plain.config.has_value());
   EXPECT_EQ(plain.config->listen, "127.0.0.1:50051");  // loopback unless told otherwise
-  EXPECT_GE(plain.config->threads_per_run, 1);        // 0 resolved to cores / runs
+  EXPECT_GE(plain.config->threads_per_run, 1);         // 0 resolved to cores / runs
 
   TmpDir tmp;
   const fs::path file = tmp.path / "grancyld.toml";
-  write(file, "listen = \"127.0.0.1:6000\"\ndata_dir = \"/srv/g\"\nmax_concurrent_runs = 3\n"
-              "threads_per_run = 2\nmax_particles = 100000\n");
+  write(file,
+        "listen = \"127.0.0.1:6000\"\ndata_dir = \"/srv/g\"\nmax_concurrent_runs = 3\n"
+        "threads_per_run = 2\nmax_particles = 100000\n");
   const gs::CommandLine c = parse({"--config", file.string(), "--max-concurrent-runs", "5"});
   ASSERT_TRUE(c.config.has_value());
   EXPECT_EQ(c.config->listen, "127.0.0.1:6000");

@@ -28,7 +28,9 @@ void Canvas::set_clip(Rect clip) {
            std::min(clip.y1, height_)};
 }
 
-void Canvas::reset_clip() { clip_ = {0, 0, width_, height_}; }
+void Canvas::reset_clip() {
+  clip_ = {0, 0, width_, height_};
+}
 
 void Canvas::set(int x, int y, Rgb c) {
   if (!clip_.contains(x, y)) return;
@@ -65,8 +67,7 @@ void Canvas::vline(int x, int y0, int y1, Rgb c) {
 }
 
 void Canvas::line(double x0, double y0, double x1, double y1, Rgb c, int thickness) {
-  if (!std::isfinite(x0) || !std::isfinite(y0) || !std::isfinite(x1) || !std::isfinite(y1))
-    return;
+  if (!std::isfinite(x0) || !std::isfinite(y0) || !std::isfinite(x1) || !std::isfinite(y1)) return;
   // Segments far outside the canvas would take needlessly many steps; limit them.
   const double big = 4.0 * (width_ + height_);
   x0 = std::clamp(x0, -big, big);
@@ -86,8 +87,10 @@ void Canvas::line(double x0, double y0, double x1, double y1, Rgb c, int thickne
 
 void Canvas::disc(double cx, double cy, double radius, Rgb c) {
   if (!std::isfinite(cx) || !std::isfinite(cy) || radius <= 0) return;
-  const int x0 = static_cast<int>(std::floor(cx - radius)), x1 = static_cast<int>(std::ceil(cx + radius));
-  const int y0 = static_cast<int>(std::floor(cy - radius)), y1 = static_cast<int>(std::ceil(cy + radius));
+  const int x0 = static_cast<int>(std::floor(cx - radius)),
+            x1 = static_cast<int>(std::ceil(cx + radius));
+  const int y0 = static_cast<int>(std::floor(cy - radius)),
+            y1 = static_cast<int>(std::ceil(cy + radius));
   for (int y = y0; y <= y1; ++y)
     for (int x = x0; x <= x1; ++x)
       if ((x - cx) * (x - cx) + (y - cy) * (y - cy) <= radius * radius) set(x, y, c);

@@ -108,7 +108,8 @@ constexpr std::array<Art, 95> kArt{{
 
 constexpr std::uint8_t row_bits(const char* art) {
   std::uint8_t bits = 0;
-  for (int i = 0; i < kGlyphWidth; ++i) bits = static_cast<std::uint8_t>((bits << 1) | (art[i] == '#'));
+  for (int i = 0; i < kGlyphWidth; ++i)
+    bits = static_cast<std::uint8_t>((bits << 1) | (art[i] == '#'));
   return bits;
 }
 

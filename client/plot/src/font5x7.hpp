@@ -7,7 +7,7 @@ namespace grancyl::plot::font {
 
 inline constexpr int kGlyphWidth = 5;
 inline constexpr int kGlyphHeight = 7;
-inline constexpr int kAdvance = 6;   // glyph width plus one column of spacing
+inline constexpr int kAdvance = 6;  // glyph width plus one column of spacing
 
 // Row `row` (0 = top) of the glyph for `c`: bit 4 is the leftmost column. Characters outside
 // printable ASCII are drawn as '?'.

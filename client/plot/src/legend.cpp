@@ -10,9 +10,15 @@ namespace grancyl::plot {
 
 namespace {
 
-constexpr int padding(int s) { return 3 * s; }
-constexpr int sample_width(int s) { return 12 * s; }
-int row_height(int s) { return text_height(s) + 3 * s; }
+constexpr int padding(int s) {
+  return 3 * s;
+}
+constexpr int sample_width(int s) {
+  return 12 * s;
+}
+int row_height(int s) {
+  return text_height(s) + 3 * s;
+}
 
 }  // namespace
 
@@ -84,8 +90,8 @@ void draw_colour_bar(Canvas& canvas, Rect bar, const FractionColourMap& map,
     widest = std::max(widest, text_width(buf, s));
   }
   if (!label.empty())
-    draw_text_up(canvas, bar.x1 + 5 * s + widest + text_height(s) / 2, (bar.y0 + bar.y1) / 2,
-                 label, colours::kBlack, s);
+    draw_text_up(canvas, bar.x1 + 5 * s + widest + text_height(s) / 2, (bar.y0 + bar.y1) / 2, label,
+                 colours::kBlack, s);
 }
 
 }  // namespace grancyl::plot

@@ -11,9 +11,8 @@
 namespace grancyl::plot {
 
 Rgb series_colour(std::size_t i) {
-  static constexpr std::array<Rgb, 6> kPalette{colours::kBlue,   colours::kRed,
-                                               colours::kGreen,  colours::kOrange,
-                                               colours::kPurple, colours::kBlack};
+  static constexpr std::array<Rgb, 6> kPalette{colours::kBlue,   colours::kRed,    colours::kGreen,
+                                               colours::kOrange, colours::kPurple, colours::kBlack};
   return kPalette[i % kPalette.size()];
 }
 
@@ -41,7 +40,7 @@ Figure render_series(const std::vector<double>& x, const std::vector<std::vector
              Axes(area, nice_range(xr.lo, xr.hi), nice_range(yr.lo, yr.hi))};
 
   const Axes& ax = fig.axes;
-  if (ax.y_range().lo < 0 && ax.y_range().hi > 0) {   // a faint zero line
+  if (ax.y_range().lo < 0 && ax.y_range().hi > 0) {  // a faint zero line
     const int y0 = static_cast<int>(std::lround(ax.py(0)));
     fig.canvas.hline(area.x0, area.x1 - 1, y0, colours::kLightGrey);
   }
@@ -57,7 +56,7 @@ Figure render_series(const std::vector<double>& x, const std::vector<std::vector
         fig.canvas.line(ax.px(x[i - 1]), ax.py(ys[i - 1]), ax.px(x[i]), ax.py(ys[i]), c,
                         o.line_width);
       else if (!next)
-        fig.canvas.disc(ax.px(x[i]), ax.py(ys[i]), o.line_width + 1, c);   // lone point
+        fig.canvas.disc(ax.px(x[i]), ax.py(ys[i]), o.line_width + 1, c);  // lone point
     }
   }
   fig.canvas.reset_clip();

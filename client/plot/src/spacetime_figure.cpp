@@ -11,7 +11,9 @@
 namespace grancyl::plot {
 namespace {
 
-bool has_data(double v) { return std::isfinite(v) && v >= 0; }
+bool has_data(double v) {
+  return std::isfinite(v) && v >= 0;
+}
 
 double mean_of_data(const std::vector<std::vector<double>>& columns) {
   double sum = 0;
@@ -58,8 +60,8 @@ Figure render_spacetime(const std::vector<std::vector<double>>& columns,
   if (area.width() < 8 || area.height() < 8)
     throw std::invalid_argument("space-time plot: picture too small");
 
-  std::vector<double> edges = revolutions.empty() ? std::vector<double>{0, 1}
-                                                  : cell_edges(revolutions);
+  std::vector<double> edges =
+      revolutions.empty() ? std::vector<double>{0, 1} : cell_edges(revolutions);
   const Range x{edges.front(), edges.back()};
   const Range y = o.origin_at_top ? Range{y_extent, 0} : Range{0, y_extent};
   Figure fig{Canvas(o.width, o.height), Axes(area, x, y)};

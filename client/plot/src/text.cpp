@@ -9,10 +9,12 @@ int text_width(std::string_view text, int scale) {
   return (static_cast<int>(text.size()) * font::kAdvance - 1) * scale;
 }
 
-int text_height(int scale) { return font::kGlyphHeight * scale; }
+int text_height(int scale) {
+  return font::kGlyphHeight * scale;
+}
 
-void draw_text(Canvas& canvas, int x, int y, std::string_view text, Rgb colour, int scale,
-               HAlign h, VAlign v) {
+void draw_text(Canvas& canvas, int x, int y, std::string_view text, Rgb colour, int scale, HAlign h,
+               VAlign v) {
   const int w = text_width(text, scale), ht = text_height(scale);
   if (h == HAlign::kCentre) x -= w / 2;
   if (h == HAlign::kRight) x -= w;
@@ -24,16 +26,15 @@ void draw_text(Canvas& canvas, int x, int y, std::string_view text, Rgb colour, 
       const auto bits = font::glyph_row(text[i], row);
       for (int col = 0; col < font::kGlyphWidth; ++col) {
         if (!(bits & (1u << (font::kGlyphWidth - 1 - col)))) continue;
-        canvas.fill_rect({gx + col * scale, y + row * scale, gx + (col + 1) * scale,
-                          y + (row + 1) * scale},
-                         colour);
+        canvas.fill_rect(
+            {gx + col * scale, y + row * scale, gx + (col + 1) * scale, y + (row + 1) * scale},
+            colour);
       }
     }
   }
 }
 
-void draw_text_up(Canvas& canvas, int cx, int cy, std::string_view text, Rgb colour,
-                  int scale) {
+void draw_text_up(Canvas& canvas, int cx, int cy, std::string_view text, Rgb colour, int scale) {
   const int w = text_width(text, scale), ht = text_height(scale);
   // The unrotated text occupies [0, w) x [0, ht); it is turned so that its baseline runs
   // upwards: unrotated (u, v) lands at (left + v, bottom - u).

@@ -28,14 +28,15 @@ double fill_density(const Scene& scene, std::int64_t n);
 struct DerivedQuantities {
   std::int64_t n = 0, n_big = 0, n_small = 0;
   double big_fraction = 0;
-  double mass_small = 0, mass_big = 0;       // nominal (d = d_s and b d_s)
-  double collision_time = 0;                  // linear spring-dashpot, lightest (smallest) pair
-  double restitution = 0;                     // normal coefficient of restitution of that pair
+  double mass_small = 0, mass_big = 0;  // nominal (d = d_s and b d_s)
+  double collision_time = 0;            // linear spring-dashpot, lightest (smallest) pair
+  double restitution = 0;               // normal coefficient of restitution of that pair
   double dt_over_collision_time = 0;
-  double froude = 0;                          // Fr = Omega^2 D / 2g
+  double froude = 0;  // Fr = Omega^2 D / 2g
   double steps_per_revolution = 0;
   double total_steps = 0;
-  std::int64_t wall_grains_around = 0, wall_rings = 0;  // lattice wall (drum.wall = "grains"): n_phi, n_z
+  std::int64_t wall_grains_around = 0,
+               wall_rings = 0;  // lattice wall (drum.wall = "grains"): n_phi, n_z
   // Static compression by gravity, as fractions of a diameter (the blow-up bound is 0.5). The
   // paper's estimate: "at the base of a static column of 10 small particles the overlap will
   // be 5%", i.e. h g / k_n for a column of h grains of diameter and mass about 1.
@@ -45,8 +46,8 @@ struct DerivedQuantities {
   double weight_compression = 0;  // m g / k_n of the heavier nominal grain on a single contact,
                                   // over the smaller nominal diameter
   // Physical units when a particle size in mm is given (paper, Parameters section).
-  std::optional<double> time_unit_s;          // T_MD = 1e-2 sqrt(5 L_MD) s
-  std::optional<double> rpm;                  // Omega / (2 pi T_MD) * 60
+  std::optional<double> time_unit_s;  // T_MD = 1e-2 sqrt(5 L_MD) s
+  std::optional<double> rpm;          // Omega / (2 pi T_MD) * 60
 };
 DerivedQuantities derive(const Scene& scene, std::optional<double> particle_mm = {});
 

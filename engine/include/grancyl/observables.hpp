@@ -37,7 +37,7 @@ std::vector<double> axial_profile(const ConfigView& c, double slice_width = 2.5)
 // 2/3 of the surface's x extent (column tops, column width `column`).
 struct SurfaceFit {
   double slope = 0, intercept = 0;
-  double x_min = 0, x_max = 0;   // extent of the surface
+  double x_min = 0, x_max = 0;  // extent of the surface
   bool valid = false;
 };
 SurfaceFit fit_free_surface(const ConfigView& c, double column = 1.0);
@@ -53,8 +53,7 @@ std::vector<double> radial_profile(const ConfigView& c, double depth_bin = 1.0);
 struct SurfaceProfile {
   std::vector<double> x, small, big;
 };
-SurfaceProfile surface_profile(const ConfigView& c, double column = 1.0,
-                               double slice_width = 2.5);
+SurfaceProfile surface_profile(const ConfigView& c, double column = 1.0, double slice_width = 2.5);
 
 // Number of axial bands in an axial profile (docs/observables.md): a slice is big-rich if its
 // big fraction exceeds the profile mean by more than `threshold`, small-rich if it falls

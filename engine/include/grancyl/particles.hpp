@@ -33,7 +33,11 @@ struct Particles {
                std::vector<std::uint32_t>& scratch_u32, int threads = 1, bool forces = true);
 };
 
-inline double mass_of_diameter(double d) { return d * d * d; }
-inline double inertia_of(double mass, double d) { return 0.1 * mass * d * d; }
+inline double mass_of_diameter(double d) {
+  return d * d * d;
+}
+inline double inertia_of(double mass, double d) {
+  return 0.1 * mass * d * d;
+}
 
 }  // namespace grancyl

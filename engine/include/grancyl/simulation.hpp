@@ -45,16 +45,16 @@ struct WallContactRecord {
 
 // Everything needed to continue a run bit for bit (see docs/checkpoint.md).
 struct SimulationState {
-  Particles particles;                     // engine order, forces of the last step included
-  std::vector<double> ref_x, ref_y, ref_z; // positions at the last neighbour rebuild
+  Particles particles;                      // engine order, forces of the last step included
+  std::vector<double> ref_x, ref_y, ref_z;  // positions at the last neighbour rebuild
   std::vector<ContactRecord> contacts;
   std::vector<WallContactRecord> wall_contacts;  // lattice-wall slips (empty otherwise)
   std::int64_t step = 0;
   double time = 0.0;
-  double omega = 0.0;                      // current wall angular velocity (steerable)
-  double phase = 0.0;                      // angle the wall has turned, integral of |Omega| dt
-  double wall_angle = 0.0;                 // the wall's azimuth, integral of Omega dt
-  double grow = 1.0;                       // diameter scale of the initial growth stage
+  double omega = 0.0;       // current wall angular velocity (steerable)
+  double phase = 0.0;       // angle the wall has turned, integral of |Omega| dt
+  double wall_angle = 0.0;  // the wall's azimuth, integral of Omega dt
+  double grow = 1.0;        // diameter scale of the initial growth stage
 };
 
 struct NeighbourStats {
@@ -64,7 +64,7 @@ struct NeighbourStats {
   std::int64_t rebuilds = 0;
   std::int64_t wall_slot_overflows = 0;  // lattice-wall contacts that found no slip slot (no f_g)
   std::int64_t wall_backstop_contacts = 0;  // full-size grain-steps at the lattice's backstop
-  std::size_t bytes = 0;               // memory held by particles, lists and history
+  std::size_t bytes = 0;                    // memory held by particles, lists and history
 };
 
 class Simulation {
@@ -79,24 +79,24 @@ class Simulation {
   Simulation(Simulation&&) noexcept;
   Simulation& operator=(Simulation&&) noexcept;
 
-  void step();                       // one leapfrog step
-  void run(std::int64_t steps);      // throws SimulationError on blow-up
+  void step();                   // one leapfrog step
+  void run(std::int64_t steps);  // throws SimulationError on blow-up
 
   std::int64_t step_count() const;
   double time() const;
-  double revolutions() const;        // n_R = integral of |Omega| dt / 2 pi (turns, either way)
+  double revolutions() const;  // n_R = integral of |Omega| dt / 2 pi (turns, either way)
   double omega() const;
-  void set_omega(double omega);      // steer the drum speed between steps
+  void set_omega(double omega);  // steer the drum speed between steps
   const Scene& scene() const;
   const Particles& particles() const;
   int threads() const;
-  void set_threads(int threads);     // results do not depend on it (fixed summation order)
+  void set_threads(int threads);  // results do not depend on it (fixed summation order)
 
   SimulationState save_state() const;
   std::vector<ContactRecord> contact_history() const;
   NeighbourStats neighbour_stats() const;
-  double kinetic_energy() const;     // translational + rotational
-  double potential_energy() const;   // gravity + elastic normal springs
+  double kinetic_energy() const;    // translational + rotational
+  double potential_energy() const;  // gravity + elastic normal springs
 
  private:
   struct Impl;

@@ -142,8 +142,7 @@ void write_file(H5File& f, const SimulationState& s, const Scene& scene,
 
 H5File open_checkpoint(const std::filesystem::path& file) {
   H5File f = H5File::open(file, Open::kRead);
-  if (!f.has_attribute("/", "format") ||
-      f.read_string_attribute1("/", "format") != kFormatName) {
+  if (!f.has_attribute("/", "format") || f.read_string_attribute1("/", "format") != kFormatName) {
     f.fail_format("/", "not a grancyl checkpoint (no format = \"grancyl-checkpoint\" attribute)");
   }
   return f;
@@ -223,12 +222,13 @@ SimulationState read_state(const H5File& f) {
     detail::Shape ws{static_cast<hsize_t>(cw), 3};
     const auto w_u = f.read<double>("/wall_contacts/u", &ws, true);
     if (ws != detail::Shape{static_cast<hsize_t>(cw), 3})
-      f.fail_format("/wall_contacts/u",
-                    "shape " + detail::shape_text(ws) + ", expected [" + std::to_string(cw) + ", 3]");
+      f.fail_format("/wall_contacts/u", "shape " + detail::shape_text(ws) + ", expected [" +
+                                            std::to_string(cw) + ", 3]");
     s.wall_contacts.resize(static_cast<std::size_t>(cw));
     for (std::size_t k = 0; k < s.wall_contacts.size(); ++k) {
       if (w_id[k] >= static_cast<std::uint64_t>(n))
-        f.fail_format("/wall_contacts/id", "contact " + std::to_string(k) + " names a particle beyond N");
+        f.fail_format("/wall_contacts/id",
+                      "contact " + std::to_string(k) + " names a particle beyond N");
       s.wall_contacts[k] = {w_id[k], w_site[k], w_u[3 * k], w_u[3 * k + 1], w_u[3 * k + 2]};
     }
   }

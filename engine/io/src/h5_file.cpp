@@ -106,7 +106,8 @@ void check_extent(const std::filesystem::path& file, const std::string& name, hi
   auto bytes = checked_bytes(dims, unit);
   if (bytes && rows && !dims.empty()) bytes = std::max(*bytes, dims[0]);
   const hsize_t row_bytes =
-      rows && !dims.empty() ? checked_bytes(Shape(dims.begin() + 1, dims.end()), unit).value_or(0) : 0;
+      rows && !dims.empty() ? checked_bytes(Shape(dims.begin() + 1, dims.end()), unit).value_or(0)
+                            : 0;
   if (!bytes) throw_format(file, name, "shape " + shape_text(dims) + " overflows (file damaged)");
   Hid dcpl(H5Dget_create_plist(dset));
   if (!dcpl.valid()) throw_format(file, name, with_hdf5("cannot read the storage properties"));
@@ -126,8 +127,8 @@ void check_extent(const std::filesystem::path& file, const std::string& name, hi
     unsigned flags = 0;
     std::size_t nelmts = 0;
     unsigned config = 0;
-    const H5Z_filter_t f =
-        H5Pget_filter2(dcpl.get(), static_cast<unsigned>(i), &flags, &nelmts, nullptr, 0, nullptr, &config);
+    const H5Z_filter_t f = H5Pget_filter2(dcpl.get(), static_cast<unsigned>(i), &flags, &nelmts,
+                                          nullptr, 0, nullptr, &config);
     if (f < 0 || changes_size(f)) expansion = kMaxExpansion;
   }
   const hsize_t stored = std::min(storage, file_bytes(file));
@@ -138,7 +139,8 @@ void check_extent(const std::filesystem::path& file, const std::string& name, hi
   if (*bytes > allowed) {
     throw_format(file, name,
                  "shape " + shape_text(dims) + " needs " + std::to_string(*bytes) +
-                     " bytes, the file stores " + std::to_string(stored) + " for it (file damaged)");
+                     " bytes, the file stores " + std::to_string(stored) +
+                     " for it (file damaged)");
   }
 }
 
@@ -158,11 +160,12 @@ void check_chunks(const std::filesystem::path& file, const std::string& name, hi
   for (int i = 0; i < nfilters; ++i) {
     unsigned flags = 0, config = 0;
     std::size_t nelmts = 0;
-    filters.push_back(
-        H5Pget_filter2(dcpl.get(), static_cast<unsigned>(i), &flags, &nelmts, nullptr, 0, nullptr, &config));
+    filters.push_back(H5Pget_filter2(dcpl.get(), static_cast<unsigned>(i), &flags, &nelmts, nullptr,
+                                     0, nullptr, &config));
   }
   Shape chunk(dims.size());
-  if (H5Pget_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()) != static_cast<int>(chunk.size()))
+  if (H5Pget_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()) !=
+      static_cast<int>(chunk.size()))
     throw_format(file, name, with_hdf5("cannot read the chunk shape"));
   Hid ftype(H5Dget_type(dset));
   const auto chunk_bytes = checked_bytes(chunk, H5Tget_size(ftype.get()));
@@ -183,8 +186,8 @@ void check_chunks(const std::filesystem::path& file, const std::string& name, hi
     unsigned mask = 0;
     haddr_t addr = HADDR_UNDEF;
     hsize_t size = 0;
-    if (H5Dget_chunk_info_by_coord(dset, at.data(), &mask, &addr, &size) >= 0 && addr != HADDR_UNDEF &&
-        size > 0) {
+    if (H5Dget_chunk_info_by_coord(dset, at.data(), &mask, &addr, &size) >= 0 &&
+        addr != HADDR_UNDEF && size > 0) {
       if (addr > fsize || size > fsize - addr) {
         throw_format(file, name,
                      "chunk at " + shape_text(at) + " of " + std::to_string(size) + " bytes at " +
@@ -195,8 +198,8 @@ void check_chunks(const std::filesystem::path& file, const std::string& name, hi
         if (!(mask & (1u << i)) && (filters[i] < 0 || changes_size(filters[i]))) expands = true;
       if (!expands && size < *chunk_bytes) {
         throw_format(file, name,
-                     "chunk at " + shape_text(at) + " stores " + std::to_string(size) + " bytes of " +
-                         std::to_string(*chunk_bytes) + " (file damaged)");
+                     "chunk at " + shape_text(at) + " stores " + std::to_string(size) +
+                         " bytes of " + std::to_string(*chunk_bytes) + " (file damaged)");
       }
     }
     std::size_t d = dims.size();
@@ -488,7 +491,8 @@ std::string H5File::read_string(const std::string& name) const {
 
 // An attribute's data lives in its object header: it cannot be larger than the file.
 void H5File::check_attribute_size(const std::string& where, hssize_t n, hid_t file_type) const {
-  const std::size_t unit = H5Tis_variable_str(file_type) > 0 ? sizeof(char*) : H5Tget_size(file_type);
+  const std::size_t unit =
+      H5Tis_variable_str(file_type) > 0 ? sizeof(char*) : H5Tget_size(file_type);
   hsize_t bytes = 0;
   if (n < 0 || unit == 0 ||
       __builtin_mul_overflow(static_cast<hsize_t>(n), static_cast<hsize_t>(unit), &bytes) ||
@@ -545,7 +549,8 @@ std::vector<std::string> H5File::read_string_attribute(const std::string& object
   return v;
 }
 
-std::string H5File::read_string_attribute1(const std::string& object, const std::string& name) const {
+std::string H5File::read_string_attribute1(const std::string& object,
+                                           const std::string& name) const {
   auto v = read_string_attribute(object, name);
   if (v.empty()) fail_format(object + "@" + name, "no value");
   return std::move(v.front());
@@ -827,7 +832,9 @@ void Appendable::read_raw(hid_t mem_type, hsize_t first, hsize_t count, void* bu
         !std::equal(row_.begin(), row_.end(), s.begin() + 1)) {
       Shape want{rows_};
       want.insert(want.end(), row_.begin(), row_.end());
-      throw_format(file_, name_, "shape " + shape_text(s) + ", expected " + shape_text(want) + " (file damaged?)");
+      throw_format(
+          file_, name_,
+          "shape " + shape_text(s) + ", expected " + shape_text(want) + " (file damaged?)");
     }
     check_chunks(file_, name_, dset_.get(), s, first, count);
   }

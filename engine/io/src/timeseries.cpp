@@ -195,8 +195,7 @@ TimeSeries read_timeseries(const std::filesystem::path& path) {
       return H5File::open(path, detail::Open::kRead);
     }
   }();
-  if (!f.has_attribute("/", "format") ||
-      f.read_string_attribute1("/", "format") != kFormatName) {
+  if (!f.has_attribute("/", "format") || f.read_string_attribute1("/", "format") != kFormatName) {
     f.fail_format("/", "not a grancyl time series (no format = \"grancyl-timeseries\" attribute)");
   }
   const auto version = f.read_attribute<int>("/", "format_version");
@@ -214,8 +213,10 @@ TimeSeries read_timeseries(const std::filesystem::path& path) {
   if (axial.row_shape().size() != 1) f.fail_format("/profiles/axial", "expected [rows, slices]");
   if (radial.row_shape().size() != 1) f.fail_format("/profiles/radial", "expected [rows, bins]");
   constexpr hsize_t kMaxBins = 1u << 24;  // grancyld allows 4096; far more is damage
-  if (axial.row_shape()[0] > kMaxBins) f.fail_format("/profiles/axial", "too many slices (file damaged)");
-  if (radial.row_shape()[0] > kMaxBins) f.fail_format("/profiles/radial", "too many bins (file damaged)");
+  if (axial.row_shape()[0] > kMaxBins)
+    f.fail_format("/profiles/axial", "too many slices (file damaged)");
+  if (radial.row_shape()[0] > kMaxBins)
+    f.fail_format("/profiles/radial", "too many bins (file damaged)");
 
   // The writer extends the columns one after another: rows every column has are complete.
   hsize_t rows = std::min({step.rows(), bands.rows(), axial.rows(), radial.rows()});

@@ -23,9 +23,9 @@ class Simulation;
 struct Sample {
   std::int64_t step = 0;
   double time = 0, revolutions = 0;
-  double s_a = 0, s_r = 0;             // Eqs. (6), (7)
-  double kinetic_energy = 0;           // per particle
-  int bands = 0;                       // count_bands on the axial profile
+  double s_a = 0, s_r = 0;    // Eqs. (6), (7)
+  double kinetic_energy = 0;  // per particle
+  int bands = 0;              // count_bands on the axial profile
   double particle_steps_per_second = 0;
   std::vector<double> axial_profile;   // big volume fraction per axial slice
   std::vector<double> radial_profile;  // big volume fraction by depth below the free surface
@@ -41,13 +41,23 @@ struct Frame {
   std::vector<std::uint8_t> species;
 };
 
-enum class EventKind { kStarted, kResumed, kPaused, kCheckpoint, kSnapshot, kMilestone, kWarning,
-                       kError, kFinished, kCancelled };
+enum class EventKind {
+  kStarted,
+  kResumed,
+  kPaused,
+  kCheckpoint,
+  kSnapshot,
+  kMilestone,
+  kWarning,
+  kError,
+  kFinished,
+  kCancelled
+};
 struct RunEvent {
   EventKind kind;
   std::int64_t step = 0;
   double revolutions = 0;
-  std::string message;   // human-readable; for kCheckpoint / kSnapshot the file path
+  std::string message;  // human-readable; for kCheckpoint / kSnapshot the file path
 };
 
 // Callbacks run on the driver's thread; keep them short (queue work elsewhere).
@@ -75,14 +85,14 @@ class RunDriver {
   void request_pause();
   void request_cancel();
   void request_checkpoint();
-  void request_omega(double omega);     // steer the drum speed (logged as an event)
+  void request_omega(double omega);  // steer the drum speed (logged as an event)
 
   // Thread-safe progress readings.
   std::int64_t step() const;
   double revolutions_done() const;
   double revolutions_planned() const;
-  double particle_steps_per_second() const;   // over the last sample interval
-  std::shared_ptr<const Frame> latest_frame() const;  // state at the last sample time
+  double particle_steps_per_second() const;                    // over the last sample interval
+  std::shared_ptr<const Frame> latest_frame() const;           // state at the last sample time
   std::vector<Sample> samples_since(std::int64_t step) const;  // kept in memory for the run
   std::string last_error() const;
   std::filesystem::path run_dir() const;
@@ -90,7 +100,7 @@ class RunDriver {
   std::size_t particle_count() const;
 
   void set_checkpoint_on_pause(bool v);
-  void set_threads(int threads);   // before the first run()
+  void set_threads(int threads);  // before the first run()
 
  private:
   struct Impl;

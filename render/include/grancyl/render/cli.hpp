@@ -20,39 +20,39 @@ inline constexpr long kUnsetFrame = LONG_MIN;
 // The command line as parsed; lengths are text so that "0.1L" (a fraction of the drum length)
 // can be resolved once the file is open.
 struct RenderArgs {
-  std::filesystem::path file;         // H5MD snapshots
-  std::filesystem::path out;          // a .png file (one frame) or a directory
-  long frame = kUnsetFrame;           // one frame; negative counts from the end; default last
-  std::size_t every = 0;              // > 0: a series of every k-th frame into `out`/
+  std::filesystem::path file;  // H5MD snapshots
+  std::filesystem::path out;   // a .png file (one frame) or a directory
+  long frame = kUnsetFrame;    // one frame; negative counts from the end; default last
+  std::size_t every = 0;       // > 0: a series of every k-th frame into `out`/
   std::size_t first = 0;
-  long last = kUnsetFrame;            // series end (inclusive); negative counts from the end
-  std::string view = "oblique";       // oblique | top | bottom | axial | slice
+  long last = kUnsetFrame;       // series end (inclusive); negative counts from the end
+  std::string view = "oblique";  // oblique | top | bottom | axial | slice
   std::string size = "1600x900";
   int supersample = 2;
-  std::vector<double> from;           // oblique: direction towards the camera
+  std::vector<double> from;  // oblique: direction towards the camera
   std::string slice_at = "0.5L", slice_width = "0.03L";
   double zoom = 1.0;
-  double slope = 0;                   // top/bottom: fixed surface slope instead of the fit
+  double slope = 0;  // top/bottom: fixed surface slope instead of the fit
   bool have_slope = false;
   // Filters.
-  std::string species;                // small | big
-  std::string z_range;                // "lo:hi"; either side may be empty; values may end in L
-  double trim_ends = 0;               // fraction of L removed at each end
-  std::string ids;                    // "3,17,100-199"
-  std::filesystem::path ids_file;     // ids separated by spaces, commas or newlines; # comments
+  std::string species;             // small | big
+  std::string z_range;             // "lo:hi"; either side may be empty; values may end in L
+  double trim_ends = 0;            // fraction of L removed at each end
+  std::string ids;                 // "3,17,100-199"
+  std::filesystem::path ids_file;  // ids separated by spaces, commas or newlines; # comments
   // A selection made in one frame and drawn in another (tracked bands).
   long select_frame = kUnsetFrame;
   std::string select_species, select_z;
-  std::filesystem::path save_ids;     // write the selected ids here
+  std::filesystem::path save_ids;  // write the selected ids here
   // Colours and legend.
-  std::string colour = "species";     // species | speed | vz | z0
-  std::string palette = "paper";      // paper (gold small, silver big) | red-blue
-  std::string range;                  // scalar range "min:max"
-  std::string run_id;                 // legend; default: the scene name in the file
-  std::vector<std::string> notes;     // extra legend lines
+  std::string colour = "species";  // species | speed | vz | z0
+  std::string palette = "paper";   // paper (gold small, silver big) | red-blue
+  std::string range;               // scalar range "min:max"
+  std::string run_id;              // legend; default: the scene name in the file
+  std::vector<std::string> notes;  // extra legend lines
   bool no_legend = false, no_outline = false;
   int threads = 0;
-  bool info = false;                  // print the file's summary and frames, render nothing
+  bool info = false;  // print the file's summary and frames, render nothing
   bool quiet = false;
 };
 

@@ -26,7 +26,9 @@ struct Image {
   }
   void set(int x, int y, Rgb c) {
     std::uint8_t* p = &rgb[(static_cast<std::size_t>(y) * width + x) * 3];
-    p[0] = c.r; p[1] = c.g; p[2] = c.b;
+    p[0] = c.r;
+    p[1] = c.g;
+    p[2] = c.b;
   }
   // Mixes c into the pixel with weight alpha in [0, 1]; outside the image does nothing.
   void blend(int x, int y, Rgb c, double alpha);

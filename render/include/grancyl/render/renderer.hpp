@@ -22,10 +22,10 @@ namespace grancyl::render {
 // One configuration, read-only; all spans have the same length except those left empty.
 struct ParticleView {
   std::span<const double> x, y, z;
-  std::span<const double> diameter;        // empty: 1 for every particle
-  std::span<const std::uint8_t> species;   // 0 small, 1 big; empty: all small
-  std::span<const std::uint32_t> id;       // stable ids; empty: the index is the id
-  std::span<const double> scalar;          // ColourMode::kScalar values (speed, spin, ...)
+  std::span<const double> diameter;       // empty: 1 for every particle
+  std::span<const std::uint8_t> species;  // 0 small, 1 big; empty: all small
+  std::span<const std::uint32_t> id;      // stable ids; empty: the index is the id
+  std::span<const double> scalar;         // ColourMode::kScalar values (speed, spin, ...)
   std::size_t size() const { return x.size(); }
 };
 
@@ -41,18 +41,16 @@ enum class View {
   kAxial,    // along the axis, from the z = L end
   kSlice,    // along the axis, only the slab |z - slice_z| <= slice_thickness / 2
 };
-std::string_view view_name(View v);                      // "oblique", "top", ...
+std::string_view view_name(View v);  // "oblique", "top", ...
 std::optional<View> parse_view(std::string_view name);
 
 // Which particles are drawn: all conditions must hold (particle centres are tested).
 struct Filters {
-  std::optional<int> species;               // 0 small, 1 big
-  std::optional<double> z_min, z_max;       // axial range, absolute z
-  double end_trim = 0;                      // drop centres within end_trim * L of either end
-  std::vector<std::uint32_t> ids;           // only these particle ids (any order); empty: all
-  bool empty() const {
-    return !species && !z_min && !z_max && !(end_trim > 0) && ids.empty();
-  }
+  std::optional<int> species;          // 0 small, 1 big
+  std::optional<double> z_min, z_max;  // axial range, absolute z
+  double end_trim = 0;                 // drop centres within end_trim * L of either end
+  std::vector<std::uint32_t> ids;      // only these particle ids (any order); empty: all
+  bool empty() const { return !species && !z_min && !z_max && !(end_trim > 0) && ids.empty(); }
 };
 
 enum class ColourMode {
@@ -71,39 +69,39 @@ Rgb colour_map(double t);
 struct RenderOptions {
   View view = View::kOblique;
   int width = 1600, height = 900;
-  int supersample = 2;                      // samples per pixel along each axis (1..4)
+  int supersample = 2;                                   // samples per pixel along each axis (1..4)
   std::array<double, 3> oblique_from{-0.55, 0.75, 0.9};  // towards the camera, kOblique
-  double slice_z = 60.0;                    // kSlice: slab centre
-  double slice_thickness = 3.6;             // kSlice: slab thickness
-  std::optional<double> surface_slope;      // kTop / kBottom: skip the fit, use this dy/dx
-  double zoom = 1.0;                        // > 1 magnifies about the image centre
+  double slice_z = 60.0;                                 // kSlice: slab centre
+  double slice_thickness = 3.6;                          // kSlice: slab thickness
+  std::optional<double> surface_slope;  // kTop / kBottom: skip the fit, use this dy/dx
+  double zoom = 1.0;                    // > 1 magnifies about the image centre
   Filters filters;
 
   ColourMode colour = ColourMode::kSpecies;
   std::array<Rgb, 2> species_colour = palette_colours(Palette::kPaper);
   std::optional<double> scalar_min, scalar_max;  // default: 1st-99th percentile of the drawn
-  std::string scalar_label;                 // colour-bar caption ("SPEED")
+  std::string scalar_label;                      // colour-bar caption ("SPEED")
 
   Rgb background{12, 14, 20};
-  double depth_cue = 0.3;                   // darkening of the farthest grains, 0..1
-  bool outline = true;                      // faint cylinder outline (ends and silhouette)
+  double depth_cue = 0.3;  // darkening of the farthest grains, 0..1
+  bool outline = true;     // faint cylinder outline (ends and silhouette)
   bool legend = true;
-  std::vector<std::string> legend_lines;    // caller's lines first (run id, revolution);
-                                            // a view/filter line is appended
-  int threads = 0;                          // 0: OpenMP's default; 1: this thread only
+  std::vector<std::string> legend_lines;  // caller's lines first (run id, revolution);
+                                          // a view/filter line is appended
+  int threads = 0;                        // 0: OpenMP's default; 1: this thread only
 };
 
 // What a render did, for callers and tests.
 struct RenderInfo {
-  std::size_t total = 0, drawn = 0;         // particles given / passing the filters
-  bool surface_fitted = false;              // kTop / kBottom: fit_free_surface succeeded
+  std::size_t total = 0, drawn = 0;  // particles given / passing the filters
+  bool surface_fitted = false;       // kTop / kBottom: fit_free_surface succeeded
   double surface_slope = 0, surface_intercept = 0;
-  double scalar_min = 0, scalar_max = 0;    // kScalar: the range the colour map spans
-  std::array<double, 3> right{}, up{}, toward{};   // camera axes (toward: to the viewer)
-  double scale = 0;                         // output pixels per unit length
-  double origin_u = 0, origin_v = 0;        // scene coordinates at the image centre
+  double scalar_min = 0, scalar_max = 0;          // kScalar: the range the colour map spans
+  std::array<double, 3> right{}, up{}, toward{};  // camera axes (toward: to the viewer)
+  double scale = 0;                               // output pixels per unit length
+  double origin_u = 0, origin_v = 0;              // scene coordinates at the image centre
   int width = 0, height = 0;
-  std::string filter_text;                  // the legend's view/filter line
+  std::string filter_text;  // the legend's view/filter line
   // Per output pixel (row-major): index into the ParticleView of the particle seen at the
   // pixel centre, -1 for background.
   std::vector<std::int32_t> visible;
@@ -115,8 +113,8 @@ struct RenderInfo {
 
 // Renders one configuration. Throws std::invalid_argument for unusable options (size, spans of
 // different lengths, kScalar without scalars).
-Image render(const ParticleView& particles, const DrumGeometry& drum,
-             const RenderOptions& options, RenderInfo* info = nullptr);
+Image render(const ParticleView& particles, const DrumGeometry& drum, const RenderOptions& options,
+             RenderInfo* info = nullptr);
 
 // Which particles pass the filters (one flag per particle).
 std::vector<std::uint8_t> filter_mask(const ParticleView& particles, const DrumGeometry& drum,

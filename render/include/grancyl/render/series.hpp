@@ -30,18 +30,18 @@ DrumGeometry drum_of(const io::SnapshotInfo& info);
 // Per-particle values computed from a frame for ColourMode::kScalar.
 enum class ScalarField {
   kNone,
-  kSpeed,           // |v|; needs velocities in the file
-  kAxialVelocity,   // v_z
-  kStartZ,          // z of the same particle id in the reference frame (tracks migration)
+  kSpeed,          // |v|; needs velocities in the file
+  kAxialVelocity,  // v_z
+  kStartZ,         // z of the same particle id in the reference frame (tracks migration)
 };
 std::optional<ScalarField> parse_scalar_field(std::string_view name);  // "speed", "vz", "z0"
-std::string_view scalar_field_label(ScalarField f);                   // "SPEED", "VZ", "Z0"
+std::string_view scalar_field_label(ScalarField f);                    // "SPEED", "VZ", "Z0"
 
 struct FrameStyle {
-  std::string run_id;                 // legend "RUN <id>"; empty: no run line
-  bool show_time = true;              // legend "REV <r>  STEP <s>  T <t>"
+  std::string run_id;                       // legend "RUN <id>"; empty: no run line
+  bool show_time = true;                    // legend "REV <r>  STEP <s>  T <t>"
   ScalarField scalar = ScalarField::kNone;  // with colour kScalar
-  std::size_t reference_frame = 0;    // kStartZ
+  std::size_t reference_frame = 0;          // kStartZ
 };
 
 // The run id a file names: /parameters' scene name when present, else the file's stem.
@@ -59,9 +59,9 @@ std::vector<std::uint32_t> select_ids(const io::SnapshotFrame& frame, const Drum
                                       const Filters& filters);
 
 struct SeriesOptions {
-  std::size_t first = 0;                  // first frame index
-  std::optional<std::size_t> last;        // last frame index (inclusive); default: the end
-  std::string prefix = "frame_";          // files prefix000000.png, prefix000001.png, ...
+  std::size_t first = 0;            // first frame index
+  std::optional<std::size_t> last;  // last frame index (inclusive); default: the end
+  std::string prefix = "frame_";    // files prefix000000.png, prefix000001.png, ...
   FrameStyle style;
   // Called after each image is written (sequence number, frame index, file); for progress.
   std::function<void(std::size_t, std::size_t, const std::filesystem::path&)> on_written;

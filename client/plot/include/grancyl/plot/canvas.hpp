@@ -39,17 +39,17 @@ class Canvas {
 
   int width() const { return width_; }
   int height() const { return height_; }
-  Rgb at(int x, int y) const;                       // throws std::out_of_range off the canvas
+  Rgb at(int x, int y) const;  // throws std::out_of_range off the canvas
   const std::vector<std::uint8_t>& rgb() const { return pixels_; }  // rows top-down, RGB
 
-  void set_clip(Rect clip);                         // intersected with the canvas
+  void set_clip(Rect clip);  // intersected with the canvas
   void reset_clip();
 
   void set(int x, int y, Rgb c);
   void fill_rect(Rect r, Rgb c);
   void outline_rect(Rect r, Rgb c, int thickness = 1);
-  void hline(int x0, int x1, int y, Rgb c);         // inclusive ends
-  void vline(int x, int y0, int y1, Rgb c);         // inclusive ends
+  void hline(int x0, int x1, int y, Rgb c);  // inclusive ends
+  void vline(int x, int y0, int y1, Rgb c);  // inclusive ends
   // A straight segment between pixel centres; thickness > 1 stamps a square brush.
   void line(double x0, double y0, double x1, double y1, Rgb c, int thickness = 1);
   void disc(double cx, double cy, double radius, Rgb c);

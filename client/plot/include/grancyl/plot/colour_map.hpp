@@ -11,7 +11,7 @@ namespace grancyl::plot {
 Rgb diverging_colour(double t);
 
 struct FractionColourMap {
-  double lo = 0.0, centre = 0.5, hi = 1.0;   // lo < centre < hi
+  double lo = 0.0, centre = 0.5, hi = 1.0;  // lo < centre < hi
   Rgb no_data = colours::kLightGrey;
 
   // Values below zero or not finite mean "no data".

@@ -23,8 +23,8 @@ struct SpacetimeOptions {
   int width = 1000, height = 420, font_scale = 2;
   std::string xlabel = "revolutions";
   std::string colour_label = "big fraction";
-  double lo = 0.0, hi = 1.0;   // fractions drawn full blue / full red
-  double centre = NAN;         // drawn white; NaN: the mean of the data (the mixed value)
+  double lo = 0.0, hi = 1.0;  // fractions drawn full blue / full red
+  double centre = NAN;        // drawn white; NaN: the mean of the data (the mixed value)
   // false: column entry 0 at the bottom, y from 0 up to y_extent (axial position).
   // true: entry 0 at the top, y from 0 down to y_extent (depth below the free surface).
   bool origin_at_top = false;
@@ -46,7 +46,7 @@ Axes write_spacetime_png(const std::filesystem::path& path,
 struct SeriesOptions {
   int width = 900, height = 500, font_scale = 2, line_width = 2;
   std::string title, xlabel = "revolutions", ylabel;
-  bool include_zero = true;   // keep y = 0 in view
+  bool include_zero = true;  // keep y = 0 in view
 };
 
 // Colour of series i in series plots (blue, red, green, ...).
@@ -62,8 +62,8 @@ Axes write_series_png(const std::filesystem::path& path, const std::vector<doubl
 struct SurfaceOptions {
   int width = 800, height = 560, font_scale = 2;
   std::string title = "surface profile", xlabel = "x", ylabel = "y";
-  double big_radius = 5, small_radius = 3;   // point sizes, pixels
-  bool equal_aspect = true;                  // same scale on x and y: true slope angle
+  double big_radius = 5, small_radius = 3;  // point sizes, pixels
+  bool equal_aspect = true;                 // same scale on x and y: true slope angle
 };
 
 inline constexpr Rgb kBigColour = colours::kRed;

@@ -15,7 +15,7 @@ struct LegendEntry {
   std::string label;
   Rgb colour;
   Kind kind = Kind::kLine;
-  double size = 2;   // line thickness or point radius, pixels
+  double size = 2;  // line thickness or point radius, pixels
 };
 
 // Width and height of the legend box for these entries.
