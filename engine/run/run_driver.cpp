@@ -112,7 +112,8 @@ void RunDriver::Impl::take_sample() {
       sim->kinetic_energy() / static_cast<double>(std::max<std::size_t>(1, p.size()));
   s.axial_profile = axial_profile(view, scene.output.axial_bin);
   s.radial_profile = radial_profile(view, scene.output.radial_bin);
-  s.bands = count_bands(s.axial_profile);
+  s.bands = count_bands(s.axial_profile, 2, kBandThreshold,
+                        scene.drum.periodic ? AxialEnds::periodic : AxialEnds::capped);
   // Never let a non-finite value reach the files: treat it as the blow-up it is.
   if (!std::isfinite(s.s_a) || !std::isfinite(s.s_r) || !std::isfinite(s.kinetic_energy))
     throw SimulationError("non-finite observables at step " + std::to_string(s.step) + " (S_a " +

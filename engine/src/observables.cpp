@@ -187,7 +187,9 @@ SurfaceProfile surface_profile(const ConfigView& c, double column, double slice_
   return prof;
 }
 
-int count_bands(const std::vector<double>& profile, int min_slices, double threshold) {
+int count_bands(const std::vector<double>& profile, int min_slices, double threshold,
+                AxialEnds ends) {
+  const bool ring = ends == AxialEnds::periodic;
   double mean = 0;
   int valid = 0;
   for (double v : profile)
@@ -209,41 +211,52 @@ int count_bands(const std::vector<double>& profile, int min_slices, double thres
     any = any || cls[q] != 0;
   }
   if (!any) return 0;
+  // Slice q - d and q + d, wrapped on a ring, or -1 past an end cap.
+  auto at = [&](int q) { return ring ? ((q % n) + n) % n : (q >= 0 && q < n ? q : -1); };
   // Neutral slices take the class of the nearest classified slice (left wins ties).
   std::vector<int> filled(cls);
   for (int q = 0; q < n; ++q) {
     if (cls[q] != 0) continue;
     for (int d = 1; d < n; ++d) {
-      if (q - d >= 0 && cls[q - d] != 0) {
-        filled[q] = cls[q - d];
+      if (const int l = at(q - d); l >= 0 && cls[l] != 0) {
+        filled[q] = cls[l];
         break;
       }
-      if (q + d < n && cls[q + d] != 0) {
-        filled[q] = cls[q + d];
+      if (const int r = at(q + d); r >= 0 && cls[r] != 0) {
+        filled[q] = cls[r];
         break;
       }
     }
   }
+  // On a ring, start at a class boundary so that no run is split across the seam.
+  int start = 0;
+  if (ring) {
+    while (start < n && filled[start] == filled[at(start - 1)]) ++start;
+    if (start == n) return 1;  // one class all round
+  }
   // Runs as (class, length); absorb the shortest too-short run until none remain.
   std::vector<std::pair<int, int>> runs;
-  for (int q = 0; q < n; ++q) {
+  for (int k = 0; k < n; ++k) {
+    const int q = (start + k) % n;
     if (!runs.empty() && runs.back().first == filled[q])
       ++runs.back().second;
     else
       runs.push_back({filled[q], 1});
   }
   while (runs.size() > 1) {
+    const std::size_t m = runs.size();
     std::size_t shortest = 0;
-    for (std::size_t k = 1; k < runs.size(); ++k)
+    for (std::size_t k = 1; k < m; ++k)
       if (runs[k].second < runs[shortest].second) shortest = k;
     if (runs[shortest].second >= min_slices) break;
-    // Give its slices to a neighbour, then merge equal neighbours.
-    const std::size_t into =
-        shortest == 0 ? 1
-        : shortest + 1 == runs.size()
-            ? shortest - 1
-            : (runs[shortest - 1].second >= runs[shortest + 1].second ? shortest - 1
-                                                                      : shortest + 1);
+    // Give its slices to the longer neighbour (the left one on a tie), then merge equal
+    // neighbours; past an end cap there is only one neighbour.
+    const bool has_left = ring || shortest > 0, has_right = ring || shortest + 1 < m;
+    const std::size_t left = (shortest + m - 1) % m, right = (shortest + 1) % m;
+    const std::size_t into = !has_left ? right
+                             : !has_right
+                                 ? left
+                                 : (runs[left].second >= runs[right].second ? left : right);
     runs[into].second += runs[shortest].second;
     runs.erase(runs.begin() + static_cast<std::ptrdiff_t>(shortest));
     std::vector<std::pair<int, int>> merged;
@@ -252,6 +265,10 @@ int count_bands(const std::vector<double>& profile, int min_slices, double thres
         merged.back().second += r.second;
       else
         merged.push_back(r);
+    }
+    if (ring && merged.size() > 1 && merged.front().first == merged.back().first) {
+      merged.front().second += merged.back().second;
+      merged.pop_back();
     }
     runs.swap(merged);
   }

@@ -137,6 +137,33 @@ TEST(BandCount, FindsConstructedBands) {
   EXPECT_EQ(count_bands(spiky), 2);
 }
 
+TEST(BandCount, PeriodicDrumCountsARingOfSlices) {
+  // Six equal bands of 8 slices, turned by 4 slices: at the end caps the band cut by z = 0
+  // counts twice (7), round a periodic drum's ring once (6).
+  std::vector<double> p(48);
+  for (int q = 0; q < 48; ++q) p[q] = ((q + 4) / 8) % 2 ? 0.9 : 0.1;
+  EXPECT_EQ(count_bands(p), 7);
+  EXPECT_EQ(count_bands(p, 2, kBandThreshold, AxialEnds::periodic), 6);
+  // Unturned, the seam falls between two bands: both readings give 6.
+  for (int q = 0; q < 48; ++q) p[q] = (q / 8) % 2 ? 0.9 : 0.1;
+  EXPECT_EQ(count_bands(p, 2, kBandThreshold, AxialEnds::periodic), 6);
+  // A one-slice spike on the seam (slice 47, next to slice 0) is absorbed into the band
+  // around it; neutral slices take the nearest class across the seam.
+  std::vector<double> r(48, 0.5);
+  for (int q = 0; q < 12; ++q) r[q] = 0.9;    // big-rich 0..11
+  for (int q = 12; q < 20; ++q) r[q] = 0.52;  // neutral
+  for (int q = 20; q < 40; ++q) r[q] = 0.1;   // small-rich 20..39
+  for (int q = 40; q < 48; ++q) r[q] = 0.88;  // big-rich 40..47, joined to 0..11
+  r[47] = 0.1;
+  EXPECT_EQ(count_bands(r), 3);
+  EXPECT_EQ(count_bands(r, 2, kBandThreshold, AxialEnds::periodic), 2);
+  // A single band all round the ring, others neutral: one band; nothing classified: none.
+  std::vector<double> one(48, 0.5);
+  one[10] = one[11] = 0.9;
+  EXPECT_EQ(count_bands(one, 2, kBandThreshold, AxialEnds::periodic), 1);
+  EXPECT_EQ(count_bands(std::vector<double>(48, 0.5), 2, kBandThreshold, AxialEnds::periodic), 0);
+}
+
 TEST(SurfaceFit, RecoversTiltedSurface) {
   // A tilted bed: fill the disc below y = 0.5 x - 2 with a dense grid of grains.
   Config c;

@@ -199,3 +199,28 @@ TEST(RunDriver, ClockwiseDrumCountsRevolutionsToo) {
   EXPECT_NEAR(d.revolutions_done(), 0.2, 0.01);
   fs::remove_all(dir);
 }
+
+TEST(RunDriver, PeriodicDrumCountsBandsRoundTheRing) {
+  // Three presegregated blocks, big-small-big: at end caps three bands; in a periodic drum
+  // the two big blocks meet across z = 0 and are one band, so the first sample counts two.
+  Scene s = tiny();
+  s.drum.length = 24;
+  s.fill.n = 480;
+  s.fill.initial = InitialState::kPresegregated;
+  s.fill.blocks = 3;
+  s.revolutions = 0.05;
+  s.output.sample_interval = 0.05;
+  s.output.axial_bin = 2.0;
+  for (bool periodic : {false, true}) {
+    s.drum.periodic = periodic;
+    const auto dir = fresh_dir(periodic ? "ring-p" : "ring-c");
+    std::vector<int> bands;
+    RunObserver obs;
+    obs.on_sample = [&](const Sample& x) { bands.push_back(x.bands); };
+    RunDriver d(s, dir, obs);
+    EXPECT_EQ(d.run(), RunOutcome::kFinished);
+    ASSERT_FALSE(bands.empty());
+    EXPECT_EQ(bands.front(), periodic ? 2 : 3) << (periodic ? "periodic" : "capped");
+    fs::remove_all(dir);
+  }
+}

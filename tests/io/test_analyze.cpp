@@ -133,6 +133,45 @@ TEST(Analyze, CheckpointGivesOneRow) {
   EXPECT_EQ(r.rows[0].bands, direct(f, 14, 12, 2).bands);
 }
 
+TEST(Analyze, PeriodicDrumCountsTheBandAcrossTheSeamOnce) {
+  // Big grains at both ends (z < 2.5 and z > 10), small between: at end caps two short end
+  // bands, round a periodic drum's ring one big band beside one small band.
+  Frame f = banded_bed(-1.0, 5);
+  for (std::size_t i = 0; i < f.id.size(); ++i) {
+    const bool big = f.z[i] < 2.5f || f.z[i] > 10.0f;
+    f.species[i] = big ? kBig : kSmall;
+    f.diameter[i] = big ? 2.0f : 1.0f;
+  }
+  const Direct capped = direct(f, 14, 12, 2);
+  const int ring = count_bands(capped.axial, 2, kBandThreshold, AxialEnds::periodic);
+  EXPECT_EQ(ring, 2);
+  EXPECT_NE(capped.bands, ring);
+  ScratchDir dir;
+  for (bool periodic : {false, true}) {
+    const Scene scene = iotest::sample_scene(periodic);
+    const auto name = std::string(periodic ? "p" : "c");
+    {
+      io::H5mdWriter w(dir / (name + ".h5md"), scene);
+      w.write(f);
+    }
+    SimulationState s;
+    for (std::size_t i = 0; i < f.id.size(); ++i) {
+      ParticleSpec spec;
+      spec.r = {f.x[i], f.y[i], f.z[i]};
+      spec.diameter = f.diameter[i];
+      spec.species = static_cast<Species>(f.species[i]);
+      s.particles.push_back(spec, f.id[i]);
+    }
+    io::write_checkpoint(dir / (name + ".ckpt.h5"), s, scene, "");
+    for (const auto& file : {name + ".h5md", name + ".ckpt.h5"}) {
+      const auto r = io::analyze_snapshot_file(dir / file);
+      EXPECT_EQ(r.periodic, periodic) << file;
+      ASSERT_EQ(r.rows.size(), 1u);
+      EXPECT_EQ(r.rows[0].bands, periodic ? ring : capped.bands) << file;
+    }
+  }
+}
+
 TEST(Analyze, ForeignFilesAreClearErrors) {
   ScratchDir dir;
   iotest::write_text(dir / "x.txt", "plain text");

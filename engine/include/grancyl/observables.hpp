@@ -61,7 +61,11 @@ SurfaceProfile surface_profile(const ConfigView& c, double column = 1.0, double 
 // neighbour). Runs shorter than `min_slices` are absorbed into their neighbours; the count of
 // the remaining runs, big-rich and small-rich alike, is the paper's band count (Table I, "Ax").
 // 0 means no banding (no slice departs from the mean by more than the threshold).
+// In an axially periodic drum the profile is a ring: the last slice neighbours the first, so
+// a band that straddles z = 0 is one band, not two.
+enum class AxialEnds { capped, periodic };
+inline constexpr double kBandThreshold = 0.15;  // big-fraction departure from the mean
 int count_bands(const std::vector<double>& axial_profile, int min_slices = 2,
-                double threshold = 0.15);
+                double threshold = kBandThreshold, AxialEnds ends = AxialEnds::capped);
 
 }  // namespace grancyl

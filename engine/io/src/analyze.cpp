@@ -34,7 +34,8 @@ AnalysisRow analyze(const Config& c, const AnalysisResult& r, const AnalysisOpti
   row.s_r = radial_segregation(v);
   row.axial_profile = axial_profile(v, o.slice_width);
   row.radial_profile = radial_profile(v, o.depth_bin);
-  row.bands = count_bands(row.axial_profile, o.min_band_slices);
+  row.bands = count_bands(row.axial_profile, o.min_band_slices, kBandThreshold,
+                          r.periodic ? AxialEnds::periodic : AxialEnds::capped);
   return row;
 }
 
@@ -57,6 +58,9 @@ AnalysisResult analyze_checkpoint(const std::filesystem::path& file, const Analy
   r.drum_diameter = field_number(info.physics, "drum.diameter", file);
   r.drum_length = field_number(info.physics, "drum.length", file);
   r.b = field_number(info.physics, "fill.b", file);
+  for (const auto& f : info.physics) {
+    if (f.key == "drum.periodic") r.periodic = f.value == "true";
+  }
   const Particles& p = s.particles;
   AnalysisRow row = analyze({p.x, p.y, p.z, p.diameter, p.species}, r, o);
   row.step = s.step;
@@ -76,6 +80,7 @@ AnalysisResult analyze_h5md(const std::filesystem::path& file, const AnalysisOpt
   r.particles = info.particles;
   r.drum_diameter = info.drum_diameter;
   r.drum_length = info.drum_length;
+  r.periodic = info.periodic;
   if (info.selection != "all") {
     r.warnings.push_back("the file holds a subset (" + info.selection +
                          "): the measures describe that subset only");
@@ -142,7 +147,7 @@ AnalysisResult analyze_snapshot_file(const std::filesystem::path& file,
 void write_analysis_table(std::ostream& out, const AnalysisResult& r) {
   out << "# file\t" << r.file.string() << "\n# kind\t" << r.kind << "\n# particles\t" << r.particles
       << "\n# selection\t" << r.selection << "\n# drum\tD = " << r.drum_diameter
-      << "\tL = " << r.drum_length << "\tb = " << r.b << "\n";
+      << "\tL = " << r.drum_length << (r.periodic ? " (periodic)" : "") << "\tb = " << r.b << "\n";
   for (const auto& w : r.warnings) out << "# warning\t" << w << "\n";
   out << "step\ttime\trevolutions\ts_a\ts_r\tbands\n";
   for (const auto& row : r.rows) {

@@ -33,6 +33,7 @@ struct AnalysisResult {
   std::string kind;  // "h5md" or "checkpoint"
   std::size_t particles = 0;
   double drum_diameter = 0, drum_length = 0, b = 0;
+  bool periodic = false;              // axially periodic drum: bands are counted round the ring
   std::string selection;              // which particles the file holds
   std::vector<AnalysisRow> rows;      // one per frame
   std::vector<std::string> warnings;  // e.g. a partial selection, a guessed size ratio
