@@ -1,11 +1,12 @@
 // grancyl: run, check and analyse scenes on one machine, no server needed.
 //   grancyl run scene.toml [--revolutions N] [--out DIR] [--threads T]
 //   grancyl validate scene.toml [--particle-mm MM]
-//   grancyl analyze FILE [--profiles axial|radial]
+//   grancyl analyze FILE [--profiles axial|radial] [--axial-bin W] [--radial-bin W]
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -136,8 +137,9 @@ int cmd_validate(const std::string& file, std::optional<double> mm) {
   return 0;
 }
 
-int cmd_analyze(const std::string& file, const std::string& profiles) {
-  const auto result = io::analyze_snapshot_file(file);
+int cmd_analyze(const std::string& file, const std::string& profiles,
+                const io::AnalysisOptions& options) {
+  const auto result = io::analyze_snapshot_file(file, options);
   for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   if (profiles.empty())
     io::write_analysis_table(std::cout, result);
@@ -178,11 +180,29 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   ana->add_option("--profiles", profiles, "print the axial or radial space-time profile instead")
       ->check(CLI::IsMember({"axial", "radial"}));
+  io::AnalysisOptions bins;
+  const CLI::Validator positive_length(
+      [](std::string& v) {
+        double x = 0;
+        try {
+          x = std::stod(v);
+        } catch (const std::exception&) {
+        }
+        return std::isfinite(x) && x > 0 ? std::string() : "must be a length > 0, got " + v;
+      },
+      "LENGTH > 0");
+  ana->add_option("--axial-bin", bins.slice_width,
+                  "S_a slice width and axial profile bin (default: the run's output.axial_bin, "
+                  "else 2.5)")
+      ->check(positive_length);
+  ana->add_option("--radial-bin", bins.depth_bin,
+                  "radial profile depth bin (default: the run's output.radial_bin, else 1.0)")
+      ->check(positive_length);
   CLI11_PARSE(app, argc, argv);
   try {
     if (*run) return cmd_run(scene_file, revolutions, out, threads);
     if (*val) return cmd_validate(scene_file, mm);
-    if (*ana) return cmd_analyze(analyze_file, profiles);
+    if (*ana) return cmd_analyze(analyze_file, profiles, bins);
   } catch (const SceneError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;

@@ -9,6 +9,7 @@
 #include "grancyl/io/h5md.hpp"
 #include "grancyl/io/timeseries.hpp"
 #include "grancyl/observables.hpp"
+#include "grancyl/scene_file.hpp"
 #include "io_test_helpers.hpp"
 #include "sample_data.hpp"
 
@@ -50,12 +51,13 @@ struct Direct {
   std::vector<double> axial, radial;
 };
 
-Direct direct(const Frame& f, double D, double L, double b) {
+Direct direct(const Frame& f, double D, double L, double b, double slice = 2.5,
+              double depth = 1.0) {
   const std::vector<double> x(f.x.begin(), f.x.end()), y(f.y.begin(), f.y.end()),
       z(f.z.begin(), f.z.end()), d(f.diameter.begin(), f.diameter.end());
   ConfigView v{x, y, z, d, f.species, D, L, b};
-  Direct r{axial_segregation(v, 2.5), radial_segregation(v), 0, axial_profile(v, 2.5),
-           radial_profile(v, 1.0)};
+  Direct r{axial_segregation(v, slice), radial_segregation(v), 0, axial_profile(v, slice),
+           radial_profile(v, depth)};
   r.bands = count_bands(r.axial, 2);
   return r;
 }
@@ -170,6 +172,54 @@ TEST(Analyze, PeriodicDrumCountsTheBandAcrossTheSeamOnce) {
       EXPECT_EQ(r.rows[0].bands, periodic ? ring : capped.bands) << file;
     }
   }
+}
+
+TEST(Analyze, BinsAreTheRunsOwnUnlessGiven) {
+  // A scene with other bins than 2.5 and 1.0: analyze measures with the bins of the scene the
+  // file stores (so S_a matches the run's time series), an option overrides them, and a file
+  // without a stored scene gets the defaults.
+  ScratchDir dir;
+  Scene scene = iotest::sample_scene();
+  scene.output.axial_bin = 1.5;
+  scene.output.radial_bin = 0.5;
+  scene.fill.n = 300;                  // a scene that validates, as a run's does
+  const Frame f = banded_bed(4.0, 3);  // the interface inside a 2.5 slice, on a 1.5 one
+  {
+    io::H5mdWriter w(dir / "with.h5md", scene, {}, scene_to_toml(scene));
+    w.write(f);
+    io::H5mdWriter bare(dir / "bare.h5md", scene);
+    bare.write(f);
+    const Scene invalid = iotest::sample_scene();  // N = 18,800 cannot fit in D 14, L 12
+    io::H5mdWriter bad(dir / "bad.h5md", invalid, {}, scene_to_toml(invalid));
+    bad.write(f);
+  }
+  const Direct own = direct(f, 14, 12, 2, 1.5, 0.5), dflt = direct(f, 14, 12, 2);
+  ASSERT_NE(own.s_a, dflt.s_a);  // the bins matter for this bed
+  const auto with = io::analyze_snapshot_file(dir / "with.h5md");
+  EXPECT_TRUE(with.warnings.empty());
+  EXPECT_EQ(with.bins_from, "the file's scene");
+  EXPECT_EQ(with.slice_width, 1.5);
+  EXPECT_EQ(with.rows.at(0).s_a, own.s_a);
+  EXPECT_EQ(with.rows.at(0).axial_profile, own.axial);
+  EXPECT_EQ(with.rows.at(0).radial_profile, own.radial);
+  const auto bare = io::analyze_snapshot_file(dir / "bare.h5md");
+  EXPECT_EQ(bare.bins_from, "default");
+  EXPECT_EQ(bare.rows.at(0).s_a, dflt.s_a);
+  const auto bad = io::analyze_snapshot_file(dir / "bad.h5md");
+  EXPECT_EQ(bad.bins_from, "default");
+  ASSERT_EQ(bad.warnings.size(), 1u);
+  EXPECT_NE(bad.warnings[0].find("does not parse"), std::string::npos) << bad.warnings[0];
+  io::AnalysisOptions o;
+  o.slice_width = 2.5;
+  const auto given = io::analyze_snapshot_file(dir / "with.h5md", o);
+  EXPECT_EQ(given.bins_from, "option");
+  EXPECT_EQ(given.rows.at(0).s_a, dflt.s_a);
+  EXPECT_EQ(given.rows.at(0).radial_profile, own.radial);  // the depth bin still the scene's
+  std::ostringstream table;
+  io::write_analysis_table(table, with);
+  EXPECT_NE(table.str().find("# bins\taxial 1.5\tradial 0.5\t(the file's scene)\n"),
+            std::string::npos)
+      << table.str();
 }
 
 TEST(Analyze, ForeignFilesAreClearErrors) {

@@ -8,6 +8,7 @@
 #include "grancyl/io/h5md.hpp"
 #include "grancyl/observables.hpp"
 #include "grancyl/scene.hpp"
+#include "grancyl/scene_file.hpp"
 #include "h5_file.hpp"
 
 namespace grancyl::io {
@@ -30,13 +31,32 @@ AnalysisRow analyze(const Config& c, const AnalysisResult& r, const AnalysisOpti
   v.drum_length = r.drum_length;
   v.b = r.b;
   AnalysisRow row;
-  row.s_a = axial_segregation(v, o.slice_width);
+  row.s_a = axial_segregation(v, r.slice_width);
   row.s_r = radial_segregation(v);
-  row.axial_profile = axial_profile(v, o.slice_width);
-  row.radial_profile = radial_profile(v, o.depth_bin);
+  row.axial_profile = axial_profile(v, r.slice_width);
+  row.radial_profile = radial_profile(v, r.depth_bin);
   row.bands = count_bands(row.axial_profile, o.min_band_slices, kBandThreshold,
                           r.periodic ? AxialEnds::periodic : AxialEnds::capped);
   return row;
+}
+
+// The bins: the options', else those of the scene the file stores, else the defaults.
+void choose_bins(AnalysisResult& r, const std::string& scene_toml, const AnalysisOptions& o) {
+  r.bins_from = "default";
+  if (!scene_toml.empty()) {
+    try {
+      const Scene s = parse_scene(scene_toml, "the file's stored scene");
+      r.slice_width = s.output.axial_bin;
+      r.depth_bin = s.output.radial_bin;
+      r.bins_from = "the file's scene";
+    } catch (const SceneError& e) {
+      r.warnings.push_back(std::string("the stored scene does not parse (") + e.what() +
+                           "): default bins used");
+    }
+  }
+  if (o.slice_width || o.depth_bin) r.bins_from = "option";
+  if (o.slice_width) r.slice_width = *o.slice_width;
+  if (o.depth_bin) r.depth_bin = *o.depth_bin;
 }
 
 double field_number(const std::vector<SceneField>& fields, const std::string& key,
@@ -61,6 +81,7 @@ AnalysisResult analyze_checkpoint(const std::filesystem::path& file, const Analy
   for (const auto& f : info.physics) {
     if (f.key == "drum.periodic") r.periodic = f.value == "true";
   }
+  choose_bins(r, info.scene_toml, o);
   const Particles& p = s.particles;
   AnalysisRow row = analyze({p.x, p.y, p.z, p.diameter, p.species}, r, o);
   row.step = s.step;
@@ -81,6 +102,7 @@ AnalysisResult analyze_h5md(const std::filesystem::path& file, const AnalysisOpt
   r.drum_diameter = info.drum_diameter;
   r.drum_length = info.drum_length;
   r.periodic = info.periodic;
+  choose_bins(r, info.scene_toml, o);
   if (info.selection != "all") {
     r.warnings.push_back("the file holds a subset (" + info.selection +
                          "): the measures describe that subset only");
@@ -147,7 +169,9 @@ AnalysisResult analyze_snapshot_file(const std::filesystem::path& file,
 void write_analysis_table(std::ostream& out, const AnalysisResult& r) {
   out << "# file\t" << r.file.string() << "\n# kind\t" << r.kind << "\n# particles\t" << r.particles
       << "\n# selection\t" << r.selection << "\n# drum\tD = " << r.drum_diameter
-      << "\tL = " << r.drum_length << (r.periodic ? " (periodic)" : "") << "\tb = " << r.b << "\n";
+      << "\tL = " << r.drum_length << (r.periodic ? " (periodic)" : "") << "\tb = " << r.b
+      << "\n# bins\taxial " << r.slice_width << "\tradial " << r.depth_bin << "\t(" << r.bins_from
+      << ")\n";
   for (const auto& w : r.warnings) out << "# warning\t" << w << "\n";
   out << "step\ttime\trevolutions\ts_a\ts_r\tbands\n";
   for (const auto& row : r.rows) {

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <iosfwd>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -13,10 +14,12 @@
 
 namespace grancyl::io {
 
+// Unset bins are the run's own (output.axial_bin, output.radial_bin of the scene stored in the
+// file), so that the measures match the run's time series; without a stored scene 2.5 and 1.0.
 struct AnalysisOptions {
-  double slice_width = 2.5;  // S_a slice width and axial profile bin (paper: about 2.5)
-  double depth_bin = 1.0;    // radial profile bin
-  int min_band_slices = 2;   // count_bands merging threshold
+  std::optional<double> slice_width;  // S_a slice width and axial profile bin (paper: about 2.5)
+  std::optional<double> depth_bin;    // radial profile bin
+  int min_band_slices = 2;            // count_bands merging threshold
 };
 
 struct AnalysisRow {
@@ -33,6 +36,8 @@ struct AnalysisResult {
   std::string kind;  // "h5md" or "checkpoint"
   std::size_t particles = 0;
   double drum_diameter = 0, drum_length = 0, b = 0;
+  double slice_width = 2.5, depth_bin = 1.0;  // the bins used
+  std::string bins_from;                      // "option", "the file's scene" or "default"
   bool periodic = false;              // axially periodic drum: bands are counted round the ring
   std::string selection;              // which particles the file holds
   std::vector<AnalysisRow> rows;      // one per frame
