@@ -232,7 +232,7 @@ int count_bands(const std::vector<double>& profile, int min_slices, double thres
   int start = 0;
   if (ring) {
     while (start < n && filled[start] == filled[at(start - 1)]) ++start;
-    if (start == n) return 1;  // one class all round
+    if (start == n) return 0;  // one class all round: nothing alternates
   }
   // Runs as (class, length); absorb the shortest too-short run until none remain.
   std::vector<std::pair<int, int>> runs;
@@ -272,7 +272,9 @@ int count_bands(const std::vector<double>& profile, int min_slices, double thres
     }
     runs.swap(merged);
   }
-  return static_cast<int>(runs.size());
+  // One run is one composition along the whole drum with local departures (often the slices
+  // at the end caps): no bands.
+  return runs.size() < 2 ? 0 : static_cast<int>(runs.size());
 }
 
 }  // namespace grancyl

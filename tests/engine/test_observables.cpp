@@ -157,10 +157,15 @@ TEST(BandCount, PeriodicDrumCountsARingOfSlices) {
   r[47] = 0.1;
   EXPECT_EQ(count_bands(r), 3);
   EXPECT_EQ(count_bands(r, 2, kBandThreshold, AxialEnds::periodic), 2);
-  // A single band all round the ring, others neutral: one band; nothing classified: none.
+  // Departures that all lean the same way are no bands, round the ring or between end caps
+  // (small-rich slices at both caps of a mixed drum, as in run E on the lattice wall).
   std::vector<double> one(48, 0.5);
   one[10] = one[11] = 0.9;
-  EXPECT_EQ(count_bands(one, 2, kBandThreshold, AxialEnds::periodic), 1);
+  EXPECT_EQ(count_bands(one, 2, kBandThreshold, AxialEnds::periodic), 0);
+  EXPECT_EQ(count_bands(one), 0);
+  std::vector<double> caps(48, 0.5);
+  caps[0] = caps[47] = 0.28;
+  EXPECT_EQ(count_bands(caps), 0);
   EXPECT_EQ(count_bands(std::vector<double>(48, 0.5), 2, kBandThreshold, AxialEnds::periodic), 0);
 }
 

@@ -60,7 +60,9 @@ SurfaceProfile surface_profile(const ConfigView& c, double column = 1.0, double 
 // below by more than that, neutral otherwise (neutral slices join the nearest classified
 // neighbour). Runs shorter than `min_slices` are absorbed into their neighbours; the count of
 // the remaining runs, big-rich and small-rich alike, is the paper's band count (Table I, "Ax").
-// 0 means no banding (no slice departs from the mean by more than the threshold).
+// 0 means no banding: no slice departs from the mean by more than the threshold, or all that
+// do lean the same way (one run along the whole drum, such as small-rich slices at both end
+// caps of an otherwise mixed drum).
 // In an axially periodic drum the profile is a ring: the last slice neighbours the first, so
 // a band that straddles z = 0 is one band, not two.
 enum class AxialEnds { capped, periodic };
