@@ -56,7 +56,10 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
   const auto t0 = std::chrono::steady_clock::now();
   RunObserver obs;
   double planned = scene.revolutions;
+  // The speed is measured from this process's first sample: a resumed run began elsewhere.
+  std::optional<double> first_rev;
   obs.on_sample = [&](const Sample& s) {
+    if (!first_rev) first_rev = s.revolutions;
     if (tty) std::fprintf(stderr, "\r\033[K");
     std::printf("rev %9.3f  step %10lld  S_a %7.4f  S_r %8.4f  KE %9.4f  bands %3d  %6.2f Mps/s\n",
                 s.revolutions, static_cast<long long>(s.step), s.s_a, s.s_r, s.kinetic_energy,
@@ -67,9 +70,11 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
       const double el =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const int w = 30, fill = static_cast<int>(frac * w);
-      std::fprintf(stderr, "[%s%s] %5.1f%%  ETA %s", std::string(fill, '#').c_str(),
-                   std::string(w - fill, '.').c_str(), 100 * frac,
-                   eta_text(frac > 0 ? el * (1 - frac) / frac : -1).c_str());
+      const double done = s.revolutions - *first_rev;
+      std::fprintf(
+          stderr, "[%s%s] %5.1f%%  ETA %s", std::string(fill, '#').c_str(),
+          std::string(w - fill, '.').c_str(), 100 * frac,
+          eta_text(done > 0 ? el * std::max(0.0, planned - s.revolutions) / done : -1).c_str());
     }
   };
   obs.on_event = [&](const RunEvent& e) {
