@@ -45,6 +45,19 @@ Frame banded_bed(double split, std::int64_t step) {
   return f;
 }
 
+// The frame's grains as a resting checkpoint state.
+SimulationState state_of(const Frame& f) {
+  SimulationState s;
+  for (std::size_t i = 0; i < f.id.size(); ++i) {
+    ParticleSpec spec;
+    spec.r = {f.x[i], f.y[i], f.z[i]};
+    spec.diameter = f.diameter[i];
+    spec.species = static_cast<Species>(f.species[i]);
+    s.particles.push_back(spec, f.id[i]);
+  }
+  return s;
+}
+
 struct Direct {
   double s_a, s_r;
   int bands;
@@ -114,15 +127,7 @@ TEST(Analyze, CheckpointGivesOneRow) {
   ScratchDir dir;
   Scene scene = iotest::sample_scene();
   const Frame f = banded_bed(4.0, 0);
-  SimulationState s;
-  Particles& p = s.particles;
-  for (std::size_t i = 0; i < f.id.size(); ++i) {
-    ParticleSpec spec;
-    spec.r = {f.x[i], f.y[i], f.z[i]};
-    spec.diameter = f.diameter[i];
-    spec.species = static_cast<Species>(f.species[i]);
-    p.push_back(spec, f.id[i]);
-  }
+  SimulationState s = state_of(f);
   s.step = 77;
   s.phase = 4 * std::numbers::pi;
   io::write_checkpoint(dir / "c.h5", s, scene, "");
@@ -156,15 +161,7 @@ TEST(Analyze, PeriodicDrumCountsTheBandAcrossTheSeamOnce) {
       io::H5mdWriter w(dir / (name + ".h5md"), scene);
       w.write(f);
     }
-    SimulationState s;
-    for (std::size_t i = 0; i < f.id.size(); ++i) {
-      ParticleSpec spec;
-      spec.r = {f.x[i], f.y[i], f.z[i]};
-      spec.diameter = f.diameter[i];
-      spec.species = static_cast<Species>(f.species[i]);
-      s.particles.push_back(spec, f.id[i]);
-    }
-    io::write_checkpoint(dir / (name + ".ckpt.h5"), s, scene, "");
+    io::write_checkpoint(dir / (name + ".ckpt.h5"), state_of(f), scene, "");
     for (const auto& file : {name + ".h5md", name + ".ckpt.h5"}) {
       const auto r = io::analyze_snapshot_file(dir / file);
       EXPECT_EQ(r.periodic, periodic) << file;
