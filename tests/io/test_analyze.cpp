@@ -212,6 +212,8 @@ TEST(Analyze, BinsAreTheRunsOwnUnlessGiven) {
   EXPECT_EQ(given.bins_from, "option");
   EXPECT_EQ(given.rows.at(0).s_a, dflt.s_a);
   EXPECT_EQ(given.rows.at(0).radial_profile, own.radial);  // the depth bin still the scene's
+  o.slice_width = 0.0;
+  EXPECT_THROW(io::analyze_snapshot_file(dir / "with.h5md", o), std::invalid_argument);
   std::ostringstream table;
   io::write_analysis_table(table, with);
   EXPECT_NE(table.str().find("# bins\taxial 1.5\tradial 0.5\t(the file's scene)\n"),

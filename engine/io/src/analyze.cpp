@@ -3,6 +3,7 @@
 #include <cmath>
 #include <numbers>
 #include <ostream>
+#include <stdexcept>
 
 #include "grancyl/io/checkpoint.hpp"
 #include "grancyl/io/h5md.hpp"
@@ -53,6 +54,12 @@ void choose_bins(AnalysisResult& r, const std::string& scene_toml, const Analysi
       r.warnings.push_back(std::string("the stored scene does not parse (") + e.what() +
                            "): default bins used");
     }
+  }
+  for (const auto& [bin, name] :
+       {std::pair{o.slice_width, "slice_width"}, std::pair{o.depth_bin, "depth_bin"}}) {
+    if (bin && !(std::isfinite(*bin) && *bin > 0))
+      throw std::invalid_argument(std::string("AnalysisOptions.") + name + " must be > 0, got " +
+                                  std::to_string(*bin));
   }
   if (o.slice_width || o.depth_bin) r.bins_from = "option";
   if (o.slice_width) r.slice_width = *o.slice_width;

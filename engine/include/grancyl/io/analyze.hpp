@@ -44,7 +44,8 @@ struct AnalysisResult {
   std::vector<std::string> warnings;  // e.g. a partial selection, a guessed size ratio
 };
 
-// Throws FileFormatError for an unreadable or foreign file.
+// Throws FileFormatError for an unreadable or foreign file, std::invalid_argument for a bin
+// that is not a positive length.
 AnalysisResult analyze_snapshot_file(const std::filesystem::path& file,
                                      const AnalysisOptions& options = {});
 
