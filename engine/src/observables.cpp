@@ -211,7 +211,7 @@ int count_bands(const std::vector<double>& profile, int min_slices, double thres
     any = any || cls[q] != 0;
   }
   if (!any) return 0;
-  // Slice q - d and q + d, wrapped on a ring, or -1 past an end cap.
+  // The index of slice q, wrapped round a ring, or -1 beyond an end cap.
   auto at = [&](int q) { return ring ? ((q % n) + n) % n : (q >= 0 && q < n ? q : -1); };
   // Neutral slices take the class of the nearest classified slice (left wins ties).
   std::vector<int> filled(cls);
