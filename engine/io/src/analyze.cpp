@@ -66,11 +66,16 @@ void choose_bins(AnalysisResult& r, const std::string& scene_toml, const Analysi
   if (o.depth_bin) r.depth_bin = *o.depth_bin;
 }
 
+const std::string* find_field(const std::vector<SceneField>& fields, const std::string& key) {
+  for (const auto& f : fields) {
+    if (f.key == key) return &f.value;
+  }
+  return nullptr;
+}
+
 double field_number(const std::vector<SceneField>& fields, const std::string& key,
                     const std::filesystem::path& file) {
-  for (const auto& f : fields) {
-    if (f.key == key) return std::stod(f.value);
-  }
+  if (const std::string* v = find_field(fields, key)) return std::stod(*v);
   throw FileFormatError(file, "/scene/physics", "no " + key);
 }
 
@@ -85,9 +90,8 @@ AnalysisResult analyze_checkpoint(const std::filesystem::path& file, const Analy
   r.drum_diameter = field_number(info.physics, "drum.diameter", file);
   r.drum_length = field_number(info.physics, "drum.length", file);
   r.b = field_number(info.physics, "fill.b", file);
-  for (const auto& f : info.physics) {
-    if (f.key == "drum.periodic") r.periodic = f.value == "true";
-  }
+  const std::string* periodic = find_field(info.physics, "drum.periodic");
+  r.periodic = periodic && *periodic == "true";
   choose_bins(r, info.scene_toml, o);
   const Particles& p = s.particles;
   AnalysisRow row = analyze({p.x, p.y, p.z, p.diameter, p.species}, r, o);
