@@ -29,21 +29,33 @@ void apply_species(const v1::PerSpeciesConfig& c, std::array<double, 2>& a) {
   if (c.has_big()) a[kBig] = c.big();
 }
 
+// Dependent defaults as in a scene file's [forces] table, for the fields this request sets:
+// k_g_wall follows k_g, mu follows gamma_s, and the wall's gamma_s / mu follow each species'
+// own pair values, each unless the request gives it too. Without this a request with k_g = 0
+// (runs M-O) would keep the base's wall spring.
 void apply_force(const v1::ForceConfig& c, ForceParams& f) {
   if (c.has_k_n()) f.k_n = c.k_n();
   if (c.has_gamma_n()) f.gamma_n = c.gamma_n();
-  if (c.has_k_g()) f.k_g = c.k_g();
   if (c.has_u_reset()) f.u_reset = c.u_reset();
-  if (c.has_gamma_s()) apply_pair(c.gamma_s(), f.gamma_s);
+  if (c.has_k_g()) f.k_g = f.k_g_wall = c.k_g();
+  if (c.has_k_g_wall()) f.k_g_wall = c.k_g_wall();
+  if (c.has_gamma_s()) {
+    apply_pair(c.gamma_s(), f.gamma_s);
+    f.set_mu_from_gamma(0.5);
+  }
   if (c.has_mu()) apply_pair(c.mu(), f.mu);
+  if (c.has_mu_from_gamma_max()) f.set_mu_from_gamma(c.mu_from_gamma_max());
+  const bool mu_changed = c.has_gamma_s() || c.has_mu() || c.has_mu_from_gamma_max();
+  for (int k = 0; k < kNumSpecies; ++k) {
+    if (c.has_gamma_s()) f.gamma_s_wall[k] = f.gamma_s[k][k];
+    if (mu_changed) f.mu_wall[k] = f.mu[k][k];
+  }
   if (c.has_gamma_s_wall()) apply_species(c.gamma_s_wall(), f.gamma_s_wall);
   if (c.has_mu_wall()) apply_species(c.mu_wall(), f.mu_wall);
-  if (c.has_k_g_wall()) f.k_g_wall = c.k_g_wall();
   if (c.has_normal_damping()) f.normal_damping = c.normal_damping();
   if (c.has_sliding_friction()) f.sliding_friction = c.sliding_friction();
   if (c.has_tangential_spring()) f.tangential_spring = c.tangential_spring();
   if (c.has_wall_friction()) f.wall_friction = c.wall_friction();
-  if (c.has_mu_from_gamma_max()) f.set_mu_from_gamma(c.mu_from_gamma_max());
 }
 
 void apply_fill(const v1::FillConfig& c, FillParams& f) {
@@ -205,10 +217,6 @@ Scene scene_from_request(const v1::SubmitRunRequest& req, const std::filesystem:
   } catch (const SceneError& e) {
     throw invalid(e.key(), e.what());
   }
-  // Run length is measured in revolutions: a drum that does not turn never finishes.
-  if (scene.drum.omega == 0.0)
-    throw invalid("drum.omega",
-                  "drum.omega = 0: must be non-zero (the run length is in revolutions)");
   // Profile widths: the engine accepts any positive bin, but sizes its profiles by
   // extent / bin, and a tiny bin overflows them (a bin of 1e-300 crashed the daemon). Every
   // sample stores both profiles, so keep them to a sane size.

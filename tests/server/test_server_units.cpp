@@ -277,6 +277,44 @@ TEST(SceneConvert, StructuredOverlaysToml) {
   EXPECT_EQ(r.fill.rho.value_or(0), 0.3);
 }
 
+TEST(SceneConvert, DependentDefaultsFollowAsInSceneFiles) {
+  // The same settings as structured fields and as a scene file must give the same forces:
+  // k_g_wall follows k_g, mu follows gamma_s, the wall's gamma_s / mu follow the pairs'.
+  TmpDir tmp;
+  const auto forces_of = [&](const grancyl::v1::SubmitRunRequest& req) {
+    return gs::scene_from_request(req, tmp.path).force;
+  };
+  grancyl::v1::SubmitRunRequest structured;
+  auto* f = structured.mutable_scene()->mutable_force();
+  f->set_k_g(0);
+  f->mutable_gamma_s()->set_small_small(4.0);
+  f->mutable_mu()->set_big_big(0.3);
+  f->mutable_gamma_s_wall()->set_big(7.0);
+  grancyl::v1::SubmitRunRequest toml;
+  toml.set_scene_toml(
+      "fill.n = 1000\n[forces]\nk_g = 0.0\ngamma_s_ss = 4.0\nmu_bb = 0.3\ngamma_s_wall_big = "
+      "7.0\n");
+  const grancyl::ForceParams a = forces_of(structured), b = forces_of(toml);
+  EXPECT_EQ(a.k_g_wall, 0.0);  // not the default's 500
+  EXPECT_EQ(a.k_g_wall, b.k_g_wall);
+  for (int i = 0; i < 2; ++i) {
+    for (int j = 0; j < 2; ++j) {
+      EXPECT_EQ(a.gamma_s[i][j], b.gamma_s[i][j]) << i << j;
+      EXPECT_EQ(a.mu[i][j], b.mu[i][j]) << i << j;
+    }
+    EXPECT_EQ(a.gamma_s_wall[i], b.gamma_s_wall[i]) << i;
+    EXPECT_EQ(a.mu_wall[i], b.mu_wall[i]) << i;
+  }
+  EXPECT_DOUBLE_EQ(a.mu[0][0], 0.2);  // 0.5 * 4 / 10, the largest gamma_s (bb) being 10
+  EXPECT_EQ(a.mu_wall[0], a.mu[0][0]);
+  EXPECT_EQ(a.mu_wall[1], 0.3);
+  EXPECT_EQ(a.gamma_s_wall[0], 4.0);
+  EXPECT_EQ(a.gamma_s_wall[1], 7.0);
+  // A wall value given explicitly stays, whatever the pair values do.
+  f->set_k_g_wall(250);
+  EXPECT_EQ(forces_of(structured).k_g_wall, 250.0);
+}
+
 TEST(SceneConvert, ErrorsNameTheField) {
   TmpDir tmp;
   auto message = [&](const grancyl::v1::SubmitRunRequest& req) {
