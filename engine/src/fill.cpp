@@ -65,8 +65,15 @@ double segment_depth(double bore, double area_fraction) {
 DerivedQuantities derive(const Scene& scene, std::optional<double> particle_mm) {
   DerivedQuantities q;
   q.n = resolved_particle_count(scene);
-  q.big_fraction = big_number_fraction(scene.fill);
-  q.n_big = std::llround(q.big_fraction * static_cast<double>(q.n));
+  if (scene.fill.initial == InitialState::kParticleList) {
+    // The list says which grains are big.
+    q.n_big = std::count_if(scene.fill.particles.begin(), scene.fill.particles.end(),
+                            [](const ParticleSpec& p) { return p.species == kBig; });
+    q.big_fraction = q.n > 0 ? static_cast<double>(q.n_big) / static_cast<double>(q.n) : 0.0;
+  } else {
+    q.big_fraction = big_number_fraction(scene.fill);
+    q.n_big = std::llround(q.big_fraction * static_cast<double>(q.n));
+  }
   q.n_small = q.n - q.n_big;
   q.mass_small = std::pow(kSmallDiameter, 3);
   q.mass_big = std::pow(scene.fill.b * kSmallDiameter, 3);

@@ -74,7 +74,9 @@ bool big_fits(const DrumParams& drum, const std::array<double, 3>& p, double d_b
   const double R = 0.5 * drum.diameter;
   const double rmax = R - d_big - kGap;
   if (p[0] * p[0] + p[1] * p[1] >= rmax * rmax) return false;
-  if (drum.periodic) return true;
+  // Periodic: the big grains of the lowest layer (z = 0) have images at z = L, so a big grain
+  // must keep d_big from there too; inside, the sublattice keeps bigs sqrt(2) a >= d_big apart.
+  if (drum.periodic) return p[2] <= drum.length - d_big - kGap;
   return p[2] >= d_big + kGap && p[2] <= drum.length - d_big - kGap && a > 0;
 }
 

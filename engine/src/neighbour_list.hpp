@@ -4,6 +4,7 @@
 // the pairs it is partner in, so force sums have a fixed order whatever the thread schedule.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -29,6 +30,16 @@ struct CellGrid {
 
   int cell_of(double x, double y, double z) const;
 };
+
+// Whether an axially periodic drum of length L tiles into enough cells of cutoff / kReach that
+// the stencil never meets one pair from both sides: at least 2 kReach + 2 cells, i.e. about 3
+// cutoffs. Scene validation asks the same question, so what it accepts the list can build.
+inline int periodic_cells(double drum_length, double cutoff_max) {
+  return static_cast<int>(std::floor(drum_length / (cutoff_max / Stencil::kReach)));
+}
+inline bool periodic_length_fits(double drum_length, double cutoff_max) {
+  return periodic_cells(drum_length, cutoff_max) >= 2 * Stencil::kReach + 2;
+}
 
 class NeighbourList {
  public:

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "grancyl/fill.hpp"
+#include "neighbour_list.hpp"
 
 namespace grancyl {
 
@@ -570,6 +571,14 @@ double max_diameter(const FillParams& f) {
   return std::max(1.0, f.b) * kSmallDiameter;
 }
 
+// The largest grain the run will hold: a particle list's own, else a lattice fill's b d_s.
+double largest_diameter(const Scene& s) {
+  double d = s.fill.initial == InitialState::kParticleList ? 0.0 : max_diameter(s.fill);
+  for (const ParticleSpec& p : s.fill.particles)
+    if (std::isfinite(p.diameter)) d = std::max(d, p.diameter);
+  return d > 0 ? d : max_diameter(s.fill);
+}
+
 void validate_name(const std::string& name) {
   if (name.empty()) reject_key("name", "must not be empty");
   for (const char c : name) {
@@ -592,14 +601,24 @@ void validate_drum(const Scene& s) {
   check_real("drum.diameter", d.diameter, {2 * big + 1, kInf, true, true},
              "more than 2 b d_s + 1, so the largest particles fit inside the soft wall");
   if (d.periodic) {
-    // Minimum-image interactions need the period to exceed twice the interaction range.
-    check_real("drum.length", d.length, {2 * (big + s.neighbour.skin), kInf, true, true},
-               "periodic: more than 2 (b d_s + skin)");
+    // The cell list must tile the period with the stencil never meeting a pair from both
+    // sides (neighbour_list.hpp): about 3 interaction ranges d_max + skin.
+    const double cutoff = largest_diameter(s) + s.neighbour.skin;
+    check_real("drum.length", d.length, kPositive);
+    if (!detail::periodic_length_fits(d.length, cutoff))
+      reject("drum.length", format_number(d.length),
+             "allowed range [" + format_number(3 * cutoff) +
+                 ", inf) (periodic: at least 3 (d_max + skin), d_max the largest grain "
+                 "diameter, so that no pair meets across the seam twice)");
   } else {
     check_real("drum.length", d.length, {big + 1, kInf, true, true},
                "more than b d_s + 1, so the largest particles fit between the soft end caps");
   }
   check_real("drum.omega", d.omega, kAnyFinite);
+  if (d.omega == 0)
+    reject("drum.omega", "0",
+           "must be non-zero: the run length is counted in revolutions (negative turns the "
+           "drum the other way)");
   if (d.wall == WallKind::kGrains) {
     // The lattice's holes let through a sphere of about (sqrt 2 - 1) d_w: keep that below the
     // smallest grain of a Table I fill (d_s - 0.2 = 0.92).
@@ -621,6 +640,9 @@ void validate_count_source(const FillParams& f) {
     const std::string why = "not used with fill.initial = " + initial + ", which sets N itself";
     if (f.n) reject_key("fill.n", why);
     if (f.rho) reject_key("fill.rho", why);
+    if (f.big_fraction)
+      reject_key("fill.big_fraction", "not used with fill.initial = " + initial +
+                                          ", which gives each grain its species");
   }
   if (f.initial != InitialState::kParticleList && !f.particles.empty())
     reject_key("particles", "a particle list is given but fill.initial = " + initial +
@@ -664,9 +686,15 @@ void validate_fill(const Scene& s) {
   if (f.big_fraction) check_real("fill.big_fraction", *f.big_fraction, {0, 1, false, false});
   // Only a presegregated start uses blocks; there each must hold a big particle's length.
   if (f.initial == InitialState::kPresegregated) {
-    const auto max_blocks =
-        std::max<std::int64_t>(1, static_cast<std::int64_t>(s.drum.length / max_diameter(f)));
-    check_int("fill.blocks", f.blocks, 1, max_blocks, "each block at least b d_s long");
+    // Blocks alternate small, big, small, ...: one block would hold no big grain.
+    const auto max_blocks = static_cast<std::int64_t>(s.drum.length / max_diameter(f));
+    if (max_blocks < 2)
+      reject("fill.blocks", std::to_string(f.blocks),
+             "a presegregated start needs at least 2 blocks, each at least b d_s long, and "
+             "drum.length = " +
+                 format_number(s.drum.length) + " holds fewer");
+    check_int("fill.blocks", f.blocks, 2, max_blocks,
+              "at least one small and one big block, each at least b d_s long");
   } else {
     check_int("fill.blocks", f.blocks, 1, INT_MAX);
   }
@@ -694,9 +722,13 @@ void validate_particle(const Scene& s, const ParticleSpec& p, std::size_t i) {
     reject(path + ".r", format_vec3(p.r),
            "outside the drum: distance from the axis " + format_approx(r) +
                " must be below D/2 - d/2 = " + format_approx(r_max));
-  if (!s.drum.periodic && !(p.r[2] > 0 && p.r[2] < s.drum.length))
+  // A flat cap pushes while a centre is within d of it; the same half-diameter margin as the
+  // curved wall keeps the start below the overlap that counts as a blow-up.
+  const double z_lo = p.diameter / 2, z_hi = s.drum.length - p.diameter / 2;
+  if (!s.drum.periodic && !(p.r[2] > z_lo && p.r[2] < z_hi))
     reject(path + ".r", format_vec3(p.r),
-           "outside the drum: z must lie in (0, L) = (0, " + format_number(s.drum.length) + ")");
+           "outside the drum: z must lie in (d/2, L - d/2) = (" + format_approx(z_lo) + ", " +
+               format_approx(z_hi) + ")");
 }
 
 void validate_particles(const Scene& s) {

@@ -13,6 +13,22 @@ std::string format(const char* f, A... a) {
   return buf;
 }
 
+// A particle list or a file fixes the grains themselves: the lattice fill's own settings
+// then do nothing, which a changed value suggests the user did not expect.
+void unused_fill_settings(const FillParams& f, std::vector<SceneWarning>& out) {
+  const char* source = f.initial == InitialState::kParticleList ? "the [[particles]] list"
+                       : f.initial == InitialState::kFromFile   ? "fill.from_file"
+                                                                : nullptr;
+  if (source == nullptr) return;
+  const FillParams defaults;
+  auto unused = [&](const char* field, const char* what) {
+    out.push_back({field, format("not used: %s gives the grains' %s", source, what)});
+  };
+  if (f.seed != defaults.seed) unused("fill.seed", "positions and velocities");
+  if (f.initial_speed != defaults.initial_speed) unused("fill.initial_speed", "velocities");
+  if (f.blocks != defaults.blocks) unused("fill.blocks", "positions and species");
+}
+
 }  // namespace
 
 std::vector<SceneWarning> scene_warnings(const Scene& scene, const DerivedQuantities& q) {
@@ -41,6 +57,7 @@ std::vector<SceneWarning> scene_warnings(const Scene& scene, const DerivedQuanti
                           "(m g / k_n) and a contact deeper than %.0f%% aborts the run; raise "
                           "forces.k_n (lowering dt with it) or bring fill.b closer to 1",
                           k_n, scene.fill.b, 100 * q.weight_compression, 100 * kBlowUpOverlap)});
+  unused_fill_settings(scene.fill, out);
   return out;
 }
 

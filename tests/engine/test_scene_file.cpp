@@ -11,6 +11,7 @@
 #include <initializer_list>
 #include <limits>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -18,6 +19,7 @@
 #include "grancyl/fill.hpp"
 #include "grancyl/scene.hpp"
 #include "grancyl/scene_file.hpp"
+#include "grancyl/simulation.hpp"
 
 namespace grancyl {
 namespace {
@@ -292,9 +294,9 @@ TEST(SceneFileDefaults, DefaultSceneIsValidAndRoundTrips) {
 }
 
 TEST(SceneFileDefaults, IntegersAreAcceptedForFloats) {
-  const Scene s = parse_scene(with_n("[drum]\ndiameter = 32\nomega = 0"));
+  const Scene s = parse_scene(with_n("[drum]\ndiameter = 32\nomega = 1"));
   EXPECT_EQ(s.drum.diameter, 32.0);
-  EXPECT_EQ(s.drum.omega, 0.0);
+  EXPECT_EQ(s.drum.omega, 1.0);
 }
 
 TEST(SceneFileDefaults, MuFollowsGammaUnlessGiven) {
@@ -564,6 +566,48 @@ TEST(SceneFileErrors, DrumTooSmall) {
   expect_rejected(with_n("drum.length = -10"), "drum.length");
   expect_rejected(with_n("drum.periodic = true\ndrum.length = 4"), "drum.length",
                   {"periodic", "skin"});
+  // 3 (b d_s + skin) = 3 (2.0204 + 0.4) = 7.26: what the cell list needs (not 2, as once).
+  expect_rejected(with_n("drum.periodic = true\ndrum.length = 7"), "drum.length",
+                  {"allowed range [7.26", "3 (d_max + skin)"});
+  EXPECT_NO_THROW(parse_scene("fill.n = 100\ndrum.periodic = true\ndrum.length = 7.3"));
+}
+
+TEST(SceneFileErrors, WhatAPeriodicDrumAcceptsTheCellListCanBuild) {
+  // Two grains of one diameter d: validation and the neighbour list must agree on the
+  // shortest period for every L around 3 (d + skin), not merely on one side of it.
+  for (double d : {1.0, 2.0}) {
+    const double cutoff = d + 0.4;
+    int accepted = 0, rejected = 0;
+    for (double f = 0.97; f < 1.03; f += 0.001) {
+      Scene s = default_scene();
+      s.drum.diameter = 12;
+      s.drum.periodic = true;
+      s.drum.length = 3 * cutoff * f;
+      s.fill.initial = InitialState::kParticleList;
+      s.fill.n.reset();
+      s.fill.particles.resize(2);
+      s.fill.particles[0].r = {-2, 0, 1};
+      s.fill.particles[1].r = {2, 0, 1};
+      for (auto& p : s.fill.particles) p.diameter = d;
+      bool valid = true;
+      try {
+        validate_scene(s);
+      } catch (const SceneError& e) {
+        EXPECT_EQ(e.key(), "drum.length") << e.what();
+        valid = false;
+      }
+      bool builds = true;
+      try {
+        Simulation sim(s);
+      } catch (const std::invalid_argument&) {
+        builds = false;
+      }
+      EXPECT_EQ(valid, builds) << "d = " << d << ", L = " << s.drum.length;
+      (valid ? accepted : rejected) += 1;
+    }
+    EXPECT_GT(accepted, 0);
+    EXPECT_GT(rejected, 0);
+  }
 }
 
 TEST(SceneFileErrors, ParticlesThatCannotFit) {
@@ -600,8 +644,13 @@ TEST(SceneFileErrors, BadParticleList) {
   expect_rejected(ok + "[[particles]]\nr = [10.5, 10.5, 5.0]", "particles[1].r",
                   {"distance from the axis 14.8492"});
   expect_rejected(ok + ok + "[[particles]]\nr = [0.0, 0.0, 120.0]", "particles[2].r",
-                  {"z must lie in (0, L) = (0, 120)"});
-  expect_rejected("[[particles]]\nr = [0.0, 0.0, -1.0]", "particles[0].r", {"(0, L)"});
+                  {"z must lie in (d/2, L - d/2) = (0.5, 119.5)"});
+  expect_rejected("[[particles]]\nr = [0.0, 0.0, -1.0]", "particles[0].r", {"(d/2, L - d/2)"});
+  // A centre nearer a cap than d/2 overlaps it by more than half: as at the curved wall.
+  expect_rejected("[[particles]]\nr = [0.0, 0.0, 0.5]", "particles[0].r", {"(d/2, L - d/2)"});
+  expect_rejected("[[particles]]\nr = [0.0, 0.0, 118.5]\ndiameter = 3.0", "particles[0].r",
+                  {"(1.5, 118.5)"});
+  EXPECT_NO_THROW(parse_scene("[[particles]]\nr = [0.0, 0.0, 0.6]"));
   EXPECT_NO_THROW(parse_scene("drum.periodic = true\n[[particles]]\nr = [0.0, 0.0, -1.0]"));
   expect_rejected("[[particles]]\nr = [0.0, 0.0, 5.0]\ndiameter = 0", "particles[0].diameter",
                   {"(0, inf)"});
@@ -612,6 +661,28 @@ TEST(SceneFileErrors, BadParticleList) {
   expect_rejected("fill.initial = \"mixed\"\nfill.n = 5\n" + ok, "particles",
                   {"use initial = \"particles\""});
   expect_rejected("fill.initial = \"particles\"", "particles", {"at least one"});
+  expect_rejected("fill.big_fraction = 0.3\n" + ok, "fill.big_fraction",
+                  {"not used with fill.initial = \"particles\"", "species"});
+}
+
+TEST(SceneFileErrors, DrumThatDoesNotTurn) {
+  // The run length is in revolutions: Omega = 0 would never end.
+  expect_rejected(with_n("drum.omega = 0"), "drum.omega", {"must be non-zero", "revolutions"});
+  expect_rejected(with_n("drum.omega = -0.0"), "drum.omega", {"must be non-zero"});
+  EXPECT_NO_THROW(parse_scene(with_n("drum.omega = -0.2")));  // the other way round is fine
+}
+
+TEST(SceneFileErrors, PresegregatedStartNeedsASmallAndABigBlock) {
+  // Blocks alternate small, big, ...: a single block would hold no big grain at all.
+  const std::string preseg = "fill.initial = \"presegregated\"\nfill.n = 1000\n";
+  expect_rejected(preseg + "fill.blocks = 1", "fill.blocks", {"allowed range [2, 59]"});
+  expect_rejected(preseg + "fill.blocks = 60", "fill.blocks", {"allowed range [2, 59]"});
+  EXPECT_NO_THROW(parse_scene(preseg + "fill.blocks = 2"));
+  // L = 3.5 holds one block of b d_s = 2.02 only.
+  expect_rejected("fill.initial = \"presegregated\"\nfill.n = 100\ndrum.length = 3.5",
+                  "fill.blocks", {"at least 2 blocks", "drum.length = 3.5"});
+  // A mixed start ignores blocks; any count of at least 1 is accepted.
+  EXPECT_NO_THROW(parse_scene(with_n("fill.blocks = 1")));
 }
 
 TEST(SceneFileErrors, TooManyListedParticlesForTheDrum) {

@@ -80,6 +80,42 @@ TEST(SceneWarnings, EachRiskNamesTheSettingToChange) {
   EXPECT_FALSE(has_warning(s, "forces.k_n", "heavier grains"));
 }
 
+TEST(SceneWarnings, LatticeSettingsAParticleListIgnoresAreNamed) {
+  Scene s = default_scene();
+  s.fill.initial = InitialState::kParticleList;
+  s.fill.n.reset();
+  s.fill.particles.resize(3);
+  s.fill.particles[1].species = kBig;
+  EXPECT_FALSE(has_warning(s, "fill.seed", "not used"));  // defaults: nothing to say
+  s.fill.seed = 7;
+  s.fill.initial_speed = 0.5;
+  s.fill.blocks = 4;
+  EXPECT_TRUE(has_warning(s, "fill.seed", "not used: the [[particles]] list"));
+  EXPECT_TRUE(has_warning(s, "fill.initial_speed", "not used"));
+  EXPECT_TRUE(has_warning(s, "fill.blocks", "not used"));
+  s.fill.initial = InitialState::kFromFile;
+  EXPECT_TRUE(has_warning(s, "fill.seed", "not used: fill.from_file"));
+  s.fill.initial = InitialState::kMixed;  // a lattice fill uses them all
+  s.fill.n = 1000;
+  EXPECT_FALSE(has_warning(s, "fill.seed", "not used"));
+  EXPECT_FALSE(has_warning(s, "fill.blocks", "not used"));
+}
+
+TEST(DerivedCounts, AParticleListCountsItsOwnBigGrains) {
+  Scene s = default_scene();
+  s.fill.initial = InitialState::kParticleList;
+  s.fill.n.reset();
+  s.fill.particles.resize(4);
+  s.fill.particles[2].species = kBig;
+  const auto q = derive(s);
+  EXPECT_EQ(q.n, 4);
+  EXPECT_EQ(q.n_big, 1);  // the equal-volume rule, round(4 x 0.146), also gives 1 ...
+  EXPECT_EQ(q.n_small, 3);
+  EXPECT_DOUBLE_EQ(q.big_fraction, 0.25);
+  for (auto& p : s.fill.particles) p.species = kBig;
+  EXPECT_EQ(derive(s).n_big, 4);  // ... but not 4
+}
+
 TEST(SceneWarnings, ABlowUpFromASoftSpringNamesTheSpring) {
   // k_n = 100 in a half-full D = 30 drum: the resting bed's base alone would be compressed by
   // 14.5 * 5 / 100 = 72 % of a diameter, past the 50 % blow-up bound, so the settling bed must

@@ -511,6 +511,37 @@ TEST(InitialState, LatticeHasNoOverlapsAndRequestedComposition) {
   }
 }
 
+TEST(InitialState, PeriodicLatticeStartHasNoOverlapAcrossTheSeam) {
+  // Brute force over all pairs with the minimum image along z, independent of the neighbour
+  // list: the lowest layer's grains (z = 0) have images at z = L beside the top layer. Lengths
+  // stepped by 0.1 through more than the big sublattice's period (2 h = 2.29 at full size) put
+  // its top layer at every distance from the seam; before the fix L = 12.1-12.3 and 14.3-14.4
+  // overlapped two big grains by up to 15 %.
+  for (auto init : {InitialState::kMixed, InitialState::kPresegregated}) {
+    for (int k = 0; k <= 24; ++k) {
+      const double length = 12.0 + 0.1 * k;
+      Scene s = small_drum(1);
+      s.drum.periodic = true;
+      s.drum.length = length;
+      s.fill.initial = init;
+      const Simulation sim(s);
+      const SimulationState st = sim.save_state();
+      const auto& p = st.particles;
+      double worst = 1;  // smallest distance / contact distance of any pair
+      for (std::size_t i = 0; i < p.size(); ++i)
+        for (std::size_t j = i + 1; j < p.size(); ++j) {
+          double dz = p.z[i] - p.z[j];
+          dz -= length * std::round(dz / length);
+          const double r =
+              std::sqrt(std::pow(p.x[i] - p.x[j], 2) + std::pow(p.y[i] - p.y[j], 2) + dz * dz);
+          worst = std::min(worst, r / (0.5 * st.grow * (p.diameter[i] + p.diameter[j])));
+        }
+      EXPECT_GE(worst, 1.0) << (init == InitialState::kMixed ? "mixed" : "presegregated")
+                            << ", L = " << length;
+    }
+  }
+}
+
 TEST(InitialState, MixedStartIsMixedAtEveryHeightEvenForSmallSizeRatio) {
   // Equal volumes at b = 1.3 means 31 % bigs by number; the start must not layer them.
   for (double b : {1.8, 1.5, 1.3}) {
