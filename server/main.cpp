@@ -18,6 +18,7 @@
 
 #include "auth.hpp"
 #include "config.hpp"
+#include "grpc/health/v1/health.pb.h"
 #include "grpc_service.hpp"
 #include "run_manager.hpp"
 #include "run_registry.hpp"
@@ -97,6 +98,10 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
   gs::GrancylService service(manager, so);
 
   grpc::EnableDefaultHealthCheckService(true);
+  // gRPC's default health service answers grpc.health.v1.Health without our generated code, so
+  // nothing would pull health.pb.cc out of the static library; naming one of its types links it,
+  // and with it the descriptor that reflection serves (grpcurl describes and calls from that).
+  (void)grpc::health::v1::HealthCheckRequest::descriptor();
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int port = 0;

@@ -178,10 +178,16 @@ TEST_F(GrancyldTest, HealthAndReflection) {
   EXPECT_TRUE(names.count("grancyl.v1.Grancyl"));
   EXPECT_TRUE(names.count("grpc.health.v1.Health"));
   // The service's schema is served too (what grpc_cli / grpcurl need).
-  req.set_file_containing_symbol("grancyl.v1.Grancyl");
-  ASSERT_TRUE(stream->Write(req));
-  ASSERT_TRUE(stream->Read(&resp));
-  EXPECT_GT(resp.file_descriptor_response().file_descriptor_proto_size(), 0);
+  // ... for every service it lists: grpcurl describes (and calls) grpc.health.v1.Health from
+  // reflection alone, so its descriptor must be in the daemon, not only its name.
+  for (const auto& symbol : names) {
+    req.set_file_containing_symbol(symbol);
+    ASSERT_TRUE(stream->Write(req));
+    ASSERT_TRUE(stream->Read(&resp));
+    EXPECT_FALSE(resp.has_error_response())
+        << symbol << ": " << resp.error_response().error_message();
+    EXPECT_GT(resp.file_descriptor_response().file_descriptor_proto_size(), 0) << symbol;
+  }
   stream->WritesDone();
   EXPECT_TRUE(stream->Finish().ok());
 }
