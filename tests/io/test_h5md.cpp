@@ -1,5 +1,7 @@
 // H5MD snapshots: round trip through the reader, selections, resume, the XDMF sidecar and
 // damaged files. (The layout as other programs see it is checked by check_files.py.)
+#include <hdf5.h>
+
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -89,6 +91,36 @@ TEST(H5md, PeriodicDrumAndNoVelocities) {
   EXPECT_TRUE(r.info().periodic);
   EXPECT_TRUE(r.frame(0).vx.empty());
   EXPECT_THROW(r.frame(1), FileFormatError);
+}
+
+TEST(H5md, AFileClosedBeforeItsFirstFrameHasNoBoxWithoutEdges) {
+  // H5MD lets a box leave out edges only if no boundary is periodic; a run cancelled before its
+  // first snapshot must not leave such a box (MDAnalysis and the spec both refuse it).
+  ScratchDir dir;
+  { H5mdWriter w(dir / "empty.h5md", sample_scene(true), H5mdOptions{}); }
+  const auto exists = [&](const char* path) {
+    const hid_t f = H5Fopen((dir / "empty.h5md").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    EXPECT_GE(f, 0);
+    // Link by link: H5Lexists wants every group above the last link to exist.
+    bool yes = true;
+    const std::string p = path;
+    for (std::size_t at = p.find('/', 1); yes; at = p.find('/', at + 1)) {
+      yes = H5Lexists(f, p.substr(0, at).c_str(), H5P_DEFAULT) > 0;
+      if (at == std::string::npos) break;
+    }
+    H5Fclose(f);
+    return yes;
+  };
+  EXPECT_TRUE(exists("/h5md"));
+  EXPECT_FALSE(exists("/particles/all/box"));
+  EXPECT_THROW(H5mdReader r(dir / "empty.h5md"), FileFormatError);
+  // The first frame brings the box, with its edges and the periodic boundary.
+  {
+    H5mdWriter w = H5mdWriter::resume(dir / "empty.h5md", 0, sample_scene(true), H5mdOptions{});
+    w.write(synthetic_frame(11, 0));
+  }
+  EXPECT_TRUE(exists("/particles/all/box/edges/value"));
+  EXPECT_TRUE(H5mdReader(dir / "empty.h5md").info().periodic);
 }
 
 TEST(H5md, FractionsAreStableAcrossRunsAndSizes) {

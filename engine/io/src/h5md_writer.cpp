@@ -34,12 +34,21 @@ struct H5mdWriter::Impl {
   std::int64_t last_step = 0;
   Appendable step, time, position, velocity, species, diameter, id, edges, revolutions;
   std::array<double, 9> box{};  // diag(D, D, L)
+  bool periodic = false;        // the box's z boundary
 
   explicit Impl(H5File f) : file(std::move(f)) {}
 
-  // Datasets are made at the first frame, when the number of rows is known.
+  // Datasets are made at the first frame, when the number of rows is known. The box goes with
+  // them: H5MD lets a box leave out its edges only if no boundary is periodic, so a file closed
+  // before its first frame has no particles group at all rather than a box without edges.
   void create_elements() {
     const hsize_t n = ids.size();
+    file.make_group(element("box"));
+    const int dimension = 3;
+    file.write_attribute<int>(element("box"), "dimension", std::span<const int>(&dimension, 1),
+                              true);
+    file.write_string_attribute(element("box"), "boundary",
+                                {"none", "none", periodic ? "periodic" : "none"});
     step = Appendable::create(file, element("position/step"), H5T_NATIVE_INT64, {}, kStepChunk, 0);
     time = Appendable::create(file, element("position/time"), H5T_NATIVE_DOUBLE, {}, kStepChunk, 0);
     position =
@@ -222,6 +231,7 @@ H5mdWriter::H5mdWriter(const std::filesystem::path& path, const Scene& scene, H5
   w.deflate = std::clamp(options.deflate, 0, 9);
   w.selection = options.selection;
   w.box = {scene.drum.diameter, 0, 0, 0, scene.drum.diameter, 0, 0, 0, scene.drum.length};
+  w.periodic = scene.drum.periodic;
   H5File& f = w.file;
 
   f.make_group("/h5md");
@@ -232,12 +242,6 @@ H5mdWriter::H5mdWriter(const std::filesystem::path& path, const Scene& scene, H5
   f.make_group("/h5md/creator");
   f.write_string_attribute("/h5md/creator", "name", {"grancyl"}, true);
   f.write_string_attribute("/h5md/creator", "version", {std::string(version())}, true);
-
-  f.make_group(element("box"));
-  const int dimension = 3;
-  f.write_attribute<int>(element("box"), "dimension", std::span<const int>(&dimension, 1), true);
-  f.write_string_attribute(element("box"), "boundary",
-                           {"none", "none", scene.drum.periodic ? "periodic" : "none"});
 
   f.make_group("/parameters");
   const double b = scene.fill.b;
