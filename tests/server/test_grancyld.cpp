@@ -1,5 +1,6 @@
 // Integration tests: a real grancyld on 127.0.0.1, driven through the generated stubs.
 // Scenes are tiny (D = 10, L = 8, 200 particles) so a run takes about a second.
+#include <google/protobuf/descriptor.pb.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
@@ -188,6 +189,18 @@ TEST_F(GrancyldTest, HealthAndReflection) {
         << symbol << ": " << resp.error_response().error_message();
     EXPECT_GT(resp.file_descriptor_response().file_descriptor_proto_size(), 0) << symbol;
   }
+  // ... with the files they import: a client builds its descriptor pool from these alone.
+  req.set_file_containing_symbol("grancyl.v1.Grancyl");
+  ASSERT_TRUE(stream->Write(req));
+  ASSERT_TRUE(stream->Read(&resp));
+  std::set<std::string> files;
+  for (const auto& bytes : resp.file_descriptor_response().file_descriptor_proto()) {
+    google::protobuf::FileDescriptorProto fd;
+    ASSERT_TRUE(fd.ParseFromString(bytes));
+    files.insert(fd.name());
+  }
+  EXPECT_TRUE(files.count("grancyl/v1/grancyl.proto"));
+  EXPECT_TRUE(files.count("google/protobuf/timestamp.proto"));
   stream->WritesDone();
   EXPECT_TRUE(stream->Finish().ok());
 }
