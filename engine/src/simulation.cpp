@@ -596,9 +596,12 @@ void Simulation::Impl::grain_wall_forces() {
       p.fy[i] += f * ny;
       if (grow == 1.0) ++backstops;
     }
-    const double dij = 0.5 * (grow * di + dw);
-    const double lever = di / (di + dw);
-    const Vec3 wbar{lever * p.wx[i], lever * p.wy[i], lever * p.wz[i] + (dw / (di + dw)) * W};
+    // The grain's present diameter (grow d_i while a dense start grows; d_w does not grow)
+    // sets the contact distance, the torque lever and the contact point's spin alike.
+    const double dg = grow * di;
+    const double dij = 0.5 * (dg + dw);
+    const double lever = dg / (dg + dw);
+    const Vec3 wbar{lever * p.wx[i], lever * p.wy[i], lever * p.wz[i] + (dw / (dg + dw)) * W};
     const auto& coef = wall_coef[p.species[i]];
     double fx = 0, fy = 0, fz = 0, tx = 0, ty = 0, tz = 0;
     detail::LatticeSlips::Writer next;

@@ -171,6 +171,48 @@ TEST(WallGrains, OneContactIsThePairLawWithAGrainMovingWithTheWall) {
   expect_one_contact_is_the_pair_law(500.0);
 }
 
+TEST(WallGrains, AGrowingGrainsTorqueArmIsItsPresentRadius) {
+  // While a dense start grows (grow < 1) a grain's contact with a lattice grain is at
+  // (grow d + d_w) / 2 and its torque arm is its present radius: tau = -lever r x f_t with
+  // lever = grow d / (grow d + d_w), the lattice grain not growing. f_t is what the total force
+  // has beside its component along r (one contact, no gravity, no caps near).
+  const double R = 15, d = 1.0, W = 0.3, g = 0.8;
+  Scene s = lattice_scene({});
+  s.drum.omega = W;
+  s.gravity = 0;
+  const auto lat = detail::WallLattice::make(R, s.drum.length, s.drum.wall_grain_diameter, false);
+  const double zb = (13 + 0.5) * lat.dz, dw = lat.d_w;
+  auto a = grain(R - 0.97 * 0.5 * (g * d + dw), 0.0, zb + 0.05, d);
+  a.v = {-0.1, 0.5, 0.1};
+  a.w = {0.5, -1.0, 2.0};
+  s.fill.particles = {a};
+  SimulationState state = Simulation(s).save_state();
+  state.grow = g;
+  Simulation sim(s, std::move(state));
+  sim.run(1);
+  const double grown = sim.save_state().grow;
+  ASSERT_GT(grown, g);
+  ASSERT_LT(grown, 1.0);
+  const auto& p = sim.particles();
+  const double dij = 0.5 * (grown * d + dw);
+  const auto near = near_by_brute_force(lat, p.x[0], p.y[0], p.z[0], dij, W * s.dt);
+  ASSERT_EQ(near.size(), 1u);
+  const double r[3] = {p.x[0] - near[0].x, p.y[0] - near[0].y, p.z[0] - near[0].z};
+  const double rn = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+  const double f[3] = {p.fx[0], p.fy[0], p.fz[0]};
+  const double fr = (f[0] * r[0] + f[1] * r[1] + f[2] * r[2]) / (rn * rn);
+  const double ft[3] = {f[0] - fr * r[0], f[1] - fr * r[1], f[2] - fr * r[2]};
+  ASSERT_GT(std::hypot(ft[0], ft[1], ft[2]), 1e-3 * std::abs(fr * rn));  // friction acts
+  const double lever = grown * d / (grown * d + dw);
+  const double tau[3] = {-lever * (r[1] * ft[2] - r[2] * ft[1]),
+                         -lever * (r[2] * ft[0] - r[0] * ft[2]),
+                         -lever * (r[0] * ft[1] - r[1] * ft[0])};
+  const double tol = 1e-12 * std::hypot(f[0], f[1], f[2]);
+  EXPECT_NEAR(p.tx[0], tau[0], tol);
+  EXPECT_NEAR(p.ty[0], tau[1], tol);
+  EXPECT_NEAR(p.tz[0], tau[2], tol);
+}
+
 namespace {
 
 // Largest azimuth (degrees from the bottom, towards the rising side) a grain reaches in a
