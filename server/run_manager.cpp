@@ -350,6 +350,11 @@ void RunManager::on_event(const std::string& id, const RunEvent& ev) {
   switch (ev.kind) {
     case EventKind::kStarted:
     case EventKind::kResumed:
+      // "resumed from <checkpoint path>": clients see the artifact name, not the server's path.
+      if (constexpr std::string_view from = "resumed from "; ev.message.starts_with(from)) {
+        const std::string name = artifact_name_of(dir, ev.message.substr(from.size()));
+        if (!name.empty()) r.message = std::string(from) + name;
+      }
       // RunDriver::run() forgets pause requests made before it started; repeat them now that
       // it has (requests after this point reach it directly).
       if (e.driver) {
@@ -514,8 +519,10 @@ void RunManager::worker_loop() {
         spdlog::warn("run {}: {}", id, why);
       }
       prepare_replay(e, *d);
-      // A steer recorded in the registry outlives a restart.
-      if (!e.pending_omega && e.rec.omega != e.scene.drum.omega) e.pending_omega = e.rec.omega;
+      // A steer recorded in the registry outlives a restart: the checkpoint holds the Omega of
+      // its time, which a later steer may have changed (and a steer it already holds is not
+      // sent, nor logged, again).
+      if (!e.pending_omega && e.rec.omega != d->omega()) e.pending_omega = e.rec.omega;
     }
     // Requests that arrived while the driver was being built. Pause requests are repeated by
     // on_event when run() announces itself (run() clears earlier ones).

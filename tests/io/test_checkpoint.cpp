@@ -173,6 +173,14 @@ TEST(Checkpoint, AcceptsChangesThatDoNotAffectTheTrajectory) {
   other.output.checkpoints_kept = 9;
   other.output.snapshot_every = 4;
   EXPECT_NO_THROW(io::read_checkpoint(dir / "a.h5", other));
+  // Omega is steerable state: a steered run's checkpoint holds the Omega it turned at, which
+  // the scene's starting value need not equal; the state keeps its own.
+  SimulationState steered = random_state(20, 2, 1);
+  steered.omega = 0.7;
+  Scene at_steer = scene;
+  at_steer.drum.omega = 0.7;
+  io::write_checkpoint(dir / "b.h5", steered, at_steer, "");
+  EXPECT_EQ(io::read_checkpoint(dir / "b.h5", scene).omega, 0.7);
 }
 
 TEST(Checkpoint, RefusesAnotherFormatVersion) {

@@ -704,6 +704,72 @@ TEST_F(GrancyldTest, SigtermInterruptsAndRestartResumes) {
   EXPECT_TRUE(kinds.count(v1::EVENT_KIND_RECOVERED));
 }
 
+// A steer made after the newest checkpoint outlives a crash: the restarted run turns at the
+// steered Omega, not at the one the checkpoint holds (which an earlier steer had set), and a
+// steer the checkpoint already holds is not applied (nor logged) again.
+TEST_F(GrancyldTest, ASteerAfterTheLastCheckpointSurvivesACrash) {
+  const std::vector<std::string> args = {"--max-concurrent-runs", "1", "--threads-per-run", "1"};
+  start_daemon(args);
+  submit("steer", tiny_scene(50.0, 20.0), true);  // long, no interval checkpoint soon
+  wait_for("steer", {v1::RUN_STATE_RUNNING});
+  v1::RunInfo info;
+  const auto steer = [&](double omega) {
+    v1::SetOmegaRequest req;
+    req.set_run_id("steer");
+    req.set_omega(omega);
+    auto ctx = context();
+    const grpc::Status st = stub_->SetOmega(ctx.get(), req, &info);
+    ASSERT_TRUE(st.ok()) << st.error_message();
+  };
+  steer(0.7);
+  {  // The pause's checkpoint holds Omega = 0.7 (a steer is applied before a pause).
+    v1::PauseRunRequest req;
+    req.set_run_id("steer");
+    req.set_wait(true);
+    auto ctx = context(60);
+    ASSERT_TRUE(stub_->PauseRun(ctx.get(), req, &info).ok());
+    ASSERT_EQ(info.state(), v1::RUN_STATE_PAUSED);
+  }
+  steer(0.5);  // back to the scene's Omega, after the checkpoint
+  daemon_->kill9();
+  start_daemon(args);
+  {
+    v1::ResumeRunRequest req;
+    req.set_run_id("steer");
+    auto ctx = context();
+    ASSERT_TRUE(stub_->ResumeRun(ctx.get(), req, &info).ok());
+  }
+  const auto changes = [&] {
+    std::vector<std::string> out;
+    for (const auto& e : events("steer"))
+      if (e.message().starts_with("omega changed")) out.push_back(e.message());
+    return out;
+  };
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (changes().size() < 2 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const std::vector<std::string> got = changes();
+  if (got.size() != 2u)
+    for (const auto& e : events("steer"))
+      ADD_FAILURE() << e.kind() << " " << e.step() << " " << e.message();
+  ASSERT_EQ(got.size(), 2u) << (got.empty() ? "none" : got.front());
+  EXPECT_EQ(got[0], "omega changed from 0.500000 to 0.700000");
+  EXPECT_EQ(got[1], "omega changed from 0.700000 to 0.500000");
+  EXPECT_EQ(get("steer").omega(), 0.5);
+  // The resume event names the checkpoint as an artifact, not by the server's path.
+  bool resumed = false;
+  for (const auto& e : events("steer"))
+    if (e.message().starts_with("resumed from ")) {
+      resumed = true;
+      EXPECT_EQ(e.message().rfind("resumed from checkpoints/", 0), 0u) << e.message();
+    }
+  EXPECT_TRUE(resumed);
+  v1::CancelRunRequest cancel;
+  cancel.set_run_id("steer");
+  auto ctx = context(60);
+  EXPECT_TRUE(stub_->CancelRun(ctx.get(), cancel, &info).ok());
+}
+
 // kill -9 mid-run; after a restart the run resumes from its last checkpoint by itself and ends
 // in exactly the state of an uninterrupted run of the same scene.
 TEST_F(GrancyldTest, CrashRecoveryIsExact) {

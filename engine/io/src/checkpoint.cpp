@@ -298,9 +298,15 @@ SimulationState read_checkpoint(const std::filesystem::path& file, const Scene& 
     throw CheckpointMismatch(file, "format_version", std::to_string(version),
                              std::to_string(kCheckpointFormatVersion));
   }
+  // Omega is state, not a setting: a steered run's checkpoint holds the Omega it turned at
+  // (/state/omega), which the scene's starting value need not equal.
+  const auto compared = [](std::vector<SceneField> v) {
+    std::erase_if(v, [](const SceneField& x) { return x.key == "drum.omega"; });
+    return v;
+  };
   FieldDifference diff;
-  if (first_difference(fields_from_text(f.read_string("/scene/physics")), physics_fields(expected),
-                       diff)) {
+  if (first_difference(compared(fields_from_text(f.read_string("/scene/physics"))),
+                       compared(physics_fields(expected)), diff)) {
     throw CheckpointMismatch(file, diff.key, diff.left, diff.right);
   }
   return read_state(f);
