@@ -229,18 +229,17 @@ void RunManager::remove_from_queue(const std::string& id) {
 
 // ---------------------------------------------------------------- recovery and workers
 
-// RECOVERED events at the run's current step since it last got further: restarts that found it
-// running and saw it make no progress before the next one.
+// Consecutive restarts, newest first, that found the run running at its present step: each
+// took it up again from a checkpoint and it died before getting past where it had died before.
+// (Other events between them, such as the RESUMED at the checkpoint's earlier step or the
+// replay's checkpoints, say nothing about progress; the step of the last sample does.)
 int RunManager::restarts_without_progress(const RunRecord& r) const {
-  const std::int64_t last = registry_.last_event_seq(r.run_id);
-  const std::vector<EventRecord> tail =
-      registry_.events(r.run_id, std::max<std::int64_t>(0, last - 64), 64);
   int n = 0;
-  for (auto it = tail.rbegin(); it != tail.rend(); ++it) {
-    if (it->step != r.step) break;
-    if (it->type == EventType::kRecovered &&
-        it->message.find("while the run was running") != std::string::npos)
-      ++n;
+  for (const EventRecord& ev :
+       registry_.latest_events(r.run_id, EventType::kRecovered, kMaxFruitlessRestarts + 1)) {
+    if (ev.step != r.step || ev.message.find("while the run was running") == std::string::npos)
+      break;
+    ++n;
   }
   return n;
 }
@@ -285,7 +284,11 @@ void RunManager::recover() {
     if (is_active(before) || before == RunState::kInterrupted) {
       log_event(*e, EventType::kRecovered,
                 std::string("daemon restarted while the run was ") +
-                    std::string(to_string(before)) + "; continuing from the newest checkpoint");
+                    std::string(to_string(before)) +
+                    (after == RunState::kQueued
+                         ? "; continuing from the newest checkpoint"
+                         : "; " + std::string(to_string(after)) +
+                               " (ResumeRun continues from the newest checkpoint)"));
       spdlog::info("run {}: recovering ({} when the daemon stopped)", e->rec.run_id,
                    to_string(before));
     }

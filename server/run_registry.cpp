@@ -258,13 +258,10 @@ EventRecord RunRegistry::append_event(const std::string& run_id, EventRecord e) 
   return e;
 }
 
-std::vector<EventRecord> RunRegistry::events(const std::string& run_id, std::int64_t after_seq,
-                                             std::int64_t limit) const {
-  std::lock_guard lk(mu_);
-  Stmt s(db_,
-         "SELECT seq, kind, step, revolutions, message, time_ms, state FROM events"
-         " WHERE run_id=? AND seq>? ORDER BY seq LIMIT ?");
-  s.bind(1, run_id).bind(2, after_seq).bind(3, limit > 0 ? limit : std::int64_t{-1});
+namespace {
+
+// Rows of "SELECT seq, kind, step, revolutions, message, time_ms, state FROM events ...".
+std::vector<EventRecord> read_events(Stmt& s) {
   std::vector<EventRecord> out;
   while (s.step()) {
     EventRecord e;
@@ -280,6 +277,28 @@ std::vector<EventRecord> RunRegistry::events(const std::string& run_id, std::int
   return out;
 }
 
+}  // namespace
+
+std::vector<EventRecord> RunRegistry::latest_events(const std::string& run_id, EventType type,
+                                                    std::int64_t limit) const {
+  std::lock_guard lk(mu_);
+  Stmt s(db_,
+         "SELECT seq, kind, step, revolutions, message, time_ms, state FROM events"
+         " WHERE run_id=? AND kind=? ORDER BY seq DESC LIMIT ?");
+  s.bind(1, run_id).bind(2, static_cast<int>(type)).bind(3, limit);
+  return read_events(s);
+}
+
+std::vector<EventRecord> RunRegistry::events(const std::string& run_id, std::int64_t after_seq,
+                                             std::int64_t limit) const {
+  std::lock_guard lk(mu_);
+  Stmt s(db_,
+         "SELECT seq, kind, step, revolutions, message, time_ms, state FROM events"
+         " WHERE run_id=? AND seq>? ORDER BY seq LIMIT ?");
+  s.bind(1, run_id).bind(2, after_seq).bind(3, limit > 0 ? limit : std::int64_t{-1});
+  return read_events(s);
+}
+
 std::vector<EventRecord> RunRegistry::events_from_step(const std::string& run_id,
                                                        std::int64_t min_step) const {
   std::lock_guard lk(mu_);
@@ -287,19 +306,7 @@ std::vector<EventRecord> RunRegistry::events_from_step(const std::string& run_id
          "SELECT seq, kind, step, revolutions, message, time_ms, state FROM events"
          " WHERE run_id=? AND step>=? ORDER BY seq");
   s.bind(1, run_id).bind(2, min_step);
-  std::vector<EventRecord> out;
-  while (s.step()) {
-    EventRecord e;
-    e.seq = s.i64(0);
-    e.type = static_cast<EventType>(s.i64(1));
-    e.step = s.i64(2);
-    e.revolutions = s.f64(3);
-    e.message = s.text(4);
-    e.time_ms = s.i64(5);
-    e.state = run_state_from_int(static_cast<int>(s.i64(6))).value_or(RunState::kFailed);
-    out.push_back(std::move(e));
-  }
-  return out;
+  return read_events(s);
 }
 
 bool RunRegistry::has_event(const std::string& run_id, EventType type, std::int64_t step) const {

@@ -96,6 +96,9 @@ class RunRegistry {
   std::int64_t last_event_seq(const std::string& run_id) const;
   // Events of the run with step >= min_step, in seq order.
   std::vector<EventRecord> events_from_step(const std::string& run_id, std::int64_t min_step) const;
+  // The run's newest `limit` events of one type, newest first.
+  std::vector<EventRecord> latest_events(const std::string& run_id, EventType type,
+                                         std::int64_t limit) const;
   // Whether the run has an event of this type at this step.
   bool has_event(const std::string& run_id, EventType type, std::int64_t step) const;
 

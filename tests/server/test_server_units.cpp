@@ -12,6 +12,7 @@
 #include "errors.hpp"
 #include "frame_filter.hpp"
 #include "ids.hpp"
+#include "run_manager.hpp"
 #include "run_registry.hpp"
 #include "run_state.hpp"
 #include "scene_convert.hpp"
@@ -478,4 +479,76 @@ TEST(Config, DefaultsFileAndFlags) {
   const gs::CommandLine help = parse({"--help"});
   EXPECT_FALSE(help.config.has_value());
   EXPECT_EQ(help.exit_code, 0);
+}
+
+namespace {
+
+// A registry as a daemon leaves it after `fruitless` restarts that each found the run running
+// at step 400 and replayed it from its checkpoint at 100 (RESUMED, CHECKPOINT and so on at
+// other steps in between), then one more crash; `last_recovered_at` moves the newest restart.
+void prepare_crashing_run(const fs::path& db, int fruitless, std::int64_t last_recovered_at) {
+  gs::RunRegistry reg(db);
+  gs::RunRecord r;
+  r.run_id = "crashy";
+  r.name = "tiny";
+  r.scene_toml =
+      "name = \"tiny\"\nrevolutions = 0.02\nthreads = 1\n[drum]\ndiameter = 10.0\n"
+      "length = 8.0\nomega = 0.5\n[fill]\nn = 100\n";
+  r.revolutions_planned = 0.02;
+  r.omega = 0.5;
+  r.threads = 1;
+  ASSERT_TRUE(reg.insert_run(r));
+  const auto event = [&](gs::EventType type, std::int64_t step, const std::string& message) {
+    gs::EventRecord e;
+    e.type = type;
+    e.step = step;
+    e.message = message;
+    reg.append_event("crashy", e);
+  };
+  event(gs::EventType::kStarted, 0, "");
+  for (int k = 0; k < fruitless; ++k) {
+    const std::int64_t at = k + 1 == fruitless ? last_recovered_at : 400;
+    event(gs::EventType::kRecovered, at,
+          "daemon restarted while the run was running; continuing from the newest checkpoint");
+    event(gs::EventType::kQueued, at, "waiting for a worker");
+    event(gs::EventType::kResumed, 100, "resumed from checkpoints/ckpt-000000000100.h5");
+    for (int c = 0; c < 3; ++c) event(gs::EventType::kCheckpoint, 200 + c, "checkpoints/x.h5");
+  }
+  r.state = gs::RunState::kRunning;
+  r.step = 400;
+  reg.update_run(r);
+}
+
+gs::RunState state_after_recovery(const fs::path& dir, std::string* error = nullptr) {
+  gs::RunRegistry reg(dir / "registry.sqlite3");
+  gs::ManagerOptions o;
+  o.data_dir = dir;
+  gs::RunManager m(reg, o);
+  m.recover();
+  const gs::RunView v = m.get("crashy");
+  if (error) *error = v.record.last_error;
+  m.shutdown();
+  return v.record.state;
+}
+
+}  // namespace
+
+TEST(Recovery, ARunThatKeepsTakingTheDaemonDownIsPaused) {
+  // Five restarts found it at the same step, each after a replay from its checkpoint: the
+  // sixth does not start it again (it would crash the daemon again).
+  TmpDir tmp;
+  prepare_crashing_run(tmp.path / "registry.sqlite3", 5, 400);
+  std::string error;
+  EXPECT_EQ(state_after_recovery(tmp.path, &error), gs::RunState::kPaused);
+  EXPECT_NE(error.find("without the run making progress"), std::string::npos) << error;
+}
+
+TEST(Recovery, ARunThatGotFurtherBetweenRestartsIsResumed) {
+  // The newest restart found it at an earlier step (300): that one was not the same crash.
+  TmpDir tmp;
+  prepare_crashing_run(tmp.path / "registry.sqlite3", 5, 300);
+  EXPECT_NE(state_after_recovery(tmp.path), gs::RunState::kPaused);
+  TmpDir few;  // four fruitless restarts are not yet enough
+  prepare_crashing_run(few.path / "registry.sqlite3", 4, 400);
+  EXPECT_NE(state_after_recovery(few.path), gs::RunState::kPaused);
 }
