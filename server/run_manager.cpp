@@ -34,7 +34,9 @@ struct RunManager::Entry {
   bool cancel_requested = false;
   bool checkpoint_requested = false;  // asked while the driver was being built
   std::optional<double> pending_omega;
-  std::shared_ptr<const Frame> final_frame;
+  // The state when the driver let go (finished, paused, ...); after a daemon restart, read
+  // back from the newest checkpoint the first time a stream asks (hence mutable: a cache).
+  mutable std::shared_ptr<const Frame> final_frame;
   std::uint64_t sample_version = 0;
   std::int64_t last_seq = 0;
   std::int64_t checkpoints = 0;  // checkpoint events seen by this process
@@ -1064,6 +1066,7 @@ RunCursor RunManager::wait_for_change(const std::string& id, const RunCursor& se
 FrameView RunManager::latest_frame(const std::string& id) const {
   FrameView v;
   std::shared_ptr<RunDriver> d;
+  fs::path checkpoint;
   {
     std::lock_guard lk(mu_);
     const Entry& e = find(id);
@@ -1074,8 +1077,23 @@ FrameView RunManager::latest_frame(const std::string& id) const {
     v.drum_length = e.scene.drum.length;
     v.frame = e.final_frame;
     if (!e.constructing) d = e.driver;
+    if (!d && !v.frame && !e.constructing && !e.rec.latest_checkpoint.empty())
+      checkpoint = runs_dir_ / id / e.rec.latest_checkpoint;
   }
-  if (d) v.frame = d->latest_frame();
+  if (d) {
+    v.frame = d->latest_frame();
+  } else if (!checkpoint.empty()) {
+    // A run with no driver in this process (the daemon restarted since it stopped): its last
+    // state is its newest checkpoint.
+    try {
+      v.frame = frame_from_checkpoint(checkpoint);
+      std::lock_guard lk(mu_);
+      const Entry& e = find(id);
+      if (!e.driver && !e.final_frame) e.final_frame = v.frame;
+    } catch (const std::exception& err) {
+      spdlog::warn("run {}: cannot read the frame of {}: {}", id, checkpoint.string(), err.what());
+    }
+  }
   return v;
 }
 

@@ -499,6 +499,28 @@ TEST_F(GrancyldTest, RunLifecycle) {
   }
 }
 
+// A finished run's last state outlives a daemon restart: the new process has no driver for
+// it and reads the frame back from the run's newest checkpoint.
+TEST_F(GrancyldTest, AFinishedRunStillHasAFrameAfterARestart) {
+  start_daemon();
+  submit("done", tiny_scene(0.2), true);
+  const v1::RunInfo info = wait_for("done", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED});
+  ASSERT_EQ(info.state(), v1::RUN_STATE_FINISHED) << info.last_error();
+  daemon_.reset();  // a clean stop
+  start_daemon();
+  v1::StreamSnapshotsRequest req;
+  req.set_run_id("done");
+  req.set_max_frames(1);
+  auto ctx = context(60);
+  auto reader = stub_->StreamSnapshots(ctx.get(), req);
+  v1::Frame f;
+  ASSERT_TRUE(reader->Read(&f)) << "no frame after the restart";
+  EXPECT_EQ(f.step(), info.step());
+  EXPECT_EQ(f.total_particles(), 200u);
+  EXPECT_EQ(f.id_size(), 200);
+  EXPECT_TRUE(reader->Finish().ok());
+}
+
 TEST_F(GrancyldTest, SnapshotStreamDownsamples) {
   start_daemon();
   const std::string id = "frames";
