@@ -32,8 +32,10 @@ std::optional<Status> stream_should_end(const ServerContext* ctx, const RunManag
   return std::nullopt;
 }
 
+// stop_when_idle: also when nothing will happen until a client acts (paused, interrupted, or
+// submitted and never started).
 bool stream_done(RunState s, bool stop_when_idle) {
-  return is_terminal(s) || (stop_when_idle && is_idle(s));
+  return is_terminal(s) || (stop_when_idle && (is_idle(s) || s == RunState::kSubmitted));
 }
 
 }  // namespace

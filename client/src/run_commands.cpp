@@ -39,7 +39,14 @@ int final_status(const FollowResult& f, bool json) {
     std::printf("%s\n", to_json(f.run).c_str());
   else
     std::fprintf(stderr, "%s\n", run_summary(f.run).c_str());
-  return f.run.state() == v1::RUN_STATE_FAILED || f.run.state() == v1::RUN_STATE_CANCELLED
+  const v1::RunState s = f.run.state();
+  const bool idle =
+      s == v1::RUN_STATE_PAUSED || s == v1::RUN_STATE_INTERRUPTED || s == v1::RUN_STATE_SUBMITTED;
+  if (idle && !json)
+    std::fprintf(stderr, "run %s is %s, not finished: `grancyl-client %s %s` continues it\n",
+                 f.run.run_id().c_str(), state_name(s).c_str(),
+                 s == v1::RUN_STATE_SUBMITTED ? "start" : "resume", f.run.run_id().c_str());
+  return s == v1::RUN_STATE_FAILED || s == v1::RUN_STATE_CANCELLED || idle
              ? static_cast<int>(ExitCode::kServer)
              : 0;
 }

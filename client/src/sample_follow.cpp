@@ -54,6 +54,7 @@ FollowResult follow_samples(Connection& c, const std::string& run_id, std::FILE*
   req.set_run_id(run_id);
   req.set_since_step(latest_step_before(c, run_id));
   req.set_omit_profiles(true);
+  req.set_stop_when_idle(true);  // a paused run would otherwise keep the watch open for ever
   auto ctx = c.stream_context();
   grpc::ClientContext* raw = ctx.get();
   InterruptScope scope([raw] { raw->TryCancel(); });

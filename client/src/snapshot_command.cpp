@@ -49,6 +49,9 @@ int snapshot_command(Connection& c, const SnapshotArgs& a) {
     throw ClientError(ExitCode::kServer, std::string("cannot use the run's scene: ") + e.what());
   }
 
+  if (info.state() == v1::RUN_STATE_QUEUED)
+    std::fprintf(stderr, "run %s is queued: waiting for its first frame (Ctrl-C stops)\n",
+                 a.run_id.c_str());
   auto ctx = c.stream_context();
   grpc::ClientContext* raw = ctx.get();
   InterruptScope scope([raw] { raw->TryCancel(); });
@@ -60,9 +63,12 @@ int snapshot_command(Connection& c, const SnapshotArgs& a) {
   if (scope.interrupted() && !got) return 130;
   if (!got) {
     c.check(status, "snapshot of run " + a.run_id);
-    throw ClientError(ExitCode::kServer, "run " + a.run_id + " (" + state_name(info.state()) +
-                                             ") sent no frame; resume it or fetch its snapshot "
-                                             "files with `grancyl-client fetch`");
+    const bool unstarted = info.state() == v1::RUN_STATE_SUBMITTED;
+    throw ClientError(ExitCode::kServer,
+                      "run " + a.run_id + " (" + state_name(info.state()) + ") sent no frame; " +
+                          (unstarted ? "start it with `grancyl-client start " + a.run_id + "`"
+                                     : "resume it or fetch its snapshot files with "
+                                       "`grancyl-client fetch`"));
   }
   const DecodedFrame d = decode_frame(wire);
   if (d.frame.id.empty())

@@ -277,7 +277,12 @@ TEST_F(ClientServer, ControlCommands) {
   const std::string id = submit(tiny_scene(100000.0));
   ASSERT_FALSE(id.empty());
   EXPECT_EQ(state_of(id), "submitted");
-  auto r = client({"start", id});
+  // Nothing will come from a run nobody started: snapshot says so rather than waiting.
+  auto r =
+      client({"snapshot", id, "--out", (dir_ / "never.h5md").string()}, std::chrono::seconds(30));
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("grancyl-client start " + id), std::string::npos) << r.err;
+  r = client({"start", id});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   ASSERT_TRUE(wait_for_state(id, "running"));
 
@@ -288,6 +293,10 @@ TEST_F(ClientServer, ControlCommands) {
   r = client({"pause", id, "--wait"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(wait_for_state(id, "paused"));
+  // Watching a paused run ends at once (exit 3, with the way on), not when someone resumes it.
+  r = client({"watch", id}, std::chrono::seconds(30));
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("grancyl-client resume " + id), std::string::npos) << r.err;
   r = client({"--json", "resume", id});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("\"run_id\":\"" + id + "\""), std::string::npos) << r.out;
