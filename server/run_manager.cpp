@@ -887,6 +887,12 @@ RunView RunManager::set_omega(const std::string& id, double omega) {
   if (!std::isfinite(omega))
     throw ServiceError(ErrorCode::kInvalidArgument,
                        "omega = " + format_double(omega) + ": must be a finite number");
+  // As in a scene file: a drum at rest would never finish, sample or checkpoint (all are
+  // counted in revolutions).
+  if (omega == 0)
+    throw ServiceError(ErrorCode::kInvalidArgument,
+                       "omega = 0: must be non-zero (the run's length, samples and checkpoints "
+                       "are counted in revolutions; negative turns the drum the other way)");
   std::shared_ptr<RunDriver> d;
   {
     std::lock_guard lk(mu_);

@@ -36,6 +36,13 @@ struct ControlArgs {
 };
 int control_command(Connection& c, Control what, const ControlArgs& a);
 
+// steer ID OMEGA: the drum's new angular velocity (SetOmega), kept across restarts.
+struct SteerArgs {
+  std::string run_id;
+  double omega = 0;  // Omega [rad / MD time]; negative turns the drum the other way
+};
+int steer_command(Connection& c, const SteerArgs& a);
+
 struct EventsArgs {
   std::string run_id;
   bool follow = false;

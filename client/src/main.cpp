@@ -113,6 +113,14 @@ int main(int argc, char** argv) {
            [&control, what](gc::Connection& c) { return gc::control_command(c, what, control); });
   }
 
+  gc::SteerArgs steer;
+  cmd = app.add_subcommand("steer",
+                           "set a live run's drum speed Omega (rad per MD time unit; "
+                           "negative turns it the other way); logged, kept across restarts");
+  cmd->add_option("id", steer.run_id, "run id")->required();
+  cmd->add_option("omega", steer.omega, "the new Omega, non-zero")->required();
+  on_run(cmd, action, g, [&steer](gc::Connection& c) { return gc::steer_command(c, steer); });
+
   gc::EventsArgs events;
   cmd = app.add_subcommand("events", "print a run's event log");
   cmd->add_option("id", events.run_id, "run id")->required();

@@ -183,6 +183,20 @@ int control_command(Connection& c, Control what, const ControlArgs& a) {
   return 0;
 }
 
+int steer_command(Connection& c, const SteerArgs& a) {
+  v1::SetOmegaRequest req;
+  req.set_run_id(a.run_id);
+  req.set_omega(a.omega);
+  v1::RunInfo info;
+  auto ctx = c.call_context();
+  c.check(c.stub().SetOmega(ctx.get(), req, &info), "steer run " + a.run_id);
+  if (c.options().json)
+    std::printf("%s\n", to_json(info).c_str());
+  else
+    std::printf("%s\n", run_summary(info).c_str());
+  return 0;
+}
+
 int watch_command(Connection& c, const std::string& run_id) {
   return final_status(follow_samples(c, run_id, stdout), c.options().json);
 }

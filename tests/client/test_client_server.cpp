@@ -302,6 +302,18 @@ TEST_F(ClientServer, ControlCommands) {
   EXPECT_NE(r.out.find("\"run_id\":\"" + id + "\""), std::string::npos) << r.out;
   EXPECT_TRUE(wait_for_state(id, "running"));
 
+  // Steering: the new Omega is logged; a drum at rest is refused, naming the value.
+  r = client({"steer", id, "-0.4"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find(id + ": "), std::string::npos) << r.out;
+  r = client({"steer", id, "0"});
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("omega = 0: must be non-zero"), std::string::npos) << r.err;
+  r = client({"steer", id, "fast"});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  const auto steered = client({"events", id});
+  EXPECT_NE(steered.out.find("omega = -0.4"), std::string::npos) << steered.out;
+
   // Ctrl-C on watch stops watching and leaves the run running.
   BackgroundProcess watch({kClient, "--server", address_, "watch", id}, dir_, "watch");
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));

@@ -54,7 +54,7 @@ TEST_F(LimitsTest, RunSizeAndLength) {
   }
   // Steering: a slower drum makes the remaining run longer; past the limit it is refused.
   v1::RunInfo info;
-  for (double omega : {0.2, 0.0, -0.1}) {
+  for (double omega : {0.2, -0.1}) {
     v1::SetOmegaRequest req;
     req.set_run_id("short");
     req.set_omega(omega);
@@ -62,6 +62,15 @@ TEST_F(LimitsTest, RunSizeAndLength) {
     st = stub_->SetOmega(ctx.get(), req, &info);
     EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << omega;
     EXPECT_TRUE(mentions(st, "--max-particle-steps")) << st.error_message();
+  }
+  {  // A drum at rest would never end: refused whatever the limits, as in a scene file.
+    v1::SetOmegaRequest req;
+    req.set_run_id("short");
+    req.set_omega(0.0);
+    auto ctx = context();
+    st = stub_->SetOmega(ctx.get(), req, &info);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_TRUE(mentions(st, "must be non-zero")) << st.error_message();
   }
   {
     v1::SetOmegaRequest req;
