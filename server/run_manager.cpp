@@ -39,7 +39,7 @@ struct RunManager::Entry {
   mutable std::shared_ptr<const Frame> final_frame;
   std::uint64_t sample_version = 0;
   std::int64_t last_seq = 0;
-  std::int64_t checkpoints = 0;  // checkpoint events seen by this process
+  std::int64_t requested_checkpoints = 0;  // checkpoints written for CheckpointRun here
   double psps = 0;
   // Deterministic engine events already in the log at or after the step the driver resumed
   // from: the replay after a crash emits them again, and they are not logged twice.
@@ -381,7 +381,7 @@ void RunManager::on_event(const std::string& id, const RunEvent& ev) {
       if (!name.empty()) r.message = name + why;
       if (ev.kind == EventKind::kCheckpoint) {
         if (!name.empty()) e.rec.latest_checkpoint = name;
-        ++e.checkpoints;
+        if (why == " (requested)") ++e.requested_checkpoints;
       }
       break;
     }
@@ -787,9 +787,13 @@ RunView RunManager::start(const std::string& id) {
 
 void RunManager::wait_until(std::unique_lock<std::mutex>& lk, Deadline deadline,
                             const std::function<bool()>& done) {
-  // Never longer than a minute, whatever the client's deadline.
-  const Deadline cap = std::chrono::system_clock::now() + std::chrono::minutes(1);
-  change_cv_.wait_until(lk, std::min(deadline, cap), [&] { return stopping_ || done(); });
+  // Answer a little before the client's deadline (a tenth of the time left, at most a
+  // second), so it gets the run's state rather than DEADLINE_EXCEEDED for a request that was
+  // accepted; and never wait longer than a minute, whatever the deadline.
+  const Deadline now = std::chrono::system_clock::now();
+  const auto margin = std::min<Deadline::duration>(std::chrono::seconds(1), (deadline - now) / 10);
+  const Deadline until = std::min(deadline - margin, now + std::chrono::minutes(1));
+  change_cv_.wait_until(lk, until, [&] { return stopping_ || done(); });
 }
 
 RunView RunManager::pause(const std::string& id, bool wait, Deadline deadline) {
@@ -839,7 +843,7 @@ RunView RunManager::checkpoint(const std::string& id, bool wait, Deadline deadli
     Entry& e = find(id);
     if (auto why = check_command(e.rec.state, Command::kCheckpoint))
       throw ServiceError(ErrorCode::kFailedPrecondition, *why);
-    before = e.checkpoints;
+    before = e.requested_checkpoints;
     if (e.constructing || !e.driver)
       e.checkpoint_requested = true;
     else
@@ -849,7 +853,9 @@ RunView RunManager::checkpoint(const std::string& id, bool wait, Deadline deadli
   if (wait) {
     std::unique_lock lk(mu_);
     Entry& e = find(id);
-    wait_until(lk, deadline, [&] { return e.checkpoints > before || !is_active(e.rec.state); });
+    // This request's checkpoint, not an interval one that happened to land meanwhile.
+    wait_until(lk, deadline,
+               [&] { return e.requested_checkpoints > before || !is_active(e.rec.state); });
   }
   return view(id);
 }

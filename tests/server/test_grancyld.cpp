@@ -382,6 +382,16 @@ TEST_F(GrancyldTest, RunLifecycle) {
     const grpc::Status st = stub_->CheckpointRun(ctx2.get(), c, &info);
     EXPECT_TRUE(st.ok() || st.error_code() == grpc::StatusCode::FAILED_PRECONDITION)
         << st.error_message();
+    // The wait ends with this request's checkpoint, not with an interval one (every 0.1
+    // revolution here) that lands meanwhile, unless the run stopped stepping first.
+    if (st.ok() && info.state() == v1::RUN_STATE_RUNNING) {
+      bool requested = false;
+      for (const auto& e : events(id))
+        if (e.seq() <= info.last_event_seq() && e.kind() == v1::EVENT_KIND_CHECKPOINT &&
+            e.message().ends_with("(requested)"))
+          requested = true;
+      EXPECT_TRUE(requested);
+    }
   }
   {  // Steering is accepted while live and logged.
     v1::SetOmegaRequest req;
