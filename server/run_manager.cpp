@@ -424,7 +424,12 @@ void RunManager::on_event(const std::string& id, const RunEvent& ev) {
 void RunManager::prepare_replay(Entry& e, const RunDriver& d) {
   e.replay.clear();
   const std::int64_t from = d.step();
+  // Samples past the checkpoint belong to the attempt that died: the resumed run takes them
+  // again (the same ones, bit for bit, unless a steer lands elsewhere), and until it does, or
+  // if it is cancelled or fails first, they are not this run's.
+  while (!e.recent.empty() && e.recent.back()->step > from) e.recent.pop_back();
   try {
+    registry_.delete_samples_after(e.rec.run_id, from);
     for (const EventRecord& r : registry_.events_from_step(e.rec.run_id, from))
       if (replayable(r.type, r.message))
         e.replay.insert({static_cast<int>(r.type), r.step, r.message});

@@ -335,6 +335,13 @@ void RunRegistry::put_sample(const std::string& run_id, const Sample& x) {
   s.step();
 }
 
+void RunRegistry::delete_samples_after(const std::string& run_id, std::int64_t step) {
+  std::lock_guard lk(mu_);
+  Stmt s(db_, "DELETE FROM samples WHERE run_id=? AND step>?");
+  s.bind(1, run_id).bind(2, step);
+  s.step();
+}
+
 std::vector<Sample> RunRegistry::samples(const std::string& run_id, const SampleQuery& q) const {
   std::lock_guard lk(mu_);
   const char* sql = q.latest_only

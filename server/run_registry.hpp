@@ -105,6 +105,8 @@ class RunRegistry {
   // Insert or replace by (run, step): a sample re-taken after a crash recovery replaces the
   // first copy (deterministic restarts make them equal but for the throughput figure).
   void put_sample(const std::string& run_id, const Sample& s);
+  // Forgets the samples past `step` (a run resumed from a checkpoint takes them again).
+  void delete_samples_after(const std::string& run_id, std::int64_t step);
   std::vector<Sample> samples(const std::string& run_id, const SampleQuery& q) const;
   std::int64_t sample_count(const std::string& run_id) const;
 

@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "artifacts.hpp"
 #include "config.hpp"
@@ -551,4 +553,34 @@ TEST(Recovery, ARunThatGotFurtherBetweenRestartsIsResumed) {
   TmpDir few;  // four fruitless restarts are not yet enough
   prepare_crashing_run(few.path / "registry.sqlite3", 4, 400);
   EXPECT_NE(state_after_recovery(few.path), gs::RunState::kPaused);
+}
+
+TEST(Recovery, SamplesOfTheAttemptThatDiedAreForgotten) {
+  // The registry holds samples up to step 1000 of an attempt that died without a checkpoint;
+  // the run starts again from step 0 and ends at step 63 (0.02 revolutions): none of the dead
+  // attempt's later samples may be reported as this run's.
+  TmpDir tmp;
+  prepare_crashing_run(tmp.path / "registry.sqlite3", 0, 0);
+  {
+    gs::RunRegistry reg(tmp.path / "registry.sqlite3");
+    for (std::int64_t step = 100; step <= 1000; step += 100) {
+      grancyl::Sample s;
+      s.step = step;
+      reg.put_sample("crashy", s);
+    }
+  }
+  gs::RunRegistry reg(tmp.path / "registry.sqlite3");
+  gs::ManagerOptions o;
+  o.data_dir = tmp.path;
+  gs::RunManager m(reg, o);
+  m.recover();
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (!gs::is_terminal(m.get("crashy").record.state) && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const gs::RunView v = m.get("crashy");
+  ASSERT_EQ(v.record.state, gs::RunState::kFinished) << v.record.last_error;
+  const auto samples = reg.samples("crashy", {});
+  ASSERT_FALSE(samples.empty());
+  for (const auto& s : samples) EXPECT_LE(s.step, v.record.step);
+  m.shutdown();
 }
