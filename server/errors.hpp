@@ -15,6 +15,7 @@ enum class ErrorCode {
   kResourceExhausted,   // queue full, too many streams, scene too large
   kOutOfRange,          // artifact offset past the end of the file
   kUnavailable,         // the daemon is shutting down
+  kDeadlineExceeded,    // a wait=true request was accepted but did not complete in time
   kInternal,            // I/O or database failure
 };
 

@@ -46,6 +46,9 @@ grpc::Status to_status(const ServiceError& e) {
     case ErrorCode::kUnavailable:
       c = grpc::StatusCode::UNAVAILABLE;
       break;
+    case ErrorCode::kDeadlineExceeded:
+      c = grpc::StatusCode::DEADLINE_EXCEEDED;
+      break;
     case ErrorCode::kInternal:
       c = grpc::StatusCode::INTERNAL;
       break;

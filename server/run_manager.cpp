@@ -468,7 +468,11 @@ void RunManager::worker_loop() {
     std::shared_ptr<RunDriver> d = e.driver;
     if (!d) {
       e.constructing = true;
-      const Scene scene = e.scene;
+      // A steer recorded in the registry outlives a restart: the driver applies the scene's
+      // Omega over the checkpoint's when they differ (a steer after that checkpoint), and does
+      // nothing when the checkpoint already holds it.
+      Scene scene = e.scene;
+      scene.drum.omega = e.rec.omega;
       const int threads = e.rec.threads;
       lk.unlock();
       std::string error;
@@ -529,10 +533,6 @@ void RunManager::worker_loop() {
         spdlog::warn("run {}: {}", id, why);
       }
       prepare_replay(e, *d);
-      // A steer recorded in the registry outlives a restart: the checkpoint holds the Omega of
-      // its time, which a later steer may have changed (and a steer it already holds is not
-      // sent, nor logged, again).
-      if (!e.pending_omega && e.rec.omega != d->omega()) e.pending_omega = e.rec.omega;
     }
     // Requests that arrived while the driver was being built. Pause requests are repeated by
     // on_event when run() announces itself (run() clears earlier ones).
@@ -790,7 +790,7 @@ RunView RunManager::start(const std::string& id) {
   return view(id);
 }
 
-void RunManager::wait_until(std::unique_lock<std::mutex>& lk, Deadline deadline,
+bool RunManager::wait_until(std::unique_lock<std::mutex>& lk, Deadline deadline,
                             const std::function<bool()>& done) {
   // Answer a little before the client's deadline (a tenth of the time left, at most a
   // second), so it gets the run's state rather than DEADLINE_EXCEEDED for a request that was
@@ -798,7 +798,7 @@ void RunManager::wait_until(std::unique_lock<std::mutex>& lk, Deadline deadline,
   const Deadline now = std::chrono::system_clock::now();
   const auto margin = std::min<Deadline::duration>(std::chrono::seconds(1), (deadline - now) / 10);
   const Deadline until = std::min(deadline - margin, now + std::chrono::minutes(1));
-  change_cv_.wait_until(lk, until, [&] { return stopping_ || done(); });
+  return change_cv_.wait_until(lk, until, [&] { return stopping_ || done(); });
 }
 
 RunView RunManager::pause(const std::string& id, bool wait, Deadline deadline) {
@@ -822,7 +822,11 @@ RunView RunManager::pause(const std::string& id, bool wait, Deadline deadline) {
   if (wait) {
     std::unique_lock lk(mu_);
     Entry& e = find(id);
-    wait_until(lk, deadline, [&] { return e.rec.state != RunState::kPausing; });
+    if (!wait_until(lk, deadline, [&] { return e.rec.state != RunState::kPausing; }))
+      throw ServiceError(ErrorCode::kDeadlineExceeded,
+                         "run " + id +
+                             " is still pausing when the call's deadline comes; it "
+                             "pauses at the next step boundary (GetRun shows when)");
   }
   return view(id);
 }
@@ -859,8 +863,12 @@ RunView RunManager::checkpoint(const std::string& id, bool wait, Deadline deadli
     std::unique_lock lk(mu_);
     Entry& e = find(id);
     // This request's checkpoint, not an interval one that happened to land meanwhile.
-    wait_until(lk, deadline,
-               [&] { return e.requested_checkpoints > before || !is_active(e.rec.state); });
+    if (!wait_until(lk, deadline,
+                    [&] { return e.requested_checkpoints > before || !is_active(e.rec.state); }))
+      throw ServiceError(ErrorCode::kDeadlineExceeded,
+                         "run " + id +
+                             ": the checkpoint is not written when the call's "
+                             "deadline comes; it is written at the next step boundary");
   }
   return view(id);
 }

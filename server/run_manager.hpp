@@ -128,7 +128,8 @@ class RunManager {
   void log_event(Entry& e, EventType type, std::string message);  // mu_ held
   RunView view_locked(const Entry& e) const;                      // mu_ held
   RunView view(const std::string& id) const;  // takes mu_, reads the driver unlocked
-  void wait_until(std::unique_lock<std::mutex>& lk, Deadline deadline,
+  // False if the deadline (less a margin for the reply) came before done() or stopping.
+  bool wait_until(std::unique_lock<std::mutex>& lk, Deadline deadline,
                   const std::function<bool()>& done);
 
   RunRegistry& registry_;

@@ -29,26 +29,36 @@ void apply_species(const v1::PerSpeciesConfig& c, std::array<double, 2>& a) {
   if (c.has_big()) a[kBig] = c.big();
 }
 
-// Dependent defaults as in a scene file's [forces] table, for the fields this request sets:
-// k_g_wall follows k_g, mu follows gamma_s, and the wall's gamma_s / mu follow each species'
-// own pair values, each unless the request gives it too. Without this a request with k_g = 0
-// (runs M-O) would keep the base's wall spring.
+// Dependent defaults as in a scene file's [forces] table: k_g_wall follows k_g, mu follows
+// gamma_s, and the wall's gamma_s / mu follow each species' own pair values. A value follows
+// the field this request changes unless the request gives it too, or the base (the TOML part)
+// had set it to something other than what it would have followed. Without this a request with
+// k_g = 0 (runs M-O) would keep the default wall spring of 500.
 void apply_force(const v1::ForceConfig& c, ForceParams& f) {
+  const ForceParams base = f;
+  ForceParams base_derived = base;  // what each dependent value was if it followed
+  base_derived.set_mu_from_gamma(0.5);
   if (c.has_k_n()) f.k_n = c.k_n();
   if (c.has_gamma_n()) f.gamma_n = c.gamma_n();
   if (c.has_u_reset()) f.u_reset = c.u_reset();
-  if (c.has_k_g()) f.k_g = f.k_g_wall = c.k_g();
+  if (c.has_k_g()) {
+    f.k_g = c.k_g();
+    if (base.k_g_wall == base.k_g) f.k_g_wall = f.k_g;
+  }
   if (c.has_k_g_wall()) f.k_g_wall = c.k_g_wall();
   if (c.has_gamma_s()) {
     apply_pair(c.gamma_s(), f.gamma_s);
-    f.set_mu_from_gamma(0.5);
+    ForceParams derived = f;
+    derived.set_mu_from_gamma(0.5);
+    for (int a = 0; a < kNumSpecies; ++a)
+      for (int b = 0; b < kNumSpecies; ++b)
+        if (base.mu[a][b] == base_derived.mu[a][b]) f.mu[a][b] = derived.mu[a][b];
   }
   if (c.has_mu()) apply_pair(c.mu(), f.mu);
   if (c.has_mu_from_gamma_max()) f.set_mu_from_gamma(c.mu_from_gamma_max());
-  const bool mu_changed = c.has_gamma_s() || c.has_mu() || c.has_mu_from_gamma_max();
   for (int k = 0; k < kNumSpecies; ++k) {
-    if (c.has_gamma_s()) f.gamma_s_wall[k] = f.gamma_s[k][k];
-    if (mu_changed) f.mu_wall[k] = f.mu[k][k];
+    if (base.gamma_s_wall[k] == base.gamma_s[k][k]) f.gamma_s_wall[k] = f.gamma_s[k][k];
+    if (base.mu_wall[k] == base.mu[k][k]) f.mu_wall[k] = f.mu[k][k];
   }
   if (c.has_gamma_s_wall()) apply_species(c.gamma_s_wall(), f.gamma_s_wall);
   if (c.has_mu_wall()) apply_species(c.mu_wall(), f.mu_wall);
@@ -110,6 +120,7 @@ void apply_fill(const v1::FillConfig& c, FillParams& f) {
       f.initial == InitialState::kParticleList || f.initial == InitialState::kFromFile;
   if (external && !c.has_n()) f.n.reset();
   if (external && !c.has_rho()) f.rho.reset();
+  if (external && !c.has_big_fraction()) f.big_fraction.reset();
 }
 
 // "<key>..." -> "<field>...": the message with its leading key replaced.

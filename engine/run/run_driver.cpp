@@ -47,7 +47,6 @@ struct RunDriver::Impl {
   std::atomic<bool> want_pause{false}, want_cancel{false}, want_checkpoint{false};
   std::atomic<bool> want_omega{false};
   std::atomic<double> new_omega{0.0};
-  std::atomic<double> omega{0.0};  // Omega the drum turns at now (a checkpoint's, once resumed)
   std::atomic<std::int64_t> step{0};
   std::atomic<double> revolutions{0.0}, throughput{0.0};
 
@@ -180,12 +179,13 @@ RunDriver::RunDriver(const Scene& scene, fs::path run_dir, RunObserver observer)
     for (const auto& why : found->skipped)
       m.emit(EventKind::kWarning, "checkpoint skipped: " + why);
     if (m.sim->omega() != scene.drum.omega) {
-      // Steered before the checkpoint: it goes on at the Omega it was turning at (a server
-      // then re-applies any later steer it recorded).
-      m.emit(EventKind::kMilestone, "resumed at the checkpoint's omega " +
-                                        std::to_string(m.sim->omega()) + " (the scene's is " +
-                                        std::to_string(scene.drum.omega) + ": steered)");
-      m.scene.drum.omega = m.sim->omega();
+      // Omega is the one setting that may change across a restart (the checkpoint does not
+      // refuse it): the scene's wins, as a steer at the resume step. grancyld passes the last
+      // Omega it was asked for; `grancyl run` the edited scene file's.
+      m.emit(EventKind::kMilestone, "omega changed from " + std::to_string(m.sim->omega()) +
+                                        " to " + std::to_string(scene.drum.omega) +
+                                        " at the resume (the checkpoint's to the scene's)");
+      m.sim->set_omega(scene.drum.omega);
     }
   } else if (scene.fill.initial == InitialState::kFromFile) {
     m.sim = std::make_unique<Simulation>(detail::scene_with_particles_from_file(scene));
@@ -194,7 +194,6 @@ RunDriver::RunDriver(const Scene& scene, fs::path run_dir, RunObserver observer)
   }
   m.step = m.sim->step_count();
   m.revolutions = m.sim->revolutions();
-  m.omega = m.sim->omega();
   m.open_outputs();
 }
 
@@ -230,7 +229,6 @@ RunOutcome RunDriver::run() {
                "omega changed from " + std::to_string(sim.omega()) + " to " + std::to_string(w));
         sim.set_omega(w);
         m.scene.drum.omega = w;
-        m.omega = w;
       }
       if (m.want_checkpoint.exchange(false)) m.write_checkpoint("requested");
       if (m.want_pause.exchange(false)) {
@@ -311,9 +309,6 @@ std::int64_t RunDriver::step() const {
 }
 double RunDriver::revolutions_done() const {
   return impl_->revolutions.load();
-}
-double RunDriver::omega() const {
-  return impl_->omega.load();
 }
 double RunDriver::revolutions_planned() const {
   return impl_->scene.revolutions;

@@ -573,7 +573,8 @@ double max_diameter(const FillParams& f) {
 
 // The largest grain the run will hold: a particle list's own, else a lattice fill's b d_s.
 double largest_diameter(const Scene& s) {
-  double d = s.fill.initial == InitialState::kParticleList ? 0.0 : max_diameter(s.fill);
+  if (s.fill.initial != InitialState::kParticleList) return max_diameter(s.fill);
+  double d = 0;
   for (const ParticleSpec& p : s.fill.particles)
     if (std::isfinite(p.diameter)) d = std::max(d, p.diameter);
   return d > 0 ? d : max_diameter(s.fill);
@@ -640,9 +641,6 @@ void validate_count_source(const FillParams& f) {
     const std::string why = "not used with fill.initial = " + initial + ", which sets N itself";
     if (f.n) reject_key("fill.n", why);
     if (f.rho) reject_key("fill.rho", why);
-    if (f.big_fraction)
-      reject_key("fill.big_fraction", "not used with fill.initial = " + initial +
-                                          ", which gives each grain its species");
   }
   if (f.initial != InitialState::kParticleList && !f.particles.empty())
     reject_key("particles", "a particle list is given but fill.initial = " + initial +

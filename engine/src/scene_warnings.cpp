@@ -27,6 +27,7 @@ void unused_fill_settings(const FillParams& f, std::vector<SceneWarning>& out) {
   if (f.seed != defaults.seed) unused("fill.seed", "positions and velocities");
   if (f.initial_speed != defaults.initial_speed) unused("fill.initial_speed", "velocities");
   if (f.blocks != defaults.blocks) unused("fill.blocks", "positions and species");
+  if (f.big_fraction) unused("fill.big_fraction", "species");
 }
 
 }  // namespace

@@ -129,6 +129,39 @@ TEST(RunDriver, PauseDropResumeIsBitwiseIdenticalToStraightRun) {
   fs::remove_all(b);
 }
 
+TEST(RunDriver, AnEditedOmegaTakesEffectAtTheResume) {
+  // The scene file's Omega was changed between two `grancyl run`s: the run goes on from its
+  // checkpoint at the new speed, with a milestone saying so (and not at the checkpoint's).
+  const auto dir = fresh_dir("edited-omega");
+  {
+    RunObserver obs;
+    RunDriver* self = nullptr;
+    obs.on_sample = [&](const Sample& s) {
+      if (s.revolutions > 0.3 && self) self->request_pause();
+    };
+    RunDriver d(tiny(), dir, obs);
+    self = &d;
+    ASSERT_EQ(d.run(), RunOutcome::kPaused);
+  }
+  Scene faster = tiny();
+  faster.drum.omega = 0.8;
+  std::vector<std::string> milestones;
+  RunObserver obs;
+  obs.on_event = [&](const RunEvent& e) {
+    if (e.kind == EventKind::kMilestone) milestones.push_back(e.message);
+  };
+  {
+    RunDriver d(faster, dir, obs);
+    ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  }
+  ASSERT_FALSE(milestones.empty());
+  EXPECT_EQ(milestones.front().rfind("omega changed from 0.500000 to 0.800000 at the resume", 0),
+            0u)
+      << milestones.front();
+  EXPECT_EQ(final_state(dir, faster).omega, 0.8);
+  fs::remove_all(dir);
+}
+
 TEST(RunDriver, CancelStopsAtTheNextStepBoundary) {
   const auto dir = fresh_dir("cancel");
   RunObserver obs;

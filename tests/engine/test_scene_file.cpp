@@ -661,8 +661,9 @@ TEST(SceneFileErrors, BadParticleList) {
   expect_rejected("fill.initial = \"mixed\"\nfill.n = 5\n" + ok, "particles",
                   {"use initial = \"particles\""});
   expect_rejected("fill.initial = \"particles\"", "particles", {"at least one"});
-  expect_rejected("fill.big_fraction = 0.3\n" + ok, "fill.big_fraction",
-                  {"not used with fill.initial = \"particles\"", "species"});
+  // Unused with a list, but only a warning (scene_warnings): runs stored before this check
+  // must still load.
+  EXPECT_NO_THROW(parse_scene("fill.big_fraction = 0.3\n" + ok));
 }
 
 TEST(SceneFileErrors, DrumThatDoesNotTurn) {

@@ -93,10 +93,14 @@ TEST(SceneWarnings, LatticeSettingsAParticleListIgnoresAreNamed) {
   EXPECT_TRUE(has_warning(s, "fill.seed", "not used: the [[particles]] list"));
   EXPECT_TRUE(has_warning(s, "fill.initial_speed", "not used"));
   EXPECT_TRUE(has_warning(s, "fill.blocks", "not used"));
+  EXPECT_FALSE(has_warning(s, "fill.big_fraction", "not used"));
+  s.fill.big_fraction = 0.3;
+  EXPECT_TRUE(has_warning(s, "fill.big_fraction", "not used: the [[particles]] list gives"));
   s.fill.initial = InitialState::kFromFile;
   EXPECT_TRUE(has_warning(s, "fill.seed", "not used: fill.from_file"));
   s.fill.initial = InitialState::kMixed;  // a lattice fill uses them all
   s.fill.n = 1000;
+  EXPECT_FALSE(has_warning(s, "fill.big_fraction", "not used"));
   EXPECT_FALSE(has_warning(s, "fill.seed", "not used"));
   EXPECT_FALSE(has_warning(s, "fill.blocks", "not used"));
 }

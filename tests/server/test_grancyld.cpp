@@ -736,6 +736,31 @@ TEST_F(GrancyldTest, SigtermInterruptsAndRestartResumes) {
   EXPECT_TRUE(kinds.count(v1::EVENT_KIND_RECOVERED));
 }
 
+// A pause that cannot complete before the call's deadline is answered by the server, in time
+// and with its own message, rather than left to the client's DEADLINE_EXCEEDED.
+TEST_F(GrancyldTest, AWaitThatRunsOutOfTimeSaysSo) {
+  start_daemon({"--max-concurrent-runs", "1", "--threads-per-run", "1"});
+  std::string scene = tiny_scene(50.0, 20.0, "big");
+  scene.replace(scene.find("diameter = 10.0"), 15, "diameter = 30.0");
+  scene.replace(scene.find("length = 8.0"), 12, "length = 30.0");
+  scene.replace(scene.find("n = 200"), 7, "n = 8000");
+  submit("slow", scene, true);
+  wait_for("slow", {v1::RUN_STATE_RUNNING});  // (its driver may still be being built)
+  v1::PauseRunRequest req;
+  req.set_run_id("slow");
+  req.set_wait(true);
+  v1::RunInfo info;
+  auto ctx = context(0.03);  // 30 ms: shorter than the 8,000-grain run takes to pause
+  const grpc::Status st = stub_->PauseRun(ctx.get(), req, &info);
+  if (st.ok()) {
+    EXPECT_EQ(info.state(), v1::RUN_STATE_PAUSED);  // it made it after all
+  } else {
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+    EXPECT_NE(st.error_message().find("still pausing"), std::string::npos) << st.error_message();
+  }
+  EXPECT_EQ(wait_for("slow", {v1::RUN_STATE_PAUSED}).state(), v1::RUN_STATE_PAUSED);
+}
+
 // A steer made after the newest checkpoint outlives a crash: the restarted run turns at the
 // steered Omega, not at the one the checkpoint holds (which an earlier steer had set), and a
 // steer the checkpoint already holds is not applied (nor logged) again.
@@ -786,7 +811,7 @@ TEST_F(GrancyldTest, ASteerAfterTheLastCheckpointSurvivesACrash) {
       ADD_FAILURE() << e.kind() << " " << e.step() << " " << e.message();
   ASSERT_EQ(got.size(), 2u) << (got.empty() ? "none" : got.front());
   EXPECT_EQ(got[0], "omega changed from 0.500000 to 0.700000");
-  EXPECT_EQ(got[1], "omega changed from 0.700000 to 0.500000");
+  EXPECT_EQ(got[1].rfind("omega changed from 0.700000 to 0.500000", 0), 0u) << got[1];
   EXPECT_EQ(get("steer").omega(), 0.5);
   // The resume event names the checkpoint as an artifact, not by the server's path.
   bool resumed = false;

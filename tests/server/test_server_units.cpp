@@ -313,9 +313,21 @@ TEST(SceneConvert, DependentDefaultsFollowAsInSceneFiles) {
   EXPECT_EQ(a.mu_wall[1], 0.3);
   EXPECT_EQ(a.gamma_s_wall[0], 4.0);
   EXPECT_EQ(a.gamma_s_wall[1], 7.0);
-  // A wall value given explicitly stays, whatever the pair values do.
+  // A wall value given explicitly stays, whatever the pair values do ...
   f->set_k_g_wall(250);
   EXPECT_EQ(forces_of(structured).k_g_wall, 250.0);
+  // ... also when the TOML part gave it: the overlay changes k_g and gamma_s only.
+  grancyl::v1::SubmitRunRequest over;
+  over.set_scene_toml(
+      "fill.n = 1000\n[forces]\nk_g_wall = 300.0\nmu_ss = 0.25\nmu_wall_small = 0.4\n");
+  over.mutable_scene()->mutable_force()->set_k_g(100);
+  over.mutable_scene()->mutable_force()->mutable_gamma_s()->set_small_small(4.0);
+  const grancyl::ForceParams kept = forces_of(over);
+  EXPECT_EQ(kept.k_g, 100.0);
+  EXPECT_EQ(kept.k_g_wall, 300.0);
+  EXPECT_EQ(kept.mu[0][0], 0.25);
+  EXPECT_EQ(kept.mu_wall[0], 0.4);
+  EXPECT_EQ(kept.gamma_s_wall[0], 4.0);  // this one followed gamma_s_ss in the TOML part
 }
 
 TEST(SceneConvert, ErrorsNameTheField) {

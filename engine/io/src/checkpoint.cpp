@@ -298,8 +298,8 @@ SimulationState read_checkpoint(const std::filesystem::path& file, const Scene& 
     throw CheckpointMismatch(file, "format_version", std::to_string(version),
                              std::to_string(kCheckpointFormatVersion));
   }
-  // Omega is state, not a setting: a steered run's checkpoint holds the Omega it turned at
-  // (/state/omega), which the scene's starting value need not equal.
+  // Omega may change across a restart: a steered run's checkpoint holds the Omega it turned
+  // at (/state/omega); the RunDriver applies the scene's over it as a steer.
   const auto compared = [](std::vector<SceneField> v) {
     std::erase_if(v, [](const SceneField& x) { return x.key == "drum.omega"; });
     return v;

@@ -91,7 +91,6 @@ class RunDriver {
   std::int64_t step() const;
   double revolutions_done() const;
   double revolutions_planned() const;
-  double omega() const;  // the drum's Omega now: the scene's, a checkpoint's, or the last steer
   double particle_steps_per_second() const;                    // over the last sample interval
   std::shared_ptr<const Frame> latest_frame() const;           // state at the last sample time
   std::vector<Sample> samples_since(std::int64_t step) const;  // kept in memory for the run
