@@ -792,11 +792,12 @@ RunView RunManager::start(const std::string& id) {
 
 bool RunManager::wait_until(std::unique_lock<std::mutex>& lk, Deadline deadline,
                             const std::function<bool()>& done) {
-  // Answer a little before the client's deadline (a tenth of the time left, at most a
-  // second), so it gets the run's state rather than DEADLINE_EXCEEDED for a request that was
-  // accepted; and never wait longer than a minute, whatever the deadline.
+  // Answer a little before the client's deadline (a tenth of the time left, at least 20 ms
+  // for the reply's way back, at most a second), so that it hears from the server rather than
+  // from its own clock; and never wait longer than a minute, whatever the deadline.
   const Deadline now = std::chrono::system_clock::now();
-  const auto margin = std::min<Deadline::duration>(std::chrono::seconds(1), (deadline - now) / 10);
+  const auto margin = std::clamp<Deadline::duration>(
+      (deadline - now) / 10, std::chrono::milliseconds(20), std::chrono::seconds(1));
   const Deadline until = std::min(deadline - margin, now + std::chrono::minutes(1));
   return change_cv_.wait_until(lk, until, [&] { return stopping_ || done(); });
 }
@@ -1100,9 +1101,9 @@ FrameView RunManager::latest_frame(const std::string& id) const {
     v.periodic = e.scene.drum.periodic;
     v.drum_diameter = e.scene.drum.diameter;
     v.drum_length = e.scene.drum.length;
-    v.frame = e.final_frame;
+    if (e.final_frame && !e.final_frame->id.empty()) v.frame = e.final_frame;
     if (!e.constructing) d = e.driver;
-    if (!d && !v.frame && !e.constructing && !e.rec.latest_checkpoint.empty())
+    if (!d && !e.final_frame && !e.constructing && !e.rec.latest_checkpoint.empty())
       checkpoint = runs_dir_ / id / e.rec.latest_checkpoint;
   }
   if (d) {
@@ -1110,13 +1111,19 @@ FrameView RunManager::latest_frame(const std::string& id) const {
   } else if (!checkpoint.empty()) {
     // A run with no driver in this process (the daemon restarted since it stopped): its last
     // state is its newest checkpoint.
+    std::shared_ptr<const Frame> read;
     try {
-      v.frame = frame_from_checkpoint(checkpoint);
-      std::lock_guard lk(mu_);
-      const Entry& e = find(id);
-      if (!e.driver && !e.final_frame) e.final_frame = v.frame;
+      read = frame_from_checkpoint(checkpoint);
     } catch (const std::exception& err) {
       spdlog::warn("run {}: cannot read the frame of {}: {}", id, checkpoint.string(), err.what());
+    }
+    std::lock_guard lk(mu_);
+    const Entry& e = find(id);
+    if (!e.driver && !e.constructing && !e.final_frame) {
+      // Cached either way: a checkpoint that does not read is not tried again by every poll
+      // of every stream (an empty frame stands for "none"; the next checkpoint replaces it).
+      e.final_frame = read ? read : std::make_shared<const Frame>();
+      v.frame = read;
     }
   }
   return v;

@@ -28,7 +28,7 @@ void print_lines(const std::vector<std::string>& lines) {
   for (const auto& l : lines) std::printf("%s\n", l.c_str());
 }
 
-// After following a run to its end: 0 if it finished, 3 if it failed or was cancelled.
+// After following a run to its end: 0 if it finished, else 3.
 int final_status(const FollowResult& f, bool json) {
   if (f.interrupted) {
     std::fprintf(stderr, "stopped watching; run %s is left %s\n", f.run.run_id().c_str(),
@@ -39,16 +39,28 @@ int final_status(const FollowResult& f, bool json) {
     std::printf("%s\n", to_json(f.run).c_str());
   else
     std::fprintf(stderr, "%s\n", run_summary(f.run).c_str());
+  // Only a finished run is a success: failed, cancelled, or stopped on the way (paused,
+  // interrupted; or resumed again between the stream's end and the last GetRun).
   const v1::RunState s = f.run.state();
-  const bool idle =
-      s == v1::RUN_STATE_PAUSED || s == v1::RUN_STATE_INTERRUPTED || s == v1::RUN_STATE_SUBMITTED;
-  if (idle && !json)
-    std::fprintf(stderr, "run %s is %s, not finished: `grancyl-client %s %s` continues it\n",
-                 f.run.run_id().c_str(), state_name(s).c_str(),
-                 s == v1::RUN_STATE_SUBMITTED ? "start" : "resume", f.run.run_id().c_str());
-  return s == v1::RUN_STATE_FAILED || s == v1::RUN_STATE_CANCELLED || idle
-             ? static_cast<int>(ExitCode::kServer)
-             : 0;
+  const std::string& id = f.run.run_id();
+  if (!json && s != v1::RUN_STATE_FINISHED && s != v1::RUN_STATE_FAILED &&
+      s != v1::RUN_STATE_CANCELLED) {
+    if (s == v1::RUN_STATE_PAUSED)
+      std::fprintf(stderr, "run %s is paused, not finished: `grancyl-client resume %s` goes on\n",
+                   id.c_str(), id.c_str());
+    else if (s == v1::RUN_STATE_INTERRUPTED)
+      std::fprintf(stderr,
+                   "run %s was interrupted by a daemon shutdown: it goes on by itself when "
+                   "grancyld starts again\n",
+                   id.c_str());
+    else if (s == v1::RUN_STATE_SUBMITTED)
+      std::fprintf(stderr, "run %s was never started: `grancyl-client start %s` queues it\n",
+                   id.c_str(), id.c_str());
+    else
+      std::fprintf(stderr, "run %s is %s, not finished: `grancyl-client watch %s` follows it\n",
+                   id.c_str(), state_name(s).c_str(), id.c_str());
+  }
+  return s == v1::RUN_STATE_FINISHED ? 0 : static_cast<int>(ExitCode::kServer);
 }
 
 }  // namespace

@@ -223,15 +223,18 @@ RunOutcome RunDriver::run() {
                "cancelled at revolution " + std::to_string(sim.revolutions()));
         return RunOutcome::kCancelled;
       }
-      if (m.want_omega.exchange(false)) {
+      const auto apply_steer = [&] {
+        if (!m.want_omega.exchange(false)) return;
         const double w = m.new_omega.load();
         m.emit(EventKind::kMilestone,
                "omega changed from " + std::to_string(sim.omega()) + " to " + std::to_string(w));
         sim.set_omega(w);
         m.scene.drum.omega = w;
-      }
+      };
+      apply_steer();
       if (m.want_checkpoint.exchange(false)) m.write_checkpoint("requested");
       if (m.want_pause.exchange(false)) {
+        apply_steer();  // a steer that came with the pause belongs in its checkpoint
         if (m.checkpoint_on_pause) m.write_checkpoint("pause");
         m.emit(EventKind::kPaused, "");
         return RunOutcome::kPaused;

@@ -37,12 +37,12 @@ void NeighbourList::configure(double drum_diameter, double drum_length, bool per
   grid.nx = grid.ny = std::max(1, static_cast<int>(std::ceil(2 * R / cell)));
   if (periodic) {
     // Whole cells must tile the period, and the stencil must not meet a pair from both sides.
-    grid.nz = periodic_cells(drum_length, cutoff_max);
     if (!periodic_length_fits(drum_length, cutoff_max))
       throw std::invalid_argument(
           "drum.length: a periodic drum must be at least 3 neighbour "
           "cutoffs long (" +
           std::to_string(3 * cutoff_max) + ")");
+    grid.nz = static_cast<int>(periodic_cells(drum_length, cutoff_max));
     grid.inv_cell_z = grid.nz / drum_length;
   } else {
     grid.nz = std::max(1, static_cast<int>(std::ceil(drum_length / cell)));

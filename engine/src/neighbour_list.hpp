@@ -34,11 +34,11 @@ struct CellGrid {
 // Whether an axially periodic drum of length L tiles into enough cells of cutoff / kReach that
 // the stencil never meets one pair from both sides: at least 2 kReach + 2 cells, i.e. about 3
 // cutoffs. Scene validation asks the same question, so what it accepts the list can build.
-inline int periodic_cells(double drum_length, double cutoff_max) {
-  return static_cast<int>(std::floor(drum_length / (cutoff_max / Stencil::kReach)));
+inline double periodic_cells(double drum_length, double cutoff_max) {
+  return std::floor(drum_length / (cutoff_max / Stencil::kReach));  // a double: L may be huge
 }
 inline bool periodic_length_fits(double drum_length, double cutoff_max) {
-  return periodic_cells(drum_length, cutoff_max) >= 2 * Stencil::kReach + 2;
+  return periodic_cells(drum_length, cutoff_max) >= 2 * Stencil::kReach + 2;  // false for NaN
 }
 
 class NeighbourList {

@@ -741,16 +741,16 @@ TEST_F(GrancyldTest, SigtermInterruptsAndRestartResumes) {
 TEST_F(GrancyldTest, AWaitThatRunsOutOfTimeSaysSo) {
   start_daemon({"--max-concurrent-runs", "1", "--threads-per-run", "1"});
   std::string scene = tiny_scene(50.0, 20.0, "big");
-  scene.replace(scene.find("diameter = 10.0"), 15, "diameter = 30.0");
-  scene.replace(scene.find("length = 8.0"), 12, "length = 30.0");
-  scene.replace(scene.find("n = 200"), 7, "n = 8000");
+  scene.replace(scene.find("diameter = 10.0"), 15, "diameter = 40.0");
+  scene.replace(scene.find("length = 8.0"), 12, "length = 40.0");
+  scene.replace(scene.find("n = 200"), 7, "n = 20000");
   submit("slow", scene, true);
   wait_for("slow", {v1::RUN_STATE_RUNNING});  // (its driver may still be being built)
   v1::PauseRunRequest req;
   req.set_run_id("slow");
   req.set_wait(true);
   v1::RunInfo info;
-  auto ctx = context(0.03);  // 30 ms: shorter than the 8,000-grain run takes to pause
+  auto ctx = context(0.1);  // shorter than the 20,000-grain run takes to build and pause
   const grpc::Status st = stub_->PauseRun(ctx.get(), req, &info);
   if (st.ok()) {
     EXPECT_EQ(info.state(), v1::RUN_STATE_PAUSED);  // it made it after all
