@@ -859,13 +859,18 @@ RunView RunManager::checkpoint(const std::string& id, bool wait, Deadline deadli
     else
       d = e.driver;
   }
-  if (d) d->request_checkpoint();
+  const std::uint64_t ticket = d ? d->request_checkpoint() : 0;
   if (wait) {
     std::unique_lock lk(mu_);
     Entry& e = find(id);
-    // This request's checkpoint, not an interval one that happened to land meanwhile.
-    if (!wait_until(lk, deadline,
-                    [&] { return e.requested_checkpoints > before || !is_active(e.rec.state); }))
+    // This request's checkpoint: not an interval one, nor one asked for earlier that was being
+    // written when this request came (a request made while the driver was being built waits
+    // for the first requested checkpoint after it).
+    if (!wait_until(lk, deadline, [&] {
+          const bool served =
+              d ? d->checkpoints_served() >= ticket : e.requested_checkpoints > before;
+          return served || !is_active(e.rec.state);
+        }))
       throw ServiceError(ErrorCode::kDeadlineExceeded,
                          "run " + id +
                              ": the checkpoint is not written when the call's "

@@ -44,7 +44,10 @@ struct RunDriver::Impl {
   int threads = 0;
   std::int64_t sample_count = 0;
 
-  std::atomic<bool> want_pause{false}, want_cancel{false}, want_checkpoint{false};
+  std::atomic<bool> want_pause{false}, want_cancel{false};
+  // Checkpoint requests are numbered: a request is served by the first checkpoint written
+  // after it, which a waiter can tell from one that was already being written.
+  std::atomic<std::uint64_t> checkpoint_requests{0}, checkpoints_served{0};
   std::atomic<bool> want_omega{false};
   std::atomic<double> new_omega{0.0};
   std::atomic<std::int64_t> step{0};
@@ -66,7 +69,7 @@ struct RunDriver::Impl {
   }
   void open_outputs();
   void take_sample();
-  void write_checkpoint(const char* why);
+  void write_checkpoint(const char* why, std::uint64_t serves = 0);
   double planned_phase() const { return scene.revolutions * kTwoPi; }
 };
 
@@ -143,13 +146,14 @@ void RunDriver::Impl::take_sample() {
   if (observer.on_sample) observer.on_sample(s);
 }
 
-void RunDriver::Impl::write_checkpoint(const char* why) {
+void RunDriver::Impl::write_checkpoint(const char* why, std::uint64_t serves) {
   const fs::path file = rotation->write(sim->save_state(), scene, scene_toml);
   rotation->prune();
   {
     std::lock_guard lock(mutex);
     last_checkpoint = file;
   }
+  if (serves > 0) checkpoints_served = serves;  // written: before the event that announces it
   emit(EventKind::kCheckpoint, file.string() + " (" + why + ")");
 }
 
@@ -232,7 +236,8 @@ RunOutcome RunDriver::run() {
         m.scene.drum.omega = w;
       };
       apply_steer();
-      if (m.want_checkpoint.exchange(false)) m.write_checkpoint("requested");
+      if (const auto asked = m.checkpoint_requests.load(); asked > m.checkpoints_served.load())
+        m.write_checkpoint("requested", asked);
       if (m.want_pause.exchange(false)) {
         apply_steer();  // a steer that came with the pause belongs in its checkpoint
         if (m.checkpoint_on_pause) m.write_checkpoint("pause");
@@ -300,8 +305,11 @@ void RunDriver::request_pause() {
 void RunDriver::request_cancel() {
   impl_->want_cancel = true;
 }
-void RunDriver::request_checkpoint() {
-  impl_->want_checkpoint = true;
+std::uint64_t RunDriver::request_checkpoint() {
+  return ++impl_->checkpoint_requests;
+}
+std::uint64_t RunDriver::checkpoints_served() const {
+  return impl_->checkpoints_served.load();
 }
 void RunDriver::request_omega(double omega) {
   impl_->new_omega = omega;

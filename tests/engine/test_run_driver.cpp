@@ -162,6 +162,33 @@ TEST(RunDriver, AnEditedOmegaTakesEffectAtTheResume) {
   fs::remove_all(dir);
 }
 
+TEST(RunDriver, CheckpointRequestsAreNumberedAndServedByTheNextCheckpoint) {
+  // Two requests before the run starts: one checkpoint after both serves both; a request
+  // counts as served only once its checkpoint is on disk (checkpoints_served before the event).
+  const auto dir = fresh_dir("requests");
+  int requested = 0;
+  std::uint64_t served_at_event = 0;
+  RunObserver obs;
+  RunDriver* self = nullptr;
+  obs.on_event = [&](const RunEvent& e) {
+    if (e.kind == EventKind::kCheckpoint && e.message.ends_with("(requested)")) {
+      ++requested;
+      served_at_event = self->checkpoints_served();
+      EXPECT_TRUE(fs::exists(e.message.substr(0, e.message.rfind(" ("))));
+    }
+  };
+  RunDriver d(tiny(), dir, obs);
+  self = &d;
+  EXPECT_EQ(d.checkpoints_served(), 0u);
+  const std::uint64_t first = d.request_checkpoint(), second = d.request_checkpoint();
+  EXPECT_EQ(second, first + 1);
+  ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  EXPECT_EQ(requested, 1);
+  EXPECT_EQ(served_at_event, second);
+  EXPECT_EQ(d.checkpoints_served(), second);
+  fs::remove_all(dir);
+}
+
 TEST(RunDriver, CancelStopsAtTheNextStepBoundary) {
   const auto dir = fresh_dir("cancel");
   RunObserver obs;

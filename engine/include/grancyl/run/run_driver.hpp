@@ -84,14 +84,16 @@ class RunDriver {
   // Thread-safe requests, honoured at the next step boundary.
   void request_pause();
   void request_cancel();
-  void request_checkpoint();
+  // Returns the request's number: it has been served once checkpoints_served() reaches it.
+  std::uint64_t request_checkpoint();
   void request_omega(double omega);  // steer the drum speed (logged as an event)
 
   // Thread-safe progress readings.
   std::int64_t step() const;
   double revolutions_done() const;
   double revolutions_planned() const;
-  double particle_steps_per_second() const;                    // over the last sample interval
+  std::uint64_t checkpoints_served() const;  // number of the last request a checkpoint served
+  double particle_steps_per_second() const;  // over the last sample interval
   std::shared_ptr<const Frame> latest_frame() const;           // state at the last sample time
   std::vector<Sample> samples_since(std::int64_t step) const;  // kept in memory for the run
   std::string last_error() const;
