@@ -290,8 +290,11 @@ TEST_F(LoadTest, HundredWatchersAndViewersCostLittle) {
   // The target (at most 5 %) holds for what the streams cost the run itself; the bound
   // leaves room for the noise of a shared machine. Wall time, which includes the competition
   // for two shared cores, only has to stay within three times.
+  // On the 2-core CI machines that figure read -2 %, 18 % and 21 % in three runs of the same
+  // binary (2026-12-21), so a bound of 15 % failed a CI run on noise alone; 35 % still catches
+  // what this test is for (a stream holding the run's lock or thread, which costs multiples).
   if (worker > 0 && cq > 0) {
-    EXPECT_LT(slowdown_own, env_number("GRANCYL_LOAD_MAX_OWN_SLOWDOWN", 0.15));
+    EXPECT_LT(slowdown_own, env_number("GRANCYL_LOAD_MAX_OWN_SLOWDOWN", 0.35));
   }
   EXPECT_LT(slowdown, env_number("GRANCYL_LOAD_MAX_SLOWDOWN", 2.0));
   EXPECT_LT(per_message_us, env_number("GRANCYL_LOAD_MAX_US_PER_MESSAGE", 250));
