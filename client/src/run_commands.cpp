@@ -28,6 +28,15 @@ void print_lines(const std::vector<std::string>& lines) {
   for (const auto& l : lines) std::printf("%s\n", l.c_str());
 }
 
+// A control command's answer: the run's new state, one line (or its RunInfo as JSON).
+int print_run(const Connection& c, const v1::RunInfo& info) {
+  if (c.options().json)
+    std::printf("%s\n", to_json(info).c_str());
+  else
+    std::printf("%s\n", run_summary(info).c_str());
+  return 0;
+}
+
 // After following a run to its end: 0 if it finished, else 3.
 int final_status(const FollowResult& f, bool json) {
   if (f.interrupted) {
@@ -188,11 +197,7 @@ int control_command(Connection& c, Control what, const ControlArgs& a) {
     }
   }
   c.check(status, action + a.run_id);
-  if (c.options().json)
-    std::printf("%s\n", to_json(info).c_str());
-  else
-    std::printf("%s\n", run_summary(info).c_str());
-  return 0;
+  return print_run(c, info);
 }
 
 int steer_command(Connection& c, const SteerArgs& a) {
@@ -202,11 +207,7 @@ int steer_command(Connection& c, const SteerArgs& a) {
   v1::RunInfo info;
   auto ctx = c.call_context();
   c.check(c.stub().SetOmega(ctx.get(), req, &info), "steer run " + a.run_id);
-  if (c.options().json)
-    std::printf("%s\n", to_json(info).c_str());
-  else
-    std::printf("%s\n", run_summary(info).c_str());
-  return 0;
+  return print_run(c, info);
 }
 
 int watch_command(Connection& c, const std::string& run_id) {
