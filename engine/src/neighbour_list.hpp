@@ -4,6 +4,7 @@
 // the pairs it is partner in, so force sums have a fixed order whatever the thread schedule.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -39,6 +40,22 @@ inline double periodic_cells(double drum_length, double cutoff_max) {
 }
 inline bool periodic_length_fits(double drum_length, double cutoff_max) {
   return periodic_cells(drum_length, cutoff_max) >= 2 * Stencil::kReach + 2;  // false for NaN
+}
+
+// Cells the grid of a drum D x L will hold, as a double since the drum may be huge. Cell
+// indices are int and per-cell offsets uint32, and the offsets cost 8 bytes a cell, so the
+// grid is capped at kMaxGridCells; scene validation asks the same question.
+inline constexpr double kMaxGridCells = 1 << 30;
+inline double grid_cells(double drum_diameter, double drum_length, bool periodic,
+                         double cutoff_max) {
+  const double cell = cutoff_max / Stencil::kReach;
+  const double across = std::max(1.0, std::ceil(drum_diameter / cell));
+  const double along =
+      periodic ? periodic_cells(drum_length, cutoff_max) : std::max(1.0, std::ceil(drum_length / cell));
+  return across * across * along;
+}
+inline bool grid_fits(double drum_diameter, double drum_length, bool periodic, double cutoff_max) {
+  return grid_cells(drum_diameter, drum_length, periodic, cutoff_max) <= kMaxGridCells;
 }
 
 class NeighbourList {

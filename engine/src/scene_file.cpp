@@ -596,6 +596,43 @@ void validate_run(const Scene& s) {
   check_int("threads", s.threads, 0, kMaxThreads, "0: all available cores");
 }
 
+// The cell list must stay within detail::kMaxGridCells cells of (d_max + skin) / kReach; the
+// message gives the largest L for the given D, or D for the given L, that keeps it.
+void validate_grid_size(const Scene& s) {
+  const DrumParams& d = s.drum;
+  const double cutoff = largest_diameter(s) + s.neighbour.skin;
+  if (detail::grid_fits(d.diameter, d.length, d.periodic, cutoff)) return;
+  const double cell = cutoff / detail::NeighbourList::kReach;
+  const double cells = detail::grid_cells(d.diameter, d.length, d.periodic, cutoff);
+  const double across = std::ceil(d.diameter / cell);
+  const double along = cells / (across * across);
+  const double layers = std::floor(detail::kMaxGridCells / (across * across));
+  const std::string why = "the cell list (cells of edge " + format_approx(cell) +
+                          ") would need " + format_approx(cells) + " cells, more than 2^30";
+  // The largest value that fits, stepped down past any rounding in ceil(value / cell).
+  const auto largest = [&](double v, auto fits) {
+    while (v > 0 && !fits(v)) v = std::nextafter(v, 0.0);
+    return v;
+  };
+  // Name the longer dimension, unless no length would fit this diameter.
+  const double min_layers = d.periodic ? 2 * detail::NeighbourList::kReach + 2 : 1;
+  if (layers < min_layers || d.diameter > d.length) {
+    const double d_max =
+        largest(std::floor(std::sqrt(detail::kMaxGridCells / along)) * cell, [&](double v) {
+          return detail::grid_fits(v, d.length, d.periodic, cutoff);
+        });
+    reject("drum.diameter", format_number(d.diameter),
+           "with drum.length = " + format_number(d.length) + " " + why +
+               "; allowed range for this length: at most " + format_number(d_max));
+  }
+  const double l_max = largest(layers * cell, [&](double v) {
+    return detail::grid_fits(d.diameter, v, d.periodic, cutoff);
+  });
+  reject("drum.length", format_number(d.length),
+         "with drum.diameter = " + format_number(d.diameter) + " " + why +
+             "; allowed range for this diameter: at most " + format_number(l_max));
+}
+
 void validate_drum(const Scene& s) {
   const DrumParams& d = s.drum;
   const double big = max_diameter(s.fill);
@@ -615,6 +652,7 @@ void validate_drum(const Scene& s) {
     check_real("drum.length", d.length, {big + 1, kInf, true, true},
                "more than b d_s + 1, so the largest particles fit between the soft end caps");
   }
+  validate_grid_size(s);
   check_real("drum.omega", d.omega, kAnyFinite);
   if (d.omega == 0)
     reject("drum.omega", "0",

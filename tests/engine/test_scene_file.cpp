@@ -6,6 +6,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
@@ -570,6 +571,47 @@ TEST(SceneFileErrors, DrumTooSmall) {
   expect_rejected(with_n("drum.periodic = true\ndrum.length = 7"), "drum.length",
                   {"allowed range [7.26", "3 (d_max + skin)"});
   EXPECT_NO_THROW(parse_scene("fill.n = 100\ndrum.periodic = true\ndrum.length = 7.3"));
+}
+
+// The largest value a rejection names ("at most X") must itself be accepted, and a little
+// more rejected: the bound is the cell list's, not a guess.
+double stated_maximum(std::string_view toml, std::string_view key) {
+  try {
+    parse_scene(toml);
+  } catch (const SceneError& e) {
+    EXPECT_EQ(e.key(), key) << e.what();
+    const std::string what = e.what();
+    EXPECT_NE(what.find("2^30"), std::string::npos) << what;
+    const auto at = what.find("at most ");
+    if (at == std::string::npos) return ADD_FAILURE() << what, 0.0;
+    return std::stod(what.substr(at + 8));
+  }
+  ADD_FAILURE() << "accepted: " << toml;
+  return 0;
+}
+
+std::string exactly(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+TEST(SceneFileErrors, DrumTooLargeForTheCellList) {
+  for (const bool periodic : {false, true}) {
+    const std::string base = with_n(periodic ? "drum.periodic = true\n" : "");
+    // Once an int overflow in the cell grid: L = 1e12 at D = 28.
+    const double l_max = stated_maximum(base + "drum.length = 1e12", "drum.length");
+    EXPECT_GT(l_max, 1e5);
+    EXPECT_NO_THROW(parse_scene(base + "drum.length = " + exactly(l_max)));
+    expect_rejected(base + "drum.length = " + exactly(l_max * 1.01), "drum.length",
+                    {"drum.diameter = 30"});
+  }
+  const std::string short_drum = with_n("drum.length = 10\n");
+  const double d_max = stated_maximum(short_drum + "drum.diameter = 1e9", "drum.diameter");
+  EXPECT_GT(d_max, 1e3);
+  EXPECT_NO_THROW(parse_scene(short_drum + "drum.diameter = " + exactly(d_max)));
+  expect_rejected(short_drum + "drum.diameter = " + exactly(d_max * 1.01),
+                  "drum.diameter", {"drum.length = 10"});
 }
 
 TEST(SceneFileErrors, WhatAPeriodicDrumAcceptsTheCellListCanBuild) {
