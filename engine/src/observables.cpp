@@ -16,6 +16,13 @@ double volume(double d) {
   return d * d * d;
 }  // common factor pi/6 cancels in fractions
 
+// The largest grain: how far above a fitted surface line a surface grain may sit.
+double largest_diameter(const ConfigView& c) {
+  double d = 0;
+  for (double v : c.diameter) d = std::max(d, v);
+  return d;
+}
+
 double median(std::vector<double>& v) {
   const std::size_t m = v.size() / 2;
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m), v.end());
@@ -35,6 +42,10 @@ double axial_segregation(const ConfigView& c, double slice_width) {
     const int q = slice_of(c.z[i], c.drum_length, n);
     (c.species[i] ? nb[q] : ns[q]) += 1.0;
   }
+  // One species absent: nothing to segregate. 0, as S_r gives, rather than Eq. (6)'s 1.
+  const bool both = std::any_of(nb.begin(), nb.end(), [](double v) { return v > 0; }) &&
+                    std::any_of(ns.begin(), ns.end(), [](double v) { return v > 0; });
+  if (!both) return 0.0;
   const double b3 = c.b * c.b * c.b;
   double num = 0, den = 0;
   for (int q = 0; q < n; ++q) {
@@ -138,12 +149,15 @@ std::vector<double> radial_profile(const ConfigView& c, double depth_bin) {
   for (std::size_t i = 0; i < c.x.size(); ++i)
     depth_max = std::max(depth_max, -((c.x[i] - cx) * nx + (c.y[i] - cy) * ny));
   const double half_slab = 0.5 * depth_max;  // slab as wide as the bed is deep
+  // The line runs through the median column top, so about half the surface grains sit up to a
+  // grain above it: they are the top bin's. Only grains higher still (in flight) are left out.
+  const double above = largest_diameter(c);
   for (std::size_t i = 0; i < c.x.size(); ++i) {
     const double dx = c.x[i] - cx, dy = c.y[i] - cy;
     if (std::abs(dx * tx + dy * ty) > half_slab) continue;
     const double depth = -(dx * nx + dy * ny);
-    if (depth < 0) continue;  // above the fitted surface line
-    const int k = std::min(nbins - 1, static_cast<int>(depth / depth_bin));
+    if (depth < -above) continue;  // in flight above the surface
+    const int k = std::min(nbins - 1, static_cast<int>(std::max(0.0, depth) / depth_bin));
     const double v = volume(c.diameter[i]);
     vall[k] += v;
     if (c.species[i]) vb[k] += v;
@@ -157,14 +171,20 @@ SurfaceProfile surface_profile(const ConfigView& c, double column, double slice_
   const double R = 0.5 * c.drum_diameter;
   const int ncol = std::max(1, static_cast<int>(std::ceil(2 * R / column)));
   const int nsl = axial_slice_count(c.drum_length, slice_width);
-  std::vector<double> top[2];
+  std::vector<double> top[3];  // small, big, either
   for (auto& t : top) t.assign(static_cast<std::size_t>(ncol) * nsl, -INFINITY);
   for (std::size_t i = 0; i < c.x.size(); ++i) {
     const int k = std::clamp(static_cast<int>((c.x[i] + R) / column), 0, ncol - 1);
     const int q = slice_of(c.z[i], c.drum_length, nsl);
-    auto& t = top[c.species[i] ? 1 : 0][static_cast<std::size_t>(q) * ncol + k];
-    t = std::max(t, c.y[i]);
+    const std::size_t cell = static_cast<std::size_t>(q) * ncol + k;
+    for (int s : {c.species[i] ? 1 : 0, 2}) top[s][cell] = std::max(top[s][cell], c.y[i]);
   }
+  // A species is at the surface of a cell only if its top grain is within a grain of the
+  // cell's top: in a big band the small grains' top is a buried core, not the surface.
+  const double reach = largest_diameter(c);
+  for (int s = 0; s < 2; ++s)
+    for (std::size_t cell = 0; cell < top[s].size(); ++cell)
+      if (top[s][cell] < top[2][cell] - reach) top[s][cell] = -INFINITY;
   SurfaceProfile prof;
   prof.x.resize(ncol);
   prof.small.assign(ncol, NAN);

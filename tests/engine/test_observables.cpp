@@ -189,3 +189,60 @@ TEST(SurfaceFit, RecoversTiltedSurface) {
   EXPECT_NEAR(prof[0], 1.0, 1e-12);
   EXPECT_NEAR(prof[5], 0.0, 1e-12);
 }
+
+TEST(AxialSegregation, OneSpeciesAloneIsZero) {
+  // Nothing to segregate: 0, as S_r gives (Eq. 6 read literally would give 1).
+  for (const int nb : {0, 5}) {
+    Config c = layered(8, {{nb, nb ? 0 : 5}});
+    EXPECT_EQ(axial_segregation(c.view()), 0.0) << "bigs per slice " << nb;
+    EXPECT_EQ(radial_segregation(c.view()), 0.0) << "bigs per slice " << nb;
+  }
+}
+
+TEST(RadialProfile, SurfaceGrainsAboveTheFittedLineAreTheTopBins) {
+  // Flat bed, top layer alternating by column: a small grain at y = +0.5, a big one at -0.5.
+  // The fitted line is y = 0, so the top bin (depth 0-1) holds one of each per column pair,
+  // a big volume fraction of b^3 / (1 + b^3); the small grains above the line belong to it.
+  // Below y = -1.5 smalls fill the disc; one small grain in flight at y = 6 must not count.
+  Config c;
+  c.L = 20;
+  for (double z = 1.25; z < c.L; z += 2.5) {
+    for (int k = 0; k < 30; ++k) {
+      const double x = -14.5 + k;
+      if (std::abs(x) > 12) continue;
+      c.add(x, k % 2 ? -0.5 : 0.5, z, k % 2 == 1);
+      for (double y = -1.5; x * x + y * y < 14 * 14; y -= 1.0) c.add(x, y, z, false);
+    }
+  }
+  c.add(0.5, 6.0, 1.25, false);
+  const auto fit = fit_free_surface(c.view());
+  ASSERT_TRUE(fit.valid);
+  ASSERT_NEAR(fit.intercept, 0.0, 0.05);
+  ASSERT_LT(std::abs(fit.slope) * 12, 0.4);  // every top grain stays within its bin
+  const auto prof = radial_profile(c.view(), 1.0);
+  const double b3 = c.b * c.b * c.b;
+  EXPECT_NEAR(prof[0], b3 / (1 + b3), 1e-12);
+  EXPECT_NEAR(prof[1], 0.0, 1e-12);
+}
+
+TEST(SurfaceProfile, BuriedGrainsOfOneSpeciesAreNotItsSurface) {
+  // A flat bed topped at y = 0: the first half of the slices all small, the second half big
+  // down to y = -5 with small grains below (a small core under a big band). Each species'
+  // surface is y = 0; the small grains' top in the big band (y = -5) is not surface.
+  Config c;
+  c.L = 120;
+  for (int q = 0; q < 48; ++q) {
+    for (double x = -12.5; x <= 12.5; x += 1.0) {
+      for (double y = 0; x * x + y * y < 14 * 14; y -= 1.0) c.add(x, y, 2.5 * q + 1.25, q >= 24 && y > -5);
+    }
+  }
+  const auto prof = surface_profile(c.view(), 1.0, 2.5);
+  int checked = 0;
+  for (std::size_t k = 0; k < prof.x.size(); ++k) {
+    if (std::abs(prof.x[k]) > 12) continue;
+    EXPECT_NEAR(prof.small[k], 0.0, 1e-12) << "x = " << prof.x[k];
+    EXPECT_NEAR(prof.big[k], 0.0, 1e-12) << "x = " << prof.x[k];
+    ++checked;
+  }
+  EXPECT_EQ(checked, 24);
+}

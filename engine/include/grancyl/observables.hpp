@@ -22,11 +22,14 @@ struct ConfigView {
 // Axial slices used by S_a and the axial profile: n = max(1, round(L / width)) equal slices.
 int axial_slice_count(double length, double width);
 
-// Eq. (6): S_a = <|b^3 n_b(q) - n_s(q)|>_q / <b^3 n_b(q) + n_s(q)>_q; 0 even mix, 1 separated.
+// Eq. (6), the slice-average reading (docs/observables.md):
+// S_a = <|b^3 n_b(q) - n_s(q)|>_q / <b^3 n_b(q) + n_s(q)>_q; 0 even mix, 1 separated, and 0
+// when one species is absent.
 double axial_segregation(const ConfigView& c, double slice_width = 2.5);
 
-// Eq. (7): per species, mean-square distance in the x-y plane from that species' own centre
-// of mass; (big - small) / (all). Positive: small particles in the core.
+// Eq. (7), the centre-of-mass reading: per species, mean-square distance in the x-y plane
+// from that species' own centroid (by number); (big - small) / (all). Positive: small
+// particles in the core. 0 when one species is absent.
 double radial_segregation(const ConfigView& c);
 
 // Volume fraction of big particles per axial slice (one column of the axial space-time plot).
@@ -44,12 +47,16 @@ SurfaceFit fit_free_surface(const ConfigView& c, double column = 1.0);
 
 // Radial space-time column: big volume fraction in slices parallel to the fitted surface,
 // by depth below it (bin width `depth_bin`, from the surface down), counting only particles in
-// a slab normal to the surface whose width equals the bed depth. Empty bins get -1.
+// a slab normal to the surface whose width equals the bed depth. Grains up to one largest
+// diameter above the line are the top bin's; higher ones (in flight) are left out. Empty bins
+// get -1.
 std::vector<double> radial_profile(const ConfigView& c, double depth_bin = 1.0);
 
 // Axially averaged surface height per species: height of the topmost particle centre of that
-// species in each x column and axial slice, averaged over slices. Columns with no particle
-// get NaN. x of column k is -D/2 + (k + 0.5) * column.
+// species in each x column and axial slice, where it is within one largest diameter of the
+// cell's topmost grain of either species (else buried, not surface), averaged over those
+// slices. Columns where the species never reaches the surface get NaN. x of column k is
+// -D/2 + (k + 0.5) * column.
 struct SurfaceProfile {
   std::vector<double> x, small, big;
 };
