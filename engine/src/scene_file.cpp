@@ -43,6 +43,8 @@ constexpr std::int64_t kMaxParticles = 50'000'000;
 constexpr double kMaxPackingFraction = 0.62;
 constexpr int kMaxThreads = 4096;
 constexpr int kMaxCheckpointsKept = 1000;
+// Slices per axial profile and bins per radial one: every sample stores a row of each.
+constexpr double kMaxProfileBins = 100'000;
 
 using KeyList = std::span<const std::string_view>;
 
@@ -813,9 +815,12 @@ void validate_forces(const ForceParams& f) {
 void validate_output(const Scene& s) {
   const OutputParams& o = s.output;
   check_real("output.sample_interval", o.sample_interval, kPositive);
-  check_real("output.axial_bin", o.axial_bin, {0, s.drum.length, true, false}, "at most L");
-  check_real("output.radial_bin", o.radial_bin, {0, s.drum.diameter / 2, true, false},
-             "at most D/2");
+  check_real("output.axial_bin", o.axial_bin,
+             {s.drum.length / kMaxProfileBins, s.drum.length, false, false},
+             "at most L, and at least L / 100000: no more than 100000 slices");
+  check_real("output.radial_bin", o.radial_bin,
+             {s.drum.diameter / kMaxProfileBins, s.drum.diameter / 2, false, false},
+             "at most D/2, and at least D / 100000: no more than 100000 bins");
   check_real("output.checkpoint_interval", o.checkpoint_interval, kPositive);
   check_int("output.checkpoints_kept", o.checkpoints_kept, 1, kMaxCheckpointsKept);
   check_int("output.snapshot_every", o.snapshot_every, 0, INT_MAX, "0: no snapshots");

@@ -552,6 +552,10 @@ TEST(SceneFileErrors, OutOfRange) {
   expect_rejected(with_n("output.sample_interval = 0"), "output.sample_interval", {"(0, inf)"});
   expect_rejected(with_n("output.axial_bin = 200"), "output.axial_bin", {"at most L"});
   expect_rejected(with_n("output.radial_bin = 0"), "output.radial_bin", {"at most D/2"});
+  // Once: 1e-8 wrapped the slice count's int to a negative number, read as a single slice.
+  expect_rejected(with_n("output.axial_bin = 1e-8"), "output.axial_bin", {"[0.0012, 120]"});
+  expect_rejected(with_n("output.radial_bin = 1e-8"), "output.radial_bin", {"[3e-04, 15]"});
+  EXPECT_NO_THROW(parse_scene(with_n("output.axial_bin = 0.012\noutput.radial_bin = 0.003")));
   expect_rejected(with_n("output.checkpoint_interval = -1"), "output.checkpoint_interval");
   expect_rejected(with_n("output.checkpoints_kept = 0"), "output.checkpoints_kept", {"[1, 1000]"});
   expect_rejected(with_n("output.snapshot_every = -1"), "output.snapshot_every", {"[0, "});
@@ -598,7 +602,9 @@ std::string exactly(double v) {
 
 TEST(SceneFileErrors, DrumTooLargeForTheCellList) {
   for (const bool periodic : {false, true}) {
-    const std::string base = with_n(periodic ? "drum.periodic = true\n" : "");
+    // Wide slices: at the largest L the default 2.5 would be more than 100000 of them.
+    const std::string base =
+        with_n(std::string(periodic ? "drum.periodic = true\n" : "") + "output.axial_bin = 100\n");
     // Once an int overflow in the cell grid: L = 1e12 at D = 28.
     const double l_max = stated_maximum(base + "drum.length = 1e12", "drum.length");
     EXPECT_GT(l_max, 1e5);

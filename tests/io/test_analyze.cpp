@@ -1,6 +1,7 @@
 // `grancyl analyze`: measures recomputed from snapshot files and checkpoints equal the
 // observables computed directly on the same configuration.
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <sstream>
 
@@ -219,6 +220,39 @@ TEST(Analyze, BinsAreTheRunsOwnUnlessGiven) {
   EXPECT_NE(table.str().find("# bins\taxial 1.5\tradial 0.5\t(the file's scene)\n"),
             std::string::npos)
       << table.str();
+}
+
+TEST(Analyze, NonFiniteCoordinatesAndTinyBinsAreClearErrors) {
+  // A NaN coordinate has no slice (its int cast is undefined behaviour), and a slice width of
+  // 1e-8 once wrapped the slice count's int: both are refused by name.
+  ScratchDir dir;
+  const Scene scene = iotest::sample_scene();
+  Frame f = banded_bed(4.0, 3);
+  {
+    io::H5mdWriter w(dir / "ok.h5md", scene);
+    w.write(f);
+    f.y[7] = std::numeric_limits<float>::quiet_NaN();
+    io::H5mdWriter bad(dir / "nan.h5md", scene);
+    bad.write(banded_bed(4.0, 2));
+    bad.write(f);
+  }
+  try {
+    io::analyze_snapshot_file(dir / "nan.h5md");
+    ADD_FAILURE() << "a NaN position was accepted";
+  } catch (const io::FileFormatError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("/particles/all/position"), std::string::npos) << what;
+    EXPECT_NE(what.find("frame 1"), std::string::npos) << what;
+    EXPECT_NE(what.find("not a finite number"), std::string::npos) << what;
+  }
+  io::AnalysisOptions o;
+  o.slice_width = 1e-8;
+  EXPECT_THROW(io::analyze_snapshot_file(dir / "ok.h5md", o), std::invalid_argument);
+  o.slice_width = 12.0 / 100'000;  // the bound itself is allowed
+  EXPECT_NO_THROW(io::analyze_snapshot_file(dir / "ok.h5md", o));
+  o.slice_width.reset();
+  o.depth_bin = 1e-8;
+  EXPECT_THROW(io::analyze_snapshot_file(dir / "ok.h5md", o), std::invalid_argument);
 }
 
 TEST(Analyze, ForeignFilesAreClearErrors) {

@@ -1,9 +1,12 @@
 #include "grancyl/io/analyze.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <ostream>
 #include <stdexcept>
+#include <tuple>
+#include <utility>
 
 #include "grancyl/io/checkpoint.hpp"
 #include "grancyl/io/h5md.hpp"
@@ -64,6 +67,33 @@ void choose_bins(AnalysisResult& r, const std::string& scene_toml, const Analysi
   if (o.slice_width || o.depth_bin) r.bins_from = "option";
   if (o.slice_width) r.slice_width = *o.slice_width;
   if (o.depth_bin) r.depth_bin = *o.depth_bin;
+  // The scene check's bound (docs/scene-file.md): at most 100000 slices or depth bins.
+  for (const auto& [bin, extent, name] :
+       {std::tuple{r.slice_width, r.drum_length, "slice_width"},
+        std::tuple{r.depth_bin, r.drum_diameter, "depth_bin"}}) {
+    if (extent > 0 && bin < extent / 100'000)
+      throw std::invalid_argument(std::string("AnalysisOptions.") + name + " = " +
+                                  std::to_string(bin) + " gives more than 100000 bins across " +
+                                  std::to_string(extent) + "; allowed range [" +
+                                  std::to_string(extent / 100'000) + ", inf)");
+  }
+}
+
+// A frame with a non-finite coordinate or diameter has no defined slice or depth.
+void check_finite(const SnapshotFrame& f, const std::filesystem::path& file,
+                  const std::string& group, std::size_t k) {
+  const auto bad = [](const std::vector<double>& v) {
+    return std::find_if(v.begin(), v.end(), [](double a) { return !std::isfinite(a); }) -
+           v.begin();
+  };
+  for (const auto& [v, what] : {std::pair{&f.x, "position"}, std::pair{&f.y, "position"},
+                                std::pair{&f.z, "position"}, std::pair{&f.diameter, "diameter"}}) {
+    const auto i = static_cast<std::size_t>(bad(*v));
+    if (i < v->size())
+      throw FileFormatError(file, "/particles/" + group + "/" + what,
+                            "frame " + std::to_string(k) + ", particle " + std::to_string(i) +
+                                ": not a finite number");
+  }
 }
 
 const std::string* find_field(const std::vector<SceneField>& fields, const std::string& key) {
@@ -121,7 +151,7 @@ AnalysisResult analyze_h5md(const std::filesystem::path& file, const AnalysisOpt
   for (std::size_t k = 0; k < info.frames; ++k) {
     SnapshotFrame f = reader.frame(k);
     if (f.species.empty()) {
-      if (k == 0) r.warnings.push_back("no species in the file: all particles taken as small");
+      if (k == 0) r.warnings.push_back("no species in the file: all particles taken as small, so S_a and S_r read 0");
       f.species.assign(f.x.size(), kSmall);
     }
     if (k == 0) {
@@ -151,6 +181,7 @@ AnalysisResult analyze_h5md(const std::filesystem::path& file, const AnalysisOpt
         f.diameter[i] = f.species[i] ? r.b * kSmallDiameter : kSmallDiameter;
       }
     }
+    check_finite(f, file, info.group, k);
     AnalysisRow row = analyze({f.x, f.y, f.z, f.diameter, f.species}, r, o);
     row.step = f.step;
     row.time = f.time;
