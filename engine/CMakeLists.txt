@@ -5,6 +5,8 @@ add_library(grancyl::analysis ALIAS grancyl_analysis)
 target_include_directories(grancyl_analysis PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# The public headers use C++20 (<span>, designated initialisers): a consumer needs it too.
+target_compile_features(grancyl_analysis PUBLIC cxx_std_20)
 
 # grancyl_engine: the model and its integrator.
 add_library(grancyl_engine

@@ -35,10 +35,10 @@ void NeighbourList::configure(double drum_diameter, double drum_length, bool per
   grid.z0 = 0;
   grid.inv_cell = 1.0 / cell;
   if (!grid_fits(drum_diameter, drum_length, periodic, cutoff_max))
-    throw std::invalid_argument("drum.diameter, drum.length: the cell list would need " +
-                                std::to_string(grid_cells(drum_diameter, drum_length, periodic,
-                                                          cutoff_max)) +
-                                " cells, more than 2^30");
+    throw std::invalid_argument(
+        "drum.diameter, drum.length: the cell list would need " +
+        std::to_string(grid_cells(drum_diameter, drum_length, periodic, cutoff_max)) +
+        " cells, more than 2^30");
   grid.nx = grid.ny = std::max(1, static_cast<int>(std::ceil(2 * R / cell)));
   if (periodic) {
     // Whole cells must tile the period, and the stencil must not meet a pair from both sides.

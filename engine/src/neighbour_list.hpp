@@ -50,8 +50,8 @@ inline double grid_cells(double drum_diameter, double drum_length, bool periodic
                          double cutoff_max) {
   const double cell = cutoff_max / Stencil::kReach;
   const double across = std::max(1.0, std::ceil(drum_diameter / cell));
-  const double along =
-      periodic ? periodic_cells(drum_length, cutoff_max) : std::max(1.0, std::ceil(drum_length / cell));
+  const double along = periodic ? periodic_cells(drum_length, cutoff_max)
+                                : std::max(1.0, std::ceil(drum_length / cell));
   return across * across * along;
 }
 inline bool grid_fits(double drum_diameter, double drum_length, bool periodic, double cutoff_max) {

@@ -609,8 +609,8 @@ void validate_grid_size(const Scene& s) {
   const double across = std::ceil(d.diameter / cell);
   const double along = cells / (across * across);
   const double layers = std::floor(detail::kMaxGridCells / (across * across));
-  const std::string why = "the cell list (cells of edge " + format_approx(cell) +
-                          ") would need " + format_approx(cells) + " cells, more than 2^30";
+  const std::string why = "the cell list (cells of edge " + format_approx(cell) + ") would need " +
+                          format_approx(cells) + " cells, more than 2^30";
   // The largest value that fits, stepped down past any rounding in ceil(value / cell).
   const auto largest = [&](double v, auto fits) {
     while (v > 0 && !fits(v)) v = std::nextafter(v, 0.0);
@@ -620,9 +620,8 @@ void validate_grid_size(const Scene& s) {
   const double min_layers = d.periodic ? 2 * detail::NeighbourList::kReach + 2 : 1;
   if (layers < min_layers || d.diameter > d.length) {
     const double d_max =
-        largest(std::floor(std::sqrt(detail::kMaxGridCells / along)) * cell, [&](double v) {
-          return detail::grid_fits(v, d.length, d.periodic, cutoff);
-        });
+        largest(std::floor(std::sqrt(detail::kMaxGridCells / along)) * cell,
+                [&](double v) { return detail::grid_fits(v, d.length, d.periodic, cutoff); });
     reject("drum.diameter", format_number(d.diameter),
            "with drum.length = " + format_number(d.length) + " " + why +
                "; allowed range for this length: at most " + format_number(d_max));

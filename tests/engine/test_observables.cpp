@@ -233,7 +233,8 @@ TEST(SurfaceProfile, BuriedGrainsOfOneSpeciesAreNotItsSurface) {
   c.L = 120;
   for (int q = 0; q < 48; ++q) {
     for (double x = -12.5; x <= 12.5; x += 1.0) {
-      for (double y = 0; x * x + y * y < 14 * 14; y -= 1.0) c.add(x, y, 2.5 * q + 1.25, q >= 24 && y > -5);
+      for (double y = 0; x * x + y * y < 14 * 14; y -= 1.0)
+        c.add(x, y, 2.5 * q + 1.25, q >= 24 && y > -5);
     }
   }
   const auto prof = surface_profile(c.view(), 1.0, 2.5);

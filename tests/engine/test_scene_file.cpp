@@ -616,8 +616,8 @@ TEST(SceneFileErrors, DrumTooLargeForTheCellList) {
   const double d_max = stated_maximum(short_drum + "drum.diameter = 1e9", "drum.diameter");
   EXPECT_GT(d_max, 1e3);
   EXPECT_NO_THROW(parse_scene(short_drum + "drum.diameter = " + exactly(d_max)));
-  expect_rejected(short_drum + "drum.diameter = " + exactly(d_max * 1.01),
-                  "drum.diameter", {"drum.length = 10"});
+  expect_rejected(short_drum + "drum.diameter = " + exactly(d_max * 1.01), "drum.diameter",
+                  {"drum.length = 10"});
 }
 
 TEST(SceneFileErrors, WhatAPeriodicDrumAcceptsTheCellListCanBuild) {

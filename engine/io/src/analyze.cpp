@@ -68,9 +68,8 @@ void choose_bins(AnalysisResult& r, const std::string& scene_toml, const Analysi
   if (o.slice_width) r.slice_width = *o.slice_width;
   if (o.depth_bin) r.depth_bin = *o.depth_bin;
   // The scene check's bound (docs/scene-file.md): at most 100000 slices or depth bins.
-  for (const auto& [bin, extent, name] :
-       {std::tuple{r.slice_width, r.drum_length, "slice_width"},
-        std::tuple{r.depth_bin, r.drum_diameter, "depth_bin"}}) {
+  for (const auto& [bin, extent, name] : {std::tuple{r.slice_width, r.drum_length, "slice_width"},
+                                          std::tuple{r.depth_bin, r.drum_diameter, "depth_bin"}}) {
     if (extent > 0 && bin < extent / 100'000)
       throw std::invalid_argument(std::string("AnalysisOptions.") + name + " = " +
                                   std::to_string(bin) + " gives more than 100000 bins across " +
@@ -83,8 +82,7 @@ void choose_bins(AnalysisResult& r, const std::string& scene_toml, const Analysi
 void check_finite(const SnapshotFrame& f, const std::filesystem::path& file,
                   const std::string& group, std::size_t k) {
   const auto bad = [](const std::vector<double>& v) {
-    return std::find_if(v.begin(), v.end(), [](double a) { return !std::isfinite(a); }) -
-           v.begin();
+    return std::find_if(v.begin(), v.end(), [](double a) { return !std::isfinite(a); }) - v.begin();
   };
   for (const auto& [v, what] : {std::pair{&f.x, "position"}, std::pair{&f.y, "position"},
                                 std::pair{&f.z, "position"}, std::pair{&f.diameter, "diameter"}}) {
@@ -151,7 +149,9 @@ AnalysisResult analyze_h5md(const std::filesystem::path& file, const AnalysisOpt
   for (std::size_t k = 0; k < info.frames; ++k) {
     SnapshotFrame f = reader.frame(k);
     if (f.species.empty()) {
-      if (k == 0) r.warnings.push_back("no species in the file: all particles taken as small, so S_a and S_r read 0");
+      if (k == 0)
+        r.warnings.push_back(
+            "no species in the file: all particles taken as small, so S_a and S_r read 0");
       f.species.assign(f.x.size(), kSmall);
     }
     if (k == 0) {
