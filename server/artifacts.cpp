@@ -1,9 +1,12 @@
 #include "artifacts.hpp"
 
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
-#include <fstream>
+#include <cerrno>
+#include <cstring>
 
 #include "errors.hpp"
 #include "ids.hpp"
@@ -19,6 +22,10 @@ bool contains(std::string_view s, std::string_view part) {
 bool is_temporary(std::string_view name) {
   return name.ends_with(".tmp") || name.ends_with(".partial") || name.ends_with("~") ||
          contains(name, "/.") || name.starts_with(".");
+}
+
+std::int64_t mtime_ns_of(const struct stat& st) {
+  return static_cast<std::int64_t>(st.st_mtim.tv_sec) * 1'000'000'000 + st.st_mtim.tv_nsec;
 }
 
 std::string etag_of(std::int64_t size, std::int64_t mtime_ns) {
@@ -71,7 +78,7 @@ std::vector<ArtifactInfo> list_artifacts(const fs::path& run_dir) {
     a.name = name;
     a.type = classify_artifact(name);
     a.size = st.st_size;
-    a.mtime_ns = static_cast<std::int64_t>(st.st_mtim.tv_sec) * 1'000'000'000 + st.st_mtim.tv_nsec;
+    a.mtime_ns = mtime_ns_of(st);
     a.etag = etag_of(a.size, a.mtime_ns);
     out.push_back(std::move(a));
   }
@@ -86,7 +93,7 @@ ArtifactInfo stat_artifact(const fs::path& run_dir, std::string_view name) {
   a.name = std::string(name);
   a.type = classify_artifact(name);
   a.size = st.st_size;
-  a.mtime_ns = static_cast<std::int64_t>(st.st_mtim.tv_sec) * 1'000'000'000 + st.st_mtim.tv_nsec;
+  a.mtime_ns = mtime_ns_of(st);
   a.etag = etag_of(a.size, a.mtime_ns);
   return a;
 }
@@ -100,21 +107,49 @@ std::string artifact_name_of(const fs::path& run_dir, const fs::path& p) {
   return name;
 }
 
-std::string read_artifact_chunk(const fs::path& run_dir, std::string_view name, std::int64_t offset,
-                                std::int64_t length) {
-  const struct stat st = lstat_inside(run_dir, name);
+ArtifactReader::ArtifactReader(const fs::path& run_dir, std::string_view name) {
+  lstat_inside(run_dir, name);
+  const fs::path path = run_dir / fs::path(std::string{name});
+  fd_ = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC);
+  struct stat st {};
+  if (fd_ < 0 || ::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode)) {
+    if (fd_ >= 0) ::close(fd_);
+    throw ServiceError(ErrorCode::kNotFound, "cannot open artifact '" + std::string(name) + "'");
+  }
+  info_.name = std::string(name);
+  info_.type = classify_artifact(name);
+  info_.size = st.st_size;
+  info_.mtime_ns = mtime_ns_of(st);
+  info_.etag = etag_of(info_.size, info_.mtime_ns);
+}
+
+ArtifactReader::~ArtifactReader() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+std::string ArtifactReader::read(std::int64_t offset, std::int64_t length) const {
   if (offset < 0 || length < 0)
     throw ServiceError(ErrorCode::kInvalidArgument, "offset and length must not be negative");
-  if (offset >= st.st_size || length == 0) return {};
-  const std::int64_t n = std::min<std::int64_t>(length, st.st_size - offset);
-  std::ifstream in(run_dir / fs::path(std::string{name}), std::ios::binary);
-  if (!in)
-    throw ServiceError(ErrorCode::kNotFound, "cannot open artifact '" + std::string(name) + "'");
-  in.seekg(offset);
-  std::string buf(static_cast<std::size_t>(n), '\0');
-  in.read(buf.data(), n);
-  buf.resize(static_cast<std::size_t>(std::max<std::streamsize>(in.gcount(), 0)));
+  std::string buf(static_cast<std::size_t>(length), '\0');
+  std::size_t got = 0;
+  while (got < buf.size()) {
+    const ssize_t n = ::pread(fd_, buf.data() + got, buf.size() - got,
+                              static_cast<off_t>(offset + static_cast<std::int64_t>(got)));
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0)
+      throw ServiceError(ErrorCode::kInternal,
+                         "reading artifact '" + info_.name + "': " + std::strerror(errno));
+    if (n == 0) break;  // end of file
+    got += static_cast<std::size_t>(n);
+  }
+  buf.resize(got);
   return buf;
+}
+
+std::string ArtifactReader::current_etag() const {
+  struct stat st {};
+  if (::fstat(fd_, &st) != 0) return {};
+  return etag_of(st.st_size, mtime_ns_of(st));
 }
 
 }  // namespace grancyl::server

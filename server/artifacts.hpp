@@ -40,8 +40,25 @@ ArtifactInfo stat_artifact(const std::filesystem::path& run_dir, std::string_vie
 // the path is not inside run_dir.
 std::string artifact_name_of(const std::filesystem::path& run_dir, const std::filesystem::path& p);
 
-// Reads up to `length` bytes at `offset` (fewer at the end of the file).
-std::string read_artifact_chunk(const std::filesystem::path& run_dir, std::string_view name,
-                                std::int64_t offset, std::int64_t length);
+// One artifact opened for a download. Every chunk comes from the same open file, so a file
+// replaced by rename mid-download (snapshots.h5.xmf) is still sent as one version; a change
+// in place (the open file's size or mtime) shows as a new etag in current_etag().
+class ArtifactReader {
+ public:
+  // Checks the name as stat_artifact does (same errors), then opens without following links.
+  ArtifactReader(const std::filesystem::path& run_dir, std::string_view name);
+  ~ArtifactReader();
+  ArtifactReader(const ArtifactReader&) = delete;
+  ArtifactReader& operator=(const ArtifactReader&) = delete;
+
+  const ArtifactInfo& info() const { return info_; }  // as opened
+  // Up to `length` bytes at `offset` (fewer at the end of the file).
+  std::string read(std::int64_t offset, std::int64_t length) const;
+  std::string current_etag() const;  // of the open file now
+
+ private:
+  ArtifactInfo info_;
+  int fd_ = -1;
+};
 
 }  // namespace grancyl::server

@@ -27,6 +27,7 @@ constexpr const char* kKeys[] = {"listen",
                                  "max_send_message_bytes",
                                  "max_snapshot_fps",
                                  "stream_stall_timeout",
+                                 "keepalive",
                                  "tls_cert",
                                  "tls_key",
                                  "tls_client_ca",
@@ -97,12 +98,13 @@ void apply_config_file(const std::filesystem::path& file, const std::set<std::st
     else if (key == "token_file")
       cfg.token_file = get<std::string>(node, key, "a string");
     else if (key == "shutdown_timeout" || key == "max_snapshot_fps" ||
-             key == "stream_stall_timeout") {
+             key == "stream_stall_timeout" || key == "keepalive") {
       const auto v = node.value<double>();
       if (!v) throw ConfigError("config: " + key + " must be a number");
-      (key == "shutdown_timeout"   ? cfg.shutdown_timeout
-       : key == "max_snapshot_fps" ? cfg.max_snapshot_fps
-                                   : cfg.stream_stall_timeout) = *v;
+      (key == "shutdown_timeout"       ? cfg.shutdown_timeout
+       : key == "max_snapshot_fps"     ? cfg.max_snapshot_fps
+       : key == "stream_stall_timeout" ? cfg.stream_stall_timeout
+                                       : cfg.keepalive) = *v;
     }
   }
 }
@@ -130,6 +132,8 @@ void finalize_config(ServerConfig& cfg) {
   check(cfg.max_send_message_bytes >= 65536,
         "max_send_message_bytes: allowed range [65536, 2147483647]");
   check(cfg.stream_stall_timeout >= 0, "stream_stall_timeout must be >= 0 (0: never)");
+  check(cfg.keepalive == 0 || (cfg.keepalive >= 10 && cfg.keepalive <= 86400),
+        "keepalive: allowed range [10, 86400] s, or 0 for no pings");
   check(cfg.max_snapshot_fps > 0 && cfg.max_snapshot_fps <= 1000,
         "max_snapshot_fps: allowed range (0, 1000]");
   check(cfg.tls_cert.empty() == cfg.tls_key.empty(),
@@ -199,6 +203,10 @@ CommandLine parse_command_line(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--stream-stall-timeout", cfg.stream_stall_timeout,
                  "cancel a stream whose client has taken nothing for this long [s] (0: never)")
+      ->capture_default_str();
+  app.add_option("--keepalive", cfg.keepalive,
+                 "ping idle client connections this often, dropping those that do not answer "
+                 "within 20 s, so a vanished client's streams end [s] (0: never)")
       ->capture_default_str();
   app.add_option("--tls-cert", tls_cert,
                  "server certificate chain, PEM (serve TLS; needs --tls-key)");

@@ -25,7 +25,8 @@ struct ServerConfig {
   int max_send_message_bytes = 64 << 20;     // largest response message [bytes]
   double max_snapshot_fps = 60;              // highest StreamSnapshots max_frames_per_second
   double stream_stall_timeout =
-      120;  // cancel a stream whose client reads nothing this long [s]; 0: never
+      120;                // cancel a stream whose client reads nothing this long [s]; 0: never
+  double keepalive = 60;  // ping idle connections this often [s]; 0: never
   // Access control (docs/api.md "Access control").
   std::filesystem::path tls_cert;       // server certificate chain (PEM); TLS when set
   std::filesystem::path tls_key;        // its private key (PEM)

@@ -16,6 +16,7 @@ enum class ErrorCode {
   kOutOfRange,          // artifact offset past the end of the file
   kUnavailable,         // the daemon is shutting down
   kDeadlineExceeded,    // a wait=true request was accepted but did not complete in time
+  kAborted,             // an artifact changed while it was being sent: retry from the start
   kInternal,            // I/O or database failure
 };
 

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <thread>
 
@@ -25,11 +26,11 @@ Deadline deadline_of(const ServerContext* ctx) {
   return ctx->deadline();
 }
 
-// Why a server stream ends early, or OK to go on.
-std::optional<Status> stream_should_end(const ServerContext* ctx, const RunManager& m) {
-  if (ctx->IsCancelled()) return Status::CANCELLED;
-  if (m.stopping()) return Status(grpc::StatusCode::UNAVAILABLE, "server is shutting down");
-  return std::nullopt;
+// A stream ends UNAVAILABLE only once shutdown has paused or interrupted the runs, and only
+// after one more pass that sends what they logged last: a stream notes closed() before it
+// reads, and ends, if the run's state does not end it first, after that read.
+Status shutting_down() {
+  return {grpc::StatusCode::UNAVAILABLE, "server is shutting down"};
 }
 
 // stop_when_idle: also when nothing will happen until a client acts (paused, interrupted, or
@@ -58,6 +59,10 @@ Status GrancylService::guarded(ServerContext* ctx, const char* method, F&& body)
     spdlog::error("{}: {}", method, e.what());
     return {grpc::StatusCode::INTERNAL, e.what()};
   }
+}
+
+std::int64_t GrancylService::client_budget() const {
+  return std::min(options_.client_receive_bytes, options_.max_send_message_bytes) - 1024;
 }
 
 void GrancylService::check_send_size(const google::protobuf::Message& m,
@@ -189,8 +194,18 @@ Status GrancylService::SubmitRun(ServerContext* ctx, const v1::SubmitRunRequest*
     resp->set_scene_toml(scene_to_toml(scene));
     const auto warnings = scene_warnings(scene, derive(scene));
     for (const auto& w : warnings) resp->add_warnings(w.line());
-    check_send_size(*resp, "the canonical scene is too large to send back");
+    // A long particle list makes the echo large: leave it out rather than send a response the
+    // client cannot take after its run was created.
+    if (static_cast<std::int64_t>(resp->ByteSizeLong()) > client_budget()) {
+      const std::size_t bytes = resp->scene_toml().size();
+      resp->clear_scene_toml();
+      resp->add_warnings("scene_toml: the canonical scene (" + std::to_string(bytes) +
+                         " bytes) is left out of this response, which must stay under the 4 MiB "
+                         "gRPC clients accept by default; GetRun with include_scene returns it "
+                         "to a client with a larger receive limit");
+    }
     manager_.check_limits(scene);
+    manager_.check_new_run_id(req->run_id());  // validate_only answers as a submit would
     if (req->validate_only()) return Status::OK;
     to_proto(manager_.submit(req->run_id(), scene, req->start(), warnings), false,
              resp->mutable_run());
@@ -270,11 +285,11 @@ Status GrancylService::ListRuns(ServerContext* ctx, const v1::ListRunsRequest* r
       throw ServiceError(ErrorCode::kInvalidArgument, "page_size: must be >= 0");
     std::size_t first = 0;
     if (!req->page_token().empty()) {
-      try {
-        first = std::stoul(req->page_token());
-      } catch (const std::exception&) {
-        throw ServiceError(ErrorCode::kInvalidArgument, "page_token: not a token from ListRuns");
-      }
+      const std::string& t = req->page_token();
+      const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), first);
+      if (ec != std::errc() || end != t.data() + t.size())
+        throw ServiceError(ErrorCode::kInvalidArgument,
+                           "page_token: '" + t + "' is not a token from ListRuns");
     }
     const std::size_t page = req->page_size() > 0
                                  ? static_cast<std::size_t>(req->page_size())
@@ -299,16 +314,26 @@ Status GrancylService::GetSamples(ServerContext* ctx, const v1::GetSamplesReques
     if (req->max_samples() < 0)
       throw ServiceError(ErrorCode::kInvalidArgument, "max_samples: must be >= 0");
     SampleQuery q;
-    q.since_step = req->since_step();
+    q.since_step = req->has_since_step() ? req->since_step() : -1;
     q.limit = req->max_samples();
     q.latest_only = req->latest_only();
     q.with_profiles = !req->omit_profiles();
     const RunCursor c = manager_.cursor(req->run_id());
-    for (const Sample& s : manager_.samples(req->run_id(), q))
-      to_proto(s, q.with_profiles, resp->add_samples());
     resp->set_state(to_proto(c.state));
-    check_send_size(
-        *resp, "ask for fewer samples at a time (max_samples, since_step) or set omit_profiles");
+    // Samples up to the client budget, then `truncated`: the client pages on with since_step.
+    std::int64_t bytes = static_cast<std::int64_t>(resp->ByteSizeLong()) + 2;
+    for (const Sample& s : manager_.samples(req->run_id(), q)) {
+      v1::Sample msg;
+      to_proto(s, q.with_profiles, &msg);
+      const auto size = static_cast<std::int64_t>(msg.ByteSizeLong()) + 6;  // tag and length
+      if (resp->samples_size() > 0 && bytes + size > client_budget()) {
+        resp->set_truncated(true);
+        break;
+      }
+      bytes += size;
+      *resp->add_samples() = std::move(msg);
+    }
+    check_send_size(*resp, "one sample is larger than that: set omit_profiles");
     return Status::OK;
   });
 }
@@ -319,7 +344,7 @@ Status GrancylService::WatchSamples(ServerContext* ctx, const v1::WatchSamplesRe
     require_run_id(req->run_id());
     StreamSlot slot(*this, ctx, "WatchSamples");
     SampleQuery q;
-    q.since_step = req->since_step();
+    q.since_step = req->has_since_step() ? req->since_step() : -1;
     q.limit = 256;
     q.with_profiles = !req->omit_profiles();
     // State first, then samples: a run's last sample is stored before it turns terminal. The
@@ -328,7 +353,8 @@ Status GrancylService::WatchSamples(ServerContext* ctx, const v1::WatchSamplesRe
     // same lock for every sample it records).
     RunCursor seen = manager_.cursor(req->run_id());
     for (;;) {
-      if (auto end = stream_should_end(ctx, manager_)) return *end;
+      if (ctx->IsCancelled()) return Status::CANCELLED;
+      const bool closing = manager_.closed();
       const std::vector<Sample> batch = manager_.samples(req->run_id(), q);
       for (const Sample& s : batch) {
         v1::Sample msg;
@@ -340,7 +366,9 @@ Status GrancylService::WatchSamples(ServerContext* ctx, const v1::WatchSamplesRe
         seen = manager_.cursor(req->run_id());
         continue;
       }
+      if (closing) seen = manager_.cursor(req->run_id());  // final: nothing changes now
       if (stream_done(seen.state, req->stop_when_idle())) return Status::OK;
+      if (closing) return shutting_down();
       seen = manager_.wait_for_change(req->run_id(), seen, options_.poll);
     }
   });
@@ -352,9 +380,15 @@ Status GrancylService::StreamSnapshots(ServerContext* ctx, const v1::StreamSnaps
     require_run_id(req->run_id());
     const FrameSelection sel = selection_from(*req);
     const double asked = req->max_frames_per_second();
-    if (!std::isfinite(asked) || asked < 0)
+    // Below one frame in 1000 s the period would overflow the clock's duration (and switch
+    // the cap off): such a rate is max_frames = 1 with a later call.
+    constexpr double kMinFramesPerSecond = 1e-3;
+    if (!std::isfinite(asked) || asked < 0 || (asked > 0 && asked < kMinFramesPerSecond))
       throw ServiceError(ErrorCode::kInvalidArgument,
-                         "max_frames_per_second: must be >= 0 (0: the server default)");
+                         "max_frames_per_second = " + std::to_string(asked) +
+                             ": allowed range [0.001, " +
+                             std::to_string(options_.max_frames_per_second) +
+                             "] frames/s, or 0 for the server default");
     if (asked > options_.max_frames_per_second)
       throw ServiceError(
           ErrorCode::kInvalidArgument,
@@ -379,7 +413,8 @@ Status GrancylService::StreamSnapshots(ServerContext* ctx, const v1::StreamSnaps
     int sent = 0;
     auto next_send = std::chrono::steady_clock::now();
     for (;;) {
-      if (auto end = stream_should_end(ctx, manager_)) return *end;
+      if (ctx->IsCancelled()) return Status::CANCELLED;
+      const bool closing = manager_.closed();
       const FrameView fv = manager_.latest_frame(req->run_id());
       const bool fresh = fv.frame && fv.frame->step != sent_step;
       if (fresh) {
@@ -404,6 +439,7 @@ Status GrancylService::StreamSnapshots(ServerContext* ctx, const v1::StreamSnaps
         next_send = std::max(next_send + period, std::chrono::steady_clock::now());
       }
       if (!fresh && stream_done(fv.state, req->stop_when_idle())) return Status::OK;
+      if (!fresh && closing) return shutting_down();
       // Rate cap: sleep until the next slot, in short pieces so cancellation is noticed.
       while (std::chrono::steady_clock::now() < next_send) {
         if (ctx->IsCancelled()) return Status::CANCELLED;
@@ -440,7 +476,8 @@ Status GrancylService::WatchEvents(ServerContext* ctx, const v1::WatchEventsRequ
     std::int64_t after = req->after_seq();
     constexpr std::int64_t kBatch = 256;
     for (;;) {
-      if (auto end = stream_should_end(ctx, manager_)) return *end;
+      if (ctx->IsCancelled()) return Status::CANCELLED;
+      const bool closing = manager_.closed();
       const RunCursor seen = manager_.cursor(req->run_id());
       const std::vector<EventRecord> batch = manager_.events(req->run_id(), after, kBatch);
       for (const EventRecord& e : batch) {
@@ -452,6 +489,7 @@ Status GrancylService::WatchEvents(ServerContext* ctx, const v1::WatchEventsRequ
       if (static_cast<std::int64_t>(batch.size()) == kBatch) continue;
       if (after >= seen.last_event_seq && stream_done(seen.state, req->stop_when_idle()))
         return Status::OK;
+      if (closing) return shutting_down();
       manager_.wait_for_change(req->run_id(), seen, options_.poll);
     }
   });
@@ -472,7 +510,8 @@ Status GrancylService::FetchArtifact(ServerContext* ctx, const v1::FetchArtifact
   return guarded(ctx, "FetchArtifact", [&]() -> Status {
     require_run_id(req->run_id());
     const std::filesystem::path dir = manager_.run_dir(req->run_id());
-    const ArtifactInfo info = stat_artifact(dir, req->name());
+    const ArtifactReader file(dir, req->name());
+    const ArtifactInfo& info = file.info();
     if (!req->if_match().empty() && req->if_match() != info.etag)
       throw ServiceError(ErrorCode::kFailedPrecondition,
                          "artifact '" + info.name + "' changed since etag " + req->if_match() +
@@ -494,13 +533,22 @@ Status GrancylService::FetchArtifact(ServerContext* ctx, const v1::FetchArtifact
     std::int64_t pos = req->offset();
     do {
       if (ctx->IsCancelled()) return Status::CANCELLED;
-      std::string data = read_artifact_chunk(dir, info.name, pos, std::min(chunk, end - pos));
+      // A file written in place while it is sent (a running run's time series) would arrive
+      // torn under one etag: stop instead (ABORTED, the code for "retry from the start").
+      std::string data = file.read(pos, std::min(chunk, end - pos));
+      const std::string now = file.current_etag();
+      if (now != info.etag || (data.empty() && pos < end))
+        throw ServiceError(ErrorCode::kAborted,
+                           "artifact '" + info.name + "' changed during the download (etag " +
+                               info.etag + ", now " + now +
+                               "); fetch it again from offset 0 (a running run's files change "
+                               "at every sample: pause it, or fetch a checkpoint)");
       v1::ArtifactChunk msg;
       msg.set_offset(pos);
       msg.set_total_size(info.size);
       msg.set_etag(info.etag);
       pos += static_cast<std::int64_t>(data.size());
-      const bool last = data.empty() || pos >= end;
+      const bool last = pos >= end;
       msg.set_data(std::move(data));
       msg.set_last(last);
       if (!slot.write(writer, msg)) return Status::CANCELLED;

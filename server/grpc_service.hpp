@@ -34,8 +34,12 @@ struct ServiceOptions {
   // A stream whose client takes no message for this long is cancelled (its thread and slot
   // freed); 0: never.
   std::chrono::milliseconds stream_stall_timeout{std::chrono::seconds(120)};
+  // gRPC clients accept 4 MiB messages by default: responses that can be cut (GetSamples,
+  // artifact chunks, the SubmitRun echo) stay under this, so that a client built from the
+  // .proto with no options set works.
+  std::int64_t client_receive_bytes = 4 << 20;
   int default_chunk_bytes = 1 << 20;
-  int max_chunk_bytes = 4 << 20;
+  int max_chunk_bytes = (4 << 20) - (64 << 10);  // a chunk and its header under 4 MiB
   int default_page_size = 100;
   std::chrono::milliseconds poll{250};  // stream wake-up period (cancellation checks)
 };
@@ -86,6 +90,7 @@ class GrancylService final : public grancyl::v1::Grancyl::Service {
   grpc::Status guarded(grpc::ServerContext* ctx, const char* method, F&& body);
   // RESOURCE_EXHAUSTED if `m` is larger than --max-send-message-bytes.
   void check_send_size(const google::protobuf::Message& m, const std::string& hint) const;
+  std::int64_t client_budget() const;  // bytes a cut response may take
 
   // Encoded frames shared by snapshot streams that ask for the same selection of the same
   // frame (a hundred viewers of one run cost one encoding a frame).

@@ -109,6 +109,16 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
   builder.RegisterService(&service);
   builder.SetMaxReceiveMessageSize(cfg.max_receive_message_bytes);  // scenes with particle lists
   builder.SetMaxSendMessageSize(cfg.max_send_message_bytes);
+  if (cfg.keepalive > 0) {
+    // A client gone without closing (laptop shut, NAT timeout) never cancels its streams, and
+    // an idle run writes nothing that could fail: pings find it, and free its stream slots.
+    builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, static_cast<int>(cfg.keepalive * 1000));
+    builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 20'000);
+    builder.AddChannelArgument(GRPC_ARG_HTTP2_MAX_PINGS_WITHOUT_DATA, 0);  // idle streams too
+    // Clients may ping as well (every 10 s at most), with or without calls.
+    builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+    builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 10'000);
+  }
   if (auth) {
     std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>>
         interceptors;
@@ -159,8 +169,9 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
   }
   cv.notify_all();
   watchdog.join();
-  // Streams notice stopping() within their poll period (250 ms) and end themselves; calls
-  // still open after this are cancelled.
+  // Streams kept reporting while the runs paused (their INTERRUPTED states and events); they
+  // notice closed() within their poll period (250 ms) and end themselves; calls still open
+  // after this are cancelled.
   server->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(500));
   spdlog::info("grancyld stopped");
   return 0;

@@ -49,6 +49,9 @@ grpc::Status to_status(const ServiceError& e) {
     case ErrorCode::kDeadlineExceeded:
       c = grpc::StatusCode::DEADLINE_EXCEEDED;
       break;
+    case ErrorCode::kAborted:
+      c = grpc::StatusCode::ABORTED;
+      break;
     case ErrorCode::kInternal:
       c = grpc::StatusCode::INTERNAL;
       break;

@@ -663,11 +663,16 @@ void RunManager::shutdown() {
   for (std::thread& t : workers_)
     if (t.joinable()) t.join();
   workers_.clear();
+  {
+    std::lock_guard lk(mu_);
+    closed_ = true;
+  }
+  change_cv_.notify_all();
 }
 
-bool RunManager::stopping() const {
+bool RunManager::closed() const {
   std::lock_guard lk(mu_);
-  return stopping_;
+  return closed_;
 }
 
 // ---------------------------------------------------------------- commands
@@ -695,11 +700,18 @@ void RunManager::check_limits(const Scene& scene) const {
   }
 }
 
+void RunManager::check_new_run_id(const std::string& run_id) const {
+  if (run_id.empty()) return;  // the server picks one
+  if (auto why = check_run_id(run_id))
+    throw ServiceError(ErrorCode::kInvalidArgument, "run_id: " + *why);
+  std::lock_guard lk(mu_);
+  if (runs_.count(run_id) > 0)
+    throw ServiceError(ErrorCode::kAlreadyExists, "run '" + run_id + "' already exists");
+}
+
 RunView RunManager::submit(std::string run_id, const Scene& scene, bool start,
                            const std::vector<SceneWarning>& warnings) {
-  if (!run_id.empty())
-    if (auto why = check_run_id(run_id))
-      throw ServiceError(ErrorCode::kInvalidArgument, "run_id: " + *why);
+  check_new_run_id(run_id);
   check_limits(scene);
   const std::int64_t n = resolved_particle_count(scene);
   const std::string toml = scene_to_toml(scene);
@@ -799,7 +811,12 @@ bool RunManager::wait_until(std::unique_lock<std::mutex>& lk, Deadline deadline,
   const auto margin = std::clamp<Deadline::duration>(
       (deadline - now) / 10, std::chrono::milliseconds(20), std::chrono::seconds(1));
   const Deadline until = std::min(deadline - margin, now + std::chrono::minutes(1));
-  return change_cv_.wait_until(lk, until, [&] { return stopping_ || done(); });
+  // Shutdown pauses or interrupts every run before it closes, so a wait for a pause still sees
+  // it done; only what shutdown leaves undone is UNAVAILABLE.
+  const bool in_time = change_cv_.wait_until(lk, until, [&] { return closed_ || done(); });
+  if (in_time && !done())
+    throw ServiceError(ErrorCode::kUnavailable, "server shut down before the call completed");
+  return in_time;
 }
 
 RunView RunManager::pause(const std::string& id, bool wait, Deadline deadline) {
@@ -866,15 +883,20 @@ RunView RunManager::checkpoint(const std::string& id, bool wait, Deadline deadli
     // This request's checkpoint: not an interval one, nor one asked for earlier that was being
     // written when this request came (a request made while the driver was being built waits
     // for the first requested checkpoint after it).
-    if (!wait_until(lk, deadline, [&] {
-          const bool served =
-              d ? d->checkpoints_served() >= ticket : e.requested_checkpoints > before;
-          return served || !is_active(e.rec.state);
-        }))
+    const auto served = [&] {
+      return d ? d->checkpoints_served() >= ticket : e.requested_checkpoints > before;
+    };
+    if (!wait_until(lk, deadline, [&] { return served() || !is_active(e.rec.state); }))
       throw ServiceError(ErrorCode::kDeadlineExceeded,
                          "run " + id +
                              ": the checkpoint is not written when the call's "
                              "deadline comes; it is written at the next step boundary");
+    if (!served() && stopping_)
+      throw ServiceError(ErrorCode::kUnavailable,
+                         "run " + id +
+                             ": the server shut down before this checkpoint; the run was "
+                             "interrupted with a checkpoint of its own and resumes at the "
+                             "daemon's next start");
   }
   return view(id);
 }
@@ -1090,7 +1112,7 @@ RunCursor RunManager::wait_for_change(const std::string& id, const RunCursor& se
   std::unique_lock lk(mu_);
   const Entry& e = find(id);
   auto now = [&] { return RunCursor{e.rec.state, e.sample_version, e.last_seq}; };
-  change_cv_.wait_for(lk, timeout, [&] { return stopping_ || !(now() == seen); });
+  change_cv_.wait_for(lk, timeout, [&] { return closed_ || !(now() == seen); });
   return now();
 }
 

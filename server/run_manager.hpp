@@ -81,6 +81,10 @@ class RunManager {
   // the limit and its flag. submit() applies it too.
   void check_limits(const Scene& scene) const;
 
+  // INVALID_ARGUMENT for a malformed run id, ALREADY_EXISTS for a taken one; empty is fine.
+  // submit() applies it too.
+  void check_new_run_id(const std::string& run_id) const;
+
   // Errors are ServiceError (errors.hpp).
   // `warnings` (scene_warnings of `scene`) go to the new run's event log.
   RunView submit(std::string run_id, const Scene& scene, bool start,
@@ -100,7 +104,7 @@ class RunManager {
   std::filesystem::path run_dir(const std::string& id) const;  // NOT_FOUND if unknown
 
   RunCursor cursor(const std::string& id) const;
-  // Returns as soon as cursor(id) differs from `seen`, after `timeout`, or when stopping.
+  // Returns as soon as cursor(id) differs from `seen`, after `timeout`, or once closed().
   RunCursor wait_for_change(const std::string& id, const RunCursor& seen,
                             std::chrono::milliseconds timeout) const;
   FrameView latest_frame(const std::string& id) const;
@@ -108,7 +112,9 @@ class RunManager {
   // Pauses every active run with a checkpoint (state INTERRUPTED, resumed on restart), waits
   // for the workers and stops them. Idempotent.
   void shutdown();
-  bool stopping() const;
+  // shutdown() has finished: every run is paused or interrupted and its events are logged, so
+  // streams may end (before, they still report the runs' last states and events).
+  bool closed() const;
 
  private:
   struct Entry;
@@ -128,7 +134,8 @@ class RunManager {
   void log_event(Entry& e, EventType type, std::string message);  // mu_ held
   RunView view_locked(const Entry& e) const;                      // mu_ held
   RunView view(const std::string& id) const;  // takes mu_, reads the driver unlocked
-  // False if the deadline (less a margin for the reply) came before done() or stopping.
+  // False if the deadline (less a margin for the reply) came before done(); UNAVAILABLE if the
+  // manager closed first.
   bool wait_until(std::unique_lock<std::mutex>& lk, Deadline deadline,
                   const std::function<bool()>& done);
 
@@ -143,6 +150,7 @@ class RunManager {
   std::deque<std::string> queue_;
   std::int64_t queue_counter_ = 0;
   bool stopping_ = false;
+  bool closed_ = false;
   bool recovered_ = false;
   std::vector<std::thread> workers_;
 };

@@ -86,6 +86,12 @@ void apply_fill(const v1::FillConfig& c, FillParams& f) {
   if (c.particles_size() > 0) {
     f.particles.clear();
     for (const v1::ParticleSpec& p : c.particles()) {
+      // A value no enumerator names (a newer client, a typo through JSON): refuse, not guess.
+      if (p.species() != v1::SPECIES_SMALL && p.species() != v1::SPECIES_BIG)
+        throw ServiceError(ErrorCode::kInvalidArgument,
+                           "scene.fill.particles[" + std::to_string(f.particles.size()) +
+                               "].species = " + std::to_string(p.species()) +
+                               ": must be SPECIES_SMALL (0) or SPECIES_BIG (1)");
       ParticleSpec q;
       q.r = vec3(p.r());
       q.v = vec3(p.v());
@@ -109,11 +115,18 @@ void apply_fill(const v1::FillConfig& c, FillParams& f) {
     case v1::INITIAL_STATE_FROM_FILE:
       f.initial = InitialState::kFromFile;
       break;
-    default:
-      // Unspecified: a particle list or a file given here implies its initial state.
+    case v1::INITIAL_STATE_UNSPECIFIED:
+      // A particle list or a file given here implies its initial state.
       if (c.particles_size() > 0) f.initial = InitialState::kParticleList;
       if (c.has_from_file()) f.initial = InitialState::kFromFile;
       break;
+    default:
+      throw ServiceError(
+          ErrorCode::kInvalidArgument,
+          "scene.fill.initial = " + std::to_string(c.initial()) +
+              ": not an InitialState (1 mixed, 2 presegregated, 3 particle list, "
+              "4 from file; 0 or unset: the base scene's, or what a particle list or file "
+              "implies)");
   }
   // Particles from a list or file have their own count.
   const bool external =

@@ -32,8 +32,10 @@ std::string bytes_text(std::int64_t n) {
 
 struct Transfer {
   std::int64_t received = 0;
-  bool etag_changed = false;  // FAILED_PRECONDITION on if_match
-  std::string etag;           // of the file as sent
+  // FAILED_PRECONDITION on if_match (changed since the partial copy), or ABORTED (changed
+  // while it was sent): start over from byte 0.
+  bool etag_changed = false;
+  std::string etag;  // of the file as sent
 };
 
 // Streams [offset, end) of the artifact into `file` (already positioned at offset).
@@ -69,7 +71,8 @@ Transfer stream_into(Connection& c, const std::string& run_id, const v1::Artifac
     t.received += static_cast<std::int64_t>(chunk.data().size());
   }
   const grpc::Status status = reader->Finish();
-  if (status.error_code() == grpc::StatusCode::FAILED_PRECONDITION && d.check_etag) {
+  if ((status.error_code() == grpc::StatusCode::FAILED_PRECONDITION && d.check_etag) ||
+      status.error_code() == grpc::StatusCode::ABORTED) {
     t.etag_changed = true;
     return t;
   }
@@ -129,7 +132,14 @@ int fetch_command(Connection& c, const FetchArgs& a) {
       report(json, art.name(), "up to date", art.size_bytes(), 0, 0);
       continue;
     }
-    for (int attempt = 0; attempt < 2; ++attempt) {
+    constexpr int kAttempts = 3;
+    for (int attempt = 0;; ++attempt) {
+      if (attempt == kAttempts)
+        throw ClientError(ExitCode::kServer,
+                          "fetch " + art.name() + ": the file changed during each of " +
+                              std::to_string(kAttempts) +
+                              " downloads (a running run writes its time series and snapshots "
+                              "at every sample); pause the run, or fetch it when it finishes");
       manifest.record(art.name(), art.etag());
       std::ofstream file(*local, d.action == FetchAction::kResume
                                      ? std::ios::binary | std::ios::app

@@ -50,7 +50,7 @@ PlotData from_server(Connection& c, const std::string& id) {
                    {s.radial_profile().begin(), s.radial_profile().end()});
       since = s.step();
     }
-    if (page.samples_size() < kSamplePage) break;
+    if (!page.truncated() && page.samples_size() < kSamplePage) break;
   }
 
   // The surface profile needs particle positions: the newest frame, if one comes in time.

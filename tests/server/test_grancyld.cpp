@@ -736,6 +736,46 @@ TEST_F(GrancyldTest, SigtermInterruptsAndRestartResumes) {
   EXPECT_TRUE(kinds.count(v1::EVENT_KIND_RECOVERED));
 }
 
+// Streams watching a run at SIGTERM see it interrupted: the INTERRUPTED event and state come
+// before the stream ends, and a stop_when_idle stream ends with OK, not UNAVAILABLE (which
+// it once got at the signal, before the run had paused).
+TEST_F(GrancyldTest, StreamsSeeTheInterruptionBeforeShutdownEndsThem) {
+  start_daemon();
+  submit("watched", tiny_scene(500.0, 50.0), true);
+  wait_for("watched", {v1::RUN_STATE_RUNNING});
+  for (int i = 0; i < 1000 && get("watched").samples() < 2; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  v1::WatchEventsRequest ereq;
+  ereq.set_run_id("watched");
+  ereq.set_stop_when_idle(true);
+  v1::WatchSamplesRequest sreq;
+  sreq.set_run_id("watched");
+  sreq.set_stop_when_idle(true);
+  sreq.set_omit_profiles(true);
+  auto ectx = context(60), sctx = context(60);
+  auto events = stub_->WatchEvents(ectx.get(), ereq);
+  auto samples = stub_->WatchSamples(sctx.get(), sreq);
+  std::vector<v1::Event> seen;
+  std::thread reader([&] {
+    v1::Event e;
+    while (events->Read(&e)) seen.push_back(e);
+  });
+  std::thread drain([&] {
+    v1::Sample s;
+    while (samples->Read(&s)) {
+    }
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // both streams open
+  EXPECT_EQ(daemon_->terminate(), 0) << daemon_->log();
+  reader.join();
+  drain.join();
+  const grpc::Status est = events->Finish(), sst = samples->Finish();
+  EXPECT_TRUE(est.ok()) << est.error_code() << " " << est.error_message();
+  EXPECT_TRUE(sst.ok()) << sst.error_code() << " " << sst.error_message();
+  ASSERT_FALSE(seen.empty());
+  EXPECT_EQ(seen.back().kind(), v1::EVENT_KIND_INTERRUPTED);
+}
+
 // A pause that cannot complete before the call's deadline is answered by the server, in time
 // and with its own message, rather than left to the client's DEADLINE_EXCEEDED.
 TEST_F(GrancyldTest, AWaitThatRunsOutOfTimeSaysSo) {
@@ -769,6 +809,10 @@ TEST_F(GrancyldTest, ASteerAfterTheLastCheckpointSurvivesACrash) {
   start_daemon(args);
   submit("steer", tiny_scene(50.0, 20.0), true);  // long, no interval checkpoint soon
   wait_for("steer", {v1::RUN_STATE_RUNNING});
+  // Stepping already: a pause before the first step writes no checkpoint (nothing to keep),
+  // and the resume below would then start afresh, with no "resumed from" event to check.
+  for (int i = 0; i < 1000 && get("steer").samples() < 2; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   v1::RunInfo info;
   const auto steer = [&](double omega) {
     v1::SetOmegaRequest req;
@@ -802,8 +846,15 @@ TEST_F(GrancyldTest, ASteerAfterTheLastCheckpointSurvivesACrash) {
       if (e.message().starts_with("omega changed")) out.push_back(e.message());
     return out;
   };
+  const auto resumed_event = [&] {
+    for (const auto& e : events("steer"))
+      if (e.kind() == v1::EVENT_KIND_RESUMED && e.step() > 0) return true;
+    return false;
+  };
+  // The Omega change at the resume is logged as the driver is built, the RESUMED event when
+  // it starts stepping: wait for both.
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (changes().size() < 2 && std::chrono::steady_clock::now() < until)
+  while ((changes().size() < 2 || !resumed_event()) && std::chrono::steady_clock::now() < until)
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   const std::vector<std::string> got = changes();
   if (got.size() != 2u)

@@ -241,7 +241,7 @@ TEST_F(LimitsTest, MessageSizes) {
     EXPECT_TRUE(reader->Read(&f));
     EXPECT_TRUE(reader->Finish().ok());
   }
-  {  // Cancel the long run; then its samples in one response are too many, in pages fine.
+  {  // Cancel the long run; then its samples come in pages that fit the limit.
     v1::CancelRunRequest req;
     req.set_run_id("big");
     v1::RunInfo info;
@@ -251,15 +251,30 @@ TEST_F(LimitsTest, MessageSizes) {
   submit("many", tiny_scene(1.0, 0.5, 0, "many", 0.002), true);  // 500 samples with profiles
   wait_for("many", {v1::RUN_STATE_FINISHED});
   {
+    // All 500 at once would pass the 64 KiB send limit: the response is cut below it, marked
+    // truncated, and paging on with since_step gives every sample once, in order.
     v1::GetSamplesRequest req;
     req.set_run_id("many");
+    std::int64_t last = -1, total = 0;
+    int pages = 0;
+    for (bool more = true; more; ++pages) {
+      v1::GetSamplesResponse resp;
+      auto ctx = context();
+      ASSERT_TRUE(stub_->GetSamples(ctx.get(), req, &resp).ok());
+      EXPECT_LE(resp.ByteSizeLong(), 65536u);
+      ASSERT_GT(resp.samples_size(), 0);
+      for (const auto& s : resp.samples()) {
+        EXPECT_GT(s.step(), last);
+        last = s.step();
+      }
+      if (pages == 0) EXPECT_EQ(resp.samples(0).step(), 0);  // unset since_step: from step 0
+      total += resp.samples_size();
+      more = resp.truncated();
+      req.set_since_step(last);
+    }
+    EXPECT_GT(pages, 1);
+    EXPECT_EQ(total, get("many").samples());
     req.set_since_step(-1);
-    v1::GetSamplesResponse resp;
-    auto ctx = context();
-    const grpc::Status st = stub_->GetSamples(ctx.get(), req, &resp);
-    EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
-    EXPECT_TRUE(mentions(st, "--max-send-message-bytes")) << st.error_message();
-    EXPECT_TRUE(mentions(st, "max_samples")) << st.error_message();
     req.set_max_samples(20);
     v1::GetSamplesResponse page;
     auto ctx2 = context();
@@ -288,16 +303,78 @@ TEST_F(LimitsTest, MessageSizes) {
     auto reader = stub_->FetchArtifact(ctx2.get(), req);
     v1::ArtifactChunk chunk;
     std::int64_t got = 0;
-    while (reader->Read(&chunk)) got += static_cast<std::int64_t>(chunk.data().size());
+    while (reader->Read(&chunk)) {
+      got += static_cast<std::int64_t>(chunk.data().size());
+      EXPECT_LE(chunk.ByteSizeLong(), 65536u);
+    }
     EXPECT_TRUE(reader->Finish().ok());
     EXPECT_EQ(got, size);
+  }
+}
+
+// A client with gRPC's default 4 MiB receive limit (the test stub has it) can submit a long
+// particle list: the canonical scene echoed back would pass 4 MiB, so the response leaves it
+// out and says so, and validate_only answers for the run id as a submit would.
+TEST_F(LimitsTest, ResponsesFitADefaultClient) {
+  start_daemon();
+  v1::SubmitRunRequest req;
+  req.set_run_id("long-list");
+  req.set_validate_only(true);
+  v1::SceneConfig& sc = *req.mutable_scene();
+  sc.mutable_drum()->set_diameter(60);
+  sc.mutable_drum()->set_length(400);
+  sc.mutable_fill()->set_initial(v1::INITIAL_STATE_PARTICLE_LIST);
+  for (int i = 0; i < 40000; ++i) {  // a loose grid, one grain per cell
+    v1::ParticleSpec* p = sc.mutable_fill()->add_particles();
+    p->mutable_r()->set_x(-20 + 2.0 * (i % 20));
+    p->mutable_r()->set_y(-20 + 2.0 * ((i / 20) % 10));
+    p->mutable_r()->set_z(1.5 + 1.9 * (i / 200));
+    p->set_diameter(1.0);
+  }
+  ASSERT_LT(req.ByteSizeLong(), 4u << 20);
+  v1::SubmitRunResponse resp;
+  auto ctx = context(60);
+  const grpc::Status st = stub_->SubmitRun(ctx.get(), req, &resp);
+  ASSERT_TRUE(st.ok()) << st.error_code() << " " << st.error_message();
+  EXPECT_TRUE(resp.scene_toml().empty()) << resp.scene_toml().size() << " bytes";
+  ASSERT_GT(resp.warnings_size(), 0);
+  EXPECT_EQ(resp.warnings(resp.warnings_size() - 1).rfind("scene_toml:", 0), 0u)
+      << resp.warnings(resp.warnings_size() - 1);
+  // validate_only checks the run id too.
+  req.set_run_id("Not A Valid Id");
+  auto ctx2 = context(60);
+  EXPECT_EQ(stub_->SubmitRun(ctx2.get(), req, &resp).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  submit("taken", tiny_scene(0.05), false);
+  v1::SubmitRunRequest again;
+  again.set_run_id("taken");
+  again.set_scene_toml(tiny_scene(0.05));
+  again.set_validate_only(true);
+  auto ctx3 = context();
+  EXPECT_EQ(stub_->SubmitRun(ctx3.get(), again, &resp).error_code(),
+            grpc::StatusCode::ALREADY_EXISTS);
+  // A number no enumerator names is refused, not taken for the default.
+  again.set_run_id("enum");
+  again.mutable_scene()->mutable_fill()->set_initial(static_cast<v1::InitialState>(99));
+  auto ctx4 = context();
+  const grpc::Status bad = stub_->SubmitRun(ctx4.get(), again, &resp);
+  EXPECT_EQ(bad.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_TRUE(mentions(bad, "scene.fill.initial")) << bad.error_message();
+  // ListRuns tokens are offsets the server gave, nothing else.
+  for (const char* token : {"-1", "3abc", "x"}) {
+    v1::ListRunsRequest l;
+    l.set_page_token(token);
+    v1::ListRunsResponse lr;
+    auto c = context();
+    EXPECT_EQ(stub_->ListRuns(c.get(), l, &lr).error_code(), grpc::StatusCode::INVALID_ARGUMENT)
+        << token;
   }
 }
 
 TEST_F(LimitsTest, SnapshotRateCap) {
   start_daemon({"--max-snapshot-fps", "5", "--max-concurrent-runs", "1", "--threads-per-run", "1"});
   submit("frames", tiny_scene(40.0, 10.0, 0, "frames", 0.01), true);
-  for (double fps : {6.0, 1000.0, -1.0}) {
+  for (double fps : {6.0, 1000.0, -1.0, 1e-10}) {  // 1e-10: the period once overflowed
     v1::StreamSnapshotsRequest req;
     req.set_run_id("frames");
     req.set_max_frames_per_second(fps);
@@ -307,7 +384,7 @@ TEST_F(LimitsTest, SnapshotRateCap) {
     EXPECT_FALSE(reader->Read(&f));
     const grpc::Status st = reader->Finish();
     EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << fps;
-    if (fps > 0) {
+    if (fps > 5) {
       EXPECT_TRUE(mentions(st, "--max-snapshot-fps")) << st.error_message();
     }
   }

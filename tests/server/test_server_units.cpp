@@ -117,20 +117,41 @@ TEST(Artifacts, ListStatAndRead) {
   EXPECT_EQ(list[1].type, gs::ArtifactType::kScene);
   EXPECT_EQ(list[2].type, gs::ArtifactType::kTimeSeries);
 
-  EXPECT_EQ(gs::read_artifact_chunk(run, "checkpoints/ckpt-1.h5", 990, 100), std::string(10, 'c'));
-  EXPECT_EQ(gs::read_artifact_chunk(run, "scene.toml", 0, 4), "name");
-  auto code = [&](const std::string& name) {
-    try {
-      gs::stat_artifact(run, name);
-    } catch (const gs::ServiceError& e) {
-      return e.code();
-    }
-    return gs::ErrorCode::kInternal;
-  };
-  EXPECT_EQ(code("../../secret"), gs::ErrorCode::kInvalidArgument);
-  EXPECT_EQ(code("link"), gs::ErrorCode::kNotFound);  // links are never followed
-  EXPECT_EQ(code("missing"), gs::ErrorCode::kNotFound);
-  EXPECT_EQ(code("checkpoints"), gs::ErrorCode::kNotFound);  // a directory
+  EXPECT_EQ(gs::ArtifactReader(run, "checkpoints/ckpt-1.h5").read(990, 100), std::string(10, 'c'));
+  EXPECT_EQ(gs::ArtifactReader(run, "scene.toml").read(0, 4), "name");
+  for (const bool open : {false, true}) {
+    auto code = [&](const std::string& name) {
+      try {
+        if (open)
+          gs::ArtifactReader reader(run, name);
+        else
+          gs::stat_artifact(run, name);
+      } catch (const gs::ServiceError& e) {
+        return e.code();
+      }
+      return gs::ErrorCode::kInternal;
+    };
+    EXPECT_EQ(code("../../secret"), gs::ErrorCode::kInvalidArgument);
+    EXPECT_EQ(code("link"), gs::ErrorCode::kNotFound);  // links are never followed
+    EXPECT_EQ(code("missing"), gs::ErrorCode::kNotFound);
+    EXPECT_EQ(code("checkpoints"), gs::ErrorCode::kNotFound);  // a directory
+  }
+  {
+    // A file replaced by rename while it is read (snapshots.h5.xmf) is still read as the
+    // version opened, under its etag; one written in place shows a new etag.
+    const gs::ArtifactReader reader(run, "scene.toml");
+    const std::string etag = reader.info().etag;
+    EXPECT_EQ(etag, gs::stat_artifact(run, "scene.toml").etag);
+    write(run / "scene.toml.new", "other = 1\n");
+    fs::rename(run / "scene.toml.new", run / "scene.toml");
+    EXPECT_EQ(reader.read(0, 100), "name = \"x\"\n");
+    EXPECT_EQ(reader.current_etag(), etag);
+    const gs::ArtifactReader live(run, "timeseries.h5");
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));  // a later mtime
+    std::ofstream(run / "timeseries.h5", std::ios::app) << "more";
+    EXPECT_NE(live.current_etag(), live.info().etag);
+    EXPECT_EQ(live.read(0, 100), "tsmore");
+  }
 
   EXPECT_EQ(gs::artifact_name_of(run, run / "checkpoints" / "ckpt-1.h5"), "checkpoints/ckpt-1.h5");
   EXPECT_EQ(gs::artifact_name_of(run, "checkpoints/ckpt-1.h5"), "checkpoints/ckpt-1.h5");
@@ -490,6 +511,10 @@ TEST(Config, DefaultsFileAndFlags) {
   EXPECT_FALSE(parse({"--max-concurrent-runs", "0"}).config.has_value());
   EXPECT_FALSE(parse({"--log-level", "loud"}).config.has_value());
   EXPECT_FALSE(parse({"--no-such-flag"}).config.has_value());
+  EXPECT_EQ(plain.config->keepalive, 60);
+  write(file, "keepalive = 0\n");  // no pings
+  EXPECT_EQ(parse({"--config", file.string()}).config->keepalive, 0);
+  EXPECT_FALSE(parse({"--keepalive", "1"}).config.has_value());  // would flood clients
   const gs::CommandLine help = parse({"--help"});
   EXPECT_FALSE(help.config.has_value());
   EXPECT_EQ(help.exit_code, 0);
