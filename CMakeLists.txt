@@ -50,7 +50,7 @@ configure_package_config_file(cmake/grancylConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/grancylConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/grancyl)
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/grancylConfigVersion.cmake
-  COMPATIBILITY SameMajorVersion)
+  COMPATIBILITY SameMinorVersion)  # 0.x: a minor release may break the API
 install(EXPORT grancylTargets NAMESPACE grancyl::
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/grancyl)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/grancylConfig.cmake

@@ -23,6 +23,7 @@
 #                     check with `list`)
 #   KEEP=1            keep the temporary work dir (logs, data dir) for inspection
 set -euo pipefail
+case "${1:-}" in -h|--help) sed -n "2,24p" "$0" | sed "s/^# \{0,1\}//"; exit 0 ;; esac
 
 here=$(cd "$(dirname "$0")" && pwd)
 src=$(cd "$here/.." && pwd)

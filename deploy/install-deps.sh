@@ -6,7 +6,7 @@
 #   deploy/install-deps.sh --runtime    only the shared libraries the installed binaries need
 #                                       (the second stage of deploy/Dockerfile)
 # Options:
-#   --no-optional   skip the optional packages (the Python HDF5 readers for the io tests)
+#   --no-optional   skip the optional packages (MDAnalysis and XDMF readers, clang-format)
 #   --print         print the package list (one a line) and exit; installs nothing
 #   --clean         remove /var/lib/apt/lists afterwards (container images)
 #   --update        run apt-get update even when everything is installed
@@ -18,9 +18,10 @@ set -eu
 
 # Build: what the CMakeLists find_package / pkg_check_modules / find_program (libssl-dev:
 # SHA-256 digests in server/; grpc++_reflection ships in libgrpc++-dev). Test: GTest/GMock,
-# python3 (tests/io runs /usr/bin/python3); git puts the commit into the build id stored in
-# every HDF5 file. libeigen3-dev and libbenchmark-dev are part of the project's declared
-# dependency set.
+# python3 with h5py and numpy (tests/io and the validation script scripts/test.sh runs, on
+# /usr/bin/python3), openssl (the TLS tests make their certificates with it, and skip
+# without it); git puts the commit into the build id stored in every HDF5 file.
+# libeigen3-dev and libbenchmark-dev are part of the project's declared dependency set.
 BUILD_PACKAGES="
 cmake g++ make pkg-config
 libeigen3-dev
@@ -28,12 +29,12 @@ libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
 libhdf5-dev libspdlog-dev libssl-dev libsqlite3-dev libpng-dev
 libcli11-dev libtomlplusplus-dev
 libgtest-dev libgmock-dev libbenchmark-dev
-python3 git
+python3 python3-h5py python3-numpy openssl git
 "
-# Nice to have: the HDF5 reader tests in tests/io and the style test (clang-format 14),
-# each skipped when absent.
+# Nice to have: more HDF5 readers for tests/io (MDAnalysis, XDMF) and the style test
+# (clang-format 14), each skipped when absent.
 OPTIONAL_PACKAGES="
-python3-h5py python3-numpy python3-mdanalysis python3-xdmf clang-format
+python3-mdanalysis python3-xdmf clang-format
 "
 # Runtime: grancyld, grancyl-client and grancyl link these (grancyl's own libraries are
 # static). apt pulls in their dependencies (libgrpc29, libabsl, libfmt9, libcurl4, ...).

@@ -2,13 +2,14 @@
 # Installs what is needed (Debian 12, apt-get), builds, starts grancyld on loopback, submits the
 # quick scene with grancyl-client, shows its progress and writes its plots to ./quick-results.
 set -euo pipefail
+case "${1:-}" in -h|--help) sed -n "2,3p" "$0" | sed "s/^# \{0,1\}//"; exit 0 ;; esac
 cd "$(dirname "$0")/.."
 BUILD=${BUILD:-build}
 OUT=${OUT:-quick-results}
 SCENE=${SCENE:-examples/quick.toml}
 if [ "${SKIP_APT:-0}" != 1 ]; then ./deploy/install-deps.sh; fi
 cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release
-cmake --build "$BUILD" -j"$(nproc)"
+cmake --build "$BUILD" -j"$(nproc)" --target grancyld grancyl-client  # not the test suite
 
 DATA=$(mktemp -d /tmp/grancyl-demo.XXXXXX)
 "$BUILD"/server/grancyld --listen 127.0.0.1:0 --port-file "$DATA/port" --data-dir "$DATA" \

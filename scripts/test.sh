@@ -5,6 +5,7 @@
 #   ./scripts/test.sh              everything CI runs
 #   LABEL=unit ./scripts/test.sh   one ctest label only, no deployment check
 set -euo pipefail
+case "${1:-}" in -h|--help) sed -n "2,6p" "$0" | sed "s/^# \{0,1\}//"; exit 0 ;; esac
 cd "$(dirname "$0")/.."
 BUILD=${BUILD:-build}
 JOBS=${JOBS:-$(nproc)}

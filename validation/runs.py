@@ -17,10 +17,9 @@ import numpy as np
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-TABLE1 = "/work/shared/paper/table1.csv"
-
-
-TABLE1_FALLBACK = os.path.join(REPO, "validation", "table1.csv")
+# The repository's copy of the paper's Table I (blanks filled), so results never depend on
+# what else the machine holds.
+TABLE1 = os.path.join(REPO, "validation", "table1.csv")
 
 
 def log(msg):
@@ -28,9 +27,8 @@ def log(msg):
 
 
 def read_table1():
-    path = TABLE1 if os.path.exists(TABLE1) else TABLE1_FALLBACK
     rows = {}
-    with open(path) as f:
+    with open(TABLE1) as f:
         lines = [ln for ln in f if not ln.startswith("#")]
     for row in csv.DictReader(lines):
         rows[row["id"]] = row

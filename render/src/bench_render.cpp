@@ -76,6 +76,13 @@ int main(int argc, char** argv) {
       }
       return argv[++i];
     };
+    if (arg == "-h" || arg == "--help") {
+      std::printf(
+          "usage: bench_render [--threads N] [--repeat R] [--out DIR] [--size WxH] [FILE.h5md]\n"
+          "Times grancyl::render on a snapshot file (or a built-in bed) and prints the frame "
+          "rate.\n");
+      return 0;
+    }
     if (arg == "--threads")
       threads = std::atoi(next().c_str());
     else if (arg == "--repeat")

@@ -1,7 +1,7 @@
 # A downstream project: find the installed grancyl package and run a few steps.
 cmake_minimum_required(VERSION 3.25)
 project(grancyl_consumer LANGUAGES C CXX)
-set(CMAKE_CXX_STANDARD 20)
+# No CMAKE_CXX_STANDARD: the package's targets must ask for C++20 themselves.
 find_package(grancyl REQUIRED)
 add_executable(consumer consumer.cpp)
 target_link_libraries(consumer PRIVATE grancyl::engine grancyl::run)
