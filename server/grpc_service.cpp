@@ -12,6 +12,7 @@
 #include "frame_filter.hpp"
 #include "grancyl/scene_file.hpp"
 #include "grancyl/scene_warnings.hpp"
+#include "paging.hpp"
 #include "proto_convert.hpp"
 #include "scene_convert.hpp"
 
@@ -321,18 +322,10 @@ Status GrancylService::GetSamples(ServerContext* ctx, const v1::GetSamplesReques
     const RunCursor c = manager_.cursor(req->run_id());
     resp->set_state(to_proto(c.state));
     // Samples up to the client budget, then `truncated`: the client pages on with since_step.
-    std::int64_t bytes = static_cast<std::int64_t>(resp->ByteSizeLong()) + 2;
-    for (const Sample& s : manager_.samples(req->run_id(), q)) {
-      v1::Sample msg;
-      to_proto(s, q.with_profiles, &msg);
-      const auto size = static_cast<std::int64_t>(msg.ByteSizeLong()) + 6;  // tag and length
-      if (resp->samples_size() > 0 && bytes + size > client_budget()) {
-        resp->set_truncated(true);
-        break;
-      }
-      bytes += size;
-      *resp->add_samples() = std::move(msg);
-    }
+    resp->set_truncated(fill_page(
+        *resp->mutable_samples(), manager_.samples(req->run_id(), q),
+        [&](const Sample& s, v1::Sample* m) { to_proto(s, q.with_profiles, m); },
+        static_cast<std::int64_t>(resp->ByteSizeLong()) + 2, client_budget()));
     check_send_size(*resp, "one sample is larger than that: set omit_profiles");
     return Status::OK;
   });
@@ -461,9 +454,10 @@ Status GrancylService::GetEvents(ServerContext* ctx, const v1::GetEventsRequest*
     require_run_id(req->run_id());
     if (req->max_events() < 0)
       throw ServiceError(ErrorCode::kInvalidArgument, "max_events: must be >= 0");
-    for (const EventRecord& e : manager_.events(req->run_id(), req->after_seq(), req->max_events()))
-      to_proto(e, resp->add_events());
-    check_send_size(*resp, "ask for fewer events at a time (max_events, after_seq)");
+    resp->set_truncated(fill_page(
+        *resp->mutable_events(),
+        manager_.events(req->run_id(), req->after_seq(), req->max_events()),
+        [](const EventRecord& e, v1::Event* m) { to_proto(e, m); }, 0, client_budget()));
     return Status::OK;
   });
 }

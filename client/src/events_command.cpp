@@ -24,10 +24,14 @@ int events_command(Connection& c, const EventsArgs& a) {
     v1::GetEventsRequest req;
     req.set_run_id(a.run_id);
     req.set_after_seq(a.after);
-    v1::GetEventsResponse resp;
-    auto ctx = c.call_context();
-    c.check(c.stub().GetEvents(ctx.get(), req, &resp), "events of run " + a.run_id);
-    for (const auto& e : resp.events()) print_event(e, json);
+    for (bool more = true; more;) {  // pages of at most 4 MiB
+      v1::GetEventsResponse resp;
+      auto ctx = c.call_context();
+      c.check(c.stub().GetEvents(ctx.get(), req, &resp), "events of run " + a.run_id);
+      for (const auto& e : resp.events()) print_event(e, json);
+      more = resp.truncated() && resp.events_size() > 0;
+      if (more) req.set_after_seq(resp.events(resp.events_size() - 1).seq());
+    }
     return 0;
   }
   v1::WatchEventsRequest req;

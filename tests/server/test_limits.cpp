@@ -267,7 +267,9 @@ TEST_F(LimitsTest, MessageSizes) {
         EXPECT_GT(s.step(), last);
         last = s.step();
       }
-      if (pages == 0) EXPECT_EQ(resp.samples(0).step(), 0);  // unset since_step: from step 0
+      if (pages == 0) {
+        EXPECT_EQ(resp.samples(0).step(), 0);  // unset since_step: from step 0
+      }
       total += resp.samples_size();
       more = resp.truncated();
       req.set_since_step(last);

@@ -14,12 +14,15 @@
 #include "errors.hpp"
 #include "frame_filter.hpp"
 #include "ids.hpp"
+#include "paging.hpp"
+#include "proto_convert.hpp"
 #include "run_manager.hpp"
 #include "run_registry.hpp"
 #include "run_state.hpp"
 #include "scene_convert.hpp"
 
 namespace gs = grancyl::server;
+namespace v1 = grancyl::v1;
 namespace fs = std::filesystem;
 
 namespace {
@@ -484,6 +487,35 @@ gs::CommandLine parse(std::vector<std::string> args) {
 }
 
 }  // namespace
+
+// GetSamples and GetEvents cut their responses with fill_page: every item once, in order,
+// each page within the budget (but never empty), and `truncated` only when items were left.
+TEST(Paging, PagesStayWithinTheBudgetAndLoseNothing) {
+  std::vector<gs::EventRecord> log(300);
+  for (std::size_t i = 0; i < log.size(); ++i) {
+    log[i].seq = static_cast<std::int64_t>(i + 1);
+    log[i].message = std::string(i % 50, 'x');  // events of different sizes
+  }
+  const auto convert = [](const gs::EventRecord& e, v1::Event* m) { gs::to_proto(e, m); };
+  for (const std::int64_t budget : {1, 500, 4000, 1'000'000}) {
+    std::size_t next = 0;
+    int pages = 0;
+    for (bool more = true; more; ++pages) {
+      v1::GetEventsResponse page;
+      const std::vector<gs::EventRecord> rest(log.begin() + static_cast<std::ptrdiff_t>(next),
+                                              log.end());
+      more = gs::fill_page(*page.mutable_events(), rest, convert, 0, budget);
+      ASSERT_GT(page.events_size(), 0);
+      if (page.events_size() > 1) {
+        EXPECT_LE(static_cast<std::int64_t>(page.ByteSizeLong()), budget);
+      }
+      for (const auto& e : page.events()) EXPECT_EQ(e.seq(), static_cast<std::int64_t>(++next));
+    }
+    EXPECT_EQ(next, log.size()) << "budget " << budget;
+    EXPECT_EQ(pages, budget == 1 ? 300 : pages);        // one event a page at the least
+    EXPECT_EQ(pages, budget == 1'000'000 ? 1 : pages);  // all in one when they fit
+  }
+}
 
 TEST(Config, DefaultsFileAndFlags) {
   const gs::CommandLine plain = parse({});
