@@ -30,12 +30,19 @@ struct Lattice {
   }
 };
 
-// Sites where a grain of diameter `d_max` fits (the wall contact starts at distance d_i).
+// How far inside the wall surface (radius R) a grain of present diameter d must start: the
+// image wall touches at d, a lattice of fixed grains (drum.wall = "grains", full size d_w)
+// at (d + d_w) / 2, which is the larger while a dense start's grains are small or d_w > d.
+double wall_clearance(const DrumParams& drum, double d) {
+  return drum.wall == WallKind::kGrains ? std::max(d, 0.5 * (d + drum.wall_grain_diameter)) : d;
+}
+
+// Sites where a grain of diameter `d_max` fits (clear of the wall and, capped, of the caps).
 Lattice build_lattice(const DrumParams& drum, double a, double d_max) {
   Lattice lat;
   lat.h = a / std::sqrt(2.0);
   const double R = 0.5 * drum.diameter;
-  const double rmax = R - d_max - kGap;
+  const double rmax = R - wall_clearance(drum, d_max) - kGap;
   const double zlo = drum.periodic ? 0.0 : d_max + kGap;
   const double zhi = drum.periodic ? drum.length - a : drum.length - d_max - kGap;
   lat.i0 = static_cast<int>(std::floor(-R / lat.h));
@@ -72,7 +79,7 @@ bool has_big_neighbour(const Lattice& lat, int s, const std::vector<char>& big) 
 
 bool big_fits(const DrumParams& drum, const std::array<double, 3>& p, double d_big, double a) {
   const double R = 0.5 * drum.diameter;
-  const double rmax = R - d_big - kGap;
+  const double rmax = R - wall_clearance(drum, d_big) - kGap;
   if (p[0] * p[0] + p[1] * p[1] >= rmax * rmax) return false;
   // Periodic: the big grains of the lowest layer (z = 0) have images at z = L, so a big grain
   // must keep d_big from there too; inside, the sublattice keeps bigs sqrt(2) a >= d_big apart.

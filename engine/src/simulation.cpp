@@ -255,7 +255,9 @@ void Simulation::Impl::build_lists_from(const std::vector<double>& rx,
         p.uwx[i] = p.uwy[i] = p.uwz[i] = 0.0;
         if (lattice_history) lattice_slips.clear(i);
       }
-      if (!features.periodic && (rz[i] < reach || rz[i] > L - reach))
+      // The caps are smooth whatever the curved wall is: contact below d_i (cap_forces).
+      const double cap_reach = p.diameter[i] + margin;
+      if (!features.periodic && (rz[i] < cap_reach || rz[i] > L - cap_reach))
         cap.push_back(static_cast<std::uint32_t>(i));
     }
   }
@@ -986,7 +988,20 @@ double Simulation::potential_energy() const {
     }
     const double dd = m.grow * p.diameter[i];
     const double gap = m.R - std::sqrt(p.x[i] * p.x[i] + p.y[i] * p.y[i]);
-    if (gap < dd) e += 0.5 * m.scene.force.k_n * (dd - gap) * (dd - gap);
+    if (m.grain_wall) {
+      // Each lattice grain in contact, as a pair (f_v at d_ij = (d_i + d_w) / 2), and the
+      // backstop at the lattice's centre surface (met at d_i / 2; its k_n is the caps').
+      const double dij = 0.5 * (dd + m.lattice.d_w);
+      m.lattice.for_each_near(p.x[i], p.y[i], p.z[i], dij, m.wall_angle,
+                              [&](double bx, double by, double bz, std::uint32_t) {
+                                const double dx = p.x[i] - bx, dy = p.y[i] - by, dz = p.z[i] - bz;
+                                const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
+                                e += 0.5 * m.scene.force.k_n * (dij - dist) * (dij - dist);
+                              });
+      if (gap < 0.5 * dd) e += 0.5 * m.cap_k_n * (0.5 * dd - gap) * (0.5 * dd - gap);
+    } else if (gap < dd) {
+      e += 0.5 * m.scene.force.k_n * (dd - gap) * (dd - gap);
+    }
     if (!m.features.periodic) {
       if (p.z[i] < dd) e += 0.5 * m.scene.force.k_n * (dd - p.z[i]) * (dd - p.z[i]);
       if (m.L - p.z[i] < dd)

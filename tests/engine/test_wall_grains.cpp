@@ -324,3 +324,74 @@ TEST(WallGrains, SlipsStayWithTheirGrainAndLatticeGrainAcrossRebuilds) {
   EXPECT_EQ(sim.neighbour_stats().wall_backstop_contacts, after_growth)
       << after_growth << " before";
 }
+
+TEST(WallGrains, TheEndCapsHoldBigGrainsAsWithTheImageWall) {
+  // The caps are smooth flat walls whatever the curved wall is: a big grain (d = 2) resting
+  // 0.03 into a cap feels f_v = k_n 0.03 there on either wall. Once the cap contacts were
+  // looked for within the lattice's reach (d + d_w) / 2 + skin = 1.46 + 0.4 < 1.97 instead of
+  // d + skin, and such a grain felt nothing.
+  for (const WallKind wall : {WallKind::kImage, WallKind::kGrains}) {
+    for (const double z : {1.97, 30 - 1.97}) {
+      Scene s = lattice_scene({grain(0.0, 0.0, z, 2.0, kBig)});
+      s.drum.wall = wall;
+      const Simulation sim(s);
+      const double expected = s.force.k_n * 0.03 * (z < 15 ? 1 : -1);
+      EXPECT_NEAR(sim.particles().fz[0], expected, 1e-9 * s.force.k_n)
+          << (wall == WallKind::kGrains ? "grains" : "image") << ", z = " << z;
+    }
+  }
+}
+
+TEST(WallGrains, PotentialEnergyCountsTheLatticeContacts) {
+  // Elastic (gamma_n = 0), frictionless, no gravity: one grain in contact with the lattice.
+  // Its potential energy is 1/2 k_n (d_ij - r)^2 summed over the lattice grains it touches
+  // (computed here by brute force), not the image wall's 1/2 k_n (d - gap)^2; and one resting
+  // in a hollow out of contact has none.
+  const double R = 15, d = 1.0;
+  Scene s = lattice_scene({});
+  const auto lat = detail::WallLattice::make(R, s.drum.length, s.drum.wall_grain_diameter, false);
+  const double dij = 0.5 * (d + lat.d_w), zb = (13 + 0.5) * lat.dz;
+  for (const double depth : {0.98, 1.05}) {  // just in contact, and clear of it
+    s.fill.particles = {grain(R - depth * dij, 0.0, zb, d)};
+    const Simulation sim(s);
+    const auto& p = sim.particles();
+    double expected = 0;
+    for (const auto& b : near_by_brute_force(lat, p.x[0], p.y[0], p.z[0], dij, 0.0)) {
+      const double r = std::hypot(p.x[0] - b.x, p.y[0] - b.y, p.z[0] - b.z);
+      expected += 0.5 * s.force.k_n * (dij - r) * (dij - r);
+    }
+    EXPECT_NEAR(sim.potential_energy(), expected, 1e-12 * s.force.k_n) << "depth " << depth;
+    if (depth > 1) {
+      EXPECT_EQ(sim.potential_energy(), 0.0);
+    }
+  }
+}
+
+TEST(WallGrains, LatticeStartsClearOfTheLatticeGrains) {
+  // A lattice start keeps every grain clear of every lattice grain: at least
+  // (grow d + d_w) / 2 from its centre. Once the start only kept grow d from the wall surface,
+  // which overlaps a lattice grain when grow d < d_w: large lattice grains, or a dense start.
+  for (const double d_w : {1.12246204830937, 2.0}) {
+    for (const double rho : {0.3, 0.6}) {  // 0.6: a dense start on the shrunken lattice
+      Scene s = default_scene();
+      s.drum.diameter = 14;
+      s.drum.length = 12;
+      s.drum.wall = WallKind::kGrains;
+      s.drum.wall_grain_diameter = d_w;
+      s.fill.n.reset();
+      s.fill.rho = rho;
+      const Simulation sim(s);
+      const auto& p = sim.particles();
+      const double grow = sim.save_state().grow;
+      const auto lat = detail::WallLattice::make(7, 12, d_w, false);
+      double worst = 0;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const double dij = 0.5 * (grow * p.diameter[i] + d_w);
+        for (const auto& b : near_by_brute_force(lat, p.x[i], p.y[i], p.z[i], dij, 0.0))
+          worst =
+              std::max(worst, (dij - std::hypot(p.x[i] - b.x, p.y[i] - b.y, p.z[i] - b.z)) / dij);
+      }
+      EXPECT_EQ(worst, 0.0) << "d_w = " << d_w << ", rho = " << rho << ", grow " << grow;
+    }
+  }
+}
