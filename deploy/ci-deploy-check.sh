@@ -95,6 +95,10 @@ step "runtime libraries vs install-deps.sh --runtime"
 runtime=$("$here/install-deps.sh" --runtime --print)
 closure=$(apt-cache depends --recurse --no-recommends --no-suggests --no-conflicts \
   --no-breaks --no-replaces --no-enhances $runtime 2>/dev/null | grep -v '^[ <]' | sort -u)
+# apt-cache answers from apt's package lists: without them (a box whose lists were cleaned)
+# every library would read as missing from the runtime list.
+[ -n "$closure" ] || fail "apt-cache knows none of the runtime packages: apt's package lists \
+are empty; run apt-get update (or deploy/install-deps.sh --update) first"
 # Every library the three programs load, once, with the path dpkg knows it by (ldd may print
 # /lib/... for a file that a package ships as /usr/lib/..., or the other way round).
 for b in grancyld grancyl-client grancyl; do
