@@ -120,17 +120,16 @@ void discard_outputs_without_checkpoint(const fs::path& dir) {
 }
 
 // An output file a crash left damaged, so that RunDriver cannot reopen it, is moved to
-// "<file>.damaged" (as the time series writer does with its own file) and the run continues
-// with a new one; checkpoints and the scene are never touched. Returns what was done, or
-// nullopt if `file` is not such an output.
+// "<file>.damaged" (or .damaged.2, ...: io::damaged_name, as the time series writer does) and the
+// run continues with a new one; checkpoints and the scene are never touched. Returns what was done,
+// or nullopt if `file` is not such an output.
 std::optional<std::string> set_aside_damaged_output(const fs::path& dir, const fs::path& file) {
   const std::string name = file.filename().string();
   if (file.parent_path().lexically_normal() != dir.lexically_normal() ||
       (name != "snapshots.h5" && name != "timeseries.h5"))
     return std::nullopt;
   std::error_code ec;
-  fs::path aside = file;
-  aside += ".damaged";
+  const fs::path aside = io::damaged_name(file);
   fs::rename(file, aside, ec);
   if (ec) return std::nullopt;
   fs::remove(fs::path(file.string() + ".xmf"), ec);

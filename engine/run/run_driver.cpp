@@ -97,7 +97,7 @@ void RunDriver::Impl::open_outputs() {
     io::H5mdOptions opt;
     opt.deflate = 1;
     snapshots = std::make_unique<io::H5mdWriter>(
-        io::H5mdWriter::resume(dir / "snapshots.h5", sim->step_count(), scene, opt, scene_toml));
+        io::H5mdWriter::resume(dir / "snapshots.h5", *resume_step, scene, opt, scene_toml));
   }
 }
 
@@ -175,13 +175,37 @@ RunDriver::RunDriver(const Scene& scene, fs::path run_dir, RunObserver observer)
   }
   m.rotation = std::make_unique<io::CheckpointRotation>(m.dir / "checkpoints",
                                                         scene.output.checkpoints_kept);
+  const auto present = m.rotation->list();
   auto found = m.rotation->newest_readable(scene);
+  if (!found && !present.empty()) {
+    // Starting afresh would truncate the time series and snapshots the checkpoints belong
+    // to: weeks of rows. Refuse, and say what to move for a deliberate fresh start.
+    std::string why;
+    try {
+      io::read_checkpoint(present.back(), scene);
+    } catch (const std::exception& e) {
+      why = e.what();
+    }
+    throw std::runtime_error(
+        std::to_string(present.size()) + " checkpoint file(s) in " + m.rotation->dir().string() +
+        " but none can be read (the newest: " + why +
+        "); not starting afresh over this run's time series and snapshots. Restore a "
+        "checkpoint, or move checkpoints/, timeseries.h5 and snapshots.h5 aside to start over");
+  }
   if (found) {
     m.sim = std::make_unique<Simulation>(scene, std::move(found->state));
     m.resumed = true;
     m.last_checkpoint = found->file;
-    for (const auto& why : found->skipped)
-      m.emit(EventKind::kWarning, "checkpoint skipped: " + why);
+    // Damaged checkpoints newer than the one resumed from would outrank the new ones in the
+    // rotation (kept by step) and get them pruned: set them aside, keeping what they hold.
+    for (std::size_t k = 0; k < found->skipped.size(); ++k) {
+      const fs::path& bad = found->skipped_files[k];
+      const fs::path aside = io::damaged_name(bad);
+      std::error_code ec;
+      fs::rename(bad, aside, ec);
+      m.emit(EventKind::kWarning, "checkpoint skipped: " + found->skipped[k] +
+                                      (ec ? "" : "; moved to " + aside.filename().string()));
+    }
     if (m.sim->omega() != scene.drum.omega) {
       // Omega is the one setting that may change across a restart (the checkpoint does not
       // refuse it): the scene's wins, as a steer at the resume step. grancyld passes the last
@@ -218,9 +242,9 @@ RunOutcome RunDriver::run() {
   };
   double next_sample = next_multiple(sim.revolutions() * kTwoPi, sample_phase);
   double next_ckpt = next_multiple(sim.revolutions() * kTwoPi, ckpt_phase);
-  if (sim.step_count() == 0 && m.sample_count == 0) m.take_sample();  // the t = 0 column
   double next_milestone = std::floor(sim.revolutions() / 10.0 + 1.0) * 10.0;
   try {
+    if (sim.step_count() == 0 && m.sample_count == 0) m.take_sample();  // the t = 0 column
     while (sim.revolutions() * kTwoPi < m.planned_phase()) {
       if (m.want_cancel.exchange(false)) {
         m.emit(EventKind::kCancelled,
@@ -228,14 +252,18 @@ RunOutcome RunDriver::run() {
         return RunOutcome::kCancelled;
       }
       const auto apply_steer = [&] {
-        if (!m.want_omega.exchange(false)) return;
+        if (!m.want_omega.exchange(false)) return false;
         const double w = m.new_omega.load();
         m.emit(EventKind::kMilestone,
                "omega changed from " + std::to_string(sim.omega()) + " to " + std::to_string(w));
         sim.set_omega(w);
         m.scene.drum.omega = w;
+        m.scene_toml = scene_to_toml(m.scene);  // what the checkpoints store from now on
+        return true;
       };
-      apply_steer();
+      // A checkpoint at the steer: a resume after a crash then turns at the new Omega from
+      // this step on, as the uninterrupted run did, not from the checkpoint before it.
+      if (apply_steer() && !m.want_pause.load()) m.write_checkpoint("steer");
       if (const auto asked = m.checkpoint_requests.load(); asked > m.checkpoints_served.load())
         m.write_checkpoint("requested", asked);
       if (m.want_pause.exchange(false)) {

@@ -5,8 +5,10 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 
 #include "grancyl/io/checkpoint.hpp"
+#include "grancyl/io/h5md.hpp"
 #include "grancyl/io/timeseries.hpp"
 #include "grancyl/run/run_driver.hpp"
 
@@ -283,4 +285,107 @@ TEST(RunDriver, PeriodicDrumCountsBandsRoundTheRing) {
     EXPECT_EQ(bands.front(), periodic ? 2 : 3) << (periodic ? "periodic" : "capped");
     fs::remove_all(dir);
   }
+}
+
+TEST(RunDriver, FreshStartOverAnAbortedAttemptsSnapshotsStartsTheFileAgain) {
+  // An attempt killed before its first checkpoint left snapshot frames from step 0 on. The
+  // fresh run's own step-0 frame once threw "got 0 after 0" out of run(), on every retry.
+  const auto dir = fresh_dir("aborted-snapshots");
+  Scene s = tiny();
+  s.output.snapshot_every = 1;
+  s.revolutions = 0.2;
+  {
+    RunDriver d(s, dir);
+    ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  }
+  fs::remove_all(dir / "checkpoints");  // as if killed before any checkpoint
+  RunDriver again(s, dir);
+  EXPECT_EQ(again.run(), RunOutcome::kFinished);
+  const io::H5mdReader snaps(dir / "snapshots.h5");
+  ASSERT_EQ(snaps.info().frames, 3u);  // steps 0, 0.1 and 0.2 revolutions, once each
+  EXPECT_EQ(snaps.frame(0).step, 0);
+  fs::remove_all(dir);
+}
+
+TEST(RunDriver, UnreadableCheckpointsAreNeverStartedOverOrOutranked) {
+  const auto dir = fresh_dir("unreadable");
+  Scene s = tiny();
+  s.output.checkpoint_interval = 0.1;
+  s.output.checkpoints_kept = 2;
+  {
+    RunDriver d(s, dir);
+    ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  }
+  const auto rows = io::read_timeseries(dir / "timeseries.h5").rows();
+  io::CheckpointRotation rot(dir / "checkpoints", 2);
+  const auto files = rot.list();
+  ASSERT_EQ(files.size(), 2u);
+  const auto damage = [](const fs::path& f) {
+    std::ofstream(f, std::ios::binary | std::ios::trunc) << "not an HDF5 file";
+  };
+  // The newest damaged: resume from the one before, and move the damaged one aside, so that
+  // the rotation (newest by step) does not keep it and prune the new checkpoints instead.
+  damage(files.back());
+  s.revolutions = 0.9;
+  {
+    std::vector<std::string> warnings;
+    RunObserver obs;
+    obs.on_event = [&](const RunEvent& e) {
+      if (e.kind == EventKind::kWarning) warnings.push_back(e.message);
+    };
+    RunDriver d(s, dir, obs);
+    ASSERT_FALSE(warnings.empty());
+    EXPECT_NE(warnings[0].find("checkpoint skipped"), std::string::npos) << warnings[0];
+    EXPECT_NE(warnings[0].find(".damaged"), std::string::npos) << warnings[0];
+    ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  }
+  EXPECT_TRUE(fs::exists(files.back().string() + ".damaged"));
+  for (const auto& f : rot.list()) EXPECT_NO_THROW(io::read_checkpoint(f, s)) << f;
+  EXPECT_EQ(rot.list().back(), rot.path_for(final_state(dir, s).step));
+  // None readable: refuse to start afresh, which would truncate the time series.
+  const auto rows_now = io::read_timeseries(dir / "timeseries.h5").rows();
+  ASSERT_GT(rows_now, rows);
+  for (const auto& f : rot.list()) damage(f);
+  try {
+    RunDriver d(s, dir);
+    ADD_FAILURE() << "started over unreadable checkpoints";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("none can be read"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(io::read_timeseries(dir / "timeseries.h5").rows(), rows_now);
+  fs::remove_all(dir);
+}
+
+TEST(RunDriver, ASteerIsCheckpointedWhereItTakesEffect) {
+  // A crash after a steer resumes from a checkpoint at the steer's own step with the new
+  // Omega, so the resumed run turns as the uninterrupted one did (a resume from the checkpoint
+  // before would apply the new Omega too early).
+  const auto dir = fresh_dir("steer-checkpoint");
+  Scene s = tiny();
+  s.output.checkpoint_interval = 10;  // no interval checkpoint in the way
+  s.output.checkpoints_kept = 5;
+  std::int64_t steer_step = -1;
+  RunDriver* self = nullptr;
+  RunObserver obs;
+  obs.on_sample = [&](const Sample& x) {
+    if (x.revolutions > 0.25 && steer_step < 0) {
+      self->request_omega(0.4);
+      steer_step = 0;
+    }
+  };
+  obs.on_event = [&](const RunEvent& e) {
+    if (e.kind == EventKind::kMilestone && e.message.starts_with("omega changed"))
+      steer_step = e.step;
+  };
+  RunDriver d(s, dir, obs);
+  self = &d;
+  ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  ASSERT_GT(steer_step, 0);
+  io::CheckpointRotation rot(dir / "checkpoints", 5);
+  const fs::path at_steer = rot.path_for(steer_step);
+  ASSERT_TRUE(fs::exists(at_steer));
+  const SimulationState st = io::read_checkpoint_unchecked(at_steer);
+  EXPECT_EQ(st.omega, 0.4);
+  EXPECT_NE(io::read_checkpoint_scene_toml(at_steer).find("omega = 0.4"), std::string::npos);
+  fs::remove_all(dir);
 }

@@ -52,6 +52,21 @@ inline void reshape_dataset(const std::filesystem::path& p, const char* path,
   H5Sclose(space);
 }
 
+// Lengthens a chunked, extendible 1-D or N-D dataset by `extra` rows (zero-filled), as a
+// writer killed between appending one element of a frame and the next leaves it.
+inline void extend_rows(const std::filesystem::path& p, const char* path, hsize_t extra) {
+  Rw f(p);
+  hid_t d = H5Dopen2(f.id(), path, H5P_DEFAULT);
+  hid_t space = H5Dget_space(d);
+  const int rank = H5Sget_simple_extent_ndims(space);
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+  H5Sclose(space);
+  dims[0] += extra;
+  H5Dset_extent(d, dims.data());
+  H5Dclose(d);
+}
+
 // File offset of the first chunk of a chunked dataset (to flip a byte in its data).
 inline haddr_t first_chunk_address(const std::filesystem::path& p, const char* path) {
   hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);

@@ -218,6 +218,29 @@ TEST(H5md, ResumeDropsLaterFramesAndKeepsTheSelection) {
   EXPECT_EQ(fresh.frames(), 1u);
 }
 
+TEST(H5md, ResumeKeepsTheFramesEveryElementHolds) {
+  // A writer killed part-way through a frame leaves position/step one row longer than the
+  // values (step is appended first). Resume once refused such a file ("elements have
+  // different frame counts"); it keeps the frames every element holds, as the time series
+  // keeps its whole rows.
+  ScratchDir dir;
+  {
+    H5mdWriter w(dir / "cut.h5md", sample_scene());
+    for (int f = 0; f < 3; ++f) w.write(synthetic_frame(11, f));  // steps 100, 200, 300
+  }
+  iotest::extend_rows(dir / "cut.h5md", "/particles/all/position/step", 1);
+  iotest::extend_rows(dir / "cut.h5md", "/particles/all/position/time", 1);
+  {
+    H5mdWriter w = H5mdWriter::resume(dir / "cut.h5md", 1000, sample_scene());
+    EXPECT_EQ(w.frames(), 3u);
+    w.write(synthetic_frame(11, 3, 400));
+  }
+  const auto file = io::read_h5md(dir / "cut.h5md");
+  ASSERT_EQ(file.frames.size(), 4u);
+  EXPECT_EQ(file.frames[2].step, 300);
+  EXPECT_EQ(file.frames[3].step, 400);
+}
+
 TEST(H5md, XdmfSidecarPointsAtEveryFrame) {
   ScratchDir dir;
   {

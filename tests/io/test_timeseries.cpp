@@ -146,6 +146,15 @@ TEST(TimeSeries, DamagedFileIsSetAsideOnResume) {
   EXPECT_TRUE(std::filesystem::exists(dir / "ts.h5.damaged"));
   w.append(synthetic_sample(3));
   EXPECT_EQ(read_timeseries(dir / "ts.h5").rows(), 1u);
+  // Damaged a second time: the first set-aside copy stays, the new one gets its own name.
+  const auto first_copy = std::filesystem::file_size(dir / "ts.h5.damaged");
+  w.close();
+  iotest::truncate_to(dir / "ts.h5", 0.4);
+  TimeSeriesWriter again(dir / "ts.h5", 5, 4, std::int64_t{3000});
+  EXPECT_NE(again.recovery_note().find("ts.h5.damaged.2"), std::string::npos)
+      << again.recovery_note();
+  EXPECT_EQ(std::filesystem::file_size(dir / "ts.h5.damaged"), first_copy);
+  EXPECT_TRUE(std::filesystem::exists(dir / "ts.h5.damaged.2"));
 }
 
 TEST(TimeSeries, DiskFullIsAWriteErrorAndTheRowsSoFarStayReadable) {

@@ -76,6 +76,7 @@ std::optional<CheckpointRotation::Found> CheckpointRotation::newest_readable(
       return found;
     } catch (const FileFormatError& e) {
       found.skipped.emplace_back(e.what());
+      found.skipped_files.push_back(*it);
     }
   }
   return std::nullopt;

@@ -28,4 +28,15 @@ CheckpointMismatch::CheckpointMismatch(const std::filesystem::path& file, const 
       stored_(stored),
       expected_(expected) {}
 
+std::filesystem::path damaged_name(const std::filesystem::path& file) {
+  std::error_code ec;
+  std::filesystem::path aside = file;
+  aside += ".damaged";
+  for (int k = 2; std::filesystem::exists(aside, ec); ++k) {
+    aside = file;
+    aside += ".damaged." + std::to_string(k);
+  }
+  return aside;
+}
+
 }  // namespace grancyl::io

@@ -281,14 +281,13 @@ H5mdWriter H5mdWriter::resume(const std::filesystem::path& path, std::int64_t re
   if (edges.size() == 9) std::copy_n(edges.begin(), 9, w.box.begin());
   const auto steps = w.step.read_all<std::int64_t>();
   const auto times = w.time.read_all<double>();
-  const auto keep = static_cast<hsize_t>(std::upper_bound(steps.begin(), steps.end(), resume_step) -
-                                         steps.begin());
-  for (Appendable* a : w.values()) {
-    if (a->rows() != steps.size()) {
-      f.fail_format(element("position/step"), "elements have different frame counts");
-    }
-    a->resize(keep);
-  }
+  auto keep = static_cast<hsize_t>(std::upper_bound(steps.begin(), steps.end(), resume_step) -
+                                   steps.begin());
+  // A writer killed part-way through a frame leaves the elements of different lengths (step
+  // is appended first): keep the frames every element holds, as the time series keeps rows.
+  keep = std::min<hsize_t>(keep, times.size());
+  for (Appendable* a : w.values()) keep = std::min(keep, a->rows());
+  for (Appendable* a : w.values()) a->resize(keep);
   w.step.resize(keep);
   w.time.resize(keep);
   w.remove_views_from(keep);

@@ -111,8 +111,7 @@ TimeSeriesWriter::TimeSeriesWriter(const std::filesystem::path& path, int axial_
   try {
     old = read_timeseries(path);
   } catch (const FileFormatError& e) {
-    std::filesystem::path aside = path;
-    aside += ".damaged";
+    const std::filesystem::path aside = damaged_name(path);
     std::filesystem::rename(path, aside, ec);
     note = std::string(e.what()) + "; moved to " + aside.string() + ", starting a new file";
   }

@@ -71,6 +71,7 @@ class CheckpointRotation {
     std::filesystem::path file;
     SimulationState state;
     std::vector<std::string> skipped;  // newer files that could not be read, with the reason
+    std::vector<std::filesystem::path> skipped_files;  // those files, newest first
   };
   // The newest checkpoint that reads cleanly, falling back past damaged or truncated ones.
   // A readable checkpoint that mismatches `expected` throws CheckpointMismatch rather than

@@ -49,4 +49,8 @@ class CheckpointMismatch : public std::runtime_error {
   std::string key_, stored_, expected_;
 };
 
+// Where a damaged file is moved to keep what it holds: "<file>.damaged", or "<file>.damaged.2",
+// ".3", ... the first name not taken, so that a second damaged copy never replaces the first.
+std::filesystem::path damaged_name(const std::filesystem::path& file);
+
 }  // namespace grancyl::io
