@@ -147,6 +147,10 @@ void RunDriver::Impl::take_sample() {
 }
 
 void RunDriver::Impl::write_checkpoint(const char* why, std::uint64_t serves) {
+  // The rows and frames up to this step must be on disk before a checkpoint says they are:
+  // a resume from it never writes them again (a power loss would otherwise lose them).
+  series->sync();
+  if (snapshots) snapshots->sync();
   const fs::path file = rotation->write(sim->save_state(), scene, scene_toml);
   rotation->prune();
   {

@@ -694,6 +694,16 @@ void H5File::flush() {
   if (H5Fflush(file_.get(), H5F_SCOPE_GLOBAL) < 0) fail_write("", with_hdf5("flush failed"));
 }
 
+void H5File::sync() {
+  flush();
+  QuietErrors quiet;
+  void* handle = nullptr;
+  if (H5Fget_vfd_handle(file_.get(), H5P_DEFAULT, &handle) < 0 || handle == nullptr)
+    fail_write("", with_hdf5("no file descriptor to fsync"));
+  if (::fsync(*static_cast<int*>(handle)) != 0)  // the sec2 driver's handle is its fd
+    fail_write("", std::string("fsync failed: ") + std::strerror(errno));
+}
+
 void H5File::close() {
   QuietErrors quiet;
   if (!file_.valid()) return;

@@ -158,6 +158,9 @@ class H5File {
                      const Shape& row_shape);
   void unlink(const std::string& object);  // nothing if absent
   void flush();
+  // flush(), then fsync the file itself (its own descriptor: the name may have been renamed
+  // over since it was opened), so what is written survives a power loss.
+  void sync();
   void close();               // checked close; the object is unusable afterwards
   std::vector<char> image();  // the bytes of a kInMemory file
 

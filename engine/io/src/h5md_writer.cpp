@@ -320,6 +320,10 @@ void H5mdWriter::write(const Frame& frame) {
   impl_->write(frame);
 }
 
+void H5mdWriter::sync() {
+  if (impl_) impl_->file.sync();
+}
+
 void H5mdWriter::close() {
   if (!impl_) return;
   detail::QuietErrors quiet;

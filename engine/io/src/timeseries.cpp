@@ -149,6 +149,10 @@ void TimeSeriesWriter::append(const Sample& sample) {
   impl_->append(sample);
 }
 
+void TimeSeriesWriter::sync() {
+  if (impl_) impl_->file.sync();
+}
+
 void TimeSeriesWriter::close() {
   if (!impl_) return;
   detail::QuietErrors quiet;

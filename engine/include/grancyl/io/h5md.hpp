@@ -81,6 +81,7 @@ class H5mdWriter {
 
   // Frames must come with increasing steps. Throws WriteError, std::invalid_argument.
   void write(const Frame& frame);
+  void sync();   // fsync the frames written (before a checkpoint relies on them); WriteError
   void close();  // optional; the destructor closes too (silently)
 
   std::size_t frames() const;

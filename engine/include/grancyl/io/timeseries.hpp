@@ -36,7 +36,8 @@ class TimeSeriesWriter {
   TimeSeriesWriter& operator=(TimeSeriesWriter&&) noexcept;
 
   void append(const Sample& sample);  // written and flushed before it returns; WriteError
-  void close();                       // optional; the destructor closes silently
+  void sync();   // fsync what is written (before a checkpoint that relies on it); WriteError
+  void close();  // optional; the destructor closes silently
 
   std::size_t rows() const;
   const std::string& recovery_note() const;  // non-empty when an unreadable file was set aside
