@@ -10,7 +10,10 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <iterator>
 
 #include "grancyl/fill.hpp"
 #include "grancyl/io/analyze.hpp"
@@ -50,6 +53,23 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
               scene.name.c_str(), static_cast<long long>(q.n), scene.drum.diameter,
               scene.drum.length, scene.drum.omega, scene.dt, scene.revolutions, q.total_steps);
   std::printf("# output: %s\n", out.c_str());
+  // The run writes its canonical scene to OUT/scene.toml: if that is the file given, keep the
+  // user's own text (comments and all) beside it rather than overwrite it.
+  {
+    std::error_code ec;
+    const std::filesystem::path stored = std::filesystem::path(out) / "scene.toml";
+    if (std::filesystem::equivalent(file, stored, ec)) {
+      std::ifstream in(file);
+      const std::string text((std::istreambuf_iterator<char>(in)), {});
+      const std::filesystem::path keep = stored.string() + ".orig";
+      if (text != scene_to_toml(scene) && !std::filesystem::exists(keep, ec) &&
+          std::filesystem::copy_file(file, keep, ec))
+        std::printf(
+            "# %s is the run's own scene file, rewritten in canonical form; yours is "
+            "kept as %s\n",
+            stored.string().c_str(), keep.string().c_str());
+    }
+  }
   for (const auto& w : scene_warnings(scene, q))
     std::fprintf(stderr, "warning: %s\n", w.line().c_str());
   const bool tty = isatty(STDERR_FILENO);

@@ -6,6 +6,13 @@ foreach(d engine io render server client install)
   endif()
 endforeach()
 
+# The grancyl program itself.
+if(TARGET grancyl)
+  add_test(NAME app.run_keeps_the_users_scene_file
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/apps/run_keeps_own_scene.sh $<TARGET_FILE:grancyl>)
+  set_tests_properties(app.run_keeps_the_users_scene_file PROPERTIES LABELS unit TIMEOUT 120)
+endif()
+
 # Style: every C/C++ file as the root .clang-format lays it out. Only with clang-format 14
 # (Debian 12's), the version the tree is formatted with: others lay out a few constructs
 # differently.

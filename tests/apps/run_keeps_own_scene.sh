@@ -1,0 +1,28 @@
+#!/bin/sh
+# `grancyl run DIR/scene.toml --out DIR`: the run writes its canonical scene to DIR/scene.toml,
+# the very file given. The user's own text, comments and all, must survive as scene.toml.orig
+# (it was once overwritten).
+set -eu
+bin=$1
+d=$(mktemp -d)
+trap 'rm -rf "$d"' EXIT
+cat > "$d/scene.toml" <<'EOF'
+# my notes on this run
+name = "own"
+revolutions = 0.02
+threads = 1
+[drum]
+diameter = 10.0
+length = 8.0
+omega = 0.5
+[fill]
+n = 100
+EOF
+cp "$d/scene.toml" "$d/mine"
+"$bin" run "$d/scene.toml" --out "$d" > "$d/log"
+cmp "$d/mine" "$d/scene.toml.orig"
+if grep -q 'my notes' "$d/scene.toml"; then
+  echo "scene.toml was not rewritten in canonical form" >&2
+  exit 1
+fi
+echo "kept as scene.toml.orig; scene.toml is canonical"
