@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <fstream>
 #include <numbers>
 
@@ -55,7 +56,14 @@ struct RunDriver::Impl {
 
   mutable std::mutex mutex;  // guards the members below
   std::shared_ptr<const Frame> frame;
-  std::vector<Sample> samples;
+  // The newest kRecentSamples samples (timeseries.h5 has them all): a weeks-long run's history
+  // with its profiles would otherwise grow without bound in memory.
+  static constexpr std::size_t kRecentSamples = 4096;
+  std::deque<Sample> samples;
+  void remember(Sample s) {  // mutex held, or before run() starts
+    samples.push_back(std::move(s));
+    if (samples.size() > kRecentSamples) samples.pop_front();
+  }
   std::string error;
   fs::path last_checkpoint;
 
@@ -84,8 +92,10 @@ void RunDriver::Impl::open_outputs() {
     try {
       const auto ts = io::read_timeseries(dir / "timeseries.h5");
       for (std::size_t r = 0; r < ts.rows(); ++r)
-        if (ts.step[r] <= *resume_step) samples.push_back(ts.sample(r));
-      sample_count = static_cast<std::int64_t>(samples.size());
+        if (ts.step[r] <= *resume_step) {
+          remember(ts.sample(r));
+          ++sample_count;
+        }
     } catch (const std::exception& e) {
       emit(EventKind::kWarning, std::string("earlier samples unreadable: ") + e.what());
     }
@@ -141,7 +151,7 @@ void RunDriver::Impl::take_sample() {
   {
     std::lock_guard lock(mutex);
     frame = std::move(f);
-    samples.push_back(s);
+    remember(s);
   }
   if (observer.on_sample) observer.on_sample(s);
 }

@@ -389,3 +389,22 @@ TEST(RunDriver, ASteerIsCheckpointedWhereItTakesEffect) {
   EXPECT_NE(io::read_checkpoint_scene_toml(at_steer).find("omega = 0.4"), std::string::npos);
   fs::remove_all(dir);
 }
+
+TEST(RunDriver, MemoryHoldsTheNewestSamplesAndTheFileAllOfThem) {
+  // A weeks-long run takes millions of samples: memory keeps the newest 4096, the time series
+  // every one.
+  const auto dir = fresh_dir("many-samples");
+  Scene s = tiny();
+  s.revolutions = 2.0;
+  s.output.sample_interval = 1e-4;  // every step: about 5,000 samples
+  s.output.checkpoint_interval = 10;
+  RunDriver d(s, dir);
+  ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  const auto ts = io::read_timeseries(dir / "timeseries.h5");
+  ASSERT_GT(ts.rows(), 4096u);
+  const auto kept = d.samples_since(0);
+  ASSERT_EQ(kept.size(), 4096u);
+  EXPECT_EQ(kept.front().step, ts.step[ts.rows() - 4096]);
+  EXPECT_EQ(kept.back().step, ts.step.back());
+  fs::remove_all(dir);
+}
