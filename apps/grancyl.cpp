@@ -61,9 +61,18 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
     if (std::filesystem::equivalent(file, stored, ec)) {
       std::ifstream in(file);
       const std::string text((std::istreambuf_iterator<char>(in)), {});
-      const std::filesystem::path keep = stored.string() + ".orig";
-      if (text != scene_to_toml(scene) && !std::filesystem::exists(keep, ec) &&
-          std::filesystem::copy_file(file, keep, ec))
+      // scene.toml.orig, .orig.2, ...: a new copy whenever the text is one not kept yet.
+      const auto slurp = [](const std::filesystem::path& p) {
+        std::ifstream f(p);
+        return std::string((std::istreambuf_iterator<char>(f)), {});
+      };
+      std::filesystem::path keep = stored.string() + ".orig";
+      bool kept = text == scene_to_toml(scene);
+      for (int k = 2; !kept && std::filesystem::exists(keep, ec); ++k) {
+        kept = slurp(keep) == text;
+        if (!kept) keep = stored.string() + ".orig." + std::to_string(k);
+      }
+      if (!kept && std::filesystem::copy_file(file, keep, ec))
         std::printf(
             "# %s is the run's own scene file, rewritten in canonical form; yours is "
             "kept as %s\n",

@@ -436,6 +436,7 @@ Status GrancylService::StreamSnapshots(ServerContext* ctx, const v1::StreamSnaps
       // Rate cap: sleep until the next slot, in short pieces so cancellation is noticed.
       while (std::chrono::steady_clock::now() < next_send) {
         if (ctx->IsCancelled()) return Status::CANCELLED;
+        if (manager_.closed()) break;  // the loop's top ends the stream (shutting down)
         std::this_thread::sleep_for(std::min<std::chrono::steady_clock::duration>(
             next_send - std::chrono::steady_clock::now(), options_.poll));
       }

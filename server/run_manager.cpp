@@ -475,7 +475,9 @@ void RunManager::worker_loop() {
       const int threads = e.rec.threads;
       lk.unlock();
       std::string error;
-      bool environment = false;  // a write failed for want of space or permission
+      // A write failed for want of space or permission, or no checkpoint can be read now:
+      // paused, not failed.
+      bool environment = false;
       std::vector<std::string> set_aside;
       discard_outputs_without_checkpoint(runs_dir_ / id);
       for (int attempt = 0; !d && attempt < 3; ++attempt) {
@@ -501,6 +503,12 @@ void RunManager::worker_loop() {
             set_aside.push_back(*aside + ": " + error);
           else
             break;
+        } catch (const io::NoReadableCheckpoint& err) {
+          // Not the run's fault for good: once a checkpoint is restored (or readable again)
+          // ResumeRun continues it.
+          error = err.what();
+          environment = true;
+          break;
         } catch (const std::exception& err) {
           error = err.what();
           break;

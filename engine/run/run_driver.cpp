@@ -44,6 +44,7 @@ struct RunDriver::Impl {
   bool checkpoint_on_pause = true;
   int threads = 0;
   std::int64_t sample_count = 0;
+  std::int64_t steer_checkpoint_at = -1;  // sample_count when a steer last wrote one
 
   std::atomic<bool> want_pause{false}, want_cancel{false};
   // Checkpoint requests are numbered: a request is served by the first checkpoint written
@@ -57,8 +58,8 @@ struct RunDriver::Impl {
   mutable std::mutex mutex;  // guards the members below
   std::shared_ptr<const Frame> frame;
   // The newest kRecentSamples samples (timeseries.h5 has them all): a weeks-long run's history
-  // with its profiles would otherwise grow without bound in memory.
-  static constexpr std::size_t kRecentSamples = 4096;
+  // with its profiles would otherwise grow without bound in memory (profiles may be 10^5 wide).
+  static constexpr std::size_t kRecentSamples = 256;
   std::deque<Sample> samples;
   void remember(Sample s) {  // mutex held, or before run() starts
     samples.push_back(std::move(s));
@@ -200,25 +201,24 @@ RunDriver::RunDriver(const Scene& scene, fs::path run_dir, RunObserver observer)
     } catch (const std::exception& e) {
       why = e.what();
     }
-    throw std::runtime_error(
-        std::to_string(present.size()) + " checkpoint file(s) in " + m.rotation->dir().string() +
-        " but none can be read (the newest: " + why +
+    throw io::NoReadableCheckpoint(
+        std::to_string(present.size()) + " checkpoint file(s) in checkpoints/ but none can be " +
+        "read (the newest: " + why +
         "); not starting afresh over this run's time series and snapshots. Restore a "
-        "checkpoint, or move checkpoints/, timeseries.h5 and snapshots.h5 aside to start over");
+        "checkpoint (or its permissions), or move checkpoints/, timeseries.h5 and snapshots.h5 "
+        "aside to start over");
   }
   if (found) {
     m.sim = std::make_unique<Simulation>(scene, std::move(found->state));
     m.resumed = true;
     m.last_checkpoint = found->file;
-    // Damaged checkpoints newer than the one resumed from would outrank the new ones in the
-    // rotation (kept by step) and get them pruned: set them aside, keeping what they hold.
+    // Unreadable checkpoints newer than the one resumed from would outrank the new ones in
+    // the rotation (kept by step) and get them pruned: the rotation leaves them out.
     for (std::size_t k = 0; k < found->skipped.size(); ++k) {
-      const fs::path& bad = found->skipped_files[k];
-      const fs::path aside = io::damaged_name(bad);
-      std::error_code ec;
-      fs::rename(bad, aside, ec);
-      m.emit(EventKind::kWarning, "checkpoint skipped: " + found->skipped[k] +
-                                      (ec ? "" : "; moved to " + aside.filename().string()));
+      m.rotation->ignore(found->skipped_files[k]);
+      m.emit(EventKind::kWarning,
+             "checkpoint skipped: " + found->skipped[k] +
+                 "; left in place, outside the rotation (not pruned, not counted)");
     }
     if (m.sim->omega() != scene.drum.omega) {
       // Omega is the one setting that may change across a restart (the checkpoint does not
@@ -276,8 +276,13 @@ RunOutcome RunDriver::run() {
         return true;
       };
       // A checkpoint at the steer: a resume after a crash then turns at the new Omega from
-      // this step on, as the uninterrupted run did, not from the checkpoint before it.
-      if (apply_steer() && !m.want_pause.load()) m.write_checkpoint("steer");
+      // this step on, as the uninterrupted run did, not from the checkpoint before it. At most
+      // one per sample interval (a slider sends many): later ones in it are exact only up to
+      // that interval after a crash.
+      if (apply_steer() && !m.want_pause.load() && m.sample_count != m.steer_checkpoint_at) {
+        m.write_checkpoint("steer");
+        m.steer_checkpoint_at = m.sample_count;
+      }
       if (const auto asked = m.checkpoint_requests.load(); asked > m.checkpoints_served.load())
         m.write_checkpoint("requested", asked);
       if (m.want_pause.exchange(false)) {

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "grancyl/fill.hpp"
+#include "grancyl/observables.hpp"
 #include "neighbour_list.hpp"
 
 namespace grancyl {
@@ -820,6 +821,14 @@ void validate_output(const Scene& s) {
   check_real("output.radial_bin", o.radial_bin,
              {s.drum.diameter / kMaxProfileBins, s.drum.diameter / 2, false, false},
              "at most D/2, and at least D / 100000: no more than 100000 bins");
+  // The counts as the profiles make them (round(L / w) slices, ceil(D / bin) bins): at the
+  // bound itself rounding can give one more.
+  if (axial_slice_count(s.drum.length, o.axial_bin) > kMaxProfileBins)
+    reject("output.axial_bin", format_number(o.axial_bin),
+           "gives more than 100000 axial slices; allowed range: a little above L / 100000");
+  if (std::ceil(s.drum.diameter / o.radial_bin) > kMaxProfileBins)
+    reject("output.radial_bin", format_number(o.radial_bin),
+           "gives more than 100000 radial bins; allowed range: a little above D / 100000");
   check_real("output.checkpoint_interval", o.checkpoint_interval, kPositive);
   check_int("output.checkpoints_kept", o.checkpoints_kept, 1, kMaxCheckpointsKept);
   check_int("output.snapshot_every", o.snapshot_every, 0, INT_MAX, "0: no snapshots");

@@ -25,4 +25,10 @@ if grep -q 'my notes' "$d/scene.toml"; then
   echo "scene.toml was not rewritten in canonical form" >&2
   exit 1
 fi
-echo "kept as scene.toml.orig; scene.toml is canonical"
+# Edited again (a comment added to the canonical text) and rerun: a second copy, the first kept.
+{ echo '# second thoughts'; cat "$d/scene.toml"; } > "$d/edited"
+cp "$d/edited" "$d/scene.toml"
+"$bin" run "$d/scene.toml" --out "$d" > "$d/log2"
+cmp "$d/mine" "$d/scene.toml.orig"
+cmp "$d/edited" "$d/scene.toml.orig.2"
+echo "kept as scene.toml.orig and .orig.2; scene.toml is canonical"

@@ -323,10 +323,12 @@ TEST(RunDriver, UnreadableCheckpointsAreNeverStartedOverOrOutranked) {
   const auto damage = [](const fs::path& f) {
     std::ofstream(f, std::ios::binary | std::ios::trunc) << "not an HDF5 file";
   };
-  // The newest damaged: resume from the one before, and move the damaged one aside, so that
-  // the rotation (newest by step) does not keep it and prune the new checkpoints instead.
+  // The newest damaged: resume from the one before. The damaged one stays where it is (it
+  // may be unreadable only for now) but outside the rotation, so that it does not outrank
+  // the new checkpoints (kept by step) and get them pruned.
   damage(files.back());
   s.revolutions = 0.9;
+  s.output.checkpoint_interval = 0.13;  // none at the damaged one's step (0.6 revolutions)
   {
     std::vector<std::string> warnings;
     RunObserver obs;
@@ -336,12 +338,22 @@ TEST(RunDriver, UnreadableCheckpointsAreNeverStartedOverOrOutranked) {
     RunDriver d(s, dir, obs);
     ASSERT_FALSE(warnings.empty());
     EXPECT_NE(warnings[0].find("checkpoint skipped"), std::string::npos) << warnings[0];
-    EXPECT_NE(warnings[0].find(".damaged"), std::string::npos) << warnings[0];
     ASSERT_EQ(d.run(), RunOutcome::kFinished);
   }
-  EXPECT_TRUE(fs::exists(files.back().string() + ".damaged"));
-  for (const auto& f : rot.list()) EXPECT_NO_THROW(io::read_checkpoint(f, s)) << f;
-  EXPECT_EQ(rot.list().back(), rot.path_for(final_state(dir, s).step));
+  EXPECT_TRUE(fs::exists(files.back()));  // left in place
+  const auto now = rot.list();
+  ASSERT_EQ(now.size(), 3u);  // the two newest written, and the damaged one beside them
+  EXPECT_EQ(now.back(), rot.path_for(final_state(dir, s).step));
+  int readable = 0;
+  for (const auto& f : now) {
+    try {
+      io::read_checkpoint(f, s);
+      ++readable;
+    } catch (const io::FileFormatError&) {
+      EXPECT_EQ(f, files.back());
+    }
+  }
+  EXPECT_EQ(readable, 2);
   // None readable: refuse to start afresh, which would truncate the time series.
   const auto rows_now = io::read_timeseries(dir / "timeseries.h5").rows();
   ASSERT_GT(rows_now, rows);
@@ -349,7 +361,7 @@ TEST(RunDriver, UnreadableCheckpointsAreNeverStartedOverOrOutranked) {
   try {
     RunDriver d(s, dir);
     ADD_FAILURE() << "started over unreadable checkpoints";
-  } catch (const std::runtime_error& e) {
+  } catch (const io::NoReadableCheckpoint& e) {
     EXPECT_NE(std::string(e.what()).find("none can be read"), std::string::npos) << e.what();
   }
   EXPECT_EQ(io::read_timeseries(dir / "timeseries.h5").rows(), rows_now);
@@ -391,20 +403,20 @@ TEST(RunDriver, ASteerIsCheckpointedWhereItTakesEffect) {
 }
 
 TEST(RunDriver, MemoryHoldsTheNewestSamplesAndTheFileAllOfThem) {
-  // A weeks-long run takes millions of samples: memory keeps the newest 4096, the time series
+  // A weeks-long run takes millions of samples: memory keeps the newest 256, the time series
   // every one.
   const auto dir = fresh_dir("many-samples");
   Scene s = tiny();
-  s.revolutions = 2.0;
-  s.output.sample_interval = 1e-4;  // every step: about 5,000 samples
+  s.revolutions = 0.3;
+  s.output.sample_interval = 1e-4;  // every step: about 750 samples
   s.output.checkpoint_interval = 10;
   RunDriver d(s, dir);
   ASSERT_EQ(d.run(), RunOutcome::kFinished);
   const auto ts = io::read_timeseries(dir / "timeseries.h5");
-  ASSERT_GT(ts.rows(), 4096u);
+  ASSERT_GT(ts.rows(), 256u);
   const auto kept = d.samples_since(0);
-  ASSERT_EQ(kept.size(), 4096u);
-  EXPECT_EQ(kept.front().step, ts.step[ts.rows() - 4096]);
+  ASSERT_EQ(kept.size(), 256u);
+  EXPECT_EQ(kept.front().step, ts.step[ts.rows() - 256]);
   EXPECT_EQ(kept.back().step, ts.step.back());
   fs::remove_all(dir);
 }

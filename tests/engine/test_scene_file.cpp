@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "grancyl/fill.hpp"
+#include "grancyl/observables.hpp"
 #include "grancyl/scene.hpp"
 #include "grancyl/scene_file.hpp"
 #include "grancyl/simulation.hpp"
@@ -598,6 +599,25 @@ std::string exactly(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
+}
+
+TEST(SceneFileErrors, AnAcceptedBinNeverGivesMoreThanTheBoundsBins) {
+  // At radial_bin = D / 100000 exactly, ceil(D / bin) is 100001 for D = 30, 7, 14 or 60 (the
+  // division rounds): accepted bins must give at most 100000 as the profiles count them.
+  for (const double D : {7.0, 14.0, 30.0, 60.0, 33.3}) {
+    for (const double f : {1.0, 1.0 + 1e-15, 1.0 - 1e-15}) {
+      const double bin = D / 100'000 * f, w = 120.0 / 100'000 * f;
+      Scene s;
+      try {
+        s = parse_scene(with_n("drum.diameter = " + exactly(D) + "\noutput.radial_bin = " +
+                               exactly(bin) + "\noutput.axial_bin = " + exactly(w)));
+      } catch (const SceneError&) {
+        continue;  // refused: fine
+      }
+      EXPECT_LE(std::ceil(s.drum.diameter / s.output.radial_bin), 100'000) << D << " " << bin;
+      EXPECT_LE(axial_slice_count(s.drum.length, s.output.axial_bin), 100'000) << w;
+    }
+  }
 }
 
 TEST(SceneFileErrors, DrumTooLargeForTheCellList) {

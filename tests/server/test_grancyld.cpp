@@ -755,7 +755,11 @@ TEST_F(GrancyldTest, StreamsSeeTheInterruptionBeforeShutdownEndsThem) {
   auto ectx = context(60), sctx = context(60);
   auto events = stub_->WatchEvents(ectx.get(), ereq);
   auto samples = stub_->WatchSamples(sctx.get(), sreq);
-  std::vector<v1::Event> seen;
+  // Both streams open at the server before the signal: each has sent its first backlog item.
+  std::vector<v1::Event> seen(1);
+  v1::Sample first;
+  ASSERT_TRUE(events->Read(&seen[0]));
+  ASSERT_TRUE(samples->Read(&first));
   std::thread reader([&] {
     v1::Event e;
     while (events->Read(&e)) seen.push_back(e);
@@ -765,7 +769,6 @@ TEST_F(GrancyldTest, StreamsSeeTheInterruptionBeforeShutdownEndsThem) {
     while (samples->Read(&s)) {
     }
   });
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // both streams open
   EXPECT_EQ(daemon_->terminate(), 0) << daemon_->log();
   reader.join();
   drain.join();
@@ -774,6 +777,52 @@ TEST_F(GrancyldTest, StreamsSeeTheInterruptionBeforeShutdownEndsThem) {
   EXPECT_TRUE(sst.ok()) << sst.error_code() << " " << sst.error_message();
   ASSERT_FALSE(seen.empty());
   EXPECT_EQ(seen.back().kind(), v1::EVENT_KIND_INTERRUPTED);
+}
+
+// A run whose checkpoints cannot be read (all damaged, or unreadable for now) is paused, not
+// failed for good: once a checkpoint is restored, ResumeRun continues it from there.
+TEST_F(GrancyldTest, UnreadableCheckpointsPauseTheRunUntilOneIsRestored) {
+  start_daemon();
+  submit("lost", tiny_scene(5.0, 0.1), true);
+  for (int i = 0; i < 1000 && get("lost").samples() < 3; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  v1::PauseRunRequest pause;
+  pause.set_run_id("lost");
+  pause.set_wait(true);
+  v1::RunInfo info;
+  auto ctx = context(60);
+  ASSERT_TRUE(stub_->PauseRun(ctx.get(), pause, &info).ok());
+  ASSERT_EQ(info.state(), v1::RUN_STATE_PAUSED);
+  // A new daemon: the run is rebuilt from its files when resumed (a paused run's driver would
+  // otherwise go on in memory).
+  EXPECT_EQ(daemon_->terminate(), 0);
+  start_daemon();
+  const fs::path ckpts = data_dir() / "runs" / "lost" / "checkpoints";
+  std::vector<std::pair<fs::path, std::string>> saved;
+  for (const auto& f : fs::directory_iterator(ckpts)) {
+    saved.emplace_back(f.path(), read_file(f.path()));
+    std::ofstream(f.path(), std::ios::binary | std::ios::trunc) << "damaged";
+  }
+  ASSERT_FALSE(saved.empty());
+  const auto resume = [&] {
+    v1::ResumeRunRequest req;
+    req.set_run_id("lost");
+    auto c = context();
+    const grpc::Status st = stub_->ResumeRun(c.get(), req, &info);
+    ASSERT_TRUE(st.ok()) << st.error_message();
+  };
+  resume();
+  const v1::RunInfo paused = wait_for("lost", {v1::RUN_STATE_PAUSED, v1::RUN_STATE_FAILED});
+  EXPECT_EQ(paused.state(), v1::RUN_STATE_PAUSED);
+  EXPECT_NE(paused.last_error().find("none can be read"), std::string::npos) << paused.last_error();
+  for (const auto& [file, bytes] : saved) std::ofstream(file, std::ios::binary) << bytes;
+  resume();
+  const v1::RunInfo done = wait_for("lost", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED});
+  EXPECT_EQ(done.state(), v1::RUN_STATE_FINISHED) << done.last_error();
+  bool resumed = false;
+  for (const auto& e : events("lost"))
+    resumed |= e.kind() == v1::EVENT_KIND_RESUMED && e.message().starts_with("resumed from");
+  EXPECT_TRUE(resumed);
 }
 
 // A pause that cannot complete before the call's deadline is answered by the server, in time

@@ -82,9 +82,16 @@ std::optional<CheckpointRotation::Found> CheckpointRotation::newest_readable(
   return std::nullopt;
 }
 
+void CheckpointRotation::ignore(const std::filesystem::path& file) {
+  ignored_.push_back(file);
+}
+
 void CheckpointRotation::prune() const {
   std::error_code ec;
   auto files = scan(dir_);
+  std::erase_if(files, [&](const auto& f) {
+    return std::find(ignored_.begin(), ignored_.end(), f.second) != ignored_.end();
+  });
   const auto keep = static_cast<std::size_t>(keep_);
   for (std::size_t k = 0; k + keep < files.size(); ++k)
     std::filesystem::remove(files[k].second, ec);

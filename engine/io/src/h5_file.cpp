@@ -697,6 +697,12 @@ void H5File::flush() {
 void H5File::sync() {
   flush();
   QuietErrors quiet;
+  // Only the POSIX (sec2) driver's handle is a file descriptor (HDF5_DRIVER may choose another,
+  // and in-memory files have none).
+  const hid_t fapl = H5Fget_access_plist(file_.get());
+  const bool sec2 = fapl >= 0 && H5Pget_driver(fapl) == H5FD_SEC2;
+  if (fapl >= 0) H5Pclose(fapl);
+  if (!sec2) return;
   void* handle = nullptr;
   if (H5Fget_vfd_handle(file_.get(), H5P_DEFAULT, &handle) < 0 || handle == nullptr)
     fail_write("", with_hdf5("no file descriptor to fsync"));

@@ -78,11 +78,18 @@ class CheckpointRotation {
   // silently resuming from an older one. nullopt: no usable checkpoint.
   std::optional<Found> newest_readable(const Scene& expected) const;
 
+  // Leaves `file` out of the rotation from now on: never counted among the newest `keep`,
+  // never removed. For a newer checkpoint a resume had to skip: it would otherwise outrank
+  // every new one and get them pruned; left in place (not renamed) since it may be only
+  // unreadable for now (permissions, a lock).
+  void ignore(const std::filesystem::path& file);
+
   // Removes all but the newest `keep` checkpoints and stray "*.h5.tmp" files.
   void prune() const;
 
  private:
   std::filesystem::path dir_;
+  std::vector<std::filesystem::path> ignored_;
   int keep_;
 };
 

@@ -49,6 +49,14 @@ class CheckpointMismatch : public std::runtime_error {
   std::string key_, stored_, expected_;
 };
 
+// Checkpoint files are present but none can be read (damaged, or unreadable for now:
+// permissions, a lock). Starting afresh would cut the run's time series and snapshots, so a
+// run refuses to; restoring a checkpoint (or its permissions) lets it resume.
+class NoReadableCheckpoint : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 // Where a damaged file is moved to keep what it holds: "<file>.damaged", or "<file>.damaged.2",
 // ".3", ... the first name not taken, so that a second damaged copy never replaces the first.
 std::filesystem::path damaged_name(const std::filesystem::path& file);

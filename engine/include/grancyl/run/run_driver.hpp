@@ -95,7 +95,7 @@ class RunDriver {
   std::uint64_t checkpoints_served() const;  // number of the last request a checkpoint served
   double particle_steps_per_second() const;  // over the last sample interval
   std::shared_ptr<const Frame> latest_frame() const;  // state at the last sample time
-  // Samples from `step` on among the newest 4096 in memory (timeseries.h5 holds every one).
+  // Samples from `step` on among the newest 256 in memory (timeseries.h5 holds every one).
   std::vector<Sample> samples_since(std::int64_t step) const;
   std::string last_error() const;
   std::filesystem::path run_dir() const;
