@@ -171,20 +171,40 @@ SurfaceProfile surface_profile(const ConfigView& c, double column, double slice_
   const double R = 0.5 * c.drum_diameter;
   const int ncol = std::max(1, static_cast<int>(std::ceil(2 * R / column)));
   const int nsl = axial_slice_count(c.drum_length, slice_width);
-  std::vector<double> top[3];  // small, big, either
-  for (auto& t : top) t.assign(static_cast<std::size_t>(ncol) * nsl, -INFINITY);
+  // Per cell and species (small, big, either) the highest and second-highest grain centre.
+  const std::size_t cells = static_cast<std::size_t>(ncol) * nsl;
+  std::vector<double> top[3], next[3];
+  for (int s = 0; s < 3; ++s) top[s].assign(cells, -INFINITY), next[s].assign(cells, -INFINITY);
+  std::vector<std::uint8_t> top_species(cells, 0);
   for (std::size_t i = 0; i < c.x.size(); ++i) {
     const int k = std::clamp(static_cast<int>((c.x[i] + R) / column), 0, ncol - 1);
     const int q = slice_of(c.z[i], c.drum_length, nsl);
     const std::size_t cell = static_cast<std::size_t>(q) * ncol + k;
-    for (int s : {c.species[i] ? 1 : 0, 2}) top[s][cell] = std::max(top[s][cell], c.y[i]);
+    const int sp = c.species[i] ? 1 : 0;
+    for (int s : {sp, 2}) {
+      if (c.y[i] > top[s][cell]) {
+        next[s][cell] = top[s][cell];
+        top[s][cell] = c.y[i];
+        if (s == 2) top_species[cell] = static_cast<std::uint8_t>(sp);
+      } else {
+        next[s][cell] = std::max(next[s][cell], c.y[i]);
+      }
+    }
   }
-  // A species is at the surface of a cell only if its top grain is within a grain of the
-  // cell's top: in a big band the small grains' top is a buried core, not the surface.
   const double reach = largest_diameter(c);
-  for (int s = 0; s < 2; ++s)
-    for (std::size_t cell = 0; cell < top[s].size(); ++cell)
+  for (std::size_t cell = 0; cell < cells; ++cell) {
+    // A grain in flight, more than a grain above everything else in its cell, is not the
+    // surface: drop it, for its species and as the cell's top.
+    if (top[2][cell] - next[2][cell] > reach) {
+      const int sp = top_species[cell];
+      top[sp][cell] = next[sp][cell];
+      top[2][cell] = next[2][cell];
+    }
+    // A species is at the surface of a cell only if its top grain is within a grain of the
+    // cell's top: in a big band the small grains' top is a buried core, not the surface.
+    for (int s = 0; s < 2; ++s)
       if (top[s][cell] < top[2][cell] - reach) top[s][cell] = -INFINITY;
+  }
   SurfaceProfile prof;
   prof.x.resize(ncol);
   prof.small.assign(ncol, NAN);

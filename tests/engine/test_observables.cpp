@@ -237,6 +237,9 @@ TEST(SurfaceProfile, BuriedGrainsOfOneSpeciesAreNotItsSurface) {
         c.add(x, y, 2.5 * q + 1.25, q >= 24 && y > -5);
     }
   }
+  // A big grain in flight, 3 above the bed in one cell of the small half, is not that cell's
+  // surface: it must neither count as big surface nor blank the small grains' surface there.
+  c.add(0.5, 3.0, 1.25, true);
   const auto prof = surface_profile(c.view(), 1.0, 2.5);
   int checked = 0;
   for (std::size_t k = 0; k < prof.x.size(); ++k) {

@@ -55,7 +55,8 @@ std::vector<double> radial_profile(const ConfigView& c, double depth_bin = 1.0);
 // Axially averaged surface height per species: height of the topmost particle centre of that
 // species in each x column and axial slice, where it is within one largest diameter of the
 // cell's topmost grain of either species (else buried, not surface), averaged over those
-// slices. Columns where the species never reaches the surface get NaN. x of column k is
+// slices; a grain more than one largest diameter above all others in its cell (in flight)
+// is dropped first. Columns where the species never reaches the surface get NaN. x of column k is
 // -D/2 + (k + 0.5) * column.
 struct SurfaceProfile {
   std::vector<double> x, small, big;
