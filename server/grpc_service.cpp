@@ -316,16 +316,20 @@ Status GrancylService::GetSamples(ServerContext* ctx, const v1::GetSamplesReques
       throw ServiceError(ErrorCode::kInvalidArgument, "max_samples: must be >= 0");
     SampleQuery q;
     q.since_step = req->has_since_step() ? req->since_step() : -1;
-    q.limit = req->max_samples();
+    // Read at most a page's worth from the registry, so that paging through a long run reads
+    // each sample once, not the whole rest of the run per page.
+    q.limit = bounded_read(req->max_samples());
     q.latest_only = req->latest_only();
     q.with_profiles = !req->omit_profiles();
     const RunCursor c = manager_.cursor(req->run_id());
     resp->set_state(to_proto(c.state));
     // Samples up to the client budget, then `truncated`: the client pages on with since_step.
-    resp->set_truncated(fill_page(
-        *resp->mutable_samples(), manager_.samples(req->run_id(), q),
+    const std::vector<Sample> batch = manager_.samples(req->run_id(), q);
+    const bool cut = fill_page(
+        *resp->mutable_samples(), batch,
         [&](const Sample& s, v1::Sample* m) { to_proto(s, q.with_profiles, m); },
-        static_cast<std::int64_t>(resp->ByteSizeLong()) + 2, client_budget()));
+        static_cast<std::int64_t>(resp->ByteSizeLong()) + 2, client_budget());
+    resp->set_truncated(cut || more_than_read(batch.size(), req->max_samples()));
     check_send_size(*resp, "one sample is larger than that: set omit_profiles");
     return Status::OK;
   });
@@ -455,10 +459,12 @@ Status GrancylService::GetEvents(ServerContext* ctx, const v1::GetEventsRequest*
     require_run_id(req->run_id());
     if (req->max_events() < 0)
       throw ServiceError(ErrorCode::kInvalidArgument, "max_events: must be >= 0");
-    resp->set_truncated(fill_page(
-        *resp->mutable_events(),
-        manager_.events(req->run_id(), req->after_seq(), req->max_events()),
-        [](const EventRecord& e, v1::Event* m) { to_proto(e, m); }, 0, client_budget()));
+    const std::vector<EventRecord> batch =
+        manager_.events(req->run_id(), req->after_seq(), bounded_read(req->max_events()));
+    const bool cut = fill_page(
+        *resp->mutable_events(), batch, [](const EventRecord& e, v1::Event* m) { to_proto(e, m); },
+        0, client_budget());
+    resp->set_truncated(cut || more_than_read(batch.size(), req->max_events()));
     return Status::OK;
   });
 }

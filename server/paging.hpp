@@ -4,6 +4,7 @@
 
 #include <google/protobuf/repeated_ptr_field.h>
 
+#include <algorithm>
 #include <cstdint>
 
 namespace grancyl::server {
@@ -23,6 +24,17 @@ bool fill_page(google::protobuf::RepeatedPtrField<Msg>& out, const Items& items,
     *out.Add() = std::move(msg);
   }
   return false;
+}
+
+// Items read from the registry for one page: what the client asked for (0: no limit), but
+// never more than kPageRead, so that paging through a long log reads each item once.
+inline constexpr std::int64_t kPageRead = 10'000;
+inline std::int64_t bounded_read(std::int64_t asked) {
+  return asked > 0 ? std::min(asked, kPageRead) : kPageRead;
+}
+// Whether a read of `got` items stopped at kPageRead while the client wanted more.
+inline bool more_than_read(std::size_t got, std::int64_t asked) {
+  return static_cast<std::int64_t>(got) == kPageRead && (asked == 0 || asked > kPageRead);
 }
 
 }  // namespace grancyl::server

@@ -517,6 +517,16 @@ TEST(Paging, PagesStayWithinTheBudgetAndLoseNothing) {
   }
 }
 
+TEST(Paging, RegistryReadsAreBoundedAndSayWhenMoreFollow) {
+  EXPECT_EQ(gs::bounded_read(0), gs::kPageRead);  // no limit asked: one page's worth
+  EXPECT_EQ(gs::bounded_read(20), 20);
+  EXPECT_EQ(gs::bounded_read(gs::kPageRead * 3), gs::kPageRead);
+  EXPECT_TRUE(gs::more_than_read(gs::kPageRead, 0));
+  EXPECT_TRUE(gs::more_than_read(gs::kPageRead, gs::kPageRead + 1));
+  EXPECT_FALSE(gs::more_than_read(gs::kPageRead, gs::kPageRead));  // exactly what was asked
+  EXPECT_FALSE(gs::more_than_read(5, 0));
+}
+
 TEST(Config, DefaultsFileAndFlags) {
   const gs::CommandLine plain = parse({});
   ASSERT_TRUE(plain.config.has_value());
