@@ -241,9 +241,9 @@ Scene scene_from_request(const v1::SubmitRunRequest& req, const std::filesystem:
   } catch (const SceneError& e) {
     throw invalid(e.key(), e.what());
   }
-  // Profile widths: the engine accepts any positive bin, but sizes its profiles by
-  // extent / bin, and a tiny bin overflows them (a bin of 1e-300 crashed the daemon). Every
-  // sample stores both profiles, so keep them to a sane size.
+  // Profile widths: the scene checks allow up to 100000 slices or bins (a bin of 1e-300 once
+  // crashed the daemon); every sample a client fetches carries both profiles, so this server
+  // keeps them to 4096.
   if (scene.drum.length / scene.output.axial_bin > kMaxProfileBins)
     throw invalid("output.axial_bin",
                   "output.axial_bin = " + format_number(scene.output.axial_bin) +

@@ -266,11 +266,15 @@ TEST_F(FileCorpus, TimeSeries) {
 // Scene files that a parser must accept although they look odd.
 // (Several are refused by grancyld's own checks instead: a run too long to count, profile
 // bins too fine. Omega = 0 is the scene file's own error now, range-omega-zero.toml with it.)
-const std::set<std::string> kOddButValid = {
-    "syntax-bom-and-crlf.toml",         "particles-too-dense.toml",
-    "range-huge-revolutions.toml",      "range-omega-huge.toml",
-    "range-radial-bin-tiny.toml",       "range-sample-interval-tiny.toml",
-    "range-subnormal-revolutions.toml", "schema-name-huge.toml"};
+// (range-radial-bin-tiny.toml, radial_bin = 1e-300, was one until the scene checks bounded
+// the profiles at 100000 bins: it is refused now, as the server always refused it.)
+const std::set<std::string> kOddButValid = {"syntax-bom-and-crlf.toml",
+                                            "particles-too-dense.toml",
+                                            "range-huge-revolutions.toml",
+                                            "range-omega-huge.toml",
+                                            "range-sample-interval-tiny.toml",
+                                            "range-subnormal-revolutions.toml",
+                                            "schema-name-huge.toml"};
 
 TEST(SceneCorpus, EveryFileIsASceneOrASceneError) {
   int accepted = 0, refused = 0;
