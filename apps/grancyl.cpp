@@ -42,6 +42,31 @@ std::string eta_text(double seconds) {
   return buf;
 }
 
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream f(p);
+  return std::string((std::istreambuf_iterator<char>(f)), {});
+}
+
+// The run writes its canonical scene to OUT/scene.toml. If that is the very file given, keep
+// the user's own text (comments and all) beside it as scene.toml.orig (.orig.2, ... for each
+// text not kept yet) rather than lose it.
+void keep_users_scene_text(const std::string& file, const std::string& out, const Scene& scene) {
+  std::error_code ec;
+  const std::filesystem::path stored = std::filesystem::path(out) / "scene.toml";
+  if (!std::filesystem::equivalent(file, stored, ec)) return;
+  const std::string text = slurp(file);
+  std::filesystem::path keep = stored.string() + ".orig";
+  bool kept = text == scene_to_toml(scene);
+  for (int k = 2; !kept && std::filesystem::exists(keep, ec); ++k) {
+    kept = slurp(keep) == text;
+    if (!kept) keep = stored.string() + ".orig." + std::to_string(k);
+  }
+  if (!kept && std::filesystem::copy_file(file, keep, ec))
+    std::printf(
+        "# %s is the run's own scene file, rewritten in canonical form; yours is kept as %s\n",
+        stored.string().c_str(), keep.string().c_str());
+}
+
 int cmd_run(const std::string& file, std::optional<double> revolutions, const std::string& out,
             int threads) {
   Scene scene = load_scene_file(file);
@@ -53,32 +78,7 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
               scene.name.c_str(), static_cast<long long>(q.n), scene.drum.diameter,
               scene.drum.length, scene.drum.omega, scene.dt, scene.revolutions, q.total_steps);
   std::printf("# output: %s\n", out.c_str());
-  // The run writes its canonical scene to OUT/scene.toml: if that is the file given, keep the
-  // user's own text (comments and all) beside it rather than overwrite it.
-  {
-    std::error_code ec;
-    const std::filesystem::path stored = std::filesystem::path(out) / "scene.toml";
-    if (std::filesystem::equivalent(file, stored, ec)) {
-      std::ifstream in(file);
-      const std::string text((std::istreambuf_iterator<char>(in)), {});
-      // scene.toml.orig, .orig.2, ...: a new copy whenever the text is one not kept yet.
-      const auto slurp = [](const std::filesystem::path& p) {
-        std::ifstream f(p);
-        return std::string((std::istreambuf_iterator<char>(f)), {});
-      };
-      std::filesystem::path keep = stored.string() + ".orig";
-      bool kept = text == scene_to_toml(scene);
-      for (int k = 2; !kept && std::filesystem::exists(keep, ec); ++k) {
-        kept = slurp(keep) == text;
-        if (!kept) keep = stored.string() + ".orig." + std::to_string(k);
-      }
-      if (!kept && std::filesystem::copy_file(file, keep, ec))
-        std::printf(
-            "# %s is the run's own scene file, rewritten in canonical form; yours is "
-            "kept as %s\n",
-            stored.string().c_str(), keep.string().c_str());
-    }
-  }
+  keep_users_scene_text(file, out, scene);
   for (const auto& w : scene_warnings(scene, q))
     std::fprintf(stderr, "warning: %s\n", w.line().c_str());
   const bool tty = isatty(STDERR_FILENO);
