@@ -1,8 +1,6 @@
-# grancyl-client: command-line client for grancyld, and the PNG plotting library it uses.
-add_subdirectory(plot)
-
+# grancyl-client: command-line client for grancyld. Its figures come from grancyl_plot (plot/).
 if(NOT TARGET grancyl_proto)
-  message(STATUS "grancyl-client: no grancyl_proto target, building the plot library only")
+  message(STATUS "grancyl-client: no grancyl_proto target, skipping client/")
   return()
 endif()
 

@@ -1,5 +1,5 @@
 # grancyl_render: pictures of the drum (docs/render.md). A z-buffered sphere renderer of its
-# own (libpng only), H5MD frame series, and the `render` command line (grancyl-render, and
+# own drawing into grancyl_plot's canvas (PNG files and text come from there), H5MD frame series, and the `render` command line (grancyl-render, and
 # grancyl-client render through add_render_subcommand).
 #
 # Inside the grancyl build this is add_subdirectory(render). It also configures on its own,
@@ -22,6 +22,7 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   find_package(Threads REQUIRED)
   set(GRANCYL_RENDER_STANDALONE ON)
   add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../engine ${CMAKE_BINARY_DIR}/engine)
+  add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../plot ${CMAKE_BINARY_DIR}/plot)
 endif()
 
 if(NOT TARGET grancyl_io)
@@ -29,13 +30,10 @@ if(NOT TARGET grancyl_io)
   return()
 endif()
 
-find_package(PNG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(OpenMP COMPONENTS CXX)
 
 add_library(grancyl_render
-  src/image.cpp
-  src/font5x7.cpp
   src/renderer.cpp
   src/series.cpp
   src/cli.cpp)
@@ -44,8 +42,8 @@ target_include_directories(grancyl_render PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(grancyl_render
-  PUBLIC grancyl_analysis grancyl_io
-  PRIVATE PNG::PNG CLI11::CLI11)
+  PUBLIC grancyl_analysis grancyl_io grancyl_plot
+  PRIVATE CLI11::CLI11)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(grancyl_render PRIVATE OpenMP::OpenMP_CXX)
 endif()

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "grancyl/io/h5md.hpp"
+#include "grancyl/plot/png_file.hpp"
 #include "grancyl/render/renderer.hpp"
 #include "grancyl/render/series.hpp"
 
@@ -145,7 +146,7 @@ int main(int argc, char** argv) {
       o.slice_thickness = 0.03 * drum.length;
       o.legend_lines = {"BENCH " + std::string(c.name)};
       double best = 1e30;
-      gr::Image img;
+      grancyl::plot::Canvas img(1, 1);
       for (int r = 0; r < repeat; ++r) {
         const auto t0 = std::chrono::steady_clock::now();
         img = gr::render(view, drum, o);
@@ -156,7 +157,7 @@ int main(int argc, char** argv) {
       if (!out.empty()) {
         const std::string f = out + "/" + c.name + "_ss" + std::to_string(ss) + ".png";
         const auto t0 = std::chrono::steady_clock::now();
-        gr::write_png(img, f);
+        grancyl::plot::write_png(f, img);
         std::printf("           png write  : %8.1f ms  %s\n", 1e3 * seconds_since(t0), f.c_str());
       }
     }

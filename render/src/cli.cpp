@@ -9,8 +9,11 @@
 #include <memory>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
+#include <utility>
 
 #include "grancyl/io/errors.hpp"
+#include "grancyl/plot/png_file.hpp"
 #include "grancyl/render/series.hpp"
 
 namespace grancyl::render {
@@ -58,6 +61,20 @@ void parse_range(const std::string& text, double L, std::optional<double>& lo,
   if (!a.empty()) lo = parse_length(a, L, what);
   if (!b.empty()) hi = parse_length(b, L, what);
   if (lo && hi && *lo > *hi) throw UsageError(what + ": lo > hi in '" + text + "'");
+}
+
+// "WxH", each side 16..16384.
+std::pair<int, int> parse_size(const std::string& text) {
+  int w = 0, h = 0;
+  char x = 0, extra = 0;
+  if (std::sscanf(text.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') ||
+      w < 16 || h < 16 || w > 16384 || h > 16384)
+    throw UsageError("--size: expected WxH (16..16384), got '" + text + "'");
+  return {w, h};
+}
+
+bool selecting(const RenderArgs& a) {
+  return a.select_frame != kUnsetFrame || !a.select_species.empty() || !a.select_z.empty();
 }
 
 std::optional<int> parse_species(const std::string& s, const std::string& what) {
@@ -204,6 +221,22 @@ void define_render_options(CLI::App& cmd, RenderArgs& a) {
   cmd.add_flag("-q,--quiet", a.quiet, "do not print the files written");
 }
 
+void check_render_args(const RenderArgs& a) {
+  if (a.info) return;
+  if (a.out.empty()) throw UsageError("--out is required");
+  parse_size(a.size);
+  if (!a.from.empty() &&
+      (a.from.size() != 3 || (a.from[0] == 0 && a.from[1] == 0 && a.from[2] == 0)))
+    throw UsageError("--from: expected a non-zero direction x,y,z");
+  if (selecting(a) && (!a.ids.empty() || !a.ids_file.empty()))
+    throw UsageError("use either --ids/--ids-file or --select-*");
+  if (!selecting(a) && !a.save_ids.empty())
+    throw UsageError("--save-ids needs a selection (--select-*)");
+  if (a.every > 0 && a.frame != kUnsetFrame) throw UsageError("use either --frame or --every");
+  if (a.every > 0 && a.out.extension() == ".png")
+    throw UsageError("--every writes a sequence: --out must be a directory");
+}
+
 int run_render(const RenderArgs& a, const std::string& program) {
   try {
     const io::H5mdReader reader(a.file);
@@ -212,28 +245,16 @@ int run_render(const RenderArgs& a, const std::string& program) {
       print_info(reader, a.file);
       return 0;
     }
-    if (a.out.empty()) throw UsageError("--out is required");
+    check_render_args(a);
     if (fi.frames == 0) throw UsageError(a.file.string() + ": no frames");
     const DrumGeometry drum = drum_of(fi);
     const double L = drum.length;
 
     RenderOptions o;
     o.view = *parse_view(a.view);
-    {
-      int w = 0, h = 0;
-      char x = 0, extra = 0;
-      if (std::sscanf(a.size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 ||
-          (x != 'x' && x != 'X') || w < 16 || h < 16 || w > 16384 || h > 16384)
-        throw UsageError("--size: expected WxH (16..16384), got '" + a.size + "'");
-      o.width = w;
-      o.height = h;
-    }
+    std::tie(o.width, o.height) = parse_size(a.size);
     o.supersample = a.supersample;
-    if (!a.from.empty()) {
-      if (a.from.size() != 3 || (a.from[0] == 0 && a.from[1] == 0 && a.from[2] == 0))
-        throw UsageError("--from: expected a non-zero direction x,y,z");
-      o.oblique_from = {a.from[0], a.from[1], a.from[2]};
-    }
+    if (!a.from.empty()) o.oblique_from = {a.from[0], a.from[1], a.from[2]};
     o.slice_z = parse_length(a.slice_at, L, "--slice-at");
     o.slice_thickness = parse_length(a.slice_width, L, "--slice-width");
     if (!(o.slice_thickness > 0)) throw UsageError("--slice-width must be positive");
@@ -255,10 +276,7 @@ int run_render(const RenderArgs& a, const std::string& program) {
     style.run_id = a.run_id.empty() ? run_id_of(reader, a.file) : a.run_id;
     if (a.colour != "species") style.scalar = *parse_scalar_field(a.colour);
 
-    const bool selecting =
-        a.select_frame != kUnsetFrame || !a.select_species.empty() || !a.select_z.empty();
-    if (selecting) {
-      if (!o.filters.ids.empty()) throw UsageError("use either --ids/--ids-file or --select-*");
+    if (selecting(a)) {
       const std::size_t k = frame_index(a.select_frame == kUnsetFrame ? 0 : a.select_frame,
                                         fi.frames, "--select-frame");
       Filters sel;
@@ -275,14 +293,9 @@ int run_render(const RenderArgs& a, const std::string& program) {
         for (std::uint32_t id : o.filters.ids) out << id << "\n";
         if (!out) throw std::runtime_error(a.save_ids.string() + ": cannot write");
       }
-    } else if (!a.save_ids.empty()) {
-      throw UsageError("--save-ids needs a selection (--select-*)");
     }
 
     if (a.every > 0) {
-      if (a.frame != kUnsetFrame) throw UsageError("use either --frame or --every");
-      if (a.out.extension() == ".png")
-        throw UsageError("--every writes a sequence: --out must be a directory");
       SeriesOptions s;
       s.first = a.first;
       if (a.last != kUnsetFrame) s.last = frame_index(a.last, fi.frames, "--last");
@@ -312,8 +325,8 @@ int run_render(const RenderArgs& a, const std::string& program) {
       std::snprintf(name, sizeof name, "frame_%06zu.png", k);
       file = a.out / name;
     }
-    const Image img = render_frame(reader, k, o, style);
-    write_png(img, file);
+    const plot::Canvas img = render_frame(reader, k, o, style);
+    plot::write_png(file, img);
     if (!a.quiet) std::printf("%s\n", file.c_str());
     return 0;
   } catch (const io::FileFormatError& e) {

@@ -13,8 +13,8 @@
 #include <omp.h>
 #endif
 
-#include "font5x7.hpp"
 #include "grancyl/observables.hpp"
+#include "grancyl/plot/text.hpp"
 
 namespace grancyl::render {
 namespace {
@@ -78,6 +78,14 @@ std::string fmt_num(double v) {
 std::string upper(std::string s) {
   for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
   return s;
+}
+
+// Legend text stays readable over bright grains: a shadow scale/2 pixels down and right first.
+void draw_text_shadowed(plot::Canvas& img, int x, int y, std::string_view s, int scale, Rgb ink,
+                        Rgb shadow) {
+  const int d = std::max(1, scale / 2);
+  plot::draw_text(img, x + d, y + d, s, shadow, scale);
+  plot::draw_text(img, x, y, s, ink, scale);
 }
 
 int worker_count(int requested) {
@@ -242,8 +250,8 @@ std::array<double, 2> RenderInfo::to_pixel(double x, double y, double z) const {
 
 // ---- the render ---------------------------------------------------------------------------
 
-Image render(const ParticleView& p, const DrumGeometry& drum, const RenderOptions& o,
-             RenderInfo* info_out) {
+plot::Canvas render(const ParticleView& p, const DrumGeometry& drum, const RenderOptions& o,
+                    RenderInfo* info_out) {
   const std::size_t n = p.size();
   if (p.y.size() != n || p.z.size() != n || (!p.diameter.empty() && p.diameter.size() != n) ||
       (!p.species.empty() && p.species.size() != n) || (!p.id.empty() && p.id.size() != n) ||
@@ -312,7 +320,7 @@ Image render(const ParticleView& p, const DrumGeometry& drum, const RenderOption
   Filters filters = o.filters;
   info.filter_text = describe(o, drum);
   const int margin = std::max(4, static_cast<int>(0.025 * std::min(W, H)));
-  const int line_h = font::kCellHeight * text_scale + 2 * text_scale;
+  const int line_h = plot::text_height(text_scale) + 3 * text_scale;
   const int legend_h = o.legend ? static_cast<int>(lines.size() + 1) * line_h + margin / 2 : 0;
   const double area_x0 = margin, area_x1 = W - margin;
   const double area_y0 = margin + legend_h, area_y1 = H - margin;
@@ -419,7 +427,7 @@ Image render(const ParticleView& p, const DrumGeometry& drum, const RenderOption
     for (int b = b0; b <= b1; ++b) band_discs[b].push_back(static_cast<std::int32_t>(k));
   }
 
-  Image img(W, H, o.background);
+  plot::Canvas img(W, H, o.background);
   std::vector<float> front;  // nearest depth per output pixel (output pixel units), for outline
   if (o.outline) front.assign(static_cast<std::size_t>(W) * H, -INFINITY);
   const bool want_visible = info_out != nullptr;
@@ -510,7 +518,7 @@ Image render(const ParticleView& p, const DrumGeometry& drum, const RenderOption
               fr = std::max(fr, depth[q]);
             }
           const std::size_t o_idx = static_cast<std::size_t>(y) * W + x;
-          std::uint8_t* px = &img.rgb[o_idx * 3];
+          std::uint8_t* px = img.pixel_data() + o_idx * 3;
           for (int j = 0; j < 3; ++j)
             px[j] = static_cast<std::uint8_t>(std::min(255.0f, acc[j] * out_scale + 0.5f));
           if (o.outline) front[o_idx] = fr / static_cast<float>(ss);
@@ -571,27 +579,26 @@ Image render(const ParticleView& p, const DrumGeometry& drum, const RenderOption
     const Rgb ink{225, 226, 232}, shadow{0, 0, 0};
     int y = margin;
     for (const std::string& l : lines) {
-      font::draw_text_shadowed(img, margin, y, upper(l), text_scale, ink, shadow);
+      draw_text_shadowed(img, margin, y, upper(l), text_scale, ink, shadow);
       y += line_h;
     }
     if (o.colour == ColourMode::kScalar) {
       // Colour bar at the top right: label, min, gradient, max.
-      const int bar_w = 180 * text_scale, bar_h = font::text_height(text_scale);
+      const int bar_w = 180 * text_scale, bar_h = plot::text_height(text_scale);
       const std::string lo = fmt_num(smin), hi = fmt_num(smax);
-      const int x_hi = W - margin - font::text_width(hi, text_scale);
+      const int x_hi = W - margin - plot::text_width(hi, text_scale);
       const int bar_x1 = x_hi - 3 * text_scale, bar_x0 = bar_x1 - bar_w;
-      const int x_lo = bar_x0 - 3 * text_scale - font::text_width(lo, text_scale);
-      font::draw_text_shadowed(img, x_hi, margin, hi, text_scale, ink, shadow);
-      font::draw_text_shadowed(img, x_lo, margin, lo, text_scale, ink, shadow);
+      const int x_lo = bar_x0 - 3 * text_scale - plot::text_width(lo, text_scale);
+      draw_text_shadowed(img, x_hi, margin, hi, text_scale, ink, shadow);
+      draw_text_shadowed(img, x_lo, margin, lo, text_scale, ink, shadow);
       for (int bx = std::max(0, bar_x0); bx < std::min(W, bar_x1); ++bx) {
         const Rgb c = colour_map(static_cast<double>(bx - bar_x0) / std::max(1, bar_w - 1));
         for (int by = margin; by < std::min(H, margin + bar_h); ++by) img.set(bx, by, c);
       }
       if (!o.scalar_label.empty()) {
         const std::string lab = upper(o.scalar_label);
-        font::draw_text_shadowed(
-            img, x_lo - 2 * font::kCellWidth * text_scale - font::text_width(lab, text_scale),
-            margin, lab, text_scale, ink, shadow);
+        draw_text_shadowed(img, x_lo - plot::text_width("  " + lab, text_scale), margin, lab,
+                           text_scale, ink, shadow);
       }
     }
   }

@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "grancyl/plot/png_file.hpp"
+
 namespace grancyl::render {
 
 ParticleView view_of(const io::SnapshotFrame& f) {
@@ -125,8 +127,8 @@ std::vector<std::uint32_t> select_ids(const io::SnapshotFrame& frame, const Drum
   return ids;
 }
 
-Image render_frame(const io::H5mdReader& reader, std::size_t index, RenderOptions options,
-                   const FrameStyle& style, RenderInfo* info) {
+plot::Canvas render_frame(const io::H5mdReader& reader, std::size_t index, RenderOptions options,
+                          const FrameStyle& style, RenderInfo* info) {
   const io::SnapshotInfo& fi = reader.info();
   if (index >= fi.frames)
     throw std::invalid_argument("frame " + std::to_string(index) + " not in the file (" +
@@ -200,11 +202,11 @@ int render_file_series(const std::filesystem::path& h5md, const std::filesystem:
   if (ec) throw std::runtime_error(out_dir.string() + ": cannot create (" + ec.message() + ")");
   int written = 0;
   for (std::size_t k = series.first; k <= last; k += every_k) {
-    const Image img = render_frame(reader, k, options, series.style);
+    const plot::Canvas img = render_frame(reader, k, options, series.style);
     char name[32];
     std::snprintf(name, sizeof name, "%06d.png", written);
     const std::filesystem::path file = out_dir / (series.prefix + name);
-    write_png(img, file);
+    plot::write_png(file, img);
     if (series.on_written) series.on_written(static_cast<std::size_t>(written), k, file);
     ++written;
   }

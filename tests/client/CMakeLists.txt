@@ -1,15 +1,7 @@
-# grancyl-client tests: the plotting library and the client's pure parts (unit), the client
+# grancyl-client tests: the client's pure parts (unit), the client
 # binary without a server (unit) and against a real grancyld on a loopback port (integration,
 # when that target exists).
 find_package(PNG REQUIRED)
-
-if(TARGET grancyl_plot)
-  add_executable(test_plot
-    test_plot_primitives.cpp
-    test_plot_figures.cpp)
-  target_link_libraries(test_plot PRIVATE grancyl_plot PNG::PNG GTest::gtest_main)
-  gtest_discover_tests(test_plot PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
-endif()
 
 if(TARGET grancyl_client_core)
   add_executable(test_client_units test_client_units.cpp)
@@ -28,6 +20,9 @@ if(TARGET grancyl_client_core)
   target_compile_definitions(test_client_cli PRIVATE
     GRANCYL_CLIENT_BIN="$<TARGET_FILE:grancyl-client>")
   add_dependencies(test_client_cli grancyl-client)
+  if(TARGET grancyl_render)
+    target_compile_definitions(test_client_cli PRIVATE GRANCYL_TEST_HAVE_RENDER)
+  endif()
   gtest_discover_tests(test_client_cli PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
   if(TARGET grancyld)

@@ -11,10 +11,11 @@
 #include <string>
 #include <vector>
 
-#include "grancyl/render/image.hpp"
+#include "grancyl/plot/png_file.hpp"
 #include "grancyl/render/renderer.hpp"
 
 namespace gr = grancyl::render;
+namespace gp = grancyl::plot;
 
 namespace {
 
@@ -115,41 +116,18 @@ Hue scalar_hue(gr::Rgb c) {
   return Hue::kOther;
 }
 
-gr::Image png_round_trip(const gr::Image& img, const Scratch& dir, const std::string& name) {
-  gr::write_png(img, dir / name);
-  return gr::read_png(dir / name);
+gp::Canvas png_round_trip(const gp::Canvas& img, const Scratch& dir, const std::string& name) {
+  gp::write_png(dir / name, img);
+  return gp::read_png(dir / name);
 }
 
 }  // namespace
-
-TEST(Png, RoundTripIsExact) {
-  Scratch dir;
-  gr::Image img(7, 5, {1, 2, 3});
-  img.set(0, 0, {255, 0, 128});
-  img.set(6, 4, {9, 200, 77});
-  const gr::Image back = png_round_trip(img, dir, "a.png");
-  EXPECT_EQ(back.width, 7);
-  EXPECT_EQ(back.height, 5);
-  EXPECT_EQ(back.rgb, img.rgb);
-  EXPECT_FALSE(std::filesystem::exists(dir / "a.png.part"));
-}
-
-TEST(Png, ErrorsNameTheFile) {
-  Scratch dir;
-  try {
-    gr::read_png(dir / "missing.png");
-    FAIL() << "no exception";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("missing.png"), std::string::npos);
-  }
-  EXPECT_THROW(gr::write_png(gr::Image(4, 4), dir / "no-dir" / "x.png"), std::runtime_error);
-}
 
 TEST(Render, TopViewShowsTheTwoBandsInTheirHalves) {
   Scratch dir;
   const Bed bed = two_band_bed();
   gr::RenderInfo info;
-  const gr::Image img =
+  const gp::Canvas img =
       png_round_trip(gr::render(bed.view(), kDrum, plain(gr::View::kTop), &info), dir, "t.png");
   ASSERT_TRUE(info.surface_fitted);
   EXPECT_NEAR(info.surface_slope, 0.4, 0.1);
@@ -158,9 +136,9 @@ TEST(Render, TopViewShowsTheTwoBandsInTheirHalves) {
   EXPECT_DOUBLE_EQ(info.right[2], 1.0);
 
   long silver[2] = {0, 0}, gold[2] = {0, 0}, other = 0;
-  for (int y = 0; y < img.height; ++y)
-    for (int x = 0; x < img.width; ++x) {
-      const int half = x < img.width / 2 ? 0 : 1;
+  for (int y = 0; y < img.height(); ++y)
+    for (int x = 0; x < img.width(); ++x) {
+      const int half = x < img.width() / 2 ? 0 : 1;
       switch (paper_hue(img.at(x, y))) {
         case Hue::kSilver:
           ++silver[half];
@@ -175,8 +153,8 @@ TEST(Render, TopViewShowsTheTwoBandsInTheirHalves) {
       }
       // Exact: the particle seen left of the middle is big, right of it small (one column of
       // slack where the bands meet).
-      const std::int32_t k = info.visible[static_cast<std::size_t>(y) * img.width + x];
-      if (k >= 0 && std::abs(x - img.width / 2) > 4) {
+      const std::int32_t k = info.visible[static_cast<std::size_t>(y) * img.width() + x];
+      if (k >= 0 && std::abs(x - img.width() / 2) > 4) {
         EXPECT_EQ(bed.species[k], half == 0 ? 1 : 0) << "pixel " << x << "," << y;
       }
     }
@@ -197,12 +175,12 @@ TEST(Render, SpeciesFilterLeavesNoPixelOfTheOtherColour) {
       gr::RenderOptions o = plain(v);
       o.filters.species = s;
       gr::RenderInfo info;
-      const gr::Image img = png_round_trip(gr::render(bed.view(), kDrum, o, &info), dir, "s.png");
+      const gp::Canvas img = png_round_trip(gr::render(bed.view(), kDrum, o, &info), dir, "s.png");
       EXPECT_EQ(info.drawn,
                 static_cast<std::size_t>(std::count(bed.species.begin(), bed.species.end(), s)));
       long wanted = 0, unwanted = 0;
-      for (int y = 0; y < img.height; ++y)
-        for (int x = 0; x < img.width; ++x) {
+      for (int y = 0; y < img.height(); ++y)
+        for (int x = 0; x < img.width(); ++x) {
           const Hue h = paper_hue(img.at(x, y));
           if (h == (s == 1 ? Hue::kSilver : Hue::kGold)) ++wanted;
           if (h == (s == 1 ? Hue::kGold : Hue::kSilver)) ++unwanted;
@@ -231,10 +209,10 @@ TEST(Render, SliceShowsOnlyParticlesInsideIt) {
   o.scalar_min = 0;
   o.scalar_max = 1;
   gr::RenderInfo info;
-  const gr::Image img = png_round_trip(gr::render(bed.view(), kDrum, o, &info), dir, "sl.png");
+  const gp::Canvas img = png_round_trip(gr::render(bed.view(), kDrum, o, &info), dir, "sl.png");
   long blue = 0, red = 0;
-  for (int y = 0; y < img.height; ++y)
-    for (int x = 0; x < img.width; ++x) {
+  for (int y = 0; y < img.height(); ++y)
+    for (int x = 0; x < img.width(); ++x) {
       const Hue h = scalar_hue(img.at(x, y));
       blue += h == Hue::kBlue;
       red += h == Hue::kRed;
@@ -256,10 +234,10 @@ TEST(Render, SliceShowsOnlyParticlesInsideIt) {
   ob.scalar_max = 1;
   ob.filters.z_min = zc - 0.5 * t;
   ob.filters.z_max = zc + 0.5 * t;
-  const gr::Image img2 = gr::render(bed.view(), kDrum, ob, &info);
+  const gp::Canvas img2 = gr::render(bed.view(), kDrum, ob, &info);
   red = blue = 0;
-  for (int y = 0; y < img2.height; ++y)
-    for (int x = 0; x < img2.width; ++x) {
+  for (int y = 0; y < img2.height(); ++y)
+    for (int x = 0; x < img2.width(); ++x) {
       const Hue h = scalar_hue(img2.at(x, y));
       blue += h == Hue::kBlue;
       red += h == Hue::kRed;
@@ -306,11 +284,11 @@ TEST(Render, NearSphereOccludesFarOne) {
     if (!near_first) b.add(0, 0, 30, 4, 0);
     const std::int32_t near = near_first ? 0 : 1, far = 1 - near;
     gr::RenderInfo info;
-    const gr::Image img = gr::render(b.view(), kDrum, plain(gr::View::kAxial), &info);
+    const gp::Canvas img = gr::render(b.view(), kDrum, plain(gr::View::kAxial), &info);
     auto seen_at = [&](double x, double y, double z) {
       const auto p = info.to_pixel(x, y, z);
       return info
-          .visible[static_cast<std::size_t>(p[1]) * img.width + static_cast<std::size_t>(p[0])];
+          .visible[static_cast<std::size_t>(p[1]) * img.width() + static_cast<std::size_t>(p[0])];
     };
     EXPECT_EQ(seen_at(0, 0, 0), near);
     EXPECT_EQ(paper_hue(img.at(static_cast<int>(info.to_pixel(0, 0, 0)[0]),
@@ -330,11 +308,11 @@ TEST(Render, IntersectingSpheresUsePerPixelDepth) {
   b.add(1, 0, 19, 4, 1);  // B: radius 2, centre depth 19
   gr::RenderInfo info;
   gr::RenderOptions o = plain(gr::View::kAxial);
-  const gr::Image img = gr::render(b.view(), kDrum, o, &info);
+  const gp::Canvas img = gr::render(b.view(), kDrum, o, &info);
   auto seen_at = [&](double x) {
     const auto p = info.to_pixel(x, 0, 0);
     return info
-        .visible[static_cast<std::size_t>(p[1]) * img.width + static_cast<std::size_t>(p[0])];
+        .visible[static_cast<std::size_t>(p[1]) * img.width() + static_cast<std::size_t>(p[0])];
   };
   EXPECT_EQ(seen_at(0.0), 0);   // depth A 22.0, B 20.7
   EXPECT_EQ(seen_at(1.95), 1);  // depth A 20.44, B 20.76
@@ -358,10 +336,10 @@ TEST(Render, ThreadCountDoesNotChangeThePicture) {
   o.outline = true;
   o.legend = true;
   o.legend_lines = {"RUN X", "REV 12.5"};
-  const gr::Image one = gr::render(bed.view(), kDrum, o);
+  const gp::Canvas one = gr::render(bed.view(), kDrum, o);
   o.threads = 2;
-  const gr::Image two = gr::render(bed.view(), kDrum, o);
-  EXPECT_EQ(one.rgb, two.rgb);
+  const gp::Canvas two = gr::render(bed.view(), kDrum, o);
+  EXPECT_EQ(one.rgb(), two.rgb());
 }
 
 TEST(Render, OutlineAndLegendAreDrawn) {
@@ -369,7 +347,7 @@ TEST(Render, OutlineAndLegendAreDrawn) {
   gr::RenderOptions o = plain(gr::View::kOblique);
   o.outline = true;
   gr::RenderInfo info;
-  const gr::Image img = gr::render(empty.view(), kDrum, o, &info);
+  const gp::Canvas img = gr::render(empty.view(), kDrum, o, &info);
   // The near silhouette line at the drum's middle.
   const double th = std::atan2(-info.toward[0], info.toward[1]);
   long lit = 0;
@@ -383,11 +361,11 @@ TEST(Render, OutlineAndLegendAreDrawn) {
   }
   EXPECT_GT(lit, 2);
   // Nothing but background far from the outline.
-  EXPECT_EQ(img.at(2, img.height - 2), o.background);
+  EXPECT_EQ(img.at(2, img.height() - 2), o.background);
 
   o.legend = true;
   o.legend_lines = {"RUN A", "REV 1620.0"};
-  const gr::Image with_legend = gr::render(empty.view(), kDrum, o, &info);
+  const gp::Canvas with_legend = gr::render(empty.view(), kDrum, o, &info);
   long text = 0;
   for (int y = 0; y < 40; ++y)
     for (int x = 0; x < 200; ++x) text += with_legend.at(x, y).r > 200;

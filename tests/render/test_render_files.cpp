@@ -11,12 +11,13 @@
 #include <vector>
 
 #include "grancyl/io/h5md.hpp"
+#include "grancyl/plot/png_file.hpp"
 #include "grancyl/render/cli.hpp"
-#include "grancyl/render/image.hpp"
 #include "grancyl/render/series.hpp"
 #include "grancyl/scene.hpp"
 
 namespace gr = grancyl::render;
+namespace gp = grancyl::plot;
 namespace io = grancyl::io;
 
 namespace {
@@ -110,9 +111,9 @@ TEST(Series, EveryKthFrameBecomesANumberedSequence) {
   EXPECT_EQ(n, 3);
   EXPECT_EQ(frames_seen, (std::vector<std::size_t>{0, 2, 4}));
   for (const char* name : {"frame_000000.png", "frame_000001.png", "frame_000002.png"}) {
-    const gr::Image img = gr::read_png(dir / "out" / name);
-    EXPECT_EQ(img.width, 320);
-    EXPECT_EQ(img.height, 180);
+    const gp::Canvas img = gp::read_png(dir / "out" / name);
+    EXPECT_EQ(img.width(), 320);
+    EXPECT_EQ(img.height(), 180);
   }
   EXPECT_FALSE(std::filesystem::exists(dir / "out" / "frame_000003.png"));
   EXPECT_THROW(gr::render_file_series(file, dir / "o2", 0, small_options(gr::View::kTop)),
@@ -164,14 +165,14 @@ TEST(Series, ScalarColouringFromTheFrame) {
   style.scalar = gr::ScalarField::kAxialVelocity;
   style.run_id = "demo";
   gr::RenderInfo info;
-  const gr::Image img = gr::render_frame(reader, 1, small_options(gr::View::kAxial), style, &info);
+  const gp::Canvas img = gr::render_frame(reader, 1, small_options(gr::View::kAxial), style, &info);
   // vz = 0.1 x: low (blue) on the left, high (red) on the right of the axial view.
   long left_red = 0, right_red = 0;
-  for (int y = 40; y < img.height; ++y)
-    for (int x = 0; x < img.width; ++x) {
+  for (int y = 40; y < img.height(); ++y)
+    for (int x = 0; x < img.width(); ++x) {
       const gr::Rgb c = img.at(x, y);
       if (c.r > 1.5 * c.b && c.r > 1.5 * c.g && c.r > 60)
-        (x < img.width / 2 ? left_red : right_red)++;
+        (x < img.width() / 2 ? left_red : right_red)++;
     }
   EXPECT_GT(right_red, 200);
   EXPECT_EQ(left_red, 0);
@@ -188,9 +189,9 @@ TEST(Cli, SingleFrameSeriesAndErrors) {
   EXPECT_EQ(run_cli({file, "-o", one, "--view", "top", "--size", "320x200", "--species", "big",
                      "--supersample", "1", "-q"}),
             0);
-  const gr::Image img = gr::read_png(one);
-  EXPECT_EQ(img.width, 320);
-  EXPECT_EQ(img.height, 200);
+  const gp::Canvas img = gp::read_png(one);
+  EXPECT_EQ(img.width(), 320);
+  EXPECT_EQ(img.height(), 200);
 
   // A directory output names the file after the frame index; negative frames count back.
   EXPECT_EQ(run_cli({file, "-o", (dir / "d").string(), "--frame", "-2", "--view", "slice",
@@ -239,5 +240,5 @@ TEST(Cli, SubcommandForAParentProgram) {
   app.parse(static_cast<int>(argv.size()), argv.data());
   ASSERT_TRUE(action);
   EXPECT_EQ(action(), 0);
-  EXPECT_EQ(gr::read_png(out).width, 160);
+  EXPECT_EQ(gp::read_png(out).width(), 160);
 }

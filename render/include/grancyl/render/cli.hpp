@@ -59,6 +59,11 @@ struct RenderArgs {
 // Declares the options on cmd (a subcommand or a whole program).
 void define_render_options(CLI::App& cmd, RenderArgs& args);
 
+// The checks that need no input file (--out given, --size, --from, option combinations), so
+// that a caller can make them before it fetches the file. Throws std::invalid_argument naming
+// the option. run_render makes them too.
+void check_render_args(const RenderArgs& args);
+
 // Runs a parsed command line; messages go to stderr prefixed by `program`. Returns 0, 2 for
 // a usage error or an unreadable input file, 1 when an output cannot be written.
 int run_render(const RenderArgs& args, const std::string& program = "grancyl-render");

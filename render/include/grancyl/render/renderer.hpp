@@ -15,9 +15,11 @@
 #include <string_view>
 #include <vector>
 
-#include "grancyl/render/image.hpp"
+#include "grancyl/plot/canvas.hpp"
 
 namespace grancyl::render {
+
+using plot::Rgb;
 
 // One configuration, read-only; all spans have the same length except those left empty.
 struct ParticleView {
@@ -113,8 +115,8 @@ struct RenderInfo {
 
 // Renders one configuration. Throws std::invalid_argument for unusable options (size, spans of
 // different lengths, kScalar without scalars).
-Image render(const ParticleView& particles, const DrumGeometry& drum, const RenderOptions& options,
-             RenderInfo* info = nullptr);
+plot::Canvas render(const ParticleView& particles, const DrumGeometry& drum,
+                    const RenderOptions& options, RenderInfo* info = nullptr);
 
 // Which particles pass the filters (one flag per particle).
 std::vector<std::uint8_t> filter_mask(const ParticleView& particles, const DrumGeometry& drum,

@@ -50,8 +50,8 @@ std::string run_id_of(const io::H5mdReader& reader, const std::filesystem::path&
 // Renders frame `index` of an open file: drum from the file, legend lines from the style,
 // scalars computed as asked (options.colour is set to kScalar when style.scalar is not kNone).
 // Throws io::FileFormatError, std::invalid_argument (kSpeed without velocities, bad index).
-Image render_frame(const io::H5mdReader& reader, std::size_t index, RenderOptions options,
-                   const FrameStyle& style = {}, RenderInfo* info = nullptr);
+plot::Canvas render_frame(const io::H5mdReader& reader, std::size_t index, RenderOptions options,
+                          const FrameStyle& style = {}, RenderInfo* info = nullptr);
 
 // Ids of the particles of a frame that pass the filters, ascending: a set to follow into
 // later frames through Filters::ids.

@@ -1,7 +1,9 @@
 // Canvas, font, axes and colour-map building blocks of grancyl_plot.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
+#include <string>
 
 #include "grancyl/plot/axes.hpp"
 #include "grancyl/plot/canvas.hpp"
@@ -105,7 +107,47 @@ TEST(PlotPng, RoundTrip) {
   EXPECT_EQ(back.width(), 7);
   EXPECT_EQ(back.height(), 5);
   EXPECT_EQ(back.rgb(), c.rgb());
+  EXPECT_FALSE(std::filesystem::exists(path.string() + ".part"));
   std::filesystem::remove(path);
   EXPECT_THROW(gp::write_png("/nonexistent-dir/x.png", c), std::runtime_error);
   EXPECT_THROW(gp::read_png("/nonexistent-dir/x.png"), std::runtime_error);
+}
+
+TEST(PlotPng, ErrorsNameTheFile) {
+  const auto dir = std::filesystem::path(::testing::TempDir());
+  try {
+    gp::read_png(dir / "grancyl_plot_missing.png");
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("grancyl_plot_missing.png"), std::string::npos);
+  }
+}
+
+// A failed write leaves the file that was there, whole, and no .part beside it: the picture
+// a user is watching is replaced only by a complete one.
+TEST(PlotPng, FailedWriteKeepsTheOldFile) {
+  const auto path = std::filesystem::path(::testing::TempDir()) / "grancyl_plot_keep.png";
+  gp::Canvas old(3, 2, gp::colours::kRed);
+  gp::write_png(path, old);
+  // A directory where the .part file would go makes the write fail before the rename.
+  const auto part = std::filesystem::path(path.string() + ".part");
+  std::filesystem::create_directory(part);
+  EXPECT_THROW(gp::write_png(path, gp::Canvas(5, 5)), std::runtime_error);
+  EXPECT_EQ(gp::read_png(path).rgb(), old.rgb());
+  std::filesystem::remove(part);
+  std::filesystem::remove(path);
+}
+
+TEST(PlotCanvas, BlendMixesByWeightAndIsClipped) {
+  gp::Canvas c(4, 4, gp::Rgb{0, 0, 0});
+  c.blend(1, 1, gp::Rgb{200, 100, 50}, 0.5);
+  EXPECT_EQ(c.at(1, 1), (gp::Rgb{100, 50, 25}));
+  c.blend(2, 2, gp::Rgb{200, 100, 50}, 3.0);  // weight clamped to 1
+  EXPECT_EQ(c.at(2, 2), (gp::Rgb{200, 100, 50}));
+  c.blend(3, 3, gp::Rgb{200, 100, 50}, std::nan(""));  // not a weight: unchanged
+  EXPECT_EQ(c.at(3, 3), (gp::Rgb{0, 0, 0}));
+  c.set_clip({0, 0, 1, 1});
+  c.blend(1, 1, gp::colours::kWhite, 1.0);  // outside the clip: unchanged
+  EXPECT_EQ(c.at(1, 1), (gp::Rgb{100, 50, 25}));
+  c.blend(-1, 0, gp::colours::kWhite, 1.0);  // off the canvas: ignored
 }

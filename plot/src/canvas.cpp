@@ -40,6 +40,15 @@ void Canvas::set(int x, int y, Rgb c) {
   pixels_[i + 2] = c.b;
 }
 
+void Canvas::blend(int x, int y, Rgb c, double alpha) {
+  if (!clip_.contains(x, y) || !(alpha > 0)) return;
+  alpha = std::min(alpha, 1.0);
+  std::uint8_t* p = &pixels_[(static_cast<std::size_t>(y) * width_ + x) * 3];
+  const std::uint8_t src[3] = {c.r, c.g, c.b};
+  for (int k = 0; k < 3; ++k)
+    p[k] = static_cast<std::uint8_t>(std::lround(p[k] + alpha * (src[k] - p[k])));
+}
+
 void Canvas::fill_rect(Rect r, Rgb c) {
   const int x0 = std::max(r.x0, clip_.x0), x1 = std::min(r.x1, clip_.x1);
   const int y0 = std::max(r.y0, clip_.y0), y1 = std::min(r.y1, clip_.y1);

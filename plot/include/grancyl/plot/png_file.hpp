@@ -7,10 +7,12 @@
 
 namespace grancyl::plot {
 
-// Writes the canvas; throws std::runtime_error with libpng's message on failure.
+// Writes the canvas as 8-bit RGB. The file appears complete or not at all (written as
+// PATH.part, then renamed). Throws std::runtime_error naming the file on failure.
 void write_png(const std::filesystem::path& path, const Canvas& canvas);
 
-// Reads any PNG libpng understands, converted to 8-bit RGB (for tests and tools).
+// Reads any PNG libpng understands (8 or 16 bit, grey, palette, RGB, alpha dropped) as 8-bit
+// RGB, for tests and tools.
 Canvas read_png(const std::filesystem::path& path);
 
 }  // namespace grancyl::plot

@@ -1,10 +1,13 @@
+// Canvas <-> PNG through libpng's simplified API (png_image_*).
 #include "grancyl/plot/png_file.hpp"
 
 #include <png.h>
 
+#include <algorithm>
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <system_error>
 #include <vector>
 
 namespace grancyl::plot {
@@ -16,9 +19,23 @@ void write_png(const std::filesystem::path& path, const Canvas& canvas) {
   image.width = static_cast<png_uint_32>(canvas.width());
   image.height = static_cast<png_uint_32>(canvas.height());
   image.format = PNG_FORMAT_RGB;
-  if (!png_image_write_to_file(&image, path.c_str(), 0, canvas.rgb().data(), 0, nullptr)) {
+#ifdef PNG_IMAGE_FLAG_FAST
+  image.flags |= PNG_IMAGE_FLAG_FAST;  // a few percent bigger, several times faster
+#endif
+  // Written beside the target and renamed, so that a reader (or a crash) never sees half a file.
+  std::filesystem::path part = path;
+  part += ".part";
+  std::error_code ec;
+  if (!png_image_write_to_file(&image, part.c_str(), 0, canvas.rgb().data(), 0, nullptr)) {
     const std::string message = image.message;
     png_image_free(&image);
+    std::filesystem::remove(part, ec);
+    throw std::runtime_error("cannot write " + path.string() + ": " + message);
+  }
+  std::filesystem::rename(part, path, ec);
+  if (ec) {
+    const std::string message = ec.message();
+    std::filesystem::remove(part, ec);
     throw std::runtime_error("cannot write " + path.string() + ": " + message);
   }
 }
@@ -37,11 +54,7 @@ Canvas read_png(const std::filesystem::path& path) {
     throw std::runtime_error("cannot decode " + path.string() + ": " + message);
   }
   Canvas canvas(static_cast<int>(image.width), static_cast<int>(image.height));
-  for (int y = 0; y < canvas.height(); ++y)
-    for (int x = 0; x < canvas.width(); ++x) {
-      const std::size_t i = (static_cast<std::size_t>(y) * image.width + x) * 3;
-      canvas.set(x, y, {buffer[i], buffer[i + 1], buffer[i + 2]});
-    }
+  std::copy(buffer.begin(), buffer.end(), canvas.pixel_data());
   return canvas;
 }
 

@@ -41,11 +41,16 @@ class Canvas {
   int height() const { return height_; }
   Rgb at(int x, int y) const;  // throws std::out_of_range off the canvas
   const std::vector<std::uint8_t>& rgb() const { return pixels_; }  // rows top-down, RGB
+  // The same bytes, writable, for code that fills whole rows itself (the sphere renderer);
+  // writes through it ignore the clip rectangle.
+  std::uint8_t* pixel_data() { return pixels_.data(); }
 
   void set_clip(Rect clip);  // intersected with the canvas
   void reset_clip();
 
   void set(int x, int y, Rgb c);
+  // Mixes c into the pixel with weight alpha, clamped to [0, 1]; clipped like set.
+  void blend(int x, int y, Rgb c, double alpha);
   void fill_rect(Rect r, Rgb c);
   void outline_rect(Rect r, Rgb c, int thickness = 1);
   void hline(int x0, int x1, int y, Rgb c);  // inclusive ends

@@ -1,5 +1,6 @@
-# grancyl_plot: PNG figures (space-time plots, S_a/S_r series, surface profiles) drawn with a
-# built-in bitmap font; depends on libpng only.
+# grancyl_plot: an RGB canvas, its PNG file form, a built-in 5x7 bitmap font, and the figures
+# drawn with them (space-time plots, S_a/S_r series, surface profiles). Depends on libpng only;
+# grancyl-client draws its plots with it and grancyl_render its pictures.
 find_package(PNG REQUIRED)
 
 add_library(grancyl_plot
