@@ -2,6 +2,7 @@
 // stdout (JSON with --json) and throws ClientError for anything that went wrong.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -63,9 +64,10 @@ int fetch_command(Connection& c, const FetchArgs& a);
 struct SnapshotArgs {
   std::string run_id;
   std::string out_file;
-  double fraction = 0;  // 0: all particles
-  std::string species;  // "small", "big" or empty (both)
-  std::string slab;     // "z0:z1" or empty
+  std::optional<double> fraction;  // unset: all particles
+  std::string species;             // "small", "big" or empty (both)
+  std::string slab;                // "z0:z1" or empty
+  bool quiet = false;              // no line on stdout (render --run's temporary frame)
 };
 int snapshot_command(Connection& c, const SnapshotArgs& a);
 

@@ -1,7 +1,9 @@
 // fetch ID --out DIR: download a run's artifacts in chunks; a rerun skips complete files and
 // appends to partial ones.
 #include <fnmatch.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -30,6 +32,34 @@ std::string bytes_text(std::int64_t n) {
   return format_si(static_cast<double>(n)) + "B";
 }
 
+// On a terminal, a byte counter on stderr while a large file comes in, redrawn at most every
+// half second and wiped when the file is done (its line on stdout says the rest).
+class ByteCounter {
+ public:
+  ByteCounter(const std::string& name, std::int64_t total, bool json)
+      : name_(name), total_(total), on_(!json && isatty(STDERR_FILENO)) {}
+  ~ByteCounter() {
+    if (drawn_) std::fprintf(stderr, "\r\033[K");
+  }
+  void update(std::int64_t have) {
+    if (!on_) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (drawn_ && now - last_ < std::chrono::milliseconds(500)) return;
+    last_ = now;
+    drawn_ = true;
+    const double pct = total_ > 0 ? 100.0 * static_cast<double>(have) / total_ : 100.0;
+    std::fprintf(stderr, "\r\033[K%s  %s of %s  %.0f%%", name_.c_str(), bytes_text(have).c_str(),
+                 bytes_text(total_).c_str(), pct);
+    std::fflush(stderr);
+  }
+
+ private:
+  std::string name_;
+  std::int64_t total_;
+  bool on_, drawn_ = false;
+  std::chrono::steady_clock::time_point last_{};
+};
+
 struct Transfer {
   std::int64_t received = 0;
   // FAILED_PRECONDITION on if_match (changed since the partial copy), or ABORTED (changed
@@ -51,6 +81,7 @@ Transfer stream_into(Connection& c, const std::string& run_id, const v1::Artifac
   auto ctx = c.stream_context();
   auto reader = c.stub().FetchArtifact(ctx.get(), req);
   Transfer t;
+  ByteCounter counter(a.name(), a.size_bytes(), c.options().json);
   std::int64_t expected = d.offset;
   v1::ArtifactChunk chunk;
   while (reader->Read(&chunk)) {
@@ -69,6 +100,7 @@ Transfer stream_into(Connection& c, const std::string& run_id, const v1::Artifac
     if (!chunk.etag().empty()) t.etag = chunk.etag();
     expected += static_cast<std::int64_t>(chunk.data().size());
     t.received += static_cast<std::int64_t>(chunk.data().size());
+    counter.update(expected);
   }
   const grpc::Status status = reader->Finish();
   if ((status.error_code() == grpc::StatusCode::FAILED_PRECONDITION && d.check_etag) ||

@@ -8,11 +8,13 @@ namespace grancyl::client {
 FetchDecision plan_fetch(std::int64_t local_size, const std::string& recorded_etag,
                          std::int64_t remote_size, const std::string& remote_etag) {
   if (local_size < 0 || local_size > remote_size) return {FetchAction::kRestart, 0, false};
-  const bool known = !recorded_etag.empty();
-  if (known && recorded_etag != remote_etag) return {FetchAction::kRestart, 0, false};
+  // No etag recorded: the local file did not come from `fetch` (the manifest is written before
+  // each download begins), so neither its size nor its bytes say anything.
+  if (recorded_etag.empty() || recorded_etag != remote_etag)
+    return {FetchAction::kRestart, 0, false};
   if (local_size == remote_size) return {FetchAction::kSkip, local_size, false};
   if (local_size == 0) return {FetchAction::kRestart, 0, false};
-  return {FetchAction::kResume, local_size, known};
+  return {FetchAction::kResume, local_size, true};
 }
 
 std::optional<std::filesystem::path> local_path_for(const std::filesystem::path& dir,

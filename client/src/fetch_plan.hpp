@@ -20,7 +20,7 @@ struct FetchDecision {
 };
 
 // local_size < 0: no local file. recorded_etag empty: unknown (no manifest entry), in which
-// case an existing prefix is trusted and appended to.
+// case a local file is downloaded again whatever its size: it may be anyone's.
 FetchDecision plan_fetch(std::int64_t local_size, const std::string& recorded_etag,
                          std::int64_t remote_size, const std::string& remote_etag);
 

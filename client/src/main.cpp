@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
@@ -58,7 +59,14 @@ int main(int argc, char** argv) {
   app.add_option("--timeout", g.timeout,
                  "seconds allowed for each call, and for connecting "
                  "before a stream")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            double v = 0;
+            if (!CLI::detail::lexical_cast(text, v) || !std::isfinite(v) || v < 0.001 || v > 1e6)
+              return "give seconds in [0.001, 1e6], e.g. --timeout 30";
+            return {};
+          },
+          "SECONDS"))
       ->capture_default_str();
   app.footer(
       "Exit status: 0 ok, 2 usage error, 3 server error, 4 server unreachable.\n"
@@ -200,14 +208,22 @@ int main(int argc, char** argv) {
                               "render: give either an H5MD file or --run ID (see --help)");
       std::filesystem::path tmp;
       if (!render_live.run_id.empty()) {
+        // Options are checked before the wait for a frame, which can be long on a queued run.
+        try {
+          grancyl::render::check_render_args(render_args);
+        } catch (const std::invalid_argument& e) {
+          throw gc::ClientError(gc::ExitCode::kUsage, std::string("render: ") + e.what());
+        }
         tmp = std::filesystem::temp_directory_path() /
               ("grancyl-render-" + std::to_string(::getpid()) + ".h5");
         render_live.out_file = tmp.string();
+        render_live.quiet = true;  // the temporary file is no one's business
         gc::Connection c(g);
         if (const int rc = gc::snapshot_command(c, render_live); rc != 0) return rc;
         render_args.file = render_live.out_file;
       }
-      const int rc = grancyl::render::run_render(render_args, "grancyl-client render");
+      int rc = grancyl::render::run_render(render_args, "grancyl-client render");
+      if (rc == 1) rc = static_cast<int>(gc::ExitCode::kUsage);  // an output not written
       if (!tmp.empty()) {
         std::error_code ec;
         std::filesystem::remove(tmp, ec);

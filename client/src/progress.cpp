@@ -29,11 +29,12 @@ SampleView view_of(const grancyl::v1::Sample& s, double planned, double eta_seco
 
 namespace {
 
-std::string numbers(const SampleView& v, int rev_decimals, int s_decimals) {
+std::string numbers(const SampleView& v, int rev_decimals, int s_decimals, bool throughput = true) {
+  const std::string speed = throughput ? format_si(v.throughput) + " p-steps/s  " : "";
   char buf[256];
-  std::snprintf(buf, sizeof buf, "rev %.*f/%.*f  S_a %.*f  S_r %.*f  %s p-steps/s  ETA %s",
-                rev_decimals, v.revolutions, rev_decimals, v.planned, s_decimals, v.s_a, s_decimals,
-                v.s_r, format_si(v.throughput).c_str(), format_duration(v.eta_seconds).c_str());
+  std::snprintf(buf, sizeof buf, "rev %.*f/%.*f  S_a %.*f  S_r %.*f  %sETA %s", rev_decimals,
+                v.revolutions, rev_decimals, v.planned, s_decimals, v.s_a, s_decimals, v.s_r,
+                speed.c_str(), format_duration(v.eta_seconds).c_str());
   return buf;
 }
 
@@ -48,14 +49,22 @@ std::string progress_bar_line(const SampleView& v, int columns) {
   char pct[16];
   std::snprintf(pct, sizeof pct, "%5.1f%%", 100 * fraction);
   const std::string tail = std::string("  ") + pct + "  " + numbers(v, 1, 3);
-  const int cells = std::clamp(columns - 2 - static_cast<int>(tail.size()), 10, 40);
-  const int filled = static_cast<int>(std::floor(fraction * cells));
-  std::string line(1, '[');
-  line.append(static_cast<std::size_t>(filled), '#');
-  line.append(static_cast<std::size_t>(cells - filled), '.');
-  line += ']';
-  line += tail;
-  if (columns > 0 && static_cast<int>(line.size()) > columns) line.resize(columns);
+  const int room = columns - 2 - static_cast<int>(tail.size());
+  if (columns <= 0 || room >= 10) {
+    const int cells = std::clamp(room, 10, 40);
+    const int filled = static_cast<int>(std::floor(fraction * cells));
+    std::string line(1, '[');
+    line.append(static_cast<std::size_t>(filled), '#');
+    line.append(static_cast<std::size_t>(cells - filled), '.');
+    line += ']';
+    return line + tail;
+  }
+  // A narrow terminal gives up the bar, then the throughput, before cutting anything: the ETA
+  // at the end is what people watch.
+  std::string line = pct + std::string("  ") + numbers(v, 1, 3);
+  if (static_cast<int>(line.size()) > columns)
+    line = pct + std::string("  ") + numbers(v, 1, 3, false);
+  if (static_cast<int>(line.size()) > columns) line.resize(columns);
   return line;
 }
 

@@ -1,7 +1,10 @@
 // submit, list, status and the run-control commands.
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <system_error>
 
 #include "commands.hpp"
 #include "exit_codes.hpp"
@@ -15,6 +18,10 @@ namespace v1 = grancyl::v1;
 namespace {
 
 std::string read_scene_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw ClientError(ExitCode::kUsage, "scene file " + path +
+                                            " is a directory: give the path of a run's TOML scene");
   std::ifstream in(path, std::ios::binary);
   if (!in)
     throw ClientError(ExitCode::kUsage,
@@ -99,8 +106,9 @@ int submit_command(Connection& c, const SubmitArgs& a) {
     std::printf("%s\n", id.c_str());
   std::fflush(stdout);
   if (!a.wait) return 0;
-  // Progress goes to stderr so that stdout holds only the id (or the final JSON).
-  return final_status(follow_samples(c, id, c.options().json ? stdout : stderr), c.options().json);
+  // Progress (with --json, the samples) goes to stderr so that stdout holds only the id or
+  // the final RunInfo.
+  return final_status(follow_samples(c, id, stderr), c.options().json);
 }
 
 int list_command(Connection& c, const ListArgs& a) {
@@ -201,6 +209,10 @@ int control_command(Connection& c, Control what, const ControlArgs& a) {
 }
 
 int steer_command(Connection& c, const SteerArgs& a) {
+  if (!std::isfinite(a.omega) || a.omega == 0)
+    throw ClientError(ExitCode::kUsage,
+                      "steer: omega must be a finite non-zero number (rad per "
+                      "MD time unit; negative turns the drum the other way)");
   v1::SetOmegaRequest req;
   req.set_run_id(a.run_id);
   req.set_omega(a.omega);

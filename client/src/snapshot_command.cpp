@@ -1,5 +1,9 @@
 // snapshot ID --out FILE: the run's newest particle frame as an H5MD file.
+#include <unistd.h>
+
 #include <cstdio>
+#include <filesystem>
+#include <system_error>
 
 #include "commands.hpp"
 #include "exit_codes.hpp"
@@ -20,7 +24,7 @@ namespace {
 // What the file says it holds. The server already filtered the frame; a single species or
 // slab filter is named as such, anything else as the list of ids received.
 io::Selection selection_for(const SnapshotArgs& a, const Frame& f) {
-  const int filters = (a.fraction != 0) + !a.species.empty() + !a.slab.empty();
+  const int filters = a.fraction.has_value() + !a.species.empty() + !a.slab.empty();
   if (filters == 0) return io::Selection::all();
   if (filters == 1 && !a.species.empty()) return io::Selection::of_species(a.species == "big");
   if (filters == 1 && !a.slab.empty()) {
@@ -30,10 +34,28 @@ io::Selection selection_for(const SnapshotArgs& a, const Frame& f) {
   return io::Selection::id_list(f.id);
 }
 
+// Refuses an output that cannot be written before waiting for a frame (which, on a queued
+// run, may take long).
+void check_writable(const std::string& out_file) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::absolute(fs::path(out_file)).parent_path();
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec))
+    throw ClientError(ExitCode::kUsage,
+                      "cannot write " + out_file + ": no directory " + dir.string());
+  if (::access(dir.c_str(), W_OK) != 0)
+    throw ClientError(ExitCode::kUsage, "cannot write " + out_file + ": directory " + dir.string() +
+                                            " is not writable");
+  if (fs::is_directory(fs::path(out_file), ec))
+    throw ClientError(ExitCode::kUsage,
+                      "cannot write " + out_file + ": it is a directory; give a file name");
+}
+
 }  // namespace
 
 int snapshot_command(Connection& c, const SnapshotArgs& a) {
   const v1::StreamSnapshotsRequest req = snapshot_request(a);
+  check_writable(a.out_file);
   v1::RunInfo info;
   {
     v1::GetRunRequest get;
@@ -84,6 +106,7 @@ int snapshot_command(Connection& c, const SnapshotArgs& a) {
   } catch (const std::exception& e) {
     throw ClientError(ExitCode::kUsage, std::string("cannot write the snapshot: ") + e.what());
   }
+  if (a.quiet) return 0;
   if (c.options().json) {
     std::printf(
         "{\"file\":%s,\"particles\":%zu,\"total_particles\":%u,\"step\":%lld,"

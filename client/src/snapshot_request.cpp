@@ -38,11 +38,11 @@ v1::StreamSnapshotsRequest snapshot_request(const SnapshotArgs& a) {
   req.set_include_velocities(true);
   req.set_stop_when_idle(true);
   req.set_encoding(v1::POSITION_ENCODING_FLOAT32);
-  if (a.fraction != 0) {
-    if (!(a.fraction > 0 && a.fraction <= 1))
-      throw ClientError(ExitCode::kUsage, "--fraction " + std::to_string(a.fraction) +
+  if (a.fraction) {
+    if (!(*a.fraction > 0 && *a.fraction <= 1))
+      throw ClientError(ExitCode::kUsage, "--fraction " + std::to_string(*a.fraction) +
                                               ": give a fraction in (0, 1], e.g. 0.1");
-    req.set_fraction(a.fraction);
+    req.set_fraction(*a.fraction);
   }
   if (!a.species.empty()) {
     if (a.species == "small")

@@ -53,6 +53,18 @@ TEST(ClientCli, UsageErrorsExit2) {
       {"submit", "/nonexistent/scene.toml"},  // unreadable input
       {"--tls-ca", "/nonexistent/ca.pem", "list"},
       {"--server", closed_port_address(), "snapshot", "r1", "--out", "f.h5", "--slab", "9:1"},
+      // Refused before any call (the port is closed, so a call would exit 4, not 2).
+      {"--server", closed_port_address(), "--timeout", "nan", "status", "r1"},
+      {"--server", closed_port_address(), "--timeout", "inf", "status", "r1"},
+      {"--server", closed_port_address(), "steer", "r1", "nan"},
+      {"--server", closed_port_address(), "steer", "r1", "0"},
+      {"--server", closed_port_address(), "submit", "/tmp"},  // a directory
+      {"--server", closed_port_address(), "snapshot", "r1", "--out", "f.h5", "--fraction", "0"},
+      {"--server", closed_port_address(), "snapshot", "r1", "--out", "/nonexistent/f.h5"},
+#ifdef GRANCYL_TEST_HAVE_RENDER
+      {"--server", closed_port_address(), "render", "--run", "r1", "--size", "5x5", "-o", "a.png"},
+      {"--server", closed_port_address(), "render", "--run", "r1"},  // no --out
+#endif
   };
   for (const auto& args : bad) {
     const auto r = client(args);

@@ -228,6 +228,18 @@ TEST_F(ClientServer, SubmitWatchEventsFetchPlot) {
   const auto f4 = client({"--json", "fetch", id, "--out", out.string(), "--name", "scene.toml"});
   EXPECT_EQ(f4.exit_code, 0);
   EXPECT_EQ(count_lines(f4.out, "\"action\":\"up to date\""), 1) << f4.out;
+  // Without the manifest nothing local is trusted: a same-size file of other bytes, and a
+  // shorter one, are both downloaded again rather than kept or appended to.
+  fs::remove(out / ".grancyl-fetch");
+  const std::string scene = read_text(out / "scene.toml");
+  { std::ofstream(out / "scene.toml", std::ios::trunc) << std::string(scene.size(), 'x'); }
+  { std::ofstream(biggest, std::ios::trunc) << "garbage\n"; }
+  const auto f5 = client({"fetch", id, "--out", out.string()});
+  EXPECT_EQ(f5.exit_code, 0) << f5.err;
+  EXPECT_EQ(count_lines(f5.out, "up to date"), 0) << f5.out;
+  EXPECT_EQ(count_lines(f5.out, "resumed at"), 0) << f5.out;
+  EXPECT_EQ(read_text(out / "scene.toml"), scene);
+  EXPECT_EQ(read_text(biggest), original);
 
   // plot: the four pictures, and the axial space-time plot has colour in it.
   const fs::path pics = dir_ / "pics";
@@ -302,13 +314,14 @@ TEST_F(ClientServer, ControlCommands) {
   EXPECT_NE(r.out.find("\"run_id\":\"" + id + "\""), std::string::npos) << r.out;
   EXPECT_TRUE(wait_for_state(id, "running"));
 
-  // Steering: the new Omega is logged; a drum at rest is refused, naming the value.
+  // Steering: the new Omega is logged; a drum at rest is refused by the client (exit 2) before
+  // the server is asked (tests/server/test_limits.cpp has the server's own refusal).
   r = client({"steer", id, "-0.4"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find(id + ": "), std::string::npos) << r.out;
   r = client({"steer", id, "0"});
-  EXPECT_EQ(r.exit_code, 3) << r.err;
-  EXPECT_NE(r.err.find("omega = 0: must be non-zero"), std::string::npos) << r.err;
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("omega must be a finite non-zero number"), std::string::npos) << r.err;
   r = client({"steer", id, "fast"});
   EXPECT_EQ(r.exit_code, 2) << r.err;
   const auto steered = client({"events", id});
@@ -344,6 +357,14 @@ TEST_F(ClientServer, SubmitWaitAndServerErrors) {
   EXPECT_EQ(wait.exit_code, 0) << wait.err;
   EXPECT_EQ(wait.out, "wait-run\n");  // progress goes to stderr
   EXPECT_NE(wait.err.find("finished"), std::string::npos) << wait.err;
+  // With --json, stdout holds the final RunInfo alone (`... | jq -r .run_id` gives one line).
+  const auto json_wait =
+      client({"--json", "submit", write_scene("w.toml", tiny_scene(0.3)).string(), "--wait", "--id",
+              "wait-json"});
+  EXPECT_EQ(json_wait.exit_code, 0) << json_wait.err;
+  EXPECT_EQ(count_lines(json_wait.out, "{"), 1) << json_wait.out;
+  EXPECT_NE(json_wait.out.find("\"run_id\":\"wait-json\""), std::string::npos) << json_wait.out;
+  EXPECT_NE(json_wait.out.find("RUN_STATE_FINISHED"), std::string::npos) << json_wait.out;
 
   // Same id again: ALREADY_EXISTS from the server.
   const auto dup =

@@ -115,6 +115,13 @@ TEST(ClientProgress, LinesAndBar) {
   const std::string cells = bar.substr(1, close - 1);
   EXPECT_EQ(std::count(cells.begin(), cells.end(), '#'), static_cast<long>(cells.size() / 2));
   EXPECT_LE(gc::progress_bar_line(v, 60).size(), 60u);  // narrow terminal: cut, not wrapped
+  // An 80- or 60-column terminal loses the bar (then the throughput), never the ETA.
+  for (int columns : {80, 60}) {
+    const std::string narrow = gc::progress_bar_line(v, columns);
+    EXPECT_LE(narrow.size(), static_cast<std::size_t>(columns));
+    EXPECT_NE(narrow.find("ETA 1h02m"), std::string::npos) << narrow;
+    EXPECT_NE(narrow.find(" 50.0%"), std::string::npos) << narrow;
+  }
 }
 
 TEST(ClientProgress, EtaFromObservedRate) {
@@ -136,17 +143,17 @@ TEST(ClientFetch, Plan) {
   EXPECT_EQ(p.offset, 0);
   p = gc::plan_fetch(100, "e1", 100, "e1");
   EXPECT_EQ(p.action, FetchAction::kSkip);
-  p = gc::plan_fetch(100, "", 100, "e1");
-  EXPECT_EQ(p.action, FetchAction::kSkip);
+  p = gc::plan_fetch(100, "", 100, "e1");  // same size, not fetched here: not trusted
+  EXPECT_EQ(p.action, FetchAction::kRestart);
   p = gc::plan_fetch(100, "old", 100, "e1");  // same size, different contents
   EXPECT_EQ(p.action, FetchAction::kRestart);
   p = gc::plan_fetch(40, "e1", 100, "e1");
   EXPECT_EQ(p.action, FetchAction::kResume);
   EXPECT_EQ(p.offset, 40);
   EXPECT_TRUE(p.check_etag);
-  p = gc::plan_fetch(40, "", 100, "e1");  // unknown etag: trust the prefix
-  EXPECT_EQ(p.action, FetchAction::kResume);
-  EXPECT_FALSE(p.check_etag);
+  p = gc::plan_fetch(40, "", 100, "e1");  // unknown etag: the prefix may be anyone's
+  EXPECT_EQ(p.action, FetchAction::kRestart);
+  EXPECT_EQ(p.offset, 0);
   p = gc::plan_fetch(40, "old", 100, "e1");
   EXPECT_EQ(p.action, FetchAction::kRestart);
   p = gc::plan_fetch(140, "e1", 100, "e1");  // longer than the original
@@ -201,7 +208,12 @@ TEST(ClientSnapshot, Requests) {
   EXPECT_DOUBLE_EQ(req.slab().z_max(), 9);
   a.fraction = 1.5;
   EXPECT_THROW(gc::snapshot_request(a), gc::ClientError);
-  a.fraction = 0;
+  a.fraction = 0;  // given, and outside (0, 1]: refused, not taken as "all"
+  EXPECT_THROW(gc::snapshot_request(a), gc::ClientError);
+  a.fraction = std::nan("");
+  EXPECT_THROW(gc::snapshot_request(a), gc::ClientError);
+  a.fraction.reset();
+  EXPECT_EQ(gc::snapshot_request(a).fraction(), 0.0);  // unset on the wire: all
   a.species = "medium";
   try {
     gc::snapshot_request(a);
