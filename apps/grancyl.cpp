@@ -9,6 +9,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <numbers>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -145,9 +146,13 @@ int cmd_validate(const std::string& file, std::optional<double> mm) {
               static_cast<long long>(q.n_big), q.big_fraction);
   std::printf("  fill density rho     %.3f\n", fill_density(scene, q.n));
   std::printf("  masses (nominal)     small %.4f, big %.4f\n", q.mass_small, q.mass_big);
-  std::printf("  collision time t_c   %.5f (restitution %.3f)\n", q.collision_time, q.restitution);
+  std::printf("  collision time t_c   %.5f (restitution %.3f; lightest grains, d = %.4f)\n",
+              q.collision_time, q.restitution, q.smallest_diameter);
   std::printf("  dt / t_c             %.4f (t_c = %.1f steps)\n", q.dt_over_collision_time,
               1.0 / q.dt_over_collision_time);
+  if (q.tangential_omega_dt > 0)
+    std::printf("  tangential spring    omega_t dt = %.3f (%.1f steps per half period)\n",
+                q.tangential_omega_dt, std::numbers::pi / q.tangential_omega_dt);
   std::printf("  Froude number        %.4f\n", q.froude);
   if (scene.drum.wall == WallKind::kGrains) {
     std::printf(

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "grancyl/particles.hpp"
 #include "wall_lattice.hpp"
 
 namespace grancyl {
@@ -62,6 +63,18 @@ double segment_depth(double bore, double area_fraction) {
   return 0.5 * bore * (1 - std::cos(0.25 * (lo + hi)));
 }
 
+double smallest_diameter(const Scene& scene) {
+  if (scene.fill.initial == InitialState::kParticleList) {
+    double d = INFINITY;
+    for (const ParticleSpec& p : scene.fill.particles)
+      if (std::isfinite(p.diameter) && p.diameter > 0) d = std::min(d, p.diameter);
+    if (std::isfinite(d)) return d;
+  }
+  // A generated fill: the smaller species (b < 1 makes the "big" one smaller) at the bottom
+  // of its size range.
+  return std::min(1.0, scene.fill.b) * (kSmallDiameter - kDiameterSpread);
+}
+
 DerivedQuantities derive(const Scene& scene, std::optional<double> particle_mm) {
   DerivedQuantities q;
   q.n = resolved_particle_count(scene);
@@ -78,13 +91,23 @@ DerivedQuantities derive(const Scene& scene, std::optional<double> particle_mm) 
   q.mass_small = std::pow(kSmallDiameter, 3);
   q.mass_big = std::pow(scene.fill.b * kSmallDiameter, 3);
   const double gamma_n = scene.force.normal_damping ? scene.force.gamma_n : 0.0;
-  // The lightest pair (two grains of the smallest size d_s - 0.2) has the shortest contact:
-  // that is the one the time step must resolve.
-  const double m_min = std::pow(kSmallDiameter - kDiameterSpread, 3);
+  // The lightest pair (two of the smallest grains) has the shortest contact: that is the one
+  // the time step must resolve.
+  q.smallest_diameter = smallest_diameter(scene);
+  const double m_min = mass_of_diameter(q.smallest_diameter);
   const auto sd = spring_dashpot(scene.force.k_n, gamma_n, 0.5 * m_min);
   q.collision_time = sd.duration;
   q.restitution = sd.restitution;
   q.dt_over_collision_time = scene.dt / q.collision_time;
+  // A stuck contact's slip u oscillates under f_g = -k_g u. Each grain (I = m d^2 / 10, force
+  // at d/2 from its centre) gives the slip an inverse mass 1/m + (d/2)^2 / I = 3.5/m: a pair
+  // 7/m, a grain on the rigid wall 3.5/m. So omega_t = sqrt(7 k_t / m) with k_t the larger of
+  // k_g and k_g_wall / 2.
+  const auto& f = scene.force;
+  if (f.tangential_spring) {
+    const double k_t = std::max(f.k_g, f.wall_friction ? 0.5 * f.k_g_wall : 0.0);
+    q.tangential_omega_dt = std::sqrt(7.0 * std::max(k_t, 0.0) / m_min) * scene.dt;
+  }
   q.froude = scene.drum.omega * scene.drum.omega * scene.drum.diameter / (2.0 * scene.gravity);
   q.steps_per_revolution =
       scene.drum.omega != 0 ? 2.0 * std::numbers::pi / (std::abs(scene.drum.omega) * scene.dt) : 0;
@@ -101,8 +124,10 @@ DerivedQuantities derive(const Scene& scene, std::optional<double> particle_mm) 
     q.wall_grains_around = w.n_phi;
     q.wall_rings = w.n_z;
   }
-  if (particle_mm) {
-    q.time_unit_s = 1e-2 * std::sqrt(5.0 * *particle_mm);
+  if (particle_mm && scene.gravity > 0) {
+    // g_MD L_MD / T_MD^2 = g with g = 10^4 mm/s^2, the paper's rounding of 9.81 m/s^2:
+    // T_MD = 1e-2 sqrt(g_MD L_MD) s, the paper's 1e-2 sqrt(5 L_MD) at g_MD = 5.
+    q.time_unit_s = 1e-2 * std::sqrt(scene.gravity * *particle_mm);
     q.rpm = scene.drum.omega / (2.0 * std::numbers::pi * *q.time_unit_s) * 60.0;
   }
   return q;

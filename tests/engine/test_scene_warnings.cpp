@@ -141,3 +141,75 @@ TEST(SceneWarnings, ABlowUpFromASoftSpringNamesTheSpring) {
     EXPECT_EQ(what.find("dt = "), std::string::npos) << what;  // the time step is not blamed
   }
 }
+
+// The time-step checks take the lightest grain the run really holds. Closed form of the linear
+// spring-dashpot (f = -k_n x - gamma_n v on the reduced mass m/2): the contact lasts
+// pi / sqrt(k_n / (m/2) - (gamma_n / m)^2).
+TEST(DerivedTiming, TheLightestGrainSetsTheCollisionTime) {
+  auto half_period = [](double k, double gamma, double m) {
+    const double mu = 0.5 * m;
+    return std::numbers::pi / std::sqrt(k / mu - std::pow(gamma / (2 * mu), 2));
+  };
+  Scene s = default_scene();  // b = 1.8: the small species is the lighter
+  const double d_lo = kSmallDiameter - kDiameterSpread;
+  EXPECT_DOUBLE_EQ(derive(s).smallest_diameter, d_lo);
+  EXPECT_NEAR(derive(s).collision_time, half_period(1000, 5, std::pow(d_lo, 3)), 1e-12);
+  // b = 0.5: the "big" species is the smaller, its lightest grain 0.5 (d_s - 0.2) = 0.461
+  // across with a contact of t_c = 0.0236, so dt = 0.005 is 0.21 t_c and must warn.
+  s.fill.b = 0.5;
+  const auto q = derive(s);
+  EXPECT_DOUBLE_EQ(q.smallest_diameter, 0.5 * d_lo);
+  EXPECT_NEAR(q.collision_time, half_period(1000, 5, std::pow(0.5 * d_lo, 3)), 1e-12);
+  EXPECT_NEAR(q.collision_time, 0.0236, 0.0001);
+  EXPECT_TRUE(has_warning(s, "dt", "fewer than 10 steps"));
+  // A particle list: its own smallest grain.
+  s = default_scene();
+  s.fill.initial = InitialState::kParticleList;
+  s.fill.n.reset();
+  s.fill.particles.resize(3);
+  s.fill.particles[0].diameter = 1.0;
+  s.fill.particles[1].diameter = 0.3;
+  s.fill.particles[2].diameter = 2.0;
+  EXPECT_DOUBLE_EQ(derive(s).smallest_diameter, 0.3);
+  EXPECT_NEAR(derive(s).collision_time, half_period(1000, 5, 0.027), 1e-12);
+}
+
+// A stuck contact's slip under f_g = -k_g u: each grain adds 1/m + (d/2)^2 / (m d^2 / 10) =
+// 3.5/m to its inverse mass, so omega_t = sqrt(7 k_g / m) for a pair and sqrt(3.5 k_g_wall / m)
+// on the wall. The defaults give 0.33 per step (no warning); k_g = 2000 gives 0.67.
+TEST(DerivedTiming, TheTangentialSpringIsResolvedToo) {
+  Scene s = default_scene();
+  const double m = std::pow(kSmallDiameter - kDiameterSpread, 3);
+  EXPECT_NEAR(derive(s).tangential_omega_dt, std::sqrt(7 * 500 / m) * 0.005, 1e-12);
+  EXPECT_NEAR(derive(s).tangential_omega_dt, 0.334, 0.001);
+  EXPECT_FALSE(has_warning(s, "forces.k_g", "tangential spring"));
+  s.force.k_g = 2000;
+  EXPECT_NEAR(derive(s).tangential_omega_dt, std::sqrt(7 * 2000 / m) * 0.005, 1e-12);
+  EXPECT_TRUE(has_warning(s, "forces.k_g", "tangential spring"));
+  s = default_scene();
+  s.force.k_g_wall = 5000;  // the wall's grain alone: 3.5 k_g_wall / m
+  EXPECT_NEAR(derive(s).tangential_omega_dt, std::sqrt(3.5 * 5000 / m) * 0.005, 1e-12);
+  EXPECT_TRUE(has_warning(s, "forces.k_g_wall", "tangential spring"));
+  s.force.tangential_spring = false;
+  EXPECT_EQ(derive(s).tangential_omega_dt, 0);
+  EXPECT_FALSE(has_warning(s, "forces.k_g_wall", "tangential spring"));
+}
+
+// The paper's units: g = 5 MD units is 9.81 m/s^2 (rounded to 10^4 mm/s^2), so
+// T_MD = sqrt(g_MD L_MD / 10^4) s. At g = 5 that is the paper's 1e-2 sqrt(5 L_MD) (3 mm: 0.0387 s,
+// Omega = 0.1 is "25 rpm"); at g = 2.5 the same grains give 0.0274 s and 34.9 rpm.
+TEST(DerivedUnits, TheTimeUnitFollowsGravity) {
+  Scene s = default_scene();
+  s.drum.omega = 0.1;
+  auto q = derive(s, 3.0);
+  ASSERT_TRUE(q.time_unit_s);
+  EXPECT_NEAR(*q.time_unit_s, 1e-2 * std::sqrt(15.0), 1e-15);
+  EXPECT_NEAR(*q.rpm, 24.7, 0.05);
+  s.gravity = 2.5;
+  q = derive(s, 3.0);
+  EXPECT_NEAR(*q.time_unit_s, std::sqrt(2.5 * 3.0 / 1e4), 1e-15);
+  EXPECT_NEAR(*q.rpm, 0.1 / (2 * std::numbers::pi * std::sqrt(7.5e-4)) * 60, 1e-9);
+  EXPECT_NEAR(*q.rpm, 34.9, 0.05);
+  s.gravity = 0;
+  EXPECT_FALSE(derive(s, 3.0).time_unit_s);
+}

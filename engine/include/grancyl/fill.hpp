@@ -29,9 +29,13 @@ struct DerivedQuantities {
   std::int64_t n = 0, n_big = 0, n_small = 0;
   double big_fraction = 0;
   double mass_small = 0, mass_big = 0;  // nominal (d = d_s and b d_s)
+  double smallest_diameter = 0;         // of the lightest grain the run will hold
   double collision_time = 0;            // linear spring-dashpot, lightest (smallest) pair
   double restitution = 0;               // normal coefficient of restitution of that pair
   double dt_over_collision_time = 0;
+  // omega_t dt of a stuck contact's slip oscillation under k_g (or k_g_wall) between the
+  // lightest grains; 0 without the tangential spring. Leapfrog is unstable above 2.
+  double tangential_omega_dt = 0;
   double froude = 0;  // Fr = Omega^2 D / 2g
   double steps_per_revolution = 0;
   double total_steps = 0;
@@ -46,10 +50,15 @@ struct DerivedQuantities {
   double weight_compression = 0;  // m g / k_n of the heavier nominal grain on a single contact,
                                   // over the smaller nominal diameter
   // Physical units when a particle size in mm is given (paper, Parameters section).
-  std::optional<double> time_unit_s;  // T_MD = 1e-2 sqrt(5 L_MD) s
+  std::optional<double> time_unit_s;  // T_MD = 1e-2 sqrt(g L_MD) s (1e-2 sqrt(5 L_MD) at g = 5);
+                                      // unset without gravity
   std::optional<double> rpm;          // Omega / (2 pi T_MD) * 60
 };
 DerivedQuantities derive(const Scene& scene, std::optional<double> particle_mm = {});
+
+// Diameter of the smallest grain the scene will hold: a particle list's own smallest, else
+// min(1, b) (d_s - 0.2), the bottom of the smaller species' size range.
+double smallest_diameter(const Scene& scene);
 
 // Solid fraction of a resting bed of these grains (random packing of near-monodisperse
 // spheres), for the bed depth above.

@@ -18,6 +18,9 @@ inline constexpr double kBlowUpOverlap = 0.5;
 // Static compression (DerivedQuantities) above which k_n is reported as too soft: half the
 // blow-up bound, since flowing grains press harder than resting ones.
 inline constexpr double kSoftCompression = 0.25;
+// omega_t dt (DerivedQuantities::tangential_omega_dt) above which the tangential spring is
+// reported as under-resolved: about 6 steps per half period, the defaults' 0.33 giving 9.4.
+inline constexpr double kTangentialOmegaDt = 0.5;
 
 struct SceneWarning {
   std::string field;  // the setting to change, as in a scene file ("dt", "forces.k_n")
