@@ -103,9 +103,55 @@ TEST(RotatingWall, RollingGrainReachesNoSlip) {
   EXPECT_LT(worst_late, 1e-3 * W * R);
 }
 
+// An off-centre collision of two spinning grains of different size and species, with sliding
+// friction and the slip spring, away from every wall and without gravity: the pair forces are
+// equal and opposite and the torques -d_i w, -d_j w with w = r_ij x f_t / (d_i + d_j), so the
+// total angular momentum sum m r x v + I w is conserved to rounding, with the solid sphere's
+// I = m d^2 / 10 (m = d^3) computed here. An engine with another moment of inertia turns the
+// same torques into other spins and breaks the balance: computed with I = m d^2 / 2.5 the sum
+// is not conserved, which shows the check can fail.
+TEST(Collision, FrictionalCollisionConservesAngularMomentumWithTheSolidSphereInertia) {
+  auto a = grain(-0.62, 0.35, 15, 1.0, kSmall), b = grain(0.62, -0.3, 15.1, 1.4, kBig);
+  a.v = {1.0, 0.0, 0.2};
+  a.w = {0.5, -1.0, 3.0};
+  b.v = {-0.8, 0.1, 0.0};
+  b.w = {1.0, 0.0, -2.0};
+  Scene s = particle_scene({a, b});
+  Simulation sim(s);
+  auto total = [&sim](double inertia_factor) {
+    const auto& p = sim.particles();
+    std::array<double, 3> L{0, 0, 0};
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      const double d = p.diameter[k], m = d * d * d, I = inertia_factor * m * d * d;
+      L[0] += m * (p.y[k] * p.vz[k] - p.z[k] * p.vy[k]) + I * p.wx[k];
+      L[1] += m * (p.z[k] * p.vx[k] - p.x[k] * p.vz[k]) + I * p.wy[k];
+      L[2] += m * (p.x[k] * p.vy[k] - p.y[k] * p.vx[k]) + I * p.wz[k];
+    }
+    return L;
+  };
+  const auto L0 = total(0.1), L0_wrong = total(0.4);
+  const double wz0 = sim.particles().wz[index_of(sim.particles(), 0)];
+  sim.run(600);  // t = 3: they meet at t = 0.1 and part again
+  const auto L1 = total(0.1), L1_wrong = total(0.4);
+  const auto& p = sim.particles();
+  const std::size_t ia = index_of(p, 0), ib = index_of(p, 1);
+  const double gap = std::sqrt(std::pow(p.x[ia] - p.x[ib], 2) + std::pow(p.y[ia] - p.y[ib], 2) +
+                               std::pow(p.z[ia] - p.z[ib], 2));
+  ASSERT_GT(gap, 1.2 + 0.1) << "the grains should have parted";
+  ASSERT_GT(std::abs(p.wz[ia] - wz0), 0.1) << "friction should have changed the spins";
+  const double scale = std::hypot(L0[0], L0[1], L0[2]);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(L1[c], L0[c], 1e-11 * scale) << c;
+  double wrong = 0;
+  for (int c = 0; c < 3; ++c) wrong = std::max(wrong, std::abs(L1_wrong[c] - L0_wrong[c]));
+  EXPECT_GT(wrong, 1e-3 * scale);
+}
+
 TEST(RotatingWall, NonRollingGrainIsCarriedAtWallSpeed) {
-  // Gravity off, grain pressed outward by its own circular motion at the wall speed: with the
-  // wall's friction the grain co-rotates rigidly (no slip), i.e. it is carried by the wall.
+  // Gravity off, grain pressed outward by its own circular motion at the wall speed: rigid
+  // co-rotation (no slip at the contact) must be a steady state of the wall contact, so the
+  // grain is carried round. This fails if the wall's tangential forces use the wrong wall
+  // velocity (radius, sign, Omega); it starts without slip, so it cannot see friction missing
+  // altogether: RollingGrainReachesNoSlip and BedIsCarriedUpTheRisingSide start with slip.
   auto a = grain(0, -14.0, 15, 1.0);
   const double R = 15.0, W = 0.5;
   a.v = {W * 14.0, 0, 0};  // rigid co-rotation velocity Omega z x r at its centre
