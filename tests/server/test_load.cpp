@@ -6,9 +6,11 @@
 // compete with the run for the same cores. So the run's thread is measured from the kernel's
 // schedstat: its time on a CPU, its time waiting for one, the rest (locks, I/O). The time it
 // waited for a CPU is left out of the throughput asserted (GRANCYL_LOAD_MAX_OWN_SLOWDOWN,
-// default 0.15); wall time only has a loose bound (GRANCYL_LOAD_MAX_SLOWDOWN, default 2.0, at
+// default 0.35); wall time only has a loose bound (GRANCYL_LOAD_MAX_SLOWDOWN, default 2.0, at
 // most three times as long). What the streams cost the daemon is asserted as CPU time per
-// message streamed. All are printed for docs/reliability.md.
+// message streamed. These bounds are not speed targets: they are loose enough for a noisy
+// shared machine and catch only what costs multiples (a stream holding the run's lock or
+// thread). The figures themselves are printed for docs/reliability.md.
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 #include <sched.h>
