@@ -9,12 +9,12 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
-#include <numbers>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <iterator>
+#include <numbers>
 
 #include "grancyl/fill.hpp"
 #include "grancyl/io/analyze.hpp"

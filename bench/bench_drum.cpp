@@ -8,6 +8,7 @@
 
 #include "grancyl/fill.hpp"
 #include "grancyl/io/checkpoint.hpp"
+#include "grancyl/io/engine_frame.hpp"
 #include "grancyl/io/h5md.hpp"
 #include "grancyl/observables.hpp"
 #include "grancyl/scene_file.hpp"

@@ -32,18 +32,15 @@ target_link_libraries(grancyl_client_core
   PUBLIC grancyl_proto grancyl_analysis grancyl_plot Threads::Threads
   PRIVATE PkgConfig::GRANCYL_CLIENT_TOMLPP)
 
-# Snapshots (H5MD) and `plot --file` need grancyl_io; without it those commands say so.
-if(TARGET grancyl_io AND TARGET grancyl_scene_file)
-  target_sources(grancyl_client_core PRIVATE src/snapshot_command.cpp)
-  target_link_libraries(grancyl_client_core PRIVATE grancyl_io grancyl_scene_file)
+# Snapshots (H5MD) and `plot --file` need the file formats (grancyl_formats, HDF5); without
+# them those commands say so. The client links no engine code: the formats, the analysis
+# (observables) and the proto are all it needs.
+if(TARGET grancyl_formats)
+  target_sources(grancyl_client_core PRIVATE src/snapshot_command.cpp src/plot_file_source.cpp)
+  target_link_libraries(grancyl_client_core PRIVATE grancyl_formats)
 else()
-  target_sources(grancyl_client_core PRIVATE src/snapshot_command_unavailable.cpp)
-endif()
-if(TARGET grancyl_io AND EXISTS ${PROJECT_SOURCE_DIR}/engine/include/grancyl/io/timeseries.hpp)
-  target_sources(grancyl_client_core PRIVATE src/plot_file_source.cpp)
-  target_link_libraries(grancyl_client_core PRIVATE grancyl_io)
-else()
-  target_sources(grancyl_client_core PRIVATE src/plot_file_source_unavailable.cpp)
+  target_sources(grancyl_client_core PRIVATE src/snapshot_command_unavailable.cpp
+                                             src/plot_file_source_unavailable.cpp)
 endif()
 
 add_executable(grancyl-client src/main.cpp)

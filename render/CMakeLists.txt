@@ -25,8 +25,8 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../plot ${CMAKE_BINARY_DIR}/plot)
 endif()
 
-if(NOT TARGET grancyl_io)
-  message(STATUS "grancyl_render: no grancyl_io target (engine/io), skipping render/")
+if(NOT TARGET grancyl_formats)
+  message(STATUS "grancyl_render: no grancyl_formats target (engine/io), skipping render/")
   return()
 endif()
 
@@ -42,7 +42,7 @@ target_include_directories(grancyl_render PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(grancyl_render
-  PUBLIC grancyl_analysis grancyl_io grancyl_plot
+  PUBLIC grancyl_analysis grancyl_formats grancyl_plot
   PRIVATE CLI11::CLI11)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(grancyl_render PRIVATE OpenMP::OpenMP_CXX)

@@ -16,6 +16,7 @@
 #include "frame_filter.hpp"
 #include "grancyl/fill.hpp"
 #include "grancyl/io/checkpoint.hpp"
+#include "grancyl/io/engine_frame.hpp"
 #include "grancyl/io/errors.hpp"
 #include "grancyl/io/h5md.hpp"
 #include "grancyl/scene_file.hpp"

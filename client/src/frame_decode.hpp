@@ -3,7 +3,7 @@
 #pragma once
 
 #include "grancyl/observables.hpp"
-#include "grancyl/run/run_driver.hpp"
+#include "grancyl/records.hpp"
 #include "grancyl/v1/grancyl.pb.h"
 
 namespace grancyl::client {

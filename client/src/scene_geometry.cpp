@@ -20,6 +20,7 @@ SceneGeometry scene_geometry(std::string_view toml_text) {
   g.axial_bin = t["output"]["axial_bin"].value_or(g.axial_bin);
   g.radial_bin = t["output"]["radial_bin"].value_or(g.radial_bin);
   g.b = t["fill"]["b"].value_or(g.b);
+  g.periodic = t["drum"]["periodic"].value_or(g.periodic);
   return g;
 }
 

@@ -12,6 +12,7 @@ struct SceneGeometry {
   double axial_bin = 2.5;       // output.axial_bin
   double radial_bin = 1.0;      // output.radial_bin
   double b = 1.8;               // fill.b
+  bool periodic = false;        // drum.periodic
 };
 
 // Throws std::runtime_error on TOML that does not parse.

@@ -9,10 +9,10 @@
 #include "exit_codes.hpp"
 #include "frame_decode.hpp"
 #include "grancyl/io/h5md.hpp"
-#include "grancyl/scene_file.hpp"
 #include "interrupt.hpp"
 #include "json_text.hpp"
 #include "run_format.hpp"
+#include "scene_geometry.hpp"
 #include "snapshot_request.hpp"
 
 namespace grancyl::client {
@@ -64,9 +64,9 @@ int snapshot_command(Connection& c, const SnapshotArgs& a) {
     auto ctx = c.call_context();
     c.check(c.stub().GetRun(ctx.get(), get, &info), "get run " + a.run_id);
   }
-  Scene scene;
+  SceneGeometry geometry;  // what the file records of the drum: b and periodic from the scene
   try {
-    scene = parse_scene(info.scene_toml(), "scene of run " + a.run_id);
+    geometry = scene_geometry(info.scene_toml());
   } catch (const std::exception& e) {
     throw ClientError(ExitCode::kServer, std::string("cannot use the run's scene: ") + e.what());
   }
@@ -100,7 +100,8 @@ int snapshot_command(Connection& c, const SnapshotArgs& a) {
     o.selection = selection_for(a, d.frame);
     o.velocities = !d.frame.vx.empty();
     o.author = "grancyl-client";
-    io::H5mdWriter writer(a.out_file, scene, o, info.scene_toml());
+    const io::SnapshotGeometry g{d.drum_diameter, d.drum_length, geometry.periodic, geometry.b};
+    io::H5mdWriter writer(a.out_file, g, o, info.scene_toml());
     writer.write(d.frame);
     writer.close();
   } catch (const std::exception& e) {

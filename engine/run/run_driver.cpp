@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "grancyl/io/checkpoint.hpp"
+#include "grancyl/io/engine_frame.hpp"
 #include "grancyl/io/errors.hpp"
 #include "grancyl/io/h5md.hpp"
 #include "grancyl/io/timeseries.hpp"

@@ -23,6 +23,11 @@ if(TARGET grancyl_client_core)
   if(TARGET grancyl_render)
     target_compile_definitions(test_client_cli PRIVATE GRANCYL_TEST_HAVE_RENDER)
   endif()
+
+  # Layering: no engine code in the client binary (nm; fails on the engine's own programs).
+  add_test(NAME client.links_no_engine_code
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/links_no_engine.sh $<TARGET_FILE:grancyl-client>)
+  set_tests_properties(client.links_no_engine_code PROPERTIES LABELS unit)
   gtest_discover_tests(test_client_cli PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
   if(TARGET grancyld)

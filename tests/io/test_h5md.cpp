@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "grancyl/io/checkpoint.hpp"
+#include "grancyl/io/engine_frame.hpp"
 #include "grancyl/io/h5md.hpp"
 #include "h5_surgery.hpp"
 #include "io_test_helpers.hpp"

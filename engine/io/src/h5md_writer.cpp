@@ -221,8 +221,8 @@ void H5mdWriter::Impl::write(const Frame& f) {
 
 H5mdWriter::H5mdWriter(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 
-H5mdWriter::H5mdWriter(const std::filesystem::path& path, const Scene& scene, H5mdOptions options,
-                       std::string_view scene_toml) {
+H5mdWriter::H5mdWriter(const std::filesystem::path& path, const SnapshotGeometry& geometry,
+                       H5mdOptions options, std::string_view scene_toml) {
   detail::QuietErrors quiet;
   impl_ = std::make_unique<Impl>(H5File::create(path));
   Impl& w = *impl_;
@@ -230,8 +230,9 @@ H5mdWriter::H5mdWriter(const std::filesystem::path& path, const Scene& scene, H5
   w.xdmf = options.xdmf;
   w.deflate = std::clamp(options.deflate, 0, 9);
   w.selection = options.selection;
-  w.box = {scene.drum.diameter, 0, 0, 0, scene.drum.diameter, 0, 0, 0, scene.drum.length};
-  w.periodic = scene.drum.periodic;
+  const double D = geometry.drum_diameter, L = geometry.drum_length;
+  w.box = {D, 0, 0, 0, D, 0, 0, 0, L};
+  w.periodic = geometry.periodic;
   H5File& f = w.file;
 
   f.make_group("/h5md");
@@ -244,12 +245,10 @@ H5mdWriter::H5mdWriter(const std::filesystem::path& path, const Scene& scene, H5
   f.write_string_attribute("/h5md/creator", "version", {std::string(version())}, true);
 
   f.make_group("/parameters");
-  const double b = scene.fill.b;
-  const int periodic = scene.drum.periodic ? 1 : 0;
-  f.write_attribute<double>("/parameters", "drum_diameter",
-                            std::span<const double>(&scene.drum.diameter, 1), true);
-  f.write_attribute<double>("/parameters", "drum_length",
-                            std::span<const double>(&scene.drum.length, 1), true);
+  const double b = geometry.size_ratio;
+  const int periodic = geometry.periodic ? 1 : 0;
+  f.write_attribute<double>("/parameters", "drum_diameter", std::span<const double>(&D, 1), true);
+  f.write_attribute<double>("/parameters", "drum_length", std::span<const double>(&L, 1), true);
   f.write_attribute<double>("/parameters", "size_ratio", std::span<const double>(&b, 1), true);
   f.write_attribute<int>("/parameters", "periodic", std::span<const int>(&periodic, 1), true);
   f.write_string_attribute("/parameters", "selection", {w.selection.describe()}, true);
@@ -259,11 +258,11 @@ H5mdWriter::H5mdWriter(const std::filesystem::path& path, const Scene& scene, H5
 }
 
 H5mdWriter H5mdWriter::resume(const std::filesystem::path& path, std::int64_t resume_step,
-                              const Scene& scene, H5mdOptions options,
+                              const SnapshotGeometry& geometry, H5mdOptions options,
                               std::string_view scene_toml) {
   detail::QuietErrors quiet;
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) return H5mdWriter(path, scene, options, scene_toml);
+  if (!std::filesystem::exists(path, ec)) return H5mdWriter(path, geometry, options, scene_toml);
   auto impl = std::make_unique<Impl>(H5File::open(path, detail::Open::kReadWrite));
   Impl& w = *impl;
   H5File& f = w.file;
@@ -272,7 +271,7 @@ H5mdWriter H5mdWriter::resume(const std::filesystem::path& path, std::int64_t re
   }
   if (!f.has("/parameters/selected_ids")) {  // no frame was ever written: start afresh
     impl.reset();
-    return H5mdWriter(path, scene, options, scene_toml);
+    return H5mdWriter(path, geometry, options, scene_toml);
   }
   w.xdmf = options.xdmf;
   w.ids = f.read_1d<std::uint32_t>("/parameters/selected_ids", -1);

@@ -149,22 +149,4 @@ std::vector<std::uint32_t> Selection::resolve(const Frame& f) const {
   return out;
 }
 
-Frame make_frame(const Particles& p, std::int64_t step, double time, double revolutions) {
-  Frame f;
-  f.step = step;
-  f.time = time;
-  f.revolutions = revolutions;
-  f.id = p.id;
-  f.species = p.species;
-  auto narrow = [](const std::vector<double>& v) { return std::vector<float>(v.begin(), v.end()); };
-  f.x = narrow(p.x);
-  f.y = narrow(p.y);
-  f.z = narrow(p.z);
-  f.vx = narrow(p.vx);
-  f.vy = narrow(p.vy);
-  f.vz = narrow(p.vz);
-  f.diameter = narrow(p.diameter);
-  return f;
-}
-
 }  // namespace grancyl::io

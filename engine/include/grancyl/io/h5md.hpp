@@ -9,11 +9,11 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "grancyl/io/errors.hpp"
-#include "grancyl/particles.hpp"
-#include "grancyl/run/run_driver.hpp"
+#include "grancyl/records.hpp"
 #include "grancyl/scene.hpp"
 
 namespace grancyl::io {
@@ -53,6 +53,17 @@ struct Selection {
   std::vector<std::uint32_t> resolve(const Frame& frame) const;
 };
 
+// What a snapshot file records of the drum (/parameters and the box): all the writer needs to
+// know of the scene.
+struct SnapshotGeometry {
+  double drum_diameter = 0, drum_length = 0;  // D, L: the box is D x D x L
+  bool periodic = false;                      // the box is periodic along z
+  double size_ratio = 1.8;                    // b, /parameters@size_ratio
+};
+inline SnapshotGeometry snapshot_geometry(const Scene& scene) {
+  return {scene.drum.diameter, scene.drum.length, scene.drum.periodic, scene.fill.b};
+}
+
 struct H5mdOptions {
   Selection selection;
   int deflate = 0;  // gzip level 0 (none) .. 9, with byte shuffling
@@ -66,15 +77,23 @@ struct H5mdOptions {
 class H5mdWriter {
  public:
   // Creates the file (replacing an old one). `scene_toml` is kept in /parameters.
+  H5mdWriter(const std::filesystem::path& file, const SnapshotGeometry& geometry,
+             H5mdOptions options = {}, std::string_view scene_toml = {});
   H5mdWriter(const std::filesystem::path& file, const Scene& scene, H5mdOptions options = {},
-             std::string_view scene_toml = {});
+             std::string_view scene_toml = {})
+      : H5mdWriter(file, snapshot_geometry(scene), std::move(options), scene_toml) {}
   // For a resumed run: reopens a file this class wrote, drops frames with step > resume_step
   // (a restart from an older checkpoint) and appends after the rest, keeping the file's own
   // selection, velocities and compression. A missing file, or one without frames yet, is
   // created as the constructor would. A damaged file throws FileFormatError.
   static H5mdWriter resume(const std::filesystem::path& file, std::int64_t resume_step,
-                           const Scene& scene, H5mdOptions options = {},
+                           const SnapshotGeometry& geometry, H5mdOptions options = {},
                            std::string_view scene_toml = {});
+  static H5mdWriter resume(const std::filesystem::path& file, std::int64_t resume_step,
+                           const Scene& scene, H5mdOptions options = {},
+                           std::string_view scene_toml = {}) {
+    return resume(file, resume_step, snapshot_geometry(scene), std::move(options), scene_toml);
+  }
   ~H5mdWriter();
   H5mdWriter(H5mdWriter&&) noexcept;
   H5mdWriter& operator=(H5mdWriter&&) noexcept;
@@ -92,9 +111,6 @@ class H5mdWriter {
   explicit H5mdWriter(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
-
-// A Frame from an engine state (the run driver makes these itself; handy for tools and tests).
-Frame make_frame(const Particles& p, std::int64_t step, double time, double revolutions);
 
 // ---- reading ------------------------------------------------------------------------------
 

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "grancyl/io/errors.hpp"
-#include "grancyl/run/run_driver.hpp"
+#include "grancyl/records.hpp"
 
 namespace grancyl::io {
 

@@ -13,33 +13,12 @@
 #include <string>
 #include <vector>
 
+#include "grancyl/records.hpp"
 #include "grancyl/scene.hpp"
 
 namespace grancyl {
 
 class Simulation;
-
-// One sample of the observables (one row of the time series, one column of the space-time plots).
-struct Sample {
-  std::int64_t step = 0;
-  double time = 0, revolutions = 0;
-  double s_a = 0, s_r = 0;    // Eqs. (6), (7)
-  double kinetic_energy = 0;  // per particle
-  int bands = 0;              // count_bands on the axial profile
-  double particle_steps_per_second = 0;
-  std::vector<double> axial_profile;   // big volume fraction per axial slice
-  std::vector<double> radial_profile;  // big volume fraction by depth below the free surface
-};
-
-// A copy of the particle state taken at a sample time, for snapshot streams (cheap to share).
-struct Frame {
-  std::int64_t step = 0;
-  double time = 0, revolutions = 0;
-  std::vector<std::uint32_t> id;
-  std::vector<float> x, y, z, vx, vy, vz;
-  std::vector<float> diameter;
-  std::vector<std::uint8_t> species;
-};
 
 enum class EventKind {
   kStarted,
