@@ -89,6 +89,7 @@ void RunDriver::Impl::open_outputs() {
   // A fresh run also truncates rows left by an earlier attempt that never checkpointed, its
   // step-0 row included (the fresh run writes its own).
   resume_step = resumed ? sim->step_count() : -1;
+  bool counted = false;
   if (resumed && fs::exists(dir / "timeseries.h5")) {
     // Samples before the restart point stay available to watchers.
     try {
@@ -98,9 +99,18 @@ void RunDriver::Impl::open_outputs() {
           remember(ts.sample(r));
           ++sample_count;
         }
+      counted = true;
     } catch (const std::exception& e) {
       emit(EventKind::kWarning, std::string("earlier samples unreadable: ") + e.what());
     }
+  }
+  if (resumed && !counted) {
+    // No rows to count: the samples taken so far follow from the phase reached (one at t = 0,
+    // then one at each multiple of the interval, as run() schedules them), so that the
+    // snapshots (every k-th sample) keep their cadence.
+    const double sample_phase = scene.output.sample_interval * kTwoPi;
+    sample_count =
+        static_cast<std::int64_t>(std::floor(sim->revolutions() * kTwoPi / sample_phase)) + 1;
   }
   series = std::make_unique<io::TimeSeriesWriter>(dir / "timeseries.h5", slices,
                                                   radial_bin_count(scene), resume_step);

@@ -307,6 +307,43 @@ TEST(RunDriver, FreshStartOverAnAbortedAttemptsSnapshotsStartsTheFileAgain) {
   fs::remove_all(dir);
 }
 
+TEST(RunDriver, SnapshotCadenceGoesOnAfterTheTimeSeriesIsLost) {
+  // Snapshots every 2nd sample. On a resume the driver counts the samples taken from the time
+  // series; here it is lost between the two halves of the run, and the count must follow from
+  // the phase reached, or the snapshots after the resume land on the other samples.
+  Scene s = tiny();
+  s.output.snapshot_every = 2;
+  s.revolutions = 1.0;
+  auto snapshot_steps = [](const fs::path& dir) {
+    const io::H5mdReader snaps(dir / "snapshots.h5");
+    std::vector<std::int64_t> steps;
+    for (std::size_t k = 0; k < snaps.info().frames; ++k) steps.push_back(snaps.frame(k).step);
+    return steps;
+  };
+  const auto straight = fresh_dir("cadence-straight");
+  {
+    RunDriver d(s, straight);
+    ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  }
+  const auto dir = fresh_dir("cadence-lost");
+  Scene half = s;
+  half.revolutions = 0.4;  // 5 samples before the resume: an odd count
+  {
+    RunDriver d(half, dir);
+    ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  }
+  { std::ofstream(dir / "timeseries.h5", std::ios::trunc) << "not HDF5\n"; }
+  {
+    RunDriver d(s, dir);
+    ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  }
+  const auto want = snapshot_steps(straight);
+  EXPECT_EQ(want.size(), 5u);  // samples 1, 3, 5, 7, 9 of 0..10 (0.1 revolutions apart)
+  EXPECT_EQ(snapshot_steps(dir), want);
+  fs::remove_all(straight);
+  fs::remove_all(dir);
+}
+
 TEST(RunDriver, UnreadableCheckpointsAreNeverStartedOverOrOutranked) {
   const auto dir = fresh_dir("unreadable");
   Scene s = tiny();
