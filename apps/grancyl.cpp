@@ -171,6 +171,8 @@ int cmd_validate(const std::string& file, std::optional<double> mm) {
   if (q.time_unit_s) {
     std::printf("  time unit T_MD       %.5f s (particle size %g mm)\n", *q.time_unit_s, *mm);
     std::printf("  rotation rate        %.2f rpm\n", *q.rpm);
+  } else if (mm) {
+    std::printf("  time unit T_MD       none: gravity sets it, and this scene has none\n");
   }
   for (const auto& w : scene_warnings(scene, q)) std::printf("warning: %s\n", w.line().c_str());
   return 0;

@@ -69,7 +69,8 @@ int main(int argc, char** argv) {
           "SECONDS"))
       ->capture_default_str();
   app.footer(
-      "Exit status: 0 ok, 2 usage error, 3 server error, 4 server unreachable.\n"
+      "Exit status: 0 ok, 2 usage error, 3 server error, 4 server unreachable, 130/143\n"
+      "interrupted (Ctrl-C/SIGTERM) before a stream was open.\n"
       "Run `grancyl-client COMMAND --help` for a command's options.");
 
   gc::SubmitArgs submit;

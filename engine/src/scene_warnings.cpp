@@ -47,12 +47,12 @@ std::vector<SceneWarning> scene_warnings(const Scene& scene, const DerivedQuanti
     out.push_back(
         {wall ? "forces.k_g_wall" : "forces.k_g",
          format("%s = %g with dt = %g: a stuck contact's tangential spring oscillates at "
-                "omega_t dt = %.2f for the lightest grains (d = %.3g), resolved by fewer than %.0f "
-                "steps per half period (the defaults give 0.33; leapfrog is unstable at 2); "
-                "lower dt or the spring",
+                "omega_t dt = %.2f for the lightest grains (d = %.3g): %.1f steps per half period, "
+                "where the defaults give 9.4 and this warns below 6.3 (leapfrog is unstable at "
+                "omega_t dt = 2); lower dt or the spring",
                 wall ? "k_g_wall" : "k_g", wall ? scene.force.k_g_wall : scene.force.k_g, scene.dt,
                 q.tangential_omega_dt, q.smallest_diameter,
-                std::floor(std::numbers::pi / q.tangential_omega_dt))});
+                std::numbers::pi / q.tangential_omega_dt)});
   }
   if (q.froude > 0.2)
     out.push_back({"drum.omega", format("Froude number %.3f > 0.2: outside the paper's regime "

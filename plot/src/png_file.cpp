@@ -2,8 +2,12 @@
 #include "grancyl/plot/png_file.hpp"
 
 #include <png.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -11,8 +15,37 @@
 #include <vector>
 
 namespace grancyl::plot {
+namespace {
+
+// The mode a new file gets here (0666 less the umask), or the old file's when replacing one.
+mode_t mode_for(const std::filesystem::path& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode)) return st.st_mode & 07777;
+  const mode_t mask = ::umask(0);
+  ::umask(mask);
+  return 0666 & ~mask;
+}
+
+}  // namespace
 
 void write_png(const std::filesystem::path& path, const Canvas& canvas) {
+  // Written to a file of its own beside the target and renamed over it, so that a reader (or
+  // a crash, or a second writer of the same picture) never sees half a file.
+  std::string part = path.string() + ".part.XXXXXX";
+  const int fd = ::mkstemp(part.data());
+  if (fd < 0)
+    throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(errno));
+  std::error_code ec;
+  auto fail = [&](const std::string& why) {
+    std::filesystem::remove(part, ec);
+    throw std::runtime_error("cannot write " + path.string() + ": " + why);
+  };
+  ::fchmod(fd, mode_for(path));
+  std::FILE* out = ::fdopen(fd, "wb");
+  if (!out) {
+    ::close(fd);
+    fail(std::strerror(errno));
+  }
   png_image image;
   std::memset(&image, 0, sizeof image);
   image.version = PNG_IMAGE_VERSION;
@@ -22,22 +55,14 @@ void write_png(const std::filesystem::path& path, const Canvas& canvas) {
 #ifdef PNG_IMAGE_FLAG_FAST
   image.flags |= PNG_IMAGE_FLAG_FAST;  // a few percent bigger, several times faster
 #endif
-  // Written beside the target and renamed, so that a reader (or a crash) never sees half a file.
-  std::filesystem::path part = path;
-  part += ".part";
-  std::error_code ec;
-  if (!png_image_write_to_file(&image, part.c_str(), 0, canvas.rgb().data(), 0, nullptr)) {
-    const std::string message = image.message;
-    png_image_free(&image);
-    std::filesystem::remove(part, ec);
-    throw std::runtime_error("cannot write " + path.string() + ": " + message);
-  }
+  const bool written = png_image_write_to_stdio(&image, out, 0, canvas.rgb().data(), 0, nullptr);
+  const std::string message = written ? "" : image.message;
+  png_image_free(&image);
+  const bool closed = std::fclose(out) == 0;
+  if (!written) fail(message);
+  if (!closed) fail(std::strerror(errno));
   std::filesystem::rename(part, path, ec);
-  if (ec) {
-    const std::string message = ec.message();
-    std::filesystem::remove(part, ec);
-    throw std::runtime_error("cannot write " + path.string() + ": " + message);
-  }
+  if (ec) fail(ec.message());
 }
 
 Canvas read_png(const std::filesystem::path& path) {

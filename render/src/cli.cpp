@@ -84,7 +84,10 @@ std::optional<int> parse_species(const std::string& s, const std::string& what) 
   throw UsageError(what + ": species is small or big, not '" + s + "'");
 }
 
-void add_ids(const std::string& text, std::vector<std::uint32_t>& out, const std::string& what) {
+// Appends the ids of "3,17,100-199" to *out (or only checks them, out null); returns how many.
+std::uint64_t add_ids(const std::string& text, std::vector<std::uint32_t>* out,
+                      const std::string& what) {
+  std::uint64_t count = 0;
   std::string token;
   auto id_of = [&](const std::string& t) -> std::uint32_t {
     const double v = parse_number(t, what);
@@ -98,13 +101,18 @@ void add_ids(const std::string& text, std::vector<std::uint32_t>& out, const std
   while (words >> token) {
     const auto dash = token.find('-', 1);
     if (dash == std::string::npos) {
-      out.push_back(id_of(token));
+      const std::uint32_t id = id_of(token);
+      if (out) out->push_back(id);
+      ++count;
     } else {
       const std::uint32_t a = id_of(token.substr(0, dash)), b = id_of(token.substr(dash + 1));
       if (a > b || b - a > 100000000u) throw UsageError(what + ": bad id range '" + token + "'");
-      for (std::uint64_t k = a; k <= b; ++k) out.push_back(static_cast<std::uint32_t>(k));
+      if (out)
+        for (std::uint64_t k = a; k <= b; ++k) out->push_back(static_cast<std::uint32_t>(k));
+      count += std::uint64_t{b} - a + 1;
     }
   }
+  return count;
 }
 
 std::string read_ids_file(const std::filesystem::path& file) {
@@ -228,8 +236,24 @@ void check_render_args(const RenderArgs& a) {
   if (!a.from.empty() &&
       (a.from.size() != 3 || (a.from[0] == 0 && a.from[1] == 0 && a.from[2] == 0)))
     throw UsageError("--from: expected a non-zero direction x,y,z");
-  if (selecting(a) && (!a.ids.empty() || !a.ids_file.empty()))
-    throw UsageError("use either --ids/--ids-file or --select-*");
+  // Syntax of everything that needs no file; lengths against L = 1 (only the drum's own length
+  // is known later, and "0.1L" parses the same whatever L is).
+  std::uint64_t ids = 0;
+  if (!a.ids.empty()) ids += add_ids(a.ids, nullptr, "--ids");
+  if (!a.ids_file.empty()) ids += add_ids(read_ids_file(a.ids_file), nullptr, "--ids-file");
+  auto check_range = [](const std::string& text, const std::string& what) {
+    std::optional<double> lo, hi;
+    if (!text.empty()) parse_range(text, 1.0, lo, hi, what);
+  };
+  check_range(a.z_range, "--z");
+  check_range(a.select_z, "--select-z");
+  check_range(a.range, "--range");
+  parse_length(a.slice_at, 1.0, "--slice-at");
+  if (!(parse_length(a.slice_width, 1.0, "--slice-width") > 0))
+    throw UsageError("--slice-width must be positive");
+  parse_species(a.species, "--species");
+  parse_species(a.select_species, "--select-species");
+  if (selecting(a) && ids > 0) throw UsageError("use either --ids/--ids-file or --select-*");
   if (!selecting(a) && !a.save_ids.empty())
     throw UsageError("--save-ids needs a selection (--select-*)");
   if (a.every > 0 && a.frame != kUnsetFrame) throw UsageError("use either --frame or --every");
@@ -263,8 +287,8 @@ int run_render(const RenderArgs& a, const std::string& program) {
     o.filters.species = parse_species(a.species, "--species");
     if (!a.z_range.empty()) parse_range(a.z_range, L, o.filters.z_min, o.filters.z_max, "--z");
     o.filters.end_trim = a.trim_ends;
-    if (!a.ids.empty()) add_ids(a.ids, o.filters.ids, "--ids");
-    if (!a.ids_file.empty()) add_ids(read_ids_file(a.ids_file), o.filters.ids, "--ids-file");
+    if (!a.ids.empty()) add_ids(a.ids, &o.filters.ids, "--ids");
+    if (!a.ids_file.empty()) add_ids(read_ids_file(a.ids_file), &o.filters.ids, "--ids-file");
     o.species_colour = palette_colours(*parse_palette(a.palette));
     if (!a.range.empty()) parse_range(a.range, 1.0, o.scalar_min, o.scalar_max, "--range");
     o.outline = !a.no_outline;

@@ -27,7 +27,7 @@ if(TARGET grancyl_client_core)
   # Layering: no engine code in the client binary (nm; fails on the engine's own programs).
   add_test(NAME client.links_no_engine_code
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/links_no_engine.sh $<TARGET_FILE:grancyl-client>)
-  set_tests_properties(client.links_no_engine_code PROPERTIES LABELS unit)
+  set_tests_properties(client.links_no_engine_code PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
   gtest_discover_tests(test_client_cli PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
   if(TARGET grancyld)

@@ -64,6 +64,8 @@ TEST(ClientCli, UsageErrorsExit2) {
 #ifdef GRANCYL_TEST_HAVE_RENDER
       {"--server", closed_port_address(), "render", "--run", "r1", "--size", "5x5", "-o", "a.png"},
       {"--server", closed_port_address(), "render", "--run", "r1"},  // no --out
+      {"--server", closed_port_address(), "render", "--run", "r1", "--ids", "3,x", "-o", "a.png"},
+      {"--server", closed_port_address(), "render", "--run", "r1", "--z", "9:1", "-o", "a.png"},
 #endif
   };
   for (const auto& args : bad) {

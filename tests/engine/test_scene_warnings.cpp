@@ -186,6 +186,8 @@ TEST(DerivedTiming, TheTangentialSpringIsResolvedToo) {
   s.force.k_g = 2000;
   EXPECT_NEAR(derive(s).tangential_omega_dt, std::sqrt(7 * 2000 / m) * 0.005, 1e-12);
   EXPECT_TRUE(has_warning(s, "forces.k_g", "tangential spring"));
+  // pi / 0.668 = 4.7 steps per half period, said as such.
+  EXPECT_TRUE(has_warning(s, "forces.k_g", ": 4.7 steps per half period"));
   s = default_scene();
   s.force.k_g_wall = 5000;  // the wall's grain alone: 3.5 k_g_wall / m
   EXPECT_NEAR(derive(s).tangential_omega_dt, std::sqrt(3.5 * 5000 / m) * 0.005, 1e-12);

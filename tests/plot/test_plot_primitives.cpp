@@ -13,6 +13,16 @@
 
 namespace gp = grancyl::plot;
 
+namespace {
+// Files in `dir` whose name starts with `stem` + ".part": a writer's leftovers.
+int leftovers(const std::filesystem::path& dir, const std::string& stem) {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    n += e.path().filename().string().rfind(stem + ".part", 0) == 0;
+  return n;
+}
+}  // namespace
+
 TEST(PlotCanvas, FillRectAndClip) {
   gp::Canvas c(10, 8);
   c.set_clip({2, 2, 6, 6});
@@ -107,7 +117,7 @@ TEST(PlotPng, RoundTrip) {
   EXPECT_EQ(back.width(), 7);
   EXPECT_EQ(back.height(), 5);
   EXPECT_EQ(back.rgb(), c.rgb());
-  EXPECT_FALSE(std::filesystem::exists(path.string() + ".part"));
+  EXPECT_EQ(leftovers(path.parent_path(), path.filename().string()), 0);
   std::filesystem::remove(path);
   EXPECT_THROW(gp::write_png("/nonexistent-dir/x.png", c), std::runtime_error);
   EXPECT_THROW(gp::read_png("/nonexistent-dir/x.png"), std::runtime_error);
@@ -123,19 +133,29 @@ TEST(PlotPng, ErrorsNameTheFile) {
   }
 }
 
-// A failed write leaves the file that was there, whole, and no .part beside it: the picture
-// a user is watching is replaced only by a complete one.
-TEST(PlotPng, FailedWriteKeepsTheOldFile) {
-  const auto path = std::filesystem::path(::testing::TempDir()) / "grancyl_plot_keep.png";
-  gp::Canvas old(3, 2, gp::colours::kRed);
-  gp::write_png(path, old);
-  // A directory where the .part file would go makes the write fail before the rename.
-  const auto part = std::filesystem::path(path.string() + ".part");
-  std::filesystem::create_directory(part);
-  EXPECT_THROW(gp::write_png(path, gp::Canvas(5, 5)), std::runtime_error);
-  EXPECT_EQ(gp::read_png(path).rgb(), old.rgb());
-  std::filesystem::remove(part);
-  std::filesystem::remove(path);
+// A PNG is replaced only by a complete one, written beside it under a name of its own and
+// renamed over it: no leftovers, the old file's permissions kept, and a failed write (here the
+// target is a directory) leaves what was there.
+TEST(PlotPng, ReplacesWholeFilesOnly) {
+  const auto dir = std::filesystem::path(::testing::TempDir()) / "grancyl_plot_replace";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const auto path = dir / "live.png";
+  gp::write_png(path, gp::Canvas(3, 2, gp::colours::kRed));
+  std::filesystem::permissions(
+      path, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
+  const gp::Canvas next(5, 4, gp::colours::kBlue);
+  gp::write_png(path, next);
+  EXPECT_EQ(gp::read_png(path).rgb(), next.rgb());
+  EXPECT_EQ(std::filesystem::status(path).permissions() & std::filesystem::perms::all,
+            std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
+  EXPECT_EQ(leftovers(dir, "live.png"), 0);
+  const auto taken = dir / "taken.png";
+  std::filesystem::create_directories(taken / "inside");
+  EXPECT_THROW(gp::write_png(taken, next), std::runtime_error);
+  EXPECT_TRUE(std::filesystem::is_directory(taken / "inside"));
+  EXPECT_EQ(leftovers(dir, "taken.png"), 0);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(PlotCanvas, BlendMixesByWeightAndIsClipped) {

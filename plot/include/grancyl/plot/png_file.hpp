@@ -7,8 +7,10 @@
 
 namespace grancyl::plot {
 
-// Writes the canvas as 8-bit RGB. The file appears complete or not at all (written as
-// PATH.part, then renamed). Throws std::runtime_error naming the file on failure.
+// Writes the canvas as 8-bit RGB. The file appears complete or not at all: it is written
+// beside PATH under a name of its own (PATH.part.XXXXXX, so two writers do not share one) and
+// renamed over it, keeping an old file's permissions (a symbolic link at PATH is replaced by
+// the file). Throws std::runtime_error naming the file on failure.
 void write_png(const std::filesystem::path& path, const Canvas& canvas);
 
 // Reads any PNG libpng understands (8 or 16 bit, grey, palette, RGB, alpha dropped) as 8-bit
