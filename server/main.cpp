@@ -106,6 +106,9 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
   grpc::ServerBuilder builder;
   int port = 0;
   builder.AddListeningPort(cfg.listen, creds, &port);
+  // gRPC sets SO_REUSEPORT by default, so a second daemon on a port in use would start and
+  // share it, the kernel handing each connection to either: refuse the port instead.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   builder.RegisterService(&service);
   builder.SetMaxReceiveMessageSize(cfg.max_receive_message_bytes);  // scenes with particle lists
   builder.SetMaxSendMessageSize(cfg.max_send_message_bytes);
@@ -128,8 +131,11 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (!server || port == 0) {
     spdlog::critical(
-        "cannot listen on {}{}", cfg.listen,
-        cfg.tls_cert.empty() ? "" : " (check --tls-cert / --tls-key: a valid PEM pair?)");
+        "cannot listen on {}: {}", cfg.listen,
+        cfg.tls_cert.empty()
+            ? "in use by another program (another grancyld?), or not an address of this host"
+            : "in use, not an address of this host, or --tls-cert / --tls-key not a valid PEM "
+              "pair");
     return 1;
   }
   server->GetHealthCheckService()->SetServingStatus(grancyl::v1::Grancyl::service_full_name(),

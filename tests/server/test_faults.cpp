@@ -654,6 +654,20 @@ TEST_F(FaultTest, UnusableDataDirectoryStopsTheDaemonCleanly) {
                 {"--listen", "127.0.0.1:0", "--data-dir", data_dir().string()}, log),
             1);
   EXPECT_NE(log.find("another grancyld"), std::string::npos) << log;
+  // A second daemon on the first one's port, with data of its own: it must not share the port
+  // (SO_REUSEPORT would let it, and clients would land on either).
+  fs::create_directories(tmp_.path() / "second");
+  EXPECT_EQ(
+      grancyl::test::run_grancyld_to_exit(
+          {"--listen", daemon_->address(), "--data-dir", (tmp_.path() / "second").string()}, log),
+      1);
+  EXPECT_NE(log.find("cannot listen on " + daemon_->address()), std::string::npos) << log;
+  // Not a port: gRPC would bind 99999 - 65536.
+  EXPECT_EQ(
+      grancyl::test::run_grancyld_to_exit(
+          {"--listen", "127.0.0.1:99999", "--data-dir", (tmp_.path() / "second").string()}, log),
+      2);
+  EXPECT_NE(log.find("the port must be a number in [0, 65535]"), std::string::npos) << log;
 }
 
 }  // namespace
