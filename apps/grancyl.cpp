@@ -18,6 +18,7 @@
 
 #include "grancyl/fill.hpp"
 #include "grancyl/io/analyze.hpp"
+#include "grancyl/run/initial_file.hpp"
 #include "grancyl/run/run_driver.hpp"
 #include "grancyl/scene_file.hpp"
 #include "grancyl/scene_warnings.hpp"
@@ -74,7 +75,16 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
   if (revolutions) scene.revolutions = *revolutions;
   if (threads > 0) scene.threads = threads;
   validate_scene(scene);
-  const auto q = derive(scene);
+  // A start from a file counts the file's grains (if it can be read here; a resumed run does
+  // not need it, and the driver says what is wrong when it does).
+  Scene counted = scene;
+  if (scene.fill.initial == InitialState::kFromFile) {
+    try {
+      counted = scene_with_particles_from_file(scene);
+    } catch (const std::exception&) {
+    }
+  }
+  const auto q = derive(counted);
   std::printf("# %s: N = %lld, D = %g, L = %g, Omega = %g, dt = %g, %g revolutions (%.3g steps)\n",
               scene.name.c_str(), static_cast<long long>(q.n), scene.drum.diameter,
               scene.drum.length, scene.drum.omega, scene.dt, scene.revolutions, q.total_steps);
@@ -139,12 +149,22 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
 int cmd_validate(const std::string& file, std::optional<double> mm) {
   const Scene scene = load_scene_file(file);
   validate_scene(scene);
-  const auto q = derive(scene, mm);
+  // A start from a file: counted (and checked readable) as the run will load it.
+  Scene loaded = scene;
+  if (scene.fill.initial == InitialState::kFromFile) {
+    try {
+      loaded = scene_with_particles_from_file(scene);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "error: %s: %s\n", file.c_str(), e.what());
+      return 2;
+    }
+  }
+  const auto q = derive(loaded, mm);
   std::printf("%s: valid\n", file.c_str());
   std::printf("  N                    %lld (%lld small, %lld big, big fraction %.4f)\n",
               static_cast<long long>(q.n), static_cast<long long>(q.n_small),
               static_cast<long long>(q.n_big), q.big_fraction);
-  std::printf("  fill density rho     %.3f\n", fill_density(scene, q.n));
+  std::printf("  fill density rho     %.3f\n", fill_density(loaded, q.n));
   std::printf("  masses (nominal)     small %.4f, big %.4f\n", q.mass_small, q.mass_big);
   std::printf("  collision time t_c   %.5f (restitution %.3f; lightest grains, d = %.4f)\n",
               q.collision_time, q.restitution, q.smallest_diameter);
@@ -239,7 +259,15 @@ int main(int argc, char** argv) {
   ana->add_option("--radial-bin", bins.depth_bin,
                   "radial profile depth bin (default: the run's output.radial_bin, else 1.0)")
       ->check(positive_length);
-  CLI11_PARSE(app, argc, argv);
+  app.footer(
+      "Exit status: 0 ok (or paused), 1 the run failed or was cancelled, or a file could not be\n"
+      "read or written, 2 a usage error or an invalid scene.");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);  // prints the help or the error
+    return rc == 0 ? 0 : 2;      // CLI11's own codes (105 for a missing file) are not ours
+  }
   try {
     if (*run) return cmd_run(scene_file, revolutions, out, threads);
     if (*val) return cmd_validate(scene_file, mm);

@@ -11,6 +11,9 @@ if(TARGET grancyl)
   add_test(NAME app.run_keeps_the_users_scene_file
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/apps/run_keeps_own_scene.sh $<TARGET_FILE:grancyl>)
   set_tests_properties(app.run_keeps_the_users_scene_file PROPERTIES LABELS unit TIMEOUT 120)
+  add_test(NAME app.validate_counts_file_starts
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/apps/validate_counts_file_starts.sh $<TARGET_FILE:grancyl>)
+  set_tests_properties(app.validate_counts_file_starts PROPERTIES LABELS unit TIMEOUT 120)
 endif()
 
 # Style: every C/C++ file as the root .clang-format lays it out. Only with clang-format 14

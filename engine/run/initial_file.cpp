@@ -1,11 +1,11 @@
-#include "initial_file.hpp"
+#include "grancyl/run/initial_file.hpp"
 
 #include <stdexcept>
 
 #include "grancyl/io/checkpoint.hpp"
 #include "grancyl/io/h5md.hpp"
 
-namespace grancyl::detail {
+namespace grancyl {
 
 namespace {
 
@@ -60,4 +60,4 @@ Scene scene_with_particles_from_file(const Scene& scene) {
   return out;
 }
 
-}  // namespace grancyl::detail
+}  // namespace grancyl

@@ -12,9 +12,9 @@
 #include "grancyl/io/h5md.hpp"
 #include "grancyl/io/timeseries.hpp"
 #include "grancyl/observables.hpp"
+#include "grancyl/run/initial_file.hpp"
 #include "grancyl/scene_file.hpp"
 #include "grancyl/simulation.hpp"
-#include "initial_file.hpp"
 
 namespace grancyl {
 
@@ -241,7 +241,7 @@ RunDriver::RunDriver(const Scene& scene, fs::path run_dir, RunObserver observer)
       m.sim->set_omega(scene.drum.omega);
     }
   } else if (scene.fill.initial == InitialState::kFromFile) {
-    m.sim = std::make_unique<Simulation>(detail::scene_with_particles_from_file(scene));
+    m.sim = std::make_unique<Simulation>(scene_with_particles_from_file(scene));
   } else {
     m.sim = std::make_unique<Simulation>(scene);
   }

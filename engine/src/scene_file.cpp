@@ -860,7 +860,11 @@ void write_fill(TomlWriter& w, const FillParams& f) {
   if (f.n) w.integer("n", *f.n);
   if (f.rho) w.real("rho", *f.rho);
   w.real("b", f.b);
-  if (f.big_fraction) w.real("big_fraction", *f.big_fraction);
+  if (f.big_fraction)
+    w.real("big_fraction", *f.big_fraction);
+  else if (f.initial != InitialState::kParticleList && f.initial != InitialState::kFromFile)
+    w.comment("big_fraction unset: equal volumes of big and small, 1 / (1 + b^3) = " +
+              format_toml_float(big_number_fraction(f)));
   w.string("initial", initial_name(f.initial));
   w.integer("blocks", f.blocks);
   w.real("initial_speed", f.initial_speed);
@@ -970,10 +974,9 @@ std::string scene_to_toml(const Scene& s) {
   w.real("length", s.drum.length);
   w.real("omega", s.drum.omega);
   w.boolean("periodic", s.drum.periodic);
-  if (s.drum.wall != WallKind::kImage) {
-    w.string("wall", wall_name(s.drum.wall));
-    w.real("wall_grain_diameter", s.drum.wall_grain_diameter);
-  }
+  w.string("wall", wall_name(s.drum.wall));
+  // d_w means something only for the lattice (and is refused otherwise).
+  if (s.drum.wall != WallKind::kImage) w.real("wall_grain_diameter", s.drum.wall_grain_diameter);
   write_fill(w, s.fill);
   write_forces(w, s.force);
   w.table("neighbour");

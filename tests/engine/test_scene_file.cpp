@@ -122,6 +122,11 @@ void expect_round_trip(const Scene& s) {
   ASSERT_NO_THROW(back = parse_scene(text, "round-trip.toml"));
   expect_same_scene(s, back);
   EXPECT_EQ(scene_to_toml(back), text);  // and the text is a fixed point
+  // Every setting is named, the image wall included; an unset big_fraction says what it means.
+  EXPECT_NE(text.find("wall = \""), std::string::npos);
+  if (!s.fill.big_fraction && s.fill.initial != InitialState::kParticleList &&
+      s.fill.initial != InitialState::kFromFile)
+    EXPECT_NE(text.find("# big_fraction unset: equal volumes"), std::string::npos);
 }
 
 // Parses `toml`, expecting rejection naming `key`; every string in `parts` must appear in

@@ -1,0 +1,33 @@
+#!/bin/sh
+# `grancyl validate` on a scene that starts from a file checks the file and counts its grains
+# as the run will (it once said "valid" for a missing file and N = 0 for a present one); a
+# missing scene file is a usage error, exit 2 (CLI11's own code was 105).
+set -eu
+bin=$1
+d=$(mktemp -d)
+trap 'rm -rf "$d"' EXIT
+cat > "$d/tiny.toml" <<'EOT'
+name = "tiny"
+revolutions = 0.02
+threads = 1
+[drum]
+diameter = 10.0
+length = 8.0
+omega = 0.5
+[fill]
+n = 120
+EOT
+"$bin" run "$d/tiny.toml" --out "$d/run" > "$d/run.log"
+ckpt=$(ls "$d"/run/checkpoints/*.h5 | tail -n 1)
+sed "s|^n = 120|initial = \"file\"\nfrom_file = \"$ckpt\"|" "$d/tiny.toml" > "$d/from.toml"
+"$bin" validate "$d/from.toml" > "$d/out" 2>&1 || { cat "$d/out"; exit 1; }
+grep -q '^  N  *120 ' "$d/out" || { echo "validate does not count the file's 120 grains:"; cat "$d/out"; exit 1; }
+sed "s|^n = 120|initial = \"file\"\nfrom_file = \"$d/nothere.h5\"|" "$d/tiny.toml" > "$d/missing.toml"
+rc=0
+"$bin" validate "$d/missing.toml" > "$d/out" 2>&1 || rc=$?
+[ "$rc" -eq 2 ] || { echo "validate of a missing from_file: exit $rc, expected 2"; cat "$d/out"; exit 1; }
+grep -q 'fill.from_file' "$d/out" || { echo "the error does not name fill.from_file:"; cat "$d/out"; exit 1; }
+rc=0
+"$bin" validate "$d/no-such-scene.toml" > "$d/out" 2>&1 || rc=$?
+[ "$rc" -eq 2 ] || { echo "validate of a missing scene file: exit $rc, expected 2"; exit 1; }
+echo ok
