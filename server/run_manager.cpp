@@ -156,9 +156,13 @@ std::optional<std::string> damaged_output_named(const std::string& error, const 
   return std::nullopt;
 }
 
+// The shortest text that reads back as v: "0.3", not "0.29999999999999999".
 std::string format_double(double v) {
   char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
+  for (int digits = 6; digits <= 17; ++digits) {
+    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
   return buf;
 }
 

@@ -39,7 +39,7 @@ std::string_view to_string(Command c) {
     case Command::kCancel:
       return "cancel";
     case Command::kSteer:
-      return "set omega";
+      return "steer";
   }
   return "unknown";
 }

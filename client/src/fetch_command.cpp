@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include "commands.hpp"
 #include "exit_codes.hpp"
@@ -146,7 +147,14 @@ int fetch_command(Connection& c, const FetchArgs& a) {
   const bool json = c.options().json;
   int matched = 0;
 
+  std::vector<std::string> names;
+  std::map<std::string, const v1::Artifact*> by_name;
   for (const auto& art : list.artifacts()) {
+    names.push_back(art.name());
+    by_name[art.name()] = &art;
+  }
+  for (const std::string& name : fetch_order(names)) {
+    const v1::Artifact& art = *by_name.at(name);
     if (!selected(art.name(), a.names)) continue;
     ++matched;
     const auto local = local_path_for(dir, art.name());

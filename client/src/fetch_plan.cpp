@@ -1,5 +1,6 @@
 #include "fetch_plan.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <system_error>
 
@@ -15,6 +16,12 @@ FetchDecision plan_fetch(std::int64_t local_size, const std::string& recorded_et
   if (local_size == remote_size) return {FetchAction::kSkip, local_size, false};
   if (local_size == 0) return {FetchAction::kRestart, 0, false};
   return {FetchAction::kResume, local_size, true};
+}
+
+std::vector<std::string> fetch_order(std::vector<std::string> names) {
+  std::stable_partition(names.begin(), names.end(),
+                        [](const std::string& n) { return n.ends_with(".xmf"); });
+  return names;
 }
 
 std::optional<std::filesystem::path> local_path_for(const std::filesystem::path& dir,

@@ -8,6 +8,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace grancyl::client {
 
@@ -28,6 +29,11 @@ FetchDecision plan_fetch(std::int64_t local_size, const std::string& recorded_et
 // (absolute, "..", empty or "." components, backslashes).
 std::optional<std::filesystem::path> local_path_for(const std::filesystem::path& dir,
                                                     const std::string& name);
+
+// The order to fetch a run's artifacts in: each XDMF sidecar (NAME.xmf) before the file it
+// describes, so that, fetched from a running run whose files grow, the sidecar never lists
+// frames the downloaded file lacks. Otherwise the server's order.
+std::vector<std::string> fetch_order(std::vector<std::string> names);
 
 class FetchManifest {
  public:

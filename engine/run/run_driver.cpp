@@ -45,6 +45,9 @@ struct RunDriver::Impl {
   bool checkpoint_on_pause = true;
   int threads = 0;
   std::int64_t sample_count = 0;
+  // Step and sample count of the last checkpoint written: the end of a run does not write (and
+  // log) the same checkpoint again when an interval one has just been written there.
+  std::int64_t checkpointed_step = -1, checkpointed_samples = -1;
   std::int64_t steer_checkpoint_at = -1;  // sample_count when a steer last wrote one
 
   std::atomic<bool> want_pause{false}, want_cancel{false};
@@ -175,6 +178,8 @@ void RunDriver::Impl::write_checkpoint(const char* why, std::uint64_t serves) {
   if (snapshots) snapshots->sync();
   const fs::path file = rotation->write(sim->save_state(), scene, scene_toml);
   rotation->prune();
+  checkpointed_step = sim->step_count();
+  checkpointed_samples = sample_count;
   {
     std::lock_guard lock(mutex);
     last_checkpoint = file;
@@ -326,7 +331,8 @@ RunOutcome RunDriver::run() {
       }
     }
     if (m.samples.empty() || m.samples.back().step != sim.step_count()) m.take_sample();
-    m.write_checkpoint("finished");
+    if (m.checkpointed_step != sim.step_count() || m.checkpointed_samples != m.sample_count)
+      m.write_checkpoint("finished");
     if (m.snapshots) m.snapshots->close();
     m.series->close();
     m.emit(EventKind::kFinished, "finished " + std::to_string(sim.revolutions()) + " revolutions");

@@ -160,6 +160,13 @@ TEST(ClientFetch, Plan) {
   EXPECT_EQ(p.action, FetchAction::kRestart);
 }
 
+TEST(ClientFetch, SidecarsComeBeforeTheFilesTheyDescribe) {
+  const std::vector<std::string> order = gc::fetch_order(
+      {"checkpoints/c.h5", "snapshots.h5", "snapshots.h5.xmf", "timeseries.h5", "scene.toml"});
+  EXPECT_EQ(order, (std::vector<std::string>{"snapshots.h5.xmf", "checkpoints/c.h5", "snapshots.h5",
+                                             "timeseries.h5", "scene.toml"}));
+}
+
 TEST(ClientFetch, SafeLocalPaths) {
   const fs::path d = "/tmp/out";
   EXPECT_EQ(gc::local_path_for(d, "checkpoints/c.h5"), fs::path("/tmp/out/checkpoints/c.h5"));

@@ -72,6 +72,18 @@ TEST(RunDriver, FinishesPlanWithSamplesAndCheckpoints) {
   const auto ts = io::read_timeseries(dir / "timeseries.h5");
   EXPECT_EQ(ts.rows(), 7u);
   fs::remove_all(dir);
+  // A plan that ends on an interval checkpoint (0.5 = 2 x 0.25) writes and logs it once.
+  std::vector<std::string> files;
+  obs.on_event = [&](const RunEvent& e) {
+    if (e.kind == EventKind::kCheckpoint) files.push_back(e.message.substr(0, e.message.find(' ')));
+  };
+  Scene even = tiny();
+  even.revolutions = 0.5;
+  RunDriver again(even, dir, obs);
+  EXPECT_EQ(again.run(), RunOutcome::kFinished);
+  ASSERT_EQ(files.size(), 2u);
+  EXPECT_NE(files[0], files[1]);
+  fs::remove_all(dir);
 }
 
 TEST(RunDriver, FreshStartOverAnAbortedAttemptKeepsNoneOfItsRows) {
