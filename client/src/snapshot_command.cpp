@@ -31,7 +31,22 @@ io::Selection selection_for(const SnapshotArgs& a, const Frame& f) {
     const auto [z0, z1] = parse_slab(a.slab);
     return io::Selection::axial_slab(z0, z1);
   }
-  return io::Selection::id_list(f.id);
+  // Several filters (or a fraction, which the server draws by id): the ids received, with
+  // what chose them.
+  io::Selection sel = io::Selection::id_list(f.id);
+  std::string what;
+  auto add = [&what](const std::string& part) { what += (what.empty() ? "" : ", ") + part; };
+  if (a.fraction) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", *a.fraction);
+    add(std::string("fraction ") + text);
+  }
+  if (!a.species.empty()) add("species " + a.species);
+  if (!a.slab.empty())
+    add("axial slab z in [" + a.slab.substr(0, a.slab.find(':')) + ", " +
+        a.slab.substr(a.slab.find(':') + 1) + "] at the frame");
+  sel.note = "chosen by grancyld as " + what;
+  return sel;
 }
 
 // Refuses an output that cannot be written before waiting for a frame (which, on a queued

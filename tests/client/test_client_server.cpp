@@ -280,6 +280,15 @@ TEST_F(ClientServer, SubmitWatchEventsFetchPlot) {
     EXPECT_EQ(s.exit_code, 0) << s.err;
     EXPECT_EQ(read_text(snap).substr(0, 8), std::string("\x89HDF\r\n\x1a\n", 8));
     EXPECT_NE(s.out.find("wrote"), std::string::npos);
+    // Two filters: the file holds the ids received and says what chose them (stored as a
+    // plain string attribute, so it can be found in the bytes).
+    const fs::path both = dir_ / "both.h5";
+    const auto b =
+        client({"snapshot", id, "--out", both.string(), "--fraction", "0.5", "--slab", "0:1000"},
+               std::chrono::seconds(60));
+    EXPECT_EQ(b.exit_code, 0) << b.err;
+    EXPECT_NE(read_text(both).find("chosen by grancyld as fraction 0.5, axial slab z in [0, 1000]"),
+              std::string::npos);
   } else {
     EXPECT_EQ(s.exit_code, 2);
   }

@@ -92,7 +92,8 @@ std::string Selection::describe() const {
     case Kind::kRadialSlab:
       return "radial slab r in [" + num(lo) + ", " + num(hi) + "] at the first frame";
     case Kind::kIds:
-      return "explicit list of " + std::to_string(ids.size()) + " ids";
+      return "explicit list of " + std::to_string(ids.size()) + " ids" +
+             (note.empty() ? "" : ": " + note);
   }
   return "unknown";
 }

@@ -38,6 +38,7 @@ struct Selection {
   int species = 0;                 // kSpecies
   double lo = 0, hi = 0;           // kAxialSlab: z in [lo, hi]; kRadialSlab: sqrt(x^2+y^2)
   std::vector<std::uint32_t> ids;  // kIds
+  std::string note;                // kIds: what chose them, kept in the description
 
   static Selection all() { return {}; }
   static Selection random_fraction(double fraction, std::uint64_t seed);
