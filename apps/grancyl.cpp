@@ -85,7 +85,7 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
     }
   }
   const auto q = derive(counted);
-  std::printf("# %s: N = %lld, D = %g, L = %g, Omega = %g, dt = %g, %g revolutions (%.3g steps)\n",
+  std::printf("# %s: N = %lld, D = %g, L = %g, Omega = %g, dt = %g, %g revolutions (%.0f steps)\n",
               scene.name.c_str(), static_cast<long long>(q.n), scene.drum.diameter,
               scene.drum.length, scene.drum.omega, scene.dt, scene.revolutions, q.total_steps);
   std::printf("# output: %s\n", out.c_str());
@@ -182,7 +182,7 @@ int cmd_validate(const std::string& file, std::optional<double> mm) {
   } else {
     std::printf("  curved wall          image grain (drum.wall = \"image\")\n");
   }
-  std::printf("  steps / revolution   %.0f, run %.4g steps\n", q.steps_per_revolution,
+  std::printf("  steps / revolution   %.1f, run %.0f steps\n", q.steps_per_revolution,
               q.total_steps);
   std::printf(
       "  bed depth h          %.1f (base compressed by h g / k_n = %.1f%%; one heavier grain's\n"
