@@ -103,6 +103,27 @@ TEST(RotatingWall, RollingGrainReachesNoSlip) {
   EXPECT_LT(worst_late, 1e-3 * W * R);
 }
 
+// Gravity of any strength along -y: a lone grain falls as y0 + v0 t - g t^2 / 2, which the
+// leapfrog (kick-drift-kick under a constant force) follows exactly, to rounding; x and z move
+// at their constant speeds. g = 2.5, not the default 5, and a throw with a sideways speed.
+TEST(Gravity, ALoneGrainFallsOnTheParabolaForAnyG) {
+  for (double g : {2.5, 5.0, 9.81}) {
+    auto a = grain(0.3, 5.0, 15.0);
+    a.v = {0.2, 1.0, -0.1};
+    Scene s = particle_scene({a});
+    s.gravity = g;
+    Simulation sim(s);
+    const int steps = 200;  // t = 1: at most 5 lower, far from the wall (R = 15)
+    sim.run(steps);
+    const double t = steps * s.dt;
+    const auto& p = sim.particles();
+    EXPECT_NEAR(p.y[0], 5.0 + 1.0 * t - 0.5 * g * t * t, 1e-12) << g;
+    EXPECT_NEAR(p.vy[0], 1.0 - g * t, 1e-12) << g;
+    EXPECT_NEAR(p.x[0], 0.3 + 0.2 * t, 1e-12) << g;
+    EXPECT_NEAR(p.z[0], 15.0 - 0.1 * t, 1e-12) << g;
+  }
+}
+
 // An off-centre collision of two spinning grains of different size and species, with sliding
 // friction and the slip spring, away from every wall and without gravity: the pair forces are
 // equal and opposite and the torques -d_i w, -d_j w with w = r_ij x f_t / (d_i + d_j), so the
