@@ -465,6 +465,11 @@ TEST(Determinism, EveryInstructionSetGivesTheSameBits) {
   frictionless.force.sliding_friction = false;
   frictionless.force.tangential_spring = false;
   scenes.emplace_back("no tangential forces", frictionless);
+  // GRANCYL_ISA falls back to what the CPU has: without AVX-512 the third run is AVX2 again.
+  __builtin_cpu_init();
+  if (!__builtin_cpu_supports("avx512f"))
+    std::printf("[ note ] this CPU lacks AVX-512: the avx512 runs fall back to %s\n",
+                __builtin_cpu_supports("avx2") ? "avx2" : "generic");
   for (const auto& [name, scene] : scenes) {
     std::vector<std::unique_ptr<Simulation>> sims;
     for (const char* isa : {"generic", "avx2", "avx512"}) {
