@@ -191,6 +191,7 @@ void RunDriver::Impl::write_checkpoint(const char* why, std::uint64_t serves) {
 RunDriver::RunDriver(const Scene& scene, fs::path run_dir, RunObserver observer)
     : impl_(std::make_unique<Impl>()) {
   auto& m = *impl_;
+  bool omega_changed = false;
   m.scene = scene;
   m.dir = std::move(run_dir);
   m.observer = std::move(observer);
@@ -236,7 +237,8 @@ RunDriver::RunDriver(const Scene& scene, fs::path run_dir, RunObserver observer)
              "checkpoint skipped: " + found->skipped[k] +
                  "; left in place, outside the rotation (not pruned, not counted)");
     }
-    if (m.sim->omega() != scene.drum.omega) {
+    omega_changed = m.sim->omega() != scene.drum.omega;
+    if (omega_changed) {
       // Omega is the one setting that may change across a restart (the checkpoint does not
       // refuse it): the scene's wins, as a steer at the resume step. grancyld passes the last
       // Omega it was asked for; `grancyl run` the edited scene file's.
@@ -253,6 +255,12 @@ RunDriver::RunDriver(const Scene& scene, fs::path run_dir, RunObserver observer)
   m.step = m.sim->step_count();
   m.revolutions = m.sim->revolutions();
   m.open_outputs();
+  // Resumed as the checkpoint left it (same Omega): that checkpoint stands for this step, as
+  // in a run that never stopped, and the end of the run does not write it again.
+  if (m.resumed && !omega_changed) {
+    m.checkpointed_step = m.sim->step_count();
+    m.checkpointed_samples = m.sample_count;
+  }
 }
 
 RunDriver::~RunDriver() = default;
