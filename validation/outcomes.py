@@ -357,9 +357,12 @@ def verdict(run_id, ref, radial, bands, revs, pre_note=None, ck=None):
                          + ("a small-grain core where the bands meet" if ck["mixed_sr"] > radial["theta"]
                             else "no core where the bands meet"))
             notes.append(note)
-        elif mine_r == "I":
+        elif mine_r == "I" or radial["sign"] == "-":
+            # An inversion now, or a clear negative early extreme that has since faded: the
+            # paper has "no measurable radial segregation" at any time.
             r_ok = False
-            notes.append("radial: inverted where the paper has none")
+            notes.append("radial: inverted where the paper has none" if mine_r == "I" else
+                         f"radial: S_r falls to {radial['peak']:+.3f} early where the paper has none")
         else:
             r_ok = True if long_enough else None
     elif paper_r in ("P", "T"):

@@ -81,7 +81,9 @@ def write_report(path, results, table, images_dir, overlays, args, notes_text, r
             mine_b += f"; settled since rev {bs:.0f}"
         v = r["verdict"] + ("".join(f"; {n}" for n in r["notes"]))
         L.append(f"| {r['id']}{'' if r['ref'] == r['id'] else ' (' + r['ref'] + ')'} "
-                 f"| {r['revs']:.1f} / {float(ref['revolutions']):.0f} | {hms(r['wall'])} "
+                 f"| {r['revs']:.1f} / {float(ref['revolutions']):.0f} | {hms(r['wall'])}"
+                 + (f" (to rev {r['wall_upto']:.0f})" if r.get("wall_upto", 0) and
+                    r["wall_upto"] < r["revs"] - 0.5 else "") + " "
                  f"| {fmt(r['rate'], '{:.2f}')} | {fmt(rad['peak_rev'], '{:.1f}')}, "
                  f"{fmt(rad['peak'], '{:+.3f}')}{edge_mark(rad, r['revs'])} | {mine} | "
                  f"{RADIAL_NAMES.get(ref['radial_outcome'].strip(), ref['radial_outcome'])} "
@@ -126,12 +128,17 @@ def write_report(path, results, table, images_dir, overlays, args, notes_text, r
     if bids:
         L.append("Builds that wrote the time series: " + "; ".join(f"`{b}`" for b in bids) + ".\n")
     given = getattr(args, "seed_spread", float("nan"))
-    if not any(r["id"] == "E" for r in results) and np.isfinite(given):
+    efg = next((r for r in results if r["id"] == "E"), None)
+    if efg is None and np.isfinite(given):
         L.append(f"Seed-to-seed spread of S_r: E, F, G are not among these runs, so θ of every run "
                  f"without repeats of its own takes their spread from an earlier report "
-                 f"(`--seed-spread`): {given:.4f}.\n")
-    elif any(np.isfinite(r.get("seed_spread", float("nan"))) for r in results):
-        s = next(r["seed_spread"] for r in results if np.isfinite(r.get("seed_spread", float("nan"))))
+                 f"(docs/validation.md; `--seed-spread`): {given:.4f}.\n")
+    elif efg is None:
+        L.append("Seed-to-seed spread of S_r: none known (E, F, G are not among these runs and "
+                 "`--seed-spread nan` was given), so θ of every run without repeats of its own is "
+                 "the floor, 0.03.\n")
+    elif np.isfinite(efg.get("seed_spread", float("nan"))):
+        s = efg["seed_spread"]
         L.append(f"Seed-to-seed spread of S_r (standard deviation across the runs of one "
                  f"parameter set, averaged over the common revolutions after {SETTLE:g}): "
                  f"{s:.4f} for E, F, G; it enters the threshold θ of those runs and of every run "
@@ -298,7 +305,9 @@ All quantities come from each run's `timeseries.h5` (`docs/timeseries.md`); S_r 
   settle"; the paper describes its run B as showing no pattern change "during the latter
   portion of the run, extending over more than half its total length", adopted here as the
   criterion. A run of at least {BAND_MIN_REVS:g}
-  revolutions is settled when its band count (running median over {BAND_FINAL_SAMPLES:d} samples)
+  revolutions is settled when its band count (running median over {BAND_FINAL_SAMPLES:d} samples,
+  the median rounded down; "settled since" is the end of the last window whose median differs,
+  so it dates a change up to one window late; a count below 2, no bands, settles like any other)
   has stayed at its final value for more than {BAND_SETTLED_FRACTION:g} of the revolutions run
   and for at least {BAND_MIN_REVS:g} revolutions, and S_a (mean over {END_WINDOW_MIN:g}
   revolutions) has changed by at most {SA_DRIFT:g} over the second half of that time (a

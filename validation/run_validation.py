@@ -62,6 +62,14 @@ checkpoint_interval = 0.25
 """
 
 
+# The seed-to-seed spread of S_r across E, F and G (one parameter set, three seeds), averaged
+# over the revolutions after the settling time, as docs/validation.md measured it (first to
+# seventh sittings). Their run directories are gone; reports of runs without repeats of their
+# own take this value unless E, F and G are among the runs, so that theta never falls silently
+# to its floor of 0.03.
+EFG_SEED_SPREAD = 0.0196
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--runs", default="E,M,P,D", help="Table I run ids, comma separated; "
@@ -81,9 +89,10 @@ def main(argv=None):
                     help="stop (checkpoint and pause) the simulations after this much wall time")
     ap.add_argument("--no-run", action="store_true", help="only analyse existing run directories")
     ap.add_argument("--tiny", action="store_true", help="CI smoke test on a tiny scene, report to a temp dir")
-    ap.add_argument("--seed-spread", type=float, default=float("nan"),
+    ap.add_argument("--seed-spread", type=float, default=EFG_SEED_SPREAD,
                     help="seed-to-seed spread of S_r for runs without repeats of their own when E, "
-                         "F, G are not in the work directory (docs/validation.md states the one it used)")
+                         "F, G are not in the work directory (default %(default)s: E, F, G's, "
+                         "measured in docs/validation.md; nan: none, theta at its floor)")
     ap.add_argument("--refresh-notes", action="store_true",
                     help="only replace the sitting notes in the existing report by --notes "
                          "(runs nothing, reads no run directory)")
@@ -200,7 +209,7 @@ def main(argv=None):
         rad = classify_radial(t, d["s_r"], spread)
         bands = classify_bands(t, d["bands"], d["s_a"])
         revs = float(t[-1])
-        wall, rate = wall_time(os.path.join(args.work, rid))
+        wall, rate, wall_upto = wall_time(os.path.join(args.work, rid))
         ck = checkpoint_sr(os.path.join(args.work, rid))
         if ck:
             ck["drive"] = wall_drive.drive_budget(os.path.join(args.work, rid))
@@ -214,7 +223,7 @@ def main(argv=None):
             plots.update(final_views(binary, client, os.path.join(args.work, rid), rid, args.images))
         results.append({"id": rid, "ref": ref, "radial": rad, "bands": bands, "revs": revs,
                         "band_history": band_history(t, d["bands"]),
-                        "wall": wall, "rate": rate, "verdict": v, "notes": notes, "plots": plots, "ck": ck,
+                        "wall": wall, "wall_upto": wall_upto, "rate": rate, "verdict": v, "notes": notes, "plots": plots, "ck": ck,
                         "steps": int(d["step"][-1]), "build_id": d.get("build_id", ""),
                         "ke": float(np.median(d["kinetic_energy"][t >= min(SETTLE, t[-1] / 2)])),
                         "mpsps": float(np.median(d["psps"][d["psps"] > 0]) / 1e6)

@@ -118,9 +118,11 @@ def run_scene(binary, scene, run_dir, target, threads, nice, deadline, stop=None
 
 
 def wall_time(run_dir):
-    """Total wall seconds of all runs in this directory, and revolutions per minute."""
+    """Total wall seconds of all runs in this directory, revolutions per minute, and the
+    revolution the logged segments reach (a segment is logged when its `grancyl run` exits, so
+    one still running is not in the total)."""
     path = os.path.join(run_dir, "wall_log.jsonl")
-    total, revs = 0.0, 0.0
+    total, revs, upto = 0.0, 0.0, 0.0
     if os.path.exists(path):
         with open(path) as f:
             for line in f:
@@ -131,8 +133,9 @@ def wall_time(run_dir):
                 total += e["end"] - e["start"]
                 if "to_revolutions" in e and "from_revolutions" in e:
                     revs += max(0.0, e["to_revolutions"] - e["from_revolutions"])
+                    upto = max(upto, e["to_revolutions"])
     rate = revs / (total / 60.0) if total > 0 and revs > 0 else float("nan")
-    return total, rate
+    return total, rate, upto
 
 
 def read_timeseries(path):
