@@ -15,6 +15,7 @@
 #include <iostream>
 #include <iterator>
 #include <numbers>
+#include <sstream>
 
 #include "grancyl/fill.hpp"
 #include "grancyl/io/analyze.hpp"
@@ -49,6 +50,21 @@ std::string slurp(const std::filesystem::path& p) {
   return std::string((std::istreambuf_iterator<char>(f)), {});
 }
 
+// A canonical scene text an earlier grancyl wrote (it names fewer defaults): the same scene,
+// and no comment of the user's (every comment line is one the canonical text has).
+bool is_older_canonical_text(const std::string& text, const Scene& scene) {
+  const std::string now = scene_to_toml(scene);
+  try {
+    if (scene_to_toml(parse_scene(text, "scene.toml")) != now) return false;
+  } catch (const std::exception&) {
+    return false;
+  }
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);)
+    if (line.starts_with("#") && now.find(line + "\n") == std::string::npos) return false;
+  return true;
+}
+
 // The run writes its canonical scene to OUT/scene.toml. If that is the very file given, keep
 // the user's own text (comments and all) beside it as scene.toml.orig (.orig.2, ... for each
 // text not kept yet) rather than lose it.
@@ -58,7 +74,7 @@ void keep_users_scene_text(const std::string& file, const std::string& out, cons
   if (!std::filesystem::equivalent(file, stored, ec)) return;
   const std::string text = slurp(file);
   std::filesystem::path keep = stored.string() + ".orig";
-  bool kept = text == scene_to_toml(scene);
+  bool kept = text == scene_to_toml(scene) || is_older_canonical_text(text, scene);
   for (int k = 2; !kept && std::filesystem::exists(keep, ec); ++k) {
     kept = slurp(keep) == text;
     if (!kept) keep = stored.string() + ".orig." + std::to_string(k);
@@ -75,19 +91,29 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
   if (revolutions) scene.revolutions = *revolutions;
   if (threads > 0) scene.threads = threads;
   validate_scene(scene);
-  // A start from a file counts the file's grains (if it can be read here; a resumed run does
-  // not need it, and the driver says what is wrong when it does).
+  // A start from a file counts the file's grains. A fresh run needs the file (a scene error,
+  // as validate says); a resumed one goes on from its own checkpoints without it.
   Scene counted = scene;
+  std::string n_text;
   if (scene.fill.initial == InitialState::kFromFile) {
     try {
       counted = scene_with_particles_from_file(scene);
-    } catch (const std::exception&) {
+    } catch (const std::exception& e) {
+      std::error_code ec;
+      const auto ckpts = std::filesystem::path(out) / "checkpoints";
+      if (!std::filesystem::exists(ckpts, ec) || std::filesystem::is_empty(ckpts, ec)) {
+        std::fprintf(stderr, "error: %s: %s\n", file.c_str(), e.what());
+        return 2;
+      }
+      n_text = "as in its checkpoints";
     }
   }
   const auto q = derive(counted);
-  std::printf("# %s: N = %lld, D = %g, L = %g, Omega = %g, dt = %g, %g revolutions (%.0f steps)\n",
-              scene.name.c_str(), static_cast<long long>(q.n), scene.drum.diameter,
-              scene.drum.length, scene.drum.omega, scene.dt, scene.revolutions, q.total_steps);
+  if (n_text.empty()) n_text = std::to_string(q.n);
+  std::printf(
+      "# %s: N = %s, D = %g, L = %g, Omega = %g, dt = %g, %g revolutions (about %.0f steps)\n",
+      scene.name.c_str(), n_text.c_str(), scene.drum.diameter, scene.drum.length, scene.drum.omega,
+      scene.dt, scene.revolutions, q.total_steps);
   std::printf("# output: %s\n", out.c_str());
   keep_users_scene_text(file, out, scene);
   for (const auto& w : scene_warnings(scene, q))
@@ -182,7 +208,7 @@ int cmd_validate(const std::string& file, std::optional<double> mm) {
   } else {
     std::printf("  curved wall          image grain (drum.wall = \"image\")\n");
   }
-  std::printf("  steps / revolution   %.1f, run %.0f steps\n", q.steps_per_revolution,
+  std::printf("  steps / revolution   %.1f, run about %.0f steps\n", q.steps_per_revolution,
               q.total_steps);
   std::printf(
       "  bed depth h          %.1f (base compressed by h g / k_n = %.1f%%; one heavier grain's\n"
@@ -260,8 +286,9 @@ int main(int argc, char** argv) {
                   "radial profile depth bin (default: the run's output.radial_bin, else 1.0)")
       ->check(positive_length);
   app.footer(
-      "Exit status: 0 ok (or paused), 1 the run failed or was cancelled, or a file could not be\n"
-      "read or written, 2 a usage error or an invalid scene.");
+      "Exit status: 0 ok (or paused), 1 the run failed or was cancelled, or an output (or the\n"
+      "file given to analyze) could not be read or written, 2 a usage error, a missing file\n"
+      "or an invalid scene (fill.from_file included).");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

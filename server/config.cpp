@@ -115,12 +115,12 @@ void finalize_config(ServerConfig& cfg) {
   };
   check(!cfg.listen.empty() && cfg.listen.find(':') != std::string::npos,
         "listen must be host:port, e.g. 127.0.0.1:50051");
-  if (!cfg.listen.starts_with("unix:")) {
-    // gRPC takes the port modulo 65536 (99999 binds 34463): refuse what is not a port.
+  {
+    // gRPC takes a numeric port modulo 65536 (99999 binds 34463): refuse one past 65535.
+    // Anything else (a service name, unix:, unix-abstract:, ...) is gRPC's to judge.
     const std::string port = cfg.listen.substr(cfg.listen.rfind(':') + 1);
-    const bool digits = !port.empty() && port.size() <= 5 &&
-                        port.find_first_not_of("0123456789") == std::string::npos;
-    check(digits && std::stoi(port) <= 65535,
+    const bool digits = !port.empty() && port.find_first_not_of("0123456789") == std::string::npos;
+    check(!digits || (port.size() <= 5 && std::stoi(port) <= 65535),
           "listen: the port must be a number in [0, 65535] (0: any free one), not '" + port + "'");
   }
   check(!cfg.data_dir.empty(), "data_dir must not be empty");

@@ -159,6 +159,10 @@ std::optional<std::string> damaged_output_named(const std::string& error, const 
 // The shortest text that reads back as v: "0.3", not "0.29999999999999999".
 std::string format_double(double v) {
   char buf[64];
+  if (v == std::trunc(v) && std::abs(v) < 9007199254740992.0) {  // whole, below 2^53: in full
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+    return buf;
+  }
   for (int digits = 6; digits <= 17; ++digits) {
     std::snprintf(buf, sizeof buf, "%.*g", digits, v);
     if (std::strtod(buf, nullptr) == v) break;

@@ -128,15 +128,16 @@ def write_report(path, results, table, images_dir, overlays, args, notes_text, r
     if bids:
         L.append("Builds that wrote the time series: " + "; ".join(f"`{b}`" for b in bids) + ".\n")
     given = getattr(args, "seed_spread", float("nan"))
-    efg = next((r for r in results if r["id"] == "E"), None)
+    efg = next((r for r in results if r["id"] == "E" and r.get("spread_source") == "measured"),
+               None)
     if efg is None and np.isfinite(given):
-        L.append(f"Seed-to-seed spread of S_r: E, F, G are not among these runs, so θ of every run "
-                 f"without repeats of its own takes their spread from an earlier report "
+        L.append(f"Seed-to-seed spread of S_r: E, F and G are not all among these runs, so θ of "
+                 f"every run without repeats of its own takes their spread from an earlier report "
                  f"(docs/validation.md; `--seed-spread`): {given:.4f}.\n")
     elif efg is None:
-        L.append("Seed-to-seed spread of S_r: none known (E, F, G are not among these runs and "
-                 "`--seed-spread nan` was given), so θ of every run without repeats of its own is "
-                 "the floor, 0.03.\n")
+        L.append("Seed-to-seed spread of S_r: none known (E, F and G are not all among these runs "
+                 "and `--seed-spread nan` was given), so θ of every run without repeats of its own "
+                 "is the floor, 0.03.\n")
     elif np.isfinite(efg.get("seed_spread", float("nan"))):
         s = efg["seed_spread"]
         L.append(f"Seed-to-seed spread of S_r (standard deviation across the runs of one "

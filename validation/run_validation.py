@@ -206,6 +206,8 @@ def main(argv=None):
         t = d["revolutions"]
         # Runs without repeats of their own take the spread of E's (the paper's E, F, G).
         spread = spreads.get(rid, spreads.get(groups[0][0], args.seed_spread))
+        # Measured here (a repeat group of this run's, or E, F, G), or the value given.
+        spread_source = "measured" if rid in spreads or groups[0][0] in spreads else "given"
         rad = classify_radial(t, d["s_r"], spread)
         bands = classify_bands(t, d["bands"], d["s_a"])
         revs = float(t[-1])
@@ -223,7 +225,8 @@ def main(argv=None):
             plots.update(final_views(binary, client, os.path.join(args.work, rid), rid, args.images))
         results.append({"id": rid, "ref": ref, "radial": rad, "bands": bands, "revs": revs,
                         "band_history": band_history(t, d["bands"]),
-                        "wall": wall, "wall_upto": wall_upto, "rate": rate, "verdict": v, "notes": notes, "plots": plots, "ck": ck,
+                        "wall": wall, "wall_upto": wall_upto, "rate": rate, "verdict": v,
+                        "spread_source": spread_source, "notes": notes, "plots": plots, "ck": ck,
                         "steps": int(d["step"][-1]), "build_id": d.get("build_id", ""),
                         "ke": float(np.median(d["kinetic_energy"][t >= min(SETTLE, t[-1] / 2)])),
                         "mpsps": float(np.median(d["psps"][d["psps"] > 0]) / 1e6)

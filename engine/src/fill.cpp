@@ -111,7 +111,8 @@ DerivedQuantities derive(const Scene& scene, std::optional<double> particle_mm) 
   q.froude = scene.drum.omega * scene.drum.omega * scene.drum.diameter / (2.0 * scene.gravity);
   q.steps_per_revolution =
       scene.drum.omega != 0 ? 2.0 * std::numbers::pi / (std::abs(scene.drum.omega) * scene.dt) : 0;
-  // The run steps until the phase reaches the plan: the first whole step at or past it.
+  // The run steps until the phase reaches the plan: the first whole step at or past it (the
+  // phase is summed step by step, so a plan of a whole number of steps may take one more).
   q.total_steps = std::ceil(q.steps_per_revolution * scene.revolutions);
   const double bore = scene.drum.diameter - 1.0;
   q.bed_depth = segment_depth(bore, fill_density(scene, q.n) / kBedPacking);

@@ -31,4 +31,13 @@ cp "$d/edited" "$d/scene.toml"
 "$bin" run "$d/scene.toml" --out "$d" > "$d/log2"
 cmp "$d/mine" "$d/scene.toml.orig"
 cmp "$d/edited" "$d/scene.toml.orig.2"
+# An older grancyl's canonical text (without lines the current one adds) is the tool's own,
+# not the user's: no third copy.
+grep -v '^wall = \|^# big_fraction unset' "$d/scene.toml" > "$d/older"
+cp "$d/older" "$d/scene.toml"
+"$bin" run "$d/scene.toml" --out "$d" > "$d/log3"
+if [ -e "$d/scene.toml.orig.3" ]; then
+  echo "an older canonical scene text was kept as the user's (scene.toml.orig.3)" >&2
+  exit 1
+fi
 echo "kept as scene.toml.orig and .orig.2; scene.toml is canonical"

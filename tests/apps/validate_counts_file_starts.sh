@@ -19,10 +19,18 @@ n = 120
 EOT
 "$bin" run "$d/tiny.toml" --out "$d/run" > "$d/run.log"
 ckpt=$(ls "$d"/run/checkpoints/*.h5 | tail -n 1)
-sed "s|^n = 120|initial = \"file\"\nfrom_file = \"$ckpt\"|" "$d/tiny.toml" > "$d/from.toml"
+# The same scene started from a file (printf, not sed, for the two new lines: portable).
+from_scene() {
+  grep -v '^n = 120' "$d/tiny.toml"
+  printf 'initial = "file"\nfrom_file = "%s"\n' "$1"
+}
+from_scene "$ckpt" > "$d/from.toml"
 "$bin" validate "$d/from.toml" > "$d/out" 2>&1 || { cat "$d/out"; exit 1; }
 grep -q '^  N  *120 ' "$d/out" || { echo "validate does not count the file's 120 grains:"; cat "$d/out"; exit 1; }
-sed "s|^n = 120|initial = \"file\"\nfrom_file = \"$d/nothere.h5\"|" "$d/tiny.toml" > "$d/missing.toml"
+from_scene "$d/nothere.h5" > "$d/missing.toml"
+rc=0
+"$bin" run "$d/missing.toml" --out "$d/run2" > "$d/out" 2>&1 || rc=$?
+[ "$rc" -eq 2 ] || { echo "run of a missing from_file: exit $rc, expected 2"; cat "$d/out"; exit 1; }
 rc=0
 "$bin" validate "$d/missing.toml" > "$d/out" 2>&1 || rc=$?
 [ "$rc" -eq 2 ] || { echo "validate of a missing from_file: exit $rc, expected 2"; cat "$d/out"; exit 1; }

@@ -38,7 +38,7 @@ struct DerivedQuantities {
   double tangential_omega_dt = 0;
   double froude = 0;  // Fr = Omega^2 D / 2g
   double steps_per_revolution = 0;
-  double total_steps = 0;
+  double total_steps = 0;  // ceil(steps per revolution x revolutions); the run may take one more
   std::int64_t wall_grains_around = 0,
                wall_rings = 0;  // lattice wall (drum.wall = "grains"): n_phi, n_z
   // Static compression by gravity, as fractions of a diameter (the blow-up bound is 0.5). The
