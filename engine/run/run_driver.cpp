@@ -48,7 +48,8 @@ struct RunDriver::Impl {
   // Step and sample count of the last checkpoint written: the end of a run does not write (and
   // log) the same checkpoint again when an interval one has just been written there.
   std::int64_t checkpointed_step = -1, checkpointed_samples = -1;
-  std::int64_t steer_checkpoint_at = -1;  // sample_count when a steer last wrote one
+  std::optional<std::int64_t> checkpoint_samples;  // the resumed checkpoint's count, if stored
+  std::int64_t steer_checkpoint_at = -1;           // sample_count when a steer last wrote one
 
   std::atomic<bool> want_pause{false}, want_cancel{false};
   // Checkpoint requests are numbered: a request is served by the first checkpoint written
@@ -107,10 +108,15 @@ void RunDriver::Impl::open_outputs() {
       emit(EventKind::kWarning, std::string("earlier samples unreadable: ") + e.what());
     }
   }
-  if (resumed && !counted) {
-    // No rows to count: the samples taken so far follow from the phase reached (one at t = 0,
-    // then one at each multiple of the interval, as run() schedules them), so that the
-    // snapshots (every k-th sample) keep their cadence.
+  if (resumed && checkpoint_samples) {
+    // The checkpoint's own count: what the run had taken at this step, whatever the time
+    // series still holds (a row past it, or none), so the snapshots (every k-th sample) and
+    // the end of the run go on as in a run that never stopped.
+    sample_count = *checkpoint_samples;
+  } else if (resumed && !counted) {
+    // No rows to count and an older checkpoint without the count: the samples taken follow
+    // from the phase reached (one at t = 0, then one at each multiple of the interval, as
+    // run() schedules them; an end-of-plan sample off that grid is missed).
     const double sample_phase = scene.output.sample_interval * kTwoPi;
     sample_count =
         static_cast<std::int64_t>(std::floor(sim->revolutions() * kTwoPi / sample_phase)) + 1;
@@ -176,7 +182,7 @@ void RunDriver::Impl::write_checkpoint(const char* why, std::uint64_t serves) {
   // a resume from it never writes them again (a power loss would otherwise lose them).
   series->sync();
   if (snapshots) snapshots->sync();
-  const fs::path file = rotation->write(sim->save_state(), scene, scene_toml);
+  const fs::path file = rotation->write(sim->save_state(), scene, scene_toml, sample_count);
   rotation->prune();
   checkpointed_step = sim->step_count();
   checkpointed_samples = sample_count;
@@ -229,6 +235,7 @@ RunDriver::RunDriver(const Scene& scene, fs::path run_dir, RunObserver observer)
     m.sim = std::make_unique<Simulation>(scene, std::move(found->state));
     m.resumed = true;
     m.last_checkpoint = found->file;
+    m.checkpoint_samples = io::read_checkpoint_info(found->file).samples_taken;
     // Unreadable checkpoints newer than the one resumed from would outrank the new ones in
     // the rotation (kept by step) and get them pruned: the rotation leaves them out.
     for (std::size_t k = 0; k < found->skipped.size(); ++k) {

@@ -354,6 +354,32 @@ TEST(RunDriver, SnapshotCadenceGoesOnAfterTheTimeSeriesIsLost) {
   EXPECT_EQ(snapshot_steps(dir), want);
   fs::remove_all(straight);
   fs::remove_all(dir);
+  // A first plan that ends off the sample grid (0.25: an extra sample at its end) and is then
+  // extended: the checkpoint's own count keeps the cadence with the time series lost, as the
+  // rows do when it is there (the phase alone would miss the end-of-plan sample).
+  std::vector<std::int64_t> with_rows;
+  for (bool lose : {false, true}) {
+    const auto d = fresh_dir(lose ? "cadence-offgrid-lost" : "cadence-offgrid");
+    Scene first = s;
+    first.revolutions = 0.25;
+    {
+      RunDriver r(first, d);
+      ASSERT_EQ(r.run(), RunOutcome::kFinished);
+    }
+    if (lose) std::ofstream(d / "timeseries.h5", std::ios::trunc) << "not HDF5\n";
+    Scene more = s;
+    more.revolutions = 0.5;
+    {
+      RunDriver r(more, d);
+      ASSERT_EQ(r.run(), RunOutcome::kFinished);
+    }
+    if (lose)
+      EXPECT_EQ(snapshot_steps(d), with_rows);
+    else
+      with_rows = snapshot_steps(d);
+    fs::remove_all(d);
+  }
+  EXPECT_EQ(with_rows.size(), 3u);  // samples 2 and 4 of the first plan, 6 of the second
 }
 
 TEST(RunDriver, UnreadableCheckpointsAreNeverStartedOverOrOutranked) {

@@ -82,7 +82,7 @@ void check_sizes(const std::filesystem::path& file, const SimulationState& s) {
 }
 
 void write_file(H5File& f, const SimulationState& s, const Scene& scene,
-                std::string_view scene_toml) {
+                std::string_view scene_toml, std::optional<std::int64_t> samples_taken) {
   const int version = kCheckpointFormatVersion;
   f.write_string_attribute("/", "format", {kFormatName}, true);
   f.write_attribute<int>("/", "format_version", std::span<const int>(&version, 1), true);
@@ -92,6 +92,8 @@ void write_file(H5File& f, const SimulationState& s, const Scene& scene,
   f.write_string("/scene/toml", std::string(scene_toml));
   f.write_string("/scene/physics", fields_to_text(physics_fields(scene)));
 
+  // The run driver's own count (optional: files from before it, and other writers, lack it).
+  if (samples_taken) f.write_scalar<std::int64_t>("/run/samples_taken", *samples_taken);
   f.write_scalar<std::int64_t>("/state/step", s.step);
   f.write_scalar<double>("/state/time", s.time);
   f.write_scalar<double>("/state/omega", s.omega);
@@ -238,7 +240,8 @@ SimulationState read_state(const H5File& f) {
 }  // namespace
 
 void write_checkpoint(const std::filesystem::path& file, const SimulationState& state,
-                      const Scene& scene, std::string_view scene_toml) {
+                      const Scene& scene, std::string_view scene_toml,
+                      std::optional<std::int64_t> samples_taken) {
   detail::QuietErrors quiet;
   check_sizes(file, state);
   std::filesystem::path tmp = file;
@@ -250,7 +253,7 @@ void write_checkpoint(const std::filesystem::path& file, const SimulationState& 
     std::vector<char> bytes;
     {
       H5File f = H5File::create(file, detail::Create::kInMemory);
-      write_file(f, state, scene, scene_toml);
+      write_file(f, state, scene, scene_toml, samples_taken);
       bytes = f.image();
       f.close();
     }
@@ -280,6 +283,8 @@ CheckpointInfo read_checkpoint_info(const std::filesystem::path& file) {
   info.omega = f.read_scalar<double>("/state/omega", true);
   info.phase = f.read_scalar<double>("/state/phase", true);
   info.grow = f.read_scalar<double>("/state/grow", true);
+  if (f.has("/run/samples_taken"))
+    info.samples_taken = f.read_scalar<std::int64_t>("/run/samples_taken", true);
   auto length = [&](const char* name) {
     const detail::Shape s = f.shape(name);
     if (s.size() != 1) f.fail_format(name, "shape " + detail::shape_text(s) + ", expected [n]");

@@ -49,12 +49,13 @@ std::filesystem::path CheckpointRotation::path_for(std::int64_t step) const {
 }
 
 std::filesystem::path CheckpointRotation::write(const SimulationState& state, const Scene& scene,
-                                                std::string_view scene_toml) const {
+                                                std::string_view scene_toml,
+                                                std::optional<std::int64_t> samples_taken) const {
   std::error_code ec;
   std::filesystem::create_directories(dir_, ec);
   if (ec) throw WriteError(dir_, "cannot create directory: " + ec.message());
   const auto file = path_for(state.step);
-  write_checkpoint(file, state, scene, scene_toml);
+  write_checkpoint(file, state, scene, scene_toml, samples_taken);
   prune();
   return file;
 }

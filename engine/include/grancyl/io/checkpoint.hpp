@@ -22,8 +22,10 @@ namespace grancyl::io {
 inline constexpr int kCheckpointFormatVersion = 1;
 
 // Throws WriteError (the target, if it existed, is left as it was).
+// `samples_taken`: the run driver's count of samples so far (kept in /run, optional).
 void write_checkpoint(const std::filesystem::path& file, const SimulationState& state,
-                      const Scene& scene, std::string_view scene_toml);
+                      const Scene& scene, std::string_view scene_toml,
+                      std::optional<std::int64_t> samples_taken = {});
 
 // Reads a checkpoint written for `expected`'s physics. Throws FileFormatError for a damaged or
 // foreign file, CheckpointMismatch for another format version or a differing physics setting.
@@ -44,6 +46,7 @@ struct CheckpointInfo {
   std::int64_t step = 0;
   double time = 0, omega = 0, phase = 0, grow = 1;
   std::size_t particles = 0, contacts = 0;
+  std::optional<std::int64_t> samples_taken;  // the run driver's, when the file has it
 };
 CheckpointInfo read_checkpoint_info(const std::filesystem::path& file);
 
@@ -62,7 +65,8 @@ class CheckpointRotation {
 
   // Writes the state's checkpoint, then removes all but the newest `keep`. Returns its path.
   std::filesystem::path write(const SimulationState& state, const Scene& scene,
-                              std::string_view scene_toml) const;
+                              std::string_view scene_toml,
+                              std::optional<std::int64_t> samples_taken = {}) const;
 
   // Checkpoint files present, oldest step first.
   std::vector<std::filesystem::path> list() const;
