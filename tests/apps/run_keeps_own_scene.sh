@@ -6,18 +6,8 @@ set -eu
 bin=$1
 d=$(mktemp -d)
 trap 'rm -rf "$d"' EXIT
-cat > "$d/scene.toml" <<'EOF'
-# my notes on this run
-name = "own"
-revolutions = 0.02
-threads = 1
-[drum]
-diameter = 10.0
-length = 8.0
-omega = 0.5
-[fill]
-n = 100
-EOF
+. "$(dirname "$0")/tiny_scene.sh"
+{ echo '# my notes on this run'; tiny_scene own 100; } > "$d/scene.toml"
 cp "$d/scene.toml" "$d/mine"
 "$bin" run "$d/scene.toml" --out "$d" > "$d/log"
 cmp "$d/mine" "$d/scene.toml.orig"

@@ -6,17 +6,8 @@ set -eu
 bin=$1
 d=$(mktemp -d)
 trap 'rm -rf "$d"' EXIT
-cat > "$d/tiny.toml" <<'EOT'
-name = "tiny"
-revolutions = 0.02
-threads = 1
-[drum]
-diameter = 10.0
-length = 8.0
-omega = 0.5
-[fill]
-n = 120
-EOT
+. "$(dirname "$0")/tiny_scene.sh"
+tiny_scene tiny 120 > "$d/tiny.toml"
 "$bin" run "$d/tiny.toml" --out "$d/run" > "$d/run.log"
 ckpt=$(ls "$d"/run/checkpoints/*.h5 | tail -n 1)
 # The same scene started from a file (printf, not sed, for the two new lines: portable).
