@@ -346,8 +346,14 @@ RunOutcome RunDriver::run() {
       }
     }
     if (m.samples.empty() || m.samples.back().step != sim.step_count()) m.take_sample();
-    if (m.checkpointed_step != sim.step_count() || m.checkpointed_samples != m.sample_count)
+    if (m.checkpointed_step != sim.step_count() || m.checkpointed_samples != m.sample_count) {
       m.write_checkpoint("finished");
+    } else {
+      // The checkpoint of this step is written already; the outputs are flushed to disk all
+      // the same, so that a failing write shows here as it would in that checkpoint's sync.
+      m.series->sync();
+      if (m.snapshots) m.snapshots->sync();
+    }
     if (m.snapshots) m.snapshots->close();
     m.series->close();
     m.emit(EventKind::kFinished, "finished " + std::to_string(sim.revolutions()) + " revolutions");
