@@ -495,6 +495,12 @@ void RunManager::worker_loop() {
           d = std::make_shared<RunDriver>(scene, runs_dir_ / id, make_observer(id));
           d->set_checkpoint_on_pause(true);
           d->set_threads(threads);
+        } catch (const io::FileInUse& err) {
+          // Another process holds an output open (a reader without SWMR): not damaged, and
+          // not this run's fault; ResumeRun continues it once that reader lets go.
+          error = err.what();
+          environment = true;
+          break;
         } catch (const io::FileFormatError& err) {
           error = err.what();
           if (auto aside = set_aside_damaged_output(runs_dir_ / id, err.file()))

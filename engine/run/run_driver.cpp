@@ -129,6 +129,7 @@ void RunDriver::Impl::open_outputs() {
     opt.deflate = 1;
     snapshots = std::make_unique<io::H5mdWriter>(
         io::H5mdWriter::resume(dir / "snapshots.h5", *resume_step, scene, opt, scene_toml));
+    if (!snapshots->recovery_note().empty()) emit(EventKind::kWarning, snapshots->recovery_note());
   }
 }
 

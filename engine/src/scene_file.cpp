@@ -153,20 +153,6 @@ std::string join(KeyList keys) {
   return out;
 }
 
-std::string_view initial_name(InitialState s) {
-  switch (s) {
-    case InitialState::kMixed:
-      return "mixed";
-    case InitialState::kPresegregated:
-      return "presegregated";
-    case InitialState::kParticleList:
-      return "particles";
-    case InitialState::kFromFile:
-      return "file";
-  }
-  return "?";
-}
-
 // ---------------------------------------------------------------- errors
 
 [[noreturn]] void reject(const std::string& key, std::string_view shown, std::string_view reason) {

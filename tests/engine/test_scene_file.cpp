@@ -125,8 +125,9 @@ void expect_round_trip(const Scene& s) {
   // Every setting is named, the image wall included; an unset big_fraction says what it means.
   EXPECT_NE(text.find("wall = \""), std::string::npos);
   if (!s.fill.big_fraction && s.fill.initial != InitialState::kParticleList &&
-      s.fill.initial != InitialState::kFromFile)
+      s.fill.initial != InitialState::kFromFile) {
     EXPECT_NE(text.find("# big_fraction unset: equal volumes"), std::string::npos);
+  }
 }
 
 // Parses `toml`, expecting rejection naming `key`; every string in `parts` must appear in

@@ -116,6 +116,32 @@ def check_mdanalysis(path, n, frames):
     print(f"MDAnalysis {mda.__version__}: {frames} frames of {n} particles read")
 
 
+def check_xdmf_items(h5_path):
+    """Every HDF item of the sidecar names a dataset of the shape and type it declares (what a
+    strict XDMF reader relies on), parsed with the standard library alone."""
+    import xml.etree.ElementTree as ET
+    kinds = {("Float", "4"): "f4", ("Float", "8"): "f8", ("Int", "4"): "i4",
+             ("UChar", "1"): "u1", ("Char", "1"): "i1"}
+    items = ET.parse(h5_path + ".xmf").getroot().iter("DataItem")
+    count = 0
+    with h5py.File(h5_path, "r") as f:
+        for item in items:
+            if item.get("Format") != "HDF":
+                continue
+            count += 1
+            name, _, dset = item.text.strip().rpartition(":")
+            check(name == os.path.basename(h5_path), f"xdmf item file {name}")
+            dims = tuple(int(d) for d in item.get("Dimensions").split())
+            check(dset in f, f"xdmf item {dset} exists")
+            if dset not in f:
+                continue
+            check(f[dset].shape == dims, f"xdmf item {dset}: declared {dims}, stored {f[dset].shape}")
+            want = kinds.get((item.get("NumberType", "Float"), item.get("Precision", "4")))
+            check(want is not None and f[dset].dtype.str[1:] in (want, want.replace("i", "u")),
+                  f"xdmf item {dset}: declared {want}, stored {f[dset].dtype}")
+    check(count > 0, "xdmf items")
+
+
 def check_xdmf(h5_path, n, frames):
     try:
         import xdmf.Xdmf as X  # Debian python3-xdmf
@@ -198,6 +224,7 @@ def main():
         check(np.array_equal(f["particles/all/position/value"][1][:, 1],
                              (-0.02 * ids).astype(np.float32)), "subset rows follow ids")
     check_mdanalysis(snap, 50, 4)
+    check_xdmf_items(snap)
     check_xdmf(snap, 50, 4)
     check_timeseries(os.path.join(outdir, "ts.h5"), 3)
     check_live_timeseries(make_samples, outdir)

@@ -1,6 +1,9 @@
 // H5MD snapshots: round trip through the reader, selections, resume, the XDMF sidecar and
 // damaged files. (The layout as other programs see it is checked by check_files.py.)
+#include <fcntl.h>
 #include <hdf5.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include <fstream>
 #include <set>
@@ -217,6 +220,94 @@ TEST(H5md, ResumeDropsLaterFramesAndKeepsTheSelection) {
   H5mdWriter fresh = H5mdWriter::resume(dir / "new.h5md", 1000, sample_scene());
   fresh.write(synthetic_frame(11, 0));
   EXPECT_EQ(fresh.frames(), 1u);
+}
+
+TEST(H5md, AFreshStartReplacesAnEarlierAttemptsFile) {
+  // `grancyl run` into a directory an earlier attempt (another scene, no checkpoint) wrote to:
+  // the file once kept that attempt's particle set, box and parameters.
+  ScratchDir dir;
+  {
+    H5mdWriter w(dir / "s.h5md", sample_scene(), H5mdOptions{}, "name = \"old\"\n");
+    for (int f = 0; f < 3; ++f) w.write(synthetic_frame(101, f));
+  }
+  Scene other = sample_scene();
+  other.drum.diameter = 20;
+  other.drum.length = 9;
+  {
+    H5mdWriter w = H5mdWriter::resume(dir / "s.h5md", -1, other, H5mdOptions{}, "name = \"new\"\n");
+    EXPECT_EQ(w.frames(), 0u);
+    w.write(synthetic_frame(51, 0, 0));
+    EXPECT_TRUE(w.recovery_note().empty());
+  }
+  const auto file = io::read_h5md(dir / "s.h5md");
+  ASSERT_EQ(file.frames.size(), 1u);
+  EXPECT_EQ(file.info.particles, 51u);
+  EXPECT_DOUBLE_EQ(file.info.drum_diameter, 20);
+  EXPECT_DOUBLE_EQ(file.info.drum_length, 9);
+  EXPECT_EQ(file.info.scene_toml, "name = \"new\"\n");
+}
+
+TEST(H5md, ResumeRecordsTheSceneAsResumed) {
+  // An edited output setting (axial_bin) or a steered Omega: analyze takes the file's scene.
+  ScratchDir dir;
+  {
+    H5mdWriter w(dir / "s.h5md", sample_scene(), H5mdOptions{}, "axial_bin = 2.5\n");
+    for (int f = 0; f < 2; ++f) w.write(synthetic_frame(101, f));
+  }
+  {
+    H5mdWriter w = H5mdWriter::resume(dir / "s.h5md", 1000, sample_scene(), H5mdOptions{},
+                                      "axial_bin = 2.0\n");
+    EXPECT_EQ(w.frames(), 2u);
+    w.write(synthetic_frame(101, 2));
+  }
+  const auto file = io::read_h5md(dir / "s.h5md");
+  EXPECT_EQ(file.frames.size(), 3u);
+  EXPECT_EQ(file.info.scene_toml, "axial_bin = 2.0\n");
+}
+
+TEST(H5md, ResumeSetsADamagedFileAsideAndStartsANewOne) {
+  ScratchDir dir;
+  {
+    H5mdWriter w(dir / "s.h5md", sample_scene());
+    for (int f = 0; f < 3; ++f) w.write(synthetic_frame(101, f));
+  }
+  const auto size = std::filesystem::file_size(dir / "s.h5md");
+  iotest::truncate_to(dir / "s.h5md", 0.5);
+  {
+    H5mdWriter w = H5mdWriter::resume(dir / "s.h5md", 1000, sample_scene());
+    EXPECT_EQ(w.frames(), 0u);
+    EXPECT_NE(w.recovery_note().find("s.h5md.damaged"), std::string::npos) << w.recovery_note();
+    w.write(synthetic_frame(101, 3, 400));
+  }
+  EXPECT_EQ(std::filesystem::file_size(dir / "s.h5md.damaged"), size / 2);
+  const auto file = io::read_h5md(dir / "s.h5md");
+  ASSERT_EQ(file.frames.size(), 1u);
+  EXPECT_EQ(file.frames[0].step, 400);
+  EXPECT_NE(slurp(dir / "s.h5md.xmf").find("frame 0"), std::string::npos);
+}
+
+TEST(H5md, AFileHeldOpenElsewhereIsInUseNotDamaged) {
+  // HDF5 locks a file with flock(2); a lock taken on another open file description stands
+  // for a reader in another process (h5py without SWMR).
+  const char* locking = std::getenv("HDF5_USE_FILE_LOCKING");
+  if (locking && std::string(locking) == "FALSE") GTEST_SKIP() << "HDF5 file locking is off";
+  ScratchDir dir;
+  {
+    H5mdWriter w(dir / "s.h5md", sample_scene());
+    w.write(synthetic_frame(101, 0));
+  }
+  const int fd = ::open((dir / "s.h5md").c_str(), O_RDONLY);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_SH), 0);
+  try {
+    H5mdWriter::resume(dir / "s.h5md", 1000, sample_scene());
+    ADD_FAILURE() << "opened a file another process holds";
+  } catch (const io::FileInUse& e) {
+    EXPECT_NE(std::string(e.what()).find("another process"), std::string::npos) << e.what();
+  }
+  ::close(fd);
+  EXPECT_FALSE(std::filesystem::exists(dir / "s.h5md.damaged"));
+  EXPECT_EQ(io::read_h5md(dir / "s.h5md").frames.size(), 1u);
 }
 
 TEST(H5md, ResumeKeepsTheFramesEveryElementHolds) {

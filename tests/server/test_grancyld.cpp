@@ -12,6 +12,7 @@
 
 #include "daemon_harness.hpp"
 #include "grancyl/v1/grancyl.grpc.pb.h"
+#include "grancyld_fixture.hpp"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "reflection_list.grpc.pb.h"
 
@@ -20,20 +21,7 @@ namespace {
 namespace fs = std::filesystem;
 namespace v1 = grancyl::v1;
 using grancyl::test::context;
-using grancyl::test::Daemon;
-using grancyl::test::TempDir;
-
-std::string tiny_scene(double revolutions, double checkpoint_interval = 0.1,
-                       const std::string& name = "tiny") {
-  std::ostringstream s;
-  s << "name = \"" << name << "\"\n"
-    << "dt = 0.005\nrevolutions = " << revolutions << "\nthreads = 1\n"
-    << "[drum]\ndiameter = 10.0\nlength = 8.0\nomega = 0.5\n"
-    << "[fill]\nn = 200\nseed = 7\n"
-    << "[output]\nsample_interval = 0.05\ncheckpoint_interval = " << checkpoint_interval
-    << "\ncheckpoints_kept = 3\n";
-  return s.str();
-}
+using grancyl::test::tiny_scene;
 
 std::string read_file(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -42,77 +30,12 @@ std::string read_file(const fs::path& p) {
   return s.str();
 }
 
-class GrancyldTest : public ::testing::Test {
+class GrancyldTest : public grancyl::test::DaemonFixture {
  protected:
-  fs::path data_dir() const { return tmp_.path() / "data"; }
-
+  // Two runs at once, one thread each: the queueing tests need a second worker.
   void start_daemon(std::vector<std::string> args = {"--max-concurrent-runs", "2",
                                                      "--threads-per-run", "1"}) {
-    daemon_ = std::make_unique<Daemon>(data_dir(), args);
-    stub_ = v1::Grancyl::NewStub(daemon_->channel());
-  }
-
-  void TearDown() override {
-    // GRANCYLD_TEST_LOG=1 shows the daemon's log of passing tests too.
-    if (daemon_ && (HasFailure() || std::getenv("GRANCYLD_TEST_LOG")))
-      std::cerr << "---- grancyld log ----\n" << daemon_->log();
-  }
-
-  v1::RunInfo submit(const std::string& id, const std::string& toml, bool start) {
-    v1::SubmitRunRequest req;
-    req.set_run_id(id);
-    req.set_scene_toml(toml);
-    req.set_start(start);
-    v1::SubmitRunResponse resp;
-    auto ctx = context();
-    const grpc::Status st = stub_->SubmitRun(ctx.get(), req, &resp);
-    EXPECT_TRUE(st.ok()) << st.error_message();
-    return resp.run();
-  }
-
-  v1::RunInfo get(const std::string& id) {
-    v1::GetRunRequest req;
-    req.set_run_id(id);
-    v1::RunInfo info;
-    auto ctx = context();
-    const grpc::Status st = stub_->GetRun(ctx.get(), req, &info);
-    EXPECT_TRUE(st.ok()) << st.error_message();
-    return info;
-  }
-
-  // Polls GetRun until the run is in one of `states`.
-  v1::RunInfo wait_for(const std::string& id, std::set<v1::RunState> states, double seconds = 120) {
-    const auto give_up = std::chrono::steady_clock::now() +
-                         std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                             std::chrono::duration<double>(seconds));
-    for (;;) {
-      v1::RunInfo info = get(id);
-      if (states.count(info.state())) return info;
-      if (std::chrono::steady_clock::now() > give_up) {
-        ADD_FAILURE() << "run " << id << " stuck in " << v1::RunState_Name(info.state());
-        return info;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-  }
-
-  std::vector<v1::Event> events(const std::string& id) {
-    v1::GetEventsRequest req;
-    req.set_run_id(id);
-    v1::GetEventsResponse resp;
-    auto ctx = context();
-    EXPECT_TRUE(stub_->GetEvents(ctx.get(), req, &resp).ok());
-    return {resp.events().begin(), resp.events().end()};
-  }
-
-  std::vector<v1::Sample> samples(const std::string& id) {
-    v1::GetSamplesRequest req;
-    req.set_run_id(id);
-    req.set_since_step(-1);
-    v1::GetSamplesResponse resp;
-    auto ctx = context();
-    EXPECT_TRUE(stub_->GetSamples(ctx.get(), req, &resp).ok());
-    return {resp.samples().begin(), resp.samples().end()};
+    DaemonFixture::start_daemon(std::move(args));
   }
 
   // Downloads a whole artifact, in pieces of `piece` bytes, each piece its own call.
@@ -148,10 +71,6 @@ class GrancyldTest : public ::testing::Test {
       }
     }
   }
-
-  TempDir tmp_;
-  std::unique_ptr<Daemon> daemon_;
-  std::unique_ptr<v1::Grancyl::Stub> stub_;
 };
 
 TEST_F(GrancyldTest, HealthAndReflection) {
@@ -829,7 +748,7 @@ TEST_F(GrancyldTest, UnreadableCheckpointsPauseTheRunUntilOneIsRestored) {
 // and with its own message, rather than left to the client's DEADLINE_EXCEEDED.
 TEST_F(GrancyldTest, AWaitThatRunsOutOfTimeSaysSo) {
   start_daemon({"--max-concurrent-runs", "1", "--threads-per-run", "1"});
-  std::string scene = tiny_scene(50.0, 20.0, "big");
+  std::string scene = tiny_scene(50.0, 20.0, 0, "big");
   scene.replace(scene.find("diameter = 10.0"), 15, "diameter = 40.0");
   scene.replace(scene.find("length = 8.0"), 12, "length = 40.0");
   scene.replace(scene.find("n = 200"), 7, "n = 20000");

@@ -63,6 +63,20 @@ struct ForceParams {
 };
 
 enum class InitialState { kMixed, kPresegregated, kParticleList, kFromFile };
+// Its name in a scene file's fill.initial.
+inline constexpr std::string_view initial_name(InitialState s) {
+  switch (s) {
+    case InitialState::kMixed:
+      return "mixed";
+    case InitialState::kPresegregated:
+      return "presegregated";
+    case InitialState::kParticleList:
+      return "particles";
+    case InitialState::kFromFile:
+      return "file";
+  }
+  return "?";
+}
 
 // One particle of an explicit initial list (validation cases, states from elsewhere).
 struct ParticleSpec {

@@ -328,7 +328,15 @@ H5File H5File::open(const std::filesystem::path& path, Open mode) {
   }
   Hid f(H5Fopen(path.c_str(), flags, fapl.get()));
   if (!f.valid()) {
-    throw_format(path, "", with_hdf5("cannot open (truncated, damaged or locked by a writer)"));
+    const std::string why = hdf5_error_text();
+    if (why.find("unable to lock file") != std::string::npos)
+      throw FileInUse(path, "",
+                      "cannot open: another process has it open (a reader or a writer; close it, "
+                      "or read with HDF5_USE_FILE_LOCKING=FALSE) (HDF5: " +
+                          why + ")");
+    throw_format(path, "",
+                 why.empty() ? "cannot open (truncated or damaged)"
+                             : "cannot open (truncated or damaged) (HDF5: " + why + ")");
   }
   return H5File(path, std::move(f), mode == Open::kReadWrite);
 }

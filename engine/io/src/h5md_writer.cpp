@@ -36,7 +36,10 @@ struct H5mdWriter::Impl {
   std::array<double, 9> box{};  // diag(D, D, L)
   bool periodic = false;        // the box's z boundary
 
+  std::string note;  // what resume() did to a damaged file, if anything
+
   explicit Impl(H5File f) : file(std::move(f)) {}
+  void reopen(std::int64_t resume_step, bool keep_xdmf, std::string_view scene_toml);
 
   // Datasets are made at the first frame, when the number of rows is known. The box goes with
   // them: H5MD lets a box leave out its edges only if no boundary is periodic, so a file closed
@@ -262,45 +265,85 @@ H5mdWriter H5mdWriter::resume(const std::filesystem::path& path, std::int64_t re
                               std::string_view scene_toml) {
   detail::QuietErrors quiet;
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) return H5mdWriter(path, geometry, options, scene_toml);
-  auto impl = std::make_unique<Impl>(H5File::open(path, detail::Open::kReadWrite));
-  Impl& w = *impl;
-  H5File& f = w.file;
-  if (!f.has("/h5md") || !f.has("/parameters")) {
-    f.fail_format("/parameters", "not a grancyl snapshot file");
-  }
-  if (!f.has("/parameters/selected_ids")) {  // no frame was ever written: start afresh
-    impl.reset();
+  // A fresh start (resume_step < 0) owes nothing to an earlier attempt's file: its particle
+  // set, box and parameters may be another scene's.
+  if (resume_step < 0 || !std::filesystem::exists(path, ec))
     return H5mdWriter(path, geometry, options, scene_toml);
+  // Damaged (a writer killed mid-write): kept for its frames, as the time series does.
+  std::string note;
+  const auto set_aside = [&](const FileFormatError& e) {
+    const std::filesystem::path aside = damaged_name(path);
+    std::filesystem::rename(path, aside, ec);
+    if (ec) throw e;
+    std::filesystem::remove(std::filesystem::path(path.string() + ".xmf"), ec);
+    note = std::string(e.what()) + "; moved to " + aside.string() + ", starting a new file";
+  };
+  std::unique_ptr<Impl> impl;
+  try {
+    impl = std::make_unique<Impl>(H5File::open(path, detail::Open::kReadWrite));
+  } catch (const FileInUse&) {
+    throw;  // a reader elsewhere holds it: nothing wrong with the file
+  } catch (const FileFormatError& e) {
+    set_aside(e);
   }
-  w.xdmf = options.xdmf;
-  w.ids = f.read_1d<std::uint32_t>("/parameters/selected_ids", -1);
-  w.open_elements();
-  const auto edges = w.edges.read_rows<double>(0, std::min<hsize_t>(w.edges.rows(), 1));
-  if (edges.size() == 9) std::copy_n(edges.begin(), 9, w.box.begin());
-  const auto steps = w.step.read_all<std::int64_t>();
-  const auto times = w.time.read_all<double>();
+  if (impl) {
+    // A readable file of another kind is not this writer's to move.
+    if (!impl->file.has("/h5md") || !impl->file.has("/parameters"))
+      impl->file.fail_format("/parameters", "not a grancyl snapshot file");
+    if (!impl->file.has("/parameters/selected_ids")) {
+      impl.reset();  // no frame was ever written: start afresh
+    } else {
+      try {
+        impl->reopen(resume_step, options.xdmf, scene_toml);
+        return H5mdWriter(std::move(impl));
+      } catch (const FileFormatError& e) {
+        impl.reset();  // closes the file before it is moved
+        set_aside(e);
+      }
+    }
+  }
+  H5mdWriter fresh(path, geometry, options, scene_toml);
+  fresh.impl_->note = std::move(note);
+  return fresh;
+}
+
+void H5mdWriter::Impl::reopen(std::int64_t resume_step, bool keep_xdmf,
+                              std::string_view scene_toml) {
+  xdmf = keep_xdmf;
+  ids = file.read_1d<std::uint32_t>("/parameters/selected_ids", -1);
+  open_elements();
+  const auto first_edges = edges.read_rows<double>(0, std::min<hsize_t>(edges.rows(), 1));
+  if (first_edges.size() == 9) std::copy_n(first_edges.begin(), 9, box.begin());
+  const auto steps = step.read_all<std::int64_t>();
+  const auto frame_times = time.read_all<double>();
   auto keep = static_cast<hsize_t>(std::upper_bound(steps.begin(), steps.end(), resume_step) -
                                    steps.begin());
   // A writer killed part-way through a frame leaves the elements of different lengths (step
   // is appended first): keep the frames every element holds, as the time series keeps rows.
-  keep = std::min<hsize_t>(keep, times.size());
-  for (Appendable* a : w.values()) keep = std::min(keep, a->rows());
-  for (Appendable* a : w.values()) a->resize(keep);
-  w.step.resize(keep);
-  w.time.resize(keep);
-  w.remove_views_from(keep);
-  w.write_connectivity();
-  if (w.xdmf) {
+  keep = std::min<hsize_t>(keep, frame_times.size());
+  for (Appendable* a : values()) keep = std::min(keep, a->rows());
+  for (Appendable* a : values()) a->resize(keep);
+  step.resize(keep);
+  time.resize(keep);
+  remove_views_from(keep);
+  write_connectivity();
+  if (xdmf) {
     for (hsize_t k = 0; k < keep; ++k) {
-      if (!f.has(detail::frame_view("position", k))) w.add_views(k);
+      if (!file.has(detail::frame_view("position", k))) add_views(k);
     }
   }
-  w.times.assign(times.begin(), times.begin() + static_cast<std::ptrdiff_t>(keep));
-  w.last_step = keep > 0 ? steps[keep - 1] : 0;
-  f.flush();
-  w.update_xdmf(true);
-  return H5mdWriter(std::move(impl));
+  // The scene as resumed (an edited output.axial_bin, a steered Omega): what readers of the
+  // file (grancyl analyze) take as the run's scene from now on.
+  const std::string toml(scene_toml);
+  if (!toml.empty() &&
+      (!file.has("/parameters/scene_toml") || file.read_string("/parameters/scene_toml") != toml)) {
+    file.unlink("/parameters/scene_toml");
+    file.write_string("/parameters/scene_toml", toml);
+  }
+  times.assign(frame_times.begin(), frame_times.begin() + static_cast<std::ptrdiff_t>(keep));
+  last_step = keep > 0 ? steps[keep - 1] : 0;
+  file.flush();
+  update_xdmf(true);
 }
 
 H5mdWriter::~H5mdWriter() {
@@ -341,6 +384,11 @@ std::size_t H5mdWriter::frames() const {
 const std::vector<std::uint32_t>& H5mdWriter::selected_ids() const {
   static const std::vector<std::uint32_t> none;
   return impl_ ? impl_->ids : none;
+}
+
+const std::string& H5mdWriter::recovery_note() const {
+  static const std::string none;
+  return impl_ ? impl_->note : none;
 }
 
 }  // namespace grancyl::io

@@ -19,20 +19,6 @@ std::string flag(bool b) {
   return b ? "true" : "false";
 }
 
-std::string initial_name(InitialState s) {
-  switch (s) {
-    case InitialState::kMixed:
-      return "mixed";
-    case InitialState::kPresegregated:
-      return "presegregated";
-    case InitialState::kParticleList:
-      return "particles";
-    case InitialState::kFromFile:
-      return "file";
-  }
-  return "unknown";
-}
-
 // FNV-1a over the exact bits of the list: equal hash text means (practically) equal lists.
 std::string particle_list_digest(const std::vector<ParticleSpec>& ps) {
   std::uint64_t h = 1469598103934665603ull;
@@ -72,7 +58,7 @@ std::vector<SceneField> physics_fields(const Scene& s) {
       {"fill.rho", fl.rho ? num(*fl.rho) : "(unset)"},
       {"fill.b", num(fl.b)},
       {"fill.big_fraction", fl.big_fraction ? num(*fl.big_fraction) : "(unset)"},
-      {"fill.initial", initial_name(fl.initial)},
+      {"fill.initial", std::string(initial_name(fl.initial))},
       {"fill.blocks", std::to_string(fl.blocks)},
       {"fill.initial_speed", num(fl.initial_speed)},
       {"fill.seed", std::to_string(fl.seed)},

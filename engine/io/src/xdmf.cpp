@@ -81,7 +81,7 @@ void grid(std::ostringstream& o, const XdmfLayout& l, std::size_t k) {
     << "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << l.particles
     << "\" NodesPerElement=\"1\">\n"
     << "        <DataItem Dimensions=\"" << l.particles
-    << " 1\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">" << escape(l.h5_name)
+    << "\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">" << escape(l.h5_name)
     << ":/xdmf/connectivity</DataItem>\n"
     << "      </Topology>\n"
     << "      <Geometry GeometryType=\"XYZ\">\n";

@@ -23,6 +23,14 @@ class FileFormatError : public std::runtime_error {
   std::string object_;
 };
 
+// A file another process holds open (HDF5's file lock: a reader or a writer elsewhere). The
+// file itself is fine, so it must not be set aside as damaged; a FileFormatError still, for
+// the callers that only need to know the file cannot be opened now.
+class FileInUse : public FileFormatError {
+ public:
+  using FileFormatError::FileFormatError;
+};
+
 // Writing failed (disk full, permissions, I/O error). Whatever the file replaced is untouched.
 class WriteError : public std::runtime_error {
  public:

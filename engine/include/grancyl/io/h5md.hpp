@@ -85,8 +85,11 @@ class H5mdWriter {
       : H5mdWriter(file, snapshot_geometry(scene), std::move(options), scene_toml) {}
   // For a resumed run: reopens a file this class wrote, drops frames with step > resume_step
   // (a restart from an older checkpoint) and appends after the rest, keeping the file's own
-  // selection, velocities and compression. A missing file, or one without frames yet, is
-  // created as the constructor would. A damaged file throws FileFormatError.
+  // selection, velocities and compression; /parameters/scene_toml becomes `scene_toml`. A
+  // missing file, one without frames yet, or any file when resume_step < 0 (a fresh start) is
+  // created as the constructor would. A damaged file is moved to "<file>.damaged" (.damaged.2,
+  // ...) and a new one started, as recovery_note() then says; a file another process holds
+  // open throws FileInUse.
   static H5mdWriter resume(const std::filesystem::path& file, std::int64_t resume_step,
                            const SnapshotGeometry& geometry, H5mdOptions options = {},
                            std::string_view scene_toml = {});
@@ -106,6 +109,7 @@ class H5mdWriter {
 
   std::size_t frames() const;
   const std::vector<std::uint32_t>& selected_ids() const;  // empty before the first frame
+  const std::string& recovery_note() const;  // empty unless resume() set a damaged file aside
 
  private:
   struct Impl;
