@@ -51,6 +51,9 @@ Status GrancylService::guarded(ServerContext* ctx, const char* method, F&& body)
         options_.auth->authenticate(*ctx, std::string("/grancyl.v1.Grancyl/") + method);
     if (!st.ok()) return st;
   }
+  // The port is served before the runs are recovered (see main.cpp); clients retry this.
+  if (!manager_.ready())
+    return {grpc::StatusCode::UNAVAILABLE, "grancyld is starting: recovering its runs"};
   try {
     return body();
   } catch (const ServiceError& e) {

@@ -83,8 +83,10 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
         "serving plaintext on {}: anyone on the network can read the traffic{}", cfg.listen,
         auth ? " and the bearer tokens" : " and control every run (see --tls-cert, --token-file)");
 
+  // Recovered only once the port is served: a daemon that cannot listen (the port taken, and
+  // systemd restarting it every few seconds) must not resume, checkpoint and interrupt every
+  // run on each attempt.
   gs::RunManager manager(registry, mo);
-  manager.recover();
 
   gs::ServiceOptions so;
   so.runs_dir = cfg.data_dir / "runs";
@@ -138,6 +140,9 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
               "pair");
     return 1;
   }
+  server->GetHealthCheckService()->SetServingStatus(false);
+  manager.recover();
+  server->GetHealthCheckService()->SetServingStatus(true);
   server->GetHealthCheckService()->SetServingStatus(grancyl::v1::Grancyl::service_full_name(),
                                                     true);
   if (!cfg.port_file.empty()) write_port_file(cfg.port_file, port);

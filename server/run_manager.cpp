@@ -316,6 +316,26 @@ void RunManager::recover() {
     set_state(*e, RunState::kQueued);
     log_event(*e, EventType::kQueued, "waiting for a worker");
   }
+  // Directories the registry does not know (a registry restored from an older backup, or
+  // lost): their runs cannot be reached through the API, so say so rather than nothing.
+  std::vector<std::string> strays;
+  std::error_code ec;
+  for (const auto& d : fs::directory_iterator(runs_dir_, ec)) {
+    const std::string name = d.path().filename().string();
+    if (d.is_directory(ec) && !name.starts_with(".") && !runs_.contains(name))
+      strays.push_back(name);
+  }
+  std::sort(strays.begin(), strays.end());
+  if (!strays.empty()) {
+    std::string list;
+    for (const auto& n : strays) list += (list.empty() ? "" : ", ") + n;
+    spdlog::warn(
+        "{} run director{} in {} not in the registry (restored from an older copy, or "
+        "lost?): {}; they are not served, and a new run with one of these ids moves its "
+        "directory aside",
+        strays.size(), strays.size() == 1 ? "y" : "ies", runs_dir_.string(), list);
+  }
+  ready_.store(true, std::memory_order_release);
   lk.unlock();
   for (int i = 0; i < options_.max_concurrent_runs; ++i)
     workers_.emplace_back([this] { worker_loop(); });

@@ -5,6 +5,7 @@
 // records progress, samples and events in the RunRegistry. Thread-safe.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -74,8 +75,12 @@ class RunManager {
 
   // Loads the registry, puts every run that was queued, running or interrupted when the
   // daemon last stopped back in the queue (its driver resumes from the newest checkpoint),
-  // and starts the workers. Call once.
+  // and starts the workers. Call once, after the server listens: a daemon that cannot serve
+  // must leave its runs as they are.
   void recover();
+  // True once recover() has loaded every run: before that the service answers UNAVAILABLE
+  // rather than "no run" (or a submit that would take an id the registry holds).
+  bool ready() const { return ready_.load(std::memory_order_acquire); }
 
   // The per-run limits of the options (particles, particle-steps): RESOURCE_EXHAUSTED naming
   // the limit and its flag. submit() applies it too.
@@ -152,6 +157,7 @@ class RunManager {
   bool stopping_ = false;
   bool closed_ = false;
   bool recovered_ = false;
+  std::atomic<bool> ready_{false};
   std::vector<std::thread> workers_;
 };
 

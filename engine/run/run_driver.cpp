@@ -336,14 +336,17 @@ RunOutcome RunDriver::run() {
         m.take_sample();
         next_sample = next_multiple(phase, sample_phase);
       }
-      if (phase >= next_ckpt) {
-        m.write_checkpoint("interval");
-        next_ckpt = next_multiple(phase, ckpt_phase);
-      }
+      // The milestone before the checkpoint of the same step: a resume counts milestones on
+      // from its checkpoint, so one logged after it would be lost to a crash in between (and
+      // one logged twice is dropped by the daemon's replay filter).
       if (sim.revolutions() >= next_milestone) {
         m.emit(EventKind::kMilestone,
                "revolution " + std::to_string(static_cast<long>(next_milestone)));
         next_milestone += 10.0;
+      }
+      if (phase >= next_ckpt) {
+        m.write_checkpoint("interval");
+        next_ckpt = next_multiple(phase, ckpt_phase);
       }
     }
     if (m.samples.empty() || m.samples.back().step != sim.step_count()) m.take_sample();

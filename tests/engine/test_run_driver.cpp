@@ -2,6 +2,7 @@
 // bits of a run that never stopped; samples and time series follow the plan.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -174,6 +175,45 @@ TEST(RunDriver, AnEditedOmegaTakesEffectAtTheResume) {
       << milestones.front();
   EXPECT_EQ(final_state(dir, faster).omega, 0.8);
   fs::remove_all(dir);
+}
+
+TEST(RunDriver, AMilestoneAtACheckpointSurvivesACrashRightAfterIt) {
+  // The interval checkpoint at revolution 10 was written before the "revolution 10" milestone
+  // was logged. A process killed between the two lost the milestone for good: the resume
+  // counts milestones on from that checkpoint.
+  const auto dir = fresh_dir("milestone");
+  const fs::path log = dir.string() + ".events";
+  Scene s = tiny();
+  s.fill.n = 60;
+  s.revolutions = 10.2;
+  s.output.checkpoint_interval = 5;
+  s.output.sample_interval = 0.5;
+  EXPECT_EXIT(
+      {
+        std::ofstream out(log);
+        RunObserver obs;
+        obs.on_event = [&](const RunEvent& e) {
+          out << e.message << "\n" << std::flush;
+          if (e.kind == EventKind::kCheckpoint && e.revolutions >= 10) std::_Exit(3);
+        };
+        RunDriver d(s, dir, obs);
+        d.run();
+        std::_Exit(0);
+      },
+      ::testing::ExitedWithCode(3), "");
+  std::vector<std::string> messages;
+  {
+    std::ifstream in(log);
+    for (std::string line; std::getline(in, line);) messages.push_back(line);
+  }
+  RunObserver obs;
+  obs.on_event = [&](const RunEvent& e) { messages.push_back(e.message); };
+  RunDriver d(s, dir, obs);
+  ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  EXPECT_EQ(std::count(messages.begin(), messages.end(), "revolution 10"), 1)
+      << ::testing::PrintToString(messages);
+  fs::remove_all(dir);
+  fs::remove(log);
 }
 
 TEST(RunDriver, CheckpointRequestsAreNumberedAndServedByTheNextCheckpoint) {

@@ -633,6 +633,58 @@ TEST_F(FaultTest, DamagedOutputIsSetAsideAndTheRunGoesOn) {
   EXPECT_EQ(daemon_->terminate(), 0) << daemon_->log();
 }
 
+TEST_F(FaultTest, ADaemonThatCannotListenLeavesItsRunsAlone) {
+  // A daemon killed with a run running, then started again on a port another program holds
+  // (systemd restarting it every few seconds): each failed start once resumed the run,
+  // checkpointed and interrupted it, and logged six events, before it exited.
+  start_daemon();
+  submit("held", tiny_scene(50.0, 0.05), true);
+  const fs::path ckpts = data_dir() / "runs" / "held" / "checkpoints";
+  const auto ckpt_count = [&] {
+    std::error_code ec;
+    int n = 0;
+    for (const auto& f : fs::directory_iterator(ckpts, ec))
+      n += f.path().extension() == ".h5" ? 1 : 0;
+    return n;
+  };
+  for (int i = 0; i < 1000 && ckpt_count() < 2; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_GE(ckpt_count(), 2);
+  daemon_->kill9();
+  const int kept = ckpt_count();
+  grancyl::test::TempDir other_dir;
+  grancyl::test::Daemon other(other_dir.path() / "data", {"--threads-per-run", "1"});
+  std::string log;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    EXPECT_EQ(grancyl::test::run_grancyld_to_exit(
+                  {"--listen", other.address(), "--data-dir", data_dir().string()}, log),
+              1);
+    EXPECT_NE(log.find("cannot listen on"), std::string::npos) << log;
+  }
+  EXPECT_EQ(ckpt_count(), kept) << "a daemon that could not listen wrote checkpoints";
+  start_daemon();
+  const auto evs = events("held");
+  int recovered = 0;
+  for (const auto& e : evs) recovered += e.kind() == v1::EVENT_KIND_RECOVERED ? 1 : 0;
+  EXPECT_EQ(recovered, 1) << "each failed start recovered the run again";
+  EXPECT_FALSE(has_event(evs, v1::EVENT_KIND_INTERRUPTED, ""));
+}
+
+TEST_F(FaultTest, RunDirectoriesTheRegistryDoesNotKnowAreNamedAtStart) {
+  // A registry restored from an older copy: the runs it lacks are not served, and the daemon
+  // once started without a word about them.
+  fs::create_directories(data_dir() / "runs" / "lost-run" / "checkpoints");
+  start_daemon();
+  submit("known", tiny_scene(0.05), false);
+  EXPECT_NE(daemon_->log().find("not in the registry"), std::string::npos) << daemon_->log();
+  EXPECT_NE(daemon_->log().find("lost-run"), std::string::npos) << daemon_->log();
+  daemon_->terminate();
+  start_daemon();  // "known" is in the registry: not named
+  const std::string log = daemon_->log();
+  EXPECT_EQ(log.find("known"), std::string::npos) << log;
+  EXPECT_NE(log.find("lost-run"), std::string::npos) << log;
+}
+
 TEST_F(FaultTest, UnusableDataDirectoryStopsTheDaemonCleanly) {
   std::string log;
   // A data directory that is a file.
