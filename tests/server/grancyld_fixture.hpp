@@ -94,6 +94,24 @@ class DaemonFixture : public ::testing::Test {
     }
   }
 
+  void pause(const std::string& id) {
+    v1::PauseRunRequest req;
+    req.set_run_id(id);
+    v1::RunInfo info;
+    auto ctx = context();
+    const grpc::Status st = stub_->PauseRun(ctx.get(), req, &info);
+    EXPECT_TRUE(st.ok()) << st.error_message();
+  }
+
+  void resume(const std::string& id) {
+    v1::ResumeRunRequest req;
+    req.set_run_id(id);
+    v1::RunInfo info;
+    auto ctx = context();
+    const grpc::Status st = stub_->ResumeRun(ctx.get(), req, &info);
+    EXPECT_TRUE(st.ok()) << st.error_message();
+  }
+
   std::vector<v1::Event> events(const std::string& id) {
     v1::GetEventsRequest req;
     req.set_run_id(id);

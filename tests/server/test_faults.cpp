@@ -6,8 +6,10 @@
 //
 // GRANCYL_KILL_ROUNDS (default 20) and GRANCYL_KILL_SECONDS (default 60) size the kill loop;
 // GRANCYL_KILL_SEED repeats a sequence of kill moments.
+#include <fcntl.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
 #include <sys/mount.h>
 #include <unistd.h>
 
@@ -589,14 +591,6 @@ TEST_F(FaultTest, DamagedOutputIsSetAsideAndTheRunGoesOn) {
   EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "paused by a failed write"))
       << describe(replayable(evs));
   EXPECT_EQ(count_events(evs, v1::EVENT_KIND_WARNING, "is damaged"), 0);
-  auto resume = [&](const std::string& id) {
-    v1::ResumeRunRequest req;
-    req.set_run_id(id);
-    v1::RunInfo info;
-    auto ctx = context();
-    const grpc::Status st = stub_->ResumeRun(ctx.get(), req, &info);
-    EXPECT_TRUE(st.ok()) << st.error_message();
-  };
   resume("full");
   done = wait_for("full", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED, v1::RUN_STATE_PAUSED});
   ASSERT_EQ(done.state(), v1::RUN_STATE_FINISHED) << done.last_error();
@@ -668,6 +662,39 @@ TEST_F(FaultTest, ADaemonThatCannotListenLeavesItsRunsAlone) {
   for (const auto& e : evs) recovered += e.kind() == v1::EVENT_KIND_RECOVERED ? 1 : 0;
   EXPECT_EQ(recovered, 1) << "each failed start recovered the run again";
   EXPECT_FALSE(has_event(evs, v1::EVENT_KIND_INTERRUPTED, ""));
+}
+
+TEST_F(FaultTest, AnOutputHeldOpenElsewhereIsNotSetAsideAsDamaged) {
+  // h5py without SWMR holds snapshots.h5 under HDF5's lock when the daemon restarts: the
+  // resume cannot open it. It was once taken for a damaged file and moved aside; the run now
+  // pauses until the reader is gone.
+  const char* locking = std::getenv("HDF5_USE_FILE_LOCKING");
+  if (locking && std::string(locking) == "FALSE") GTEST_SKIP() << "HDF5 file locking is off";
+  start_daemon();
+  submit("held", tiny_scene(3.0, 0.1, 2), true);
+  const fs::path snaps = data_dir() / "runs" / "held" / "snapshots.h5";
+  for (int i = 0; i < 1000 && !fs::exists(snaps); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_EQ(daemon_->terminate(), 0);  // closes the file (a running daemon holds its lock)
+  const int fd = ::open(snaps.c_str(), O_RDONLY | O_CLOEXEC);  // not inherited by the daemon
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_SH | LOCK_NB), 0);
+  start_daemon();
+  v1::RunInfo info;
+  for (int i = 0; i < 500; ++i) {  // queued, then PAUSED once the resume fails
+    info = get("held");
+    if (info.state() == v1::RUN_STATE_PAUSED || info.state() == v1::RUN_STATE_FINISHED) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_EQ(info.state(), v1::RUN_STATE_PAUSED);
+  EXPECT_NE(info.last_error().find("another process has it open"), std::string::npos)
+      << info.last_error();
+  EXPECT_FALSE(fs::exists(snaps.string() + ".damaged"));
+  ::close(fd);
+  resume("held");
+  const auto done = wait_for("held", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED});
+  EXPECT_EQ(done.state(), v1::RUN_STATE_FINISHED) << done.last_error();
+  EXPECT_FALSE(fs::exists(snaps.string() + ".damaged"));
 }
 
 TEST_F(FaultTest, RunDirectoriesTheRegistryDoesNotKnowAreNamedAtStart) {
