@@ -9,6 +9,7 @@
 #include <cstring>
 #include <memory>
 #include <numbers>
+#include <optional>
 
 #include "grancyl/fill.hpp"
 #include "grancyl/observables.hpp"
@@ -579,6 +580,47 @@ TEST(InitialState, LatticeHasNoOverlapsAndRequestedComposition) {
     if (init == InitialState::kPresegregated) {
       for (std::size_t i = 0; i < p.size(); ++i)
         EXPECT_EQ(p.species[i] == kBig, p.z[i] >= 6.0) << p.z[i];
+    }
+  }
+}
+
+TEST(InitialState, PresegregatedBlocksStartALevelBed) {
+  // Each block as long as its share of its species' volume: grain volume per unit length the
+  // same in every block. With equal lengths an odd count (3: two small blocks, one big) put
+  // all the big volume into one block, a bed about twice as deep there (per-length volumes
+  // 1 : 2 : 1). The lattice's planes quantise each block's content by about a plane spacing
+  // (~1) in 8-34 length units, and the end caps take half a grain at each end: 25 % allowed.
+  for (const int blocks : {2, 3, 5}) {
+    for (const std::optional<double> fraction : {std::optional<double>{}, std::optional(0.3)}) {
+      if (blocks == 5 && fraction) continue;  // small blocks of 4.6: quantised beyond 25 %
+      Scene s = small_drum(1);
+      s.drum.length = 48;
+      s.fill.n = 3600;
+      s.fill.initial = InitialState::kPresegregated;
+      s.fill.blocks = blocks;
+      s.fill.big_fraction = fraction;
+      const Simulation sim(s);
+      const auto& p = sim.particles();
+      // The block edges from the species' volumes as placed, independently of the code's.
+      double v_big = 0, v_small = 0;
+      for (std::size_t i = 0; i < p.size(); ++i)
+        (p.species[i] == kBig ? v_big : v_small) += std::pow(p.diameter[i], 3);
+      const int n_small = (blocks + 1) / 2, n_big = blocks / 2;
+      const double phi = v_big / (v_big + v_small);
+      std::vector<double> edges{0};
+      for (int k = 0; k < blocks; ++k)
+        edges.push_back(edges.back() + s.drum.length * (k % 2 ? phi / n_big : (1 - phi) / n_small));
+      std::vector<double> per_length;
+      for (int k = 0; k < blocks; ++k) {
+        double v = 0;
+        for (std::size_t i = 0; i < p.size(); ++i)
+          if (p.z[i] >= edges[k] && p.z[i] < edges[k + 1]) v += std::pow(p.diameter[i], 3);
+        per_length.push_back(v / (edges[k + 1] - edges[k]));
+      }
+      const auto [lo, hi] = std::minmax_element(per_length.begin(), per_length.end());
+      EXPECT_LT(*hi / *lo, 1.25) << blocks << " blocks, big fraction "
+                                 << (fraction ? std::to_string(*fraction) : "equal volumes")
+                                 << ": per-length volumes " << ::testing::PrintToString(per_length);
     }
   }
 }
