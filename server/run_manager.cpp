@@ -75,16 +75,19 @@ Readout read_driver(const RunDriver& d) {
 }
 
 // Engine events that a deterministic replay from a checkpoint emits again, identically:
-// interval and final checkpoints, snapshots, revolution milestones, the end of the run.
+// interval, steer and final checkpoints, snapshots, revolution milestones, the steers the
+// driver applies again at their steps, the end of the run.
 bool replayable(EventType type, const std::string& message) {
   switch (type) {
     case EventType::kCheckpoint:
-      return message.ends_with(" (interval)") || message.ends_with(" (finished)");
+      return message.ends_with(" (interval)") || message.ends_with(" (finished)") ||
+             message.ends_with(" (steer)");
     case EventType::kSnapshot:
     case EventType::kFinished:
       return true;
     case EventType::kMilestone:
-      return message.starts_with("revolution ");
+      return message.starts_with("revolution ") ||
+             (omega_change_target(message) && !message.ends_with(")"));  // not "at the resume"
     default:
       return false;
   }
@@ -496,11 +499,15 @@ void RunManager::worker_loop() {
     std::shared_ptr<RunDriver> d = e.driver;
     if (!d) {
       e.constructing = true;
-      // A steer recorded in the registry outlives a restart: the driver applies the scene's
-      // Omega over the checkpoint's when they differ (a steer after that checkpoint), and does
-      // nothing when the checkpoint already holds it.
+      // A steer recorded in the registry outlives a restart: the driver applies the steers
+      // the event log shows applied after its checkpoint again at their own steps, and the
+      // last Omega asked for (not applied yet) at the resume; nothing the checkpoint holds.
       Scene scene = e.scene;
       scene.drum.omega = e.rec.omega;
+      std::vector<OmegaChange> applied;
+      for (const EventRecord& r : registry_.latest_events(id, EventType::kMilestone, -1))
+        if (const auto w = omega_change_target(r.message)) applied.push_back({r.step, *w});
+      std::reverse(applied.begin(), applied.end());  // oldest first
       const int threads = e.rec.threads;
       lk.unlock();
       std::string error;
@@ -512,7 +519,7 @@ void RunManager::worker_loop() {
       for (int attempt = 0; !d && attempt < 3; ++attempt) {
         try {
           // Resumes from the newest valid checkpoint in the run directory, if there is one.
-          d = std::make_shared<RunDriver>(scene, runs_dir_ / id, make_observer(id));
+          d = std::make_shared<RunDriver>(scene, runs_dir_ / id, make_observer(id), applied);
           d->set_checkpoint_on_pause(true);
           d->set_threads(threads);
         } catch (const io::FileInUse& err) {

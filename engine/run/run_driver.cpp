@@ -1,9 +1,11 @@
 #include "grancyl/run/run_driver.hpp"
 
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <deque>
 #include <fstream>
+#include <limits>
 #include <numbers>
 
 #include "grancyl/io/checkpoint.hpp"
@@ -57,6 +59,9 @@ struct RunDriver::Impl {
   std::atomic<std::uint64_t> checkpoint_requests{0}, checkpoints_served{0};
   std::atomic<bool> want_omega{false};
   std::atomic<double> new_omega{0.0};
+  std::vector<OmegaChange> replay;  // steers to apply again at their steps (a resume)
+  std::size_t replayed = 0;
+  std::atomic<bool> live_steer{false};  // request_omega() since the resume
   std::atomic<std::int64_t> step{0};
   std::atomic<double> revolutions{0.0}, throughput{0.0};
 
@@ -195,7 +200,29 @@ void RunDriver::Impl::write_checkpoint(const char* why, std::uint64_t serves) {
   emit(EventKind::kCheckpoint, file.string() + " (" + why + ")");
 }
 
-RunDriver::RunDriver(const Scene& scene, fs::path run_dir, RunObserver observer)
+std::string omega_change_message(double from, double to) {
+  const auto shortest = [](double v) {
+    char buf[32];
+    return std::string(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
+  };
+  return "omega changed from " + shortest(from) + " to " + shortest(to);
+}
+
+std::optional<double> omega_change_target(std::string_view message) {
+  constexpr std::string_view head = "omega changed from ";
+  if (!message.starts_with(head)) return std::nullopt;
+  const auto to = message.find(" to ", head.size());
+  if (to == std::string_view::npos) return std::nullopt;
+  const std::string_view rest = message.substr(to + 4);
+  double v = 0;
+  const auto r = std::from_chars(rest.data(), rest.data() + rest.size(), v);
+  if (r.ec != std::errc() || (r.ptr != rest.data() + rest.size() && *r.ptr != ' '))
+    return std::nullopt;
+  return v;
+}
+
+RunDriver::RunDriver(const Scene& scene, fs::path run_dir, RunObserver observer,
+                     std::vector<OmegaChange> applied)
     : impl_(std::make_unique<Impl>()) {
   auto& m = *impl_;
   bool omega_changed = false;
@@ -245,13 +272,17 @@ RunDriver::RunDriver(const Scene& scene, fs::path run_dir, RunObserver observer)
              "checkpoint skipped: " + found->skipped[k] +
                  "; left in place, outside the rotation (not pruned, not counted)");
     }
-    omega_changed = m.sim->omega() != scene.drum.omega;
+    // Steers after this checkpoint, again at their steps; a request beyond them after the last.
+    for (const OmegaChange& c : applied)
+      if (c.step > m.sim->step_count()) m.replay.push_back(c);
+    if (!m.replay.empty() && m.replay.back().omega != scene.drum.omega)
+      m.replay.push_back({m.replay.back().step, scene.drum.omega});
+    omega_changed = m.replay.empty() && m.sim->omega() != scene.drum.omega;
     if (omega_changed) {
       // Omega is the one setting that may change across a restart (the checkpoint does not
       // refuse it): the scene's wins, as a steer at the resume step. grancyld passes the last
       // Omega it was asked for; `grancyl run` the edited scene file's.
-      m.emit(EventKind::kMilestone, "omega changed from " + std::to_string(m.sim->omega()) +
-                                        " to " + std::to_string(scene.drum.omega) +
+      m.emit(EventKind::kMilestone, omega_change_message(m.sim->omega(), scene.drum.omega) +
                                         " at the resume (the checkpoint's to the scene's)");
       m.sim->set_omega(scene.drum.omega);
     }
@@ -297,11 +328,18 @@ RunOutcome RunDriver::run() {
                "cancelled at revolution " + std::to_string(sim.revolutions()));
         return RunOutcome::kCancelled;
       }
+      // A replayed steer due at this step goes the way of a live one (milestone, checkpoint).
+      // A live steer since the resume outranks the replay of older ones.
+      if (m.live_steer.exchange(false)) m.replayed = m.replay.size();
+      for (; m.replayed < m.replay.size() && m.replay[m.replayed].step <= sim.step_count();
+           ++m.replayed) {
+        m.new_omega = m.replay[m.replayed].omega;
+        m.want_omega = true;
+      }
       const auto apply_steer = [&] {
         if (!m.want_omega.exchange(false)) return false;
         const double w = m.new_omega.load();
-        m.emit(EventKind::kMilestone,
-               "omega changed from " + std::to_string(sim.omega()) + " to " + std::to_string(w));
+        m.emit(EventKind::kMilestone, omega_change_message(sim.omega(), w));
         sim.set_omega(w);
         m.scene.drum.omega = w;
         m.scene_toml = scene_to_toml(m.scene);  // what the checkpoints store from now on
@@ -324,7 +362,10 @@ RunOutcome RunDriver::run() {
         return RunOutcome::kPaused;
       }
       // Steps between control checks: at most 64, never past the next sample.
-      for (int k = 0; k < 64; ++k) {
+      const std::int64_t next_steer = m.replayed < m.replay.size()
+                                          ? m.replay[m.replayed].step
+                                          : std::numeric_limits<std::int64_t>::max();
+      for (int k = 0; k < 64 && sim.step_count() < next_steer; ++k) {
         sim.step();
         const double phase = sim.revolutions() * kTwoPi;
         if (phase >= next_sample || phase >= m.planned_phase()) break;
@@ -403,6 +444,7 @@ std::uint64_t RunDriver::checkpoints_served() const {
 void RunDriver::request_omega(double omega) {
   impl_->new_omega = omega;
   impl_->want_omega = true;
+  impl_->live_steer = true;
 }
 std::int64_t RunDriver::step() const {
   return impl_->step.load();

@@ -170,8 +170,7 @@ TEST(RunDriver, AnEditedOmegaTakesEffectAtTheResume) {
     ASSERT_EQ(d.run(), RunOutcome::kFinished);
   }
   ASSERT_FALSE(milestones.empty());
-  EXPECT_EQ(milestones.front().rfind("omega changed from 0.500000 to 0.800000 at the resume", 0),
-            0u)
+  EXPECT_EQ(milestones.front().rfind("omega changed from 0.5 to 0.8 at the resume", 0), 0u)
       << milestones.front();
   EXPECT_EQ(final_state(dir, faster).omega, 0.8);
   fs::remove_all(dir);
@@ -515,6 +514,76 @@ TEST(RunDriver, ASteerIsCheckpointedWhereItTakesEffect) {
   EXPECT_EQ(st.omega, 0.4);
   EXPECT_NE(io::read_checkpoint_scene_toml(at_steer).find("omega = 0.4"), std::string::npos);
   fs::remove_all(dir);
+}
+
+TEST(RunDriver, ASteerLostWithItsCheckpointIsReplayedAtItsOwnStep) {
+  // The process died while the steer's own checkpoint was being written: the resume comes
+  // from the checkpoint before, with the new Omega already requested. Applied at the resume
+  // step it turned the drum faster too early; given the steps the event log holds, the run
+  // ends with the bits of one that never stopped. Also the message round trip: an Omega that
+  // six decimals would round.
+  const double w = 0.4123456789012345;
+  const Scene s = tiny();  // the steer at the sample at 0.3 revolutions, a checkpoint at 0.25
+  const auto steer_at_sample = [&](RunDriver*& self) {
+    return [&self, w, done = false](const Sample& x) mutable {
+      if (x.revolutions > 0.25 && !done) {
+        self->request_omega(w);
+        done = true;
+      }
+    };
+  };
+  // The reference: steered, never stopped.
+  const auto ref_dir = fresh_dir("steer-ref");
+  RunDriver* self = nullptr;
+  RunObserver ref_obs;
+  ref_obs.on_sample = steer_at_sample(self);
+  {
+    RunDriver d(s, ref_dir, ref_obs);
+    self = &d;
+    ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  }
+  // Killed at the steer's milestone, before its checkpoint: the child logs what it applied.
+  const auto dir = fresh_dir("steer-lost");
+  const fs::path log = dir.string() + ".events";
+  EXPECT_EXIT(
+      {
+        std::ofstream out(log);
+        RunDriver* me = nullptr;
+        RunObserver obs;
+        obs.on_sample = steer_at_sample(me);
+        obs.on_event = [&](const RunEvent& e) {
+          out << e.step << ' ' << e.message << "\n" << std::flush;
+          if (omega_change_target(e.message)) std::_Exit(3);
+        };
+        RunDriver d(s, dir, obs);
+        me = &d;
+        d.run();
+        std::_Exit(0);
+      },
+      ::testing::ExitedWithCode(3), "");
+  std::vector<OmegaChange> applied;
+  {
+    std::ifstream in(log);
+    std::int64_t step = 0;
+    for (std::string message; in >> step && std::getline(in >> std::ws, message);)
+      if (const auto target = omega_change_target(message)) applied.push_back({step, *target});
+  }
+  ASSERT_EQ(applied.size(), 1u);
+  EXPECT_EQ(applied[0].omega, w);
+  Scene steered = s;
+  steered.drum.omega = w;  // what grancyld's registry holds: the last Omega asked for
+  {
+    RunDriver d(steered, dir, {}, applied);
+    ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  }
+  const SimulationState a = final_state(ref_dir, s), b = final_state(dir, steered);
+  EXPECT_EQ(a.step, b.step);
+  EXPECT_TRUE(same(a.particles.x, b.particles.x) && same(a.particles.vx, b.particles.vx) &&
+              same(a.particles.wz, b.particles.wz))
+      << "the replayed steer's trajectory differs from the uninterrupted one";
+  fs::remove_all(ref_dir);
+  fs::remove_all(dir);
+  fs::remove(log);
 }
 
 TEST(RunDriver, MemoryHoldsTheNewestSamplesAndTheFileAllOfThem) {

@@ -697,6 +697,57 @@ TEST_F(FaultTest, AnOutputHeldOpenElsewhereIsNotSetAsideAsDamaged) {
   EXPECT_FALSE(fs::exists(snaps.string() + ".damaged"));
 }
 
+TEST_F(FaultTest, ASteerWhoseCheckpointWasLostIsReplayedAtItsStep) {
+  // The daemon died while the steer's own checkpoint was written (that file and any later one
+  // never reached the disk): the recovery resumes from the checkpoint before. It once applied
+  // the new Omega there, at the resume step ("... at the resume"), and ran the stretch up to
+  // the steer at the wrong speed; it now applies it again at the step the log holds.
+  start_daemon();
+  submit("s", tiny_scene(2.0, 0.2), true);
+  for (int i = 0; i < 1000 && get("s").samples() < 8; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  {
+    v1::SetOmegaRequest req;
+    req.set_run_id("s");
+    req.set_omega(0.3);
+    v1::RunInfo info;
+    auto ctx = context();
+    ASSERT_TRUE(stub_->SetOmega(ctx.get(), req, &info).ok());
+  }
+  std::int64_t steer_step = -1;
+  for (int i = 0; i < 1000 && steer_step < 0; ++i) {
+    for (const auto& e : events("s"))
+      if (e.message() == "omega changed from 0.5 to 0.3") steer_step = e.step();
+    if (steer_step < 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_GT(steer_step, 0);
+  daemon_->kill9();
+  int older = 0;  // the steer's checkpoint is gone, or was never begun: the same case
+  for (const auto& f : fs::directory_iterator(data_dir() / "runs" / "s" / "checkpoints")) {
+    const std::string name = f.path().filename().string();
+    if (!name.starts_with("ckpt-")) continue;
+    if (std::stoll(name.substr(5)) >= steer_step) {
+      fs::remove(f.path());
+    } else {
+      ++older;
+    }
+  }
+  ASSERT_GE(older, 1);
+  start_daemon();
+  const auto done = wait_for("s", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED});
+  ASSERT_EQ(done.state(), v1::RUN_STATE_FINISHED) << done.last_error();
+  int changes = 0;
+  for (const auto& e : events("s")) {
+    EXPECT_EQ(e.message().find("at the resume"), std::string::npos)
+        << "step " << e.step() << ": " << e.message();
+    if (e.message().starts_with("omega changed")) {
+      ++changes;
+      EXPECT_EQ(e.step(), steer_step) << e.message();
+    }
+  }
+  EXPECT_EQ(changes, 1);  // the replay's milestone is the one logged before, not a second
+}
+
 TEST_F(FaultTest, RunDirectoriesTheRegistryDoesNotKnowAreNamedAtStart) {
   // A registry restored from an older copy: the runs it lacks are not served, and the daemon
   // once started without a word about them.

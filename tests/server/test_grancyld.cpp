@@ -829,8 +829,8 @@ TEST_F(GrancyldTest, ASteerAfterTheLastCheckpointSurvivesACrash) {
     for (const auto& e : events("steer"))
       ADD_FAILURE() << e.kind() << " " << e.step() << " " << e.message();
   ASSERT_EQ(got.size(), 2u) << (got.empty() ? "none" : got.front());
-  EXPECT_EQ(got[0], "omega changed from 0.500000 to 0.700000");
-  EXPECT_EQ(got[1].rfind("omega changed from 0.700000 to 0.500000", 0), 0u) << got[1];
+  EXPECT_EQ(got[0], "omega changed from 0.5 to 0.7");
+  EXPECT_EQ(got[1].rfind("omega changed from 0.7 to 0.5", 0), 0u) << got[1];
   EXPECT_EQ(get("steer").omega(), 0.5);
   // The resume event names the checkpoint as an artifact, not by the server's path.
   bool resumed = false;

@@ -10,7 +10,9 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "grancyl/records.hpp"
@@ -47,10 +49,26 @@ struct RunObserver {
 
 enum class RunOutcome { kFinished, kPaused, kCancelled, kFailed };
 
+// A change of the drum's angular velocity that a run applied at a step (a steer), as its
+// kMilestone event says: "omega changed from <a> to <b>", both shortest round-trip numbers.
+struct OmegaChange {
+  std::int64_t step = 0;
+  double omega = 0;  // Omega from this step on
+};
+std::string omega_change_message(double from, double to);
+// The new Omega of such a message (with or without a suffix); nullopt for any other text.
+std::optional<double> omega_change_target(std::string_view message);
+
 class RunDriver {
  public:
   // Starts fresh, or resumes from the newest valid checkpoint in run_dir if there is one.
-  RunDriver(const Scene& scene, std::filesystem::path run_dir, RunObserver observer = {});
+  // `applied` are the steers the run had applied before it stopped (from its event log, in
+  // order): those after the checkpoint resumed from are applied again at their own steps, so
+  // a run that died before a steer's checkpoint was written turns as it did, not from the
+  // resume step on. scene.drum.omega beyond the last of them (a steer not yet applied) takes
+  // effect at the resume step, or after the last one replayed.
+  RunDriver(const Scene& scene, std::filesystem::path run_dir, RunObserver observer = {},
+            std::vector<OmegaChange> applied = {});
   ~RunDriver();
   RunDriver(const RunDriver&) = delete;
   RunDriver& operator=(const RunDriver&) = delete;
