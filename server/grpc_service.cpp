@@ -51,7 +51,8 @@ Status GrancylService::guarded(ServerContext* ctx, const char* method, F&& body)
         options_.auth->authenticate(*ctx, std::string("/grancyl.v1.Grancyl/") + method);
     if (!st.ok()) return st;
   }
-  // The port is served before the runs are recovered (see main.cpp); clients retry this.
+  // The port is served before the runs are recovered (see main.cpp): a moment's UNAVAILABLE,
+  // which gRPC clients may retry.
   if (!manager_.ready())
     return {grpc::StatusCode::UNAVAILABLE, "grancyld is starting: recovering its runs"};
   try {

@@ -141,6 +141,8 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
     return 1;
   }
   server->GetHealthCheckService()->SetServingStatus(false);
+  server->GetHealthCheckService()->SetServingStatus(grancyl::v1::Grancyl::service_full_name(),
+                                                    false);
   manager.recover();
   server->GetHealthCheckService()->SetServingStatus(true);
   server->GetHealthCheckService()->SetServingStatus(grancyl::v1::Grancyl::service_full_name(),

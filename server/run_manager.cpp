@@ -86,8 +86,7 @@ bool replayable(EventType type, const std::string& message) {
     case EventType::kFinished:
       return true;
     case EventType::kMilestone:
-      return message.starts_with("revolution ") ||
-             (omega_change_target(message) && !message.ends_with(")"));  // not "at the resume"
+      return message.starts_with("revolution ") || omega_change_target(message).has_value();
     default:
       return false;
   }
@@ -504,10 +503,22 @@ void RunManager::worker_loop() {
       // last Omega asked for (not applied yet) at the resume; nothing the checkpoint holds.
       Scene scene = e.scene;
       scene.drum.omega = e.rec.omega;
+      // In log order. A steer at a lower step than ones logged before it was taken after a
+      // rewind (a resume from an older checkpoint, then a live steer): the timeline those
+      // belonged to was abandoned there, so they go. One that repeats a step and Omega already
+      // listed is a replay's (worded otherwise, so the log kept it), not a new steer.
       std::vector<OmegaChange> applied;
-      for (const EventRecord& r : registry_.latest_events(id, EventType::kMilestone, -1))
-        if (const auto w = omega_change_target(r.message)) applied.push_back({r.step, *w});
-      std::reverse(applied.begin(), applied.end());  // oldest first
+      auto milestones = registry_.latest_events(id, EventType::kMilestone, -1);
+      std::reverse(milestones.begin(), milestones.end());  // oldest first
+      for (const EventRecord& r : milestones) {
+        const auto w = omega_change_target(r.message);
+        if (!w || std::any_of(applied.begin(), applied.end(), [&](const OmegaChange& c) {
+              return c.step == r.step && c.omega == *w;
+            }))
+          continue;
+        while (!applied.empty() && applied.back().step > r.step) applied.pop_back();
+        applied.push_back({r.step, *w});
+      }
       const int threads = e.rec.threads;
       lk.unlock();
       std::string error;
@@ -522,7 +533,7 @@ void RunManager::worker_loop() {
           d = std::make_shared<RunDriver>(scene, runs_dir_ / id, make_observer(id), applied);
           d->set_checkpoint_on_pause(true);
           d->set_threads(threads);
-        } catch (const io::FileInUse& err) {
+        } catch (const io::FileUnavailable& err) {
           // Another process holds an output open (a reader without SWMR): not damaged, and
           // not this run's fault; ResumeRun continues it once that reader lets go.
           error = err.what();

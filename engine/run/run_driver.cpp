@@ -61,7 +61,6 @@ struct RunDriver::Impl {
   std::atomic<double> new_omega{0.0};
   std::vector<OmegaChange> replay;  // steers to apply again at their steps (a resume)
   std::size_t replayed = 0;
-  std::atomic<bool> live_steer{false};  // request_omega() since the resume
   std::atomic<std::int64_t> step{0};
   std::atomic<double> revolutions{0.0}, throughput{0.0};
 
@@ -272,19 +271,29 @@ RunDriver::RunDriver(const Scene& scene, fs::path run_dir, RunObserver observer,
              "checkpoint skipped: " + found->skipped[k] +
                  "; left in place, outside the rotation (not pruned, not counted)");
     }
-    // Steers after this checkpoint, again at their steps; a request beyond them after the last.
-    for (const OmegaChange& c : applied)
+    // Steers at this checkpoint's step set the Omega to resume at (the last wins; the
+    // checkpoint may hold it already); later ones are applied again at their steps. Omega is
+    // the one setting that may change across a restart (the checkpoint does not refuse it):
+    // the scene's (grancyld: the last Omega asked for; `grancyl run`: the edited file's) is
+    // a steer at the resume step, or after the last replayed one when there are any.
+    double resume_omega = m.sim->omega();
+    for (const OmegaChange& c : applied) {
+      if (c.step == m.sim->step_count()) resume_omega = c.omega;
       if (c.step > m.sim->step_count()) m.replay.push_back(c);
-    if (!m.replay.empty() && m.replay.back().omega != scene.drum.omega)
+    }
+    // A logged steer replayed here says what it said then (the daemon drops the repeat);
+    // the scene's Omega over it is a new steer at the resume.
+    std::string why;
+    if (m.replay.empty() && scene.drum.omega != resume_omega) {
+      resume_omega = scene.drum.omega;
+      why = " at the resume (the checkpoint's to the scene's)";
+    } else if (!m.replay.empty() && m.replay.back().omega != scene.drum.omega) {
       m.replay.push_back({m.replay.back().step, scene.drum.omega});
-    omega_changed = m.replay.empty() && m.sim->omega() != scene.drum.omega;
+    }
+    omega_changed = m.sim->omega() != resume_omega;
     if (omega_changed) {
-      // Omega is the one setting that may change across a restart (the checkpoint does not
-      // refuse it): the scene's wins, as a steer at the resume step. grancyld passes the last
-      // Omega it was asked for; `grancyl run` the edited scene file's.
-      m.emit(EventKind::kMilestone, omega_change_message(m.sim->omega(), scene.drum.omega) +
-                                        " at the resume (the checkpoint's to the scene's)");
-      m.sim->set_omega(scene.drum.omega);
+      m.emit(EventKind::kMilestone, omega_change_message(m.sim->omega(), resume_omega) + why);
+      m.sim->set_omega(resume_omega);
     }
   } else if (scene.fill.initial == InitialState::kFromFile) {
     m.sim = std::make_unique<Simulation>(scene_with_particles_from_file(scene));
@@ -328,17 +337,23 @@ RunOutcome RunDriver::run() {
                "cancelled at revolution " + std::to_string(sim.revolutions()));
         return RunOutcome::kCancelled;
       }
-      // A replayed steer due at this step goes the way of a live one (milestone, checkpoint).
-      // A live steer since the resume outranks the replay of older ones.
-      if (m.live_steer.exchange(false)) m.replayed = m.replay.size();
+      // A replayed steer due at this step goes the way of a live one (milestone, checkpoint);
+      // a live steer outranks it, and the replay of every older one not yet reached.
+      std::optional<double> due;
       for (; m.replayed < m.replay.size() && m.replay[m.replayed].step <= sim.step_count();
-           ++m.replayed) {
-        m.new_omega = m.replay[m.replayed].omega;
-        m.want_omega = true;
-      }
+           ++m.replayed)
+        due = m.replay[m.replayed].omega;
       const auto apply_steer = [&] {
-        if (!m.want_omega.exchange(false)) return false;
-        const double w = m.new_omega.load();
+        double w = 0;
+        if (m.want_omega.exchange(false)) {
+          w = m.new_omega.load();
+          m.replayed = m.replay.size();
+        } else if (due) {
+          w = *due;
+        } else {
+          return false;
+        }
+        due.reset();
         m.emit(EventKind::kMilestone, omega_change_message(sim.omega(), w));
         sim.set_omega(w);
         m.scene.drum.omega = w;
@@ -444,7 +459,6 @@ std::uint64_t RunDriver::checkpoints_served() const {
 void RunDriver::request_omega(double omega) {
   impl_->new_omega = omega;
   impl_->want_omega = true;
-  impl_->live_steer = true;
 }
 std::int64_t RunDriver::step() const {
   return impl_->step.load();

@@ -14,6 +14,25 @@ double big_number_fraction(const FillParams& fill) {
   return 1.0 / (1.0 + fill.b * fill.b * fill.b);  // equal volumes of big and small
 }
 
+BlockLengths presegregated_block_lengths(const FillParams& fill, double length, int blocks) {
+  const int n = std::max(1, blocks), small_blocks = (n + 1) / 2, big_blocks = n / 2;
+  const double f = fill.big_fraction.value_or(0.0), b3 = fill.b * fill.b * fill.b;
+  const double phi_big = fill.big_fraction ? f * b3 / (f * b3 + 1 - f) : 0.5;
+  BlockLengths len{length * (1 - phi_big) / small_blocks,
+                   big_blocks > 0 ? length * phi_big / big_blocks : 0.0};
+  // Never shorter than the biggest grain (b d_s): the scene's bound on blocks (n b d_s <= L)
+  // leaves the other kind of block the rest.
+  const double d_max = kSmallDiameter * std::max(1.0, fill.b);
+  if (big_blocks > 0 && len.big < d_max) {
+    len.big = d_max;
+    len.small = (length - big_blocks * d_max) / small_blocks;
+  } else if (len.small < d_max && big_blocks > 0) {
+    len.small = d_max;
+    len.big = (length - small_blocks * d_max) / big_blocks;
+  }
+  return len;
+}
+
 double nominal_mean_volume(const FillParams& fill) {
   const double v_small = std::numbers::pi / 6.0 * std::pow(kSmallDiameter, 3);
   const double f = big_number_fraction(fill);

@@ -158,18 +158,12 @@ bool assign_sites(const Scene& scene, const Lattice& lat, double d_big, double a
   big.assign(n_sites, 0);
   used.assign(n_sites, 0);
   const bool preseg = scene.fill.initial == grancyl::InitialState::kPresegregated;
-  // Alternating blocks, small first, each as long as its share of its species' volume, so the
-  // bed starts level: ceil(n/2) small blocks of length L (1 - phi_b) / ceil(n/2) and floor(n/2)
-  // big ones of L phi_b / floor(n/2), phi_b the big grains' volume fraction (1/2 at the
-  // paper's equal volumes; f b^3 / (f b^3 + 1 - f) at a number fraction f, the mean grain
-  // volume scaling as b^3). Equal lengths once put all the big grains of an odd count into
-  // fewer blocks, a bed twice as deep there.
-  const int n_blocks = std::max(1, scene.fill.blocks);
-  const int small_blocks = (n_blocks + 1) / 2, big_blocks = n_blocks / 2;
-  const double f = scene.fill.big_fraction.value_or(0.0), b3 = std::pow(scene.fill.b, 3);
-  const double phi_big = scene.fill.big_fraction ? f * b3 / (f * b3 + 1 - f) : 0.5;
-  const double small_len = scene.drum.length * (1 - phi_big) / small_blocks;
-  const double big_len = big_blocks > 0 ? scene.drum.length * phi_big / big_blocks : 0.0;
+  // Alternating blocks, each as long as its share of its species' volume (a level bed).
+  // Equal lengths once put all the big grains of an odd count into fewer blocks, a bed
+  // twice as deep there.
+  const int big_blocks = std::max(1, scene.fill.blocks) / 2;
+  const auto [small_len, big_len] =
+      presegregated_block_lengths(scene.fill, scene.drum.length, scene.fill.blocks);
   auto block_is_big = [&](int s) {
     // Block pairs (small, big) of length small_len + big_len from z = 0.
     const double z = lat.pos[s][2], pair = small_len + big_len;

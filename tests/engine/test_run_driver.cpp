@@ -586,6 +586,43 @@ TEST(RunDriver, ASteerLostWithItsCheckpointIsReplayedAtItsOwnStep) {
   fs::remove(log);
 }
 
+TEST(RunDriver, ReplayedSteersStartWithTheOneAtTheCheckpointsStep) {
+  // A steer logged at the very step of the checkpoint resumed from (applied "at the resume",
+  // or just after an interval checkpoint) sets the Omega to resume at; later ones follow at
+  // their steps. It was once dropped whenever a later one was replayed, and the run turned
+  // at the checkpoint's Omega until then.
+  const auto dir = fresh_dir("steer-at-checkpoint");
+  std::int64_t c = 0;
+  {
+    RunObserver obs;
+    RunDriver* self = nullptr;
+    obs.on_sample = [&](const Sample& x) {
+      if (x.revolutions > 0.3 && self) self->request_pause();
+    };
+    RunDriver d(tiny(), dir, obs);
+    self = &d;
+    d.set_checkpoint_on_pause(true);
+    ASSERT_EQ(d.run(), RunOutcome::kPaused);
+    c = d.step();
+  }
+  Scene s = tiny();
+  s.drum.omega = 0.6;
+  std::vector<RunEvent> steers;
+  RunObserver obs;
+  obs.on_event = [&](const RunEvent& e) {
+    if (omega_change_target(e.message)) steers.push_back(e);
+  };
+  RunDriver d(s, dir, obs, {{c - 50, 0.7}, {c, 0.45}, {c + 100, 0.6}});
+  ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  ASSERT_EQ(steers.size(), 2u);
+  EXPECT_EQ(steers[0].step, c);
+  EXPECT_EQ(steers[0].message, "omega changed from 0.5 to 0.45");
+  EXPECT_EQ(steers[1].step, c + 100);
+  EXPECT_EQ(steers[1].message, "omega changed from 0.45 to 0.6");
+  EXPECT_EQ(final_state(dir, s).omega, 0.6);
+  fs::remove_all(dir);
+}
+
 TEST(RunDriver, MemoryHoldsTheNewestSamplesAndTheFileAllOfThem) {
   // A weeks-long run takes millions of samples: memory keeps the newest 256, the time series
   // every one.

@@ -625,6 +625,34 @@ TEST(InitialState, PresegregatedBlocksStartALevelBed) {
   }
 }
 
+TEST(InitialState, PresegregatedBlocksAreNeverThinnerThanABigGrain) {
+  // Few big grains: their share of L (a volume fraction 0.056, 0.28 per block in 4 blocks of
+  // L = 20) is thinner than one grain; each big block is then b d_s long and every one holds
+  // big grains, the small blocks the rest of L.
+  Scene s = small_drum(1);
+  s.drum.length = 20;
+  s.fill.n = 1500;
+  s.fill.initial = InitialState::kPresegregated;
+  s.fill.blocks = 9;
+  s.fill.big_fraction = 0.01;
+  const double d_max = s.fill.b * kSmallDiameter;
+  const auto len = presegregated_block_lengths(s.fill, s.drum.length, s.fill.blocks);
+  EXPECT_DOUBLE_EQ(len.big, d_max);
+  EXPECT_DOUBLE_EQ(len.small, (20 - 4 * d_max) / 5);
+  const Simulation sim(s);
+  const auto& p = sim.particles();
+  std::vector<int> bigs_in_block(4, 0);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.species[i] != kBig) continue;
+    const double pair = len.small + len.big;
+    const int k = static_cast<int>(p.z[i] / pair);
+    ASSERT_LT(k, 4) << p.z[i];
+    EXPECT_GE(p.z[i] - k * pair, len.small) << p.z[i];
+    ++bigs_in_block[static_cast<std::size_t>(k)];
+  }
+  for (int k = 0; k < 4; ++k) EXPECT_GT(bigs_in_block[static_cast<std::size_t>(k)], 0) << k;
+}
+
 TEST(InitialState, PeriodicLatticeStartHasNoOverlapAcrossTheSeam) {
   // Brute force over all pairs with the minimum image along z, independent of the neighbour
   // list: the lowest layer's grains (z = 0) have images at z = L beside the top layer. Lengths

@@ -236,6 +236,7 @@ TEST(H5md, AFreshStartReplacesAnEarlierAttemptsFile) {
   {
     H5mdWriter w = H5mdWriter::resume(dir / "s.h5md", -1, other, H5mdOptions{}, "name = \"new\"\n");
     EXPECT_EQ(w.frames(), 0u);
+    EXPECT_FALSE(std::filesystem::exists(dir / "s.h5md.xmf"));  // the old frames' sidecar
     w.write(synthetic_frame(51, 0, 0));
     EXPECT_TRUE(w.recovery_note().empty());
   }
@@ -302,7 +303,7 @@ TEST(H5md, AFileHeldOpenElsewhereIsInUseNotDamaged) {
   try {
     H5mdWriter::resume(dir / "s.h5md", 1000, sample_scene());
     ADD_FAILURE() << "opened a file another process holds";
-  } catch (const io::FileInUse& e) {
+  } catch (const io::FileUnavailable& e) {
     EXPECT_NE(std::string(e.what()).find("another process"), std::string::npos) << e.what();
   }
   ::close(fd);

@@ -703,8 +703,10 @@ TEST_F(FaultTest, ASteerWhoseCheckpointWasLostIsReplayedAtItsStep) {
   // the new Omega there, at the resume step ("... at the resume"), and ran the stretch up to
   // the steer at the wrong speed; it now applies it again at the step the log holds.
   start_daemon();
-  submit("s", tiny_scene(2.0, 0.2), true);
-  for (int i = 0; i < 1000 && get("s").samples() < 8; ++i)
+  // Checkpoints at 0.5 and 1.0 revolutions, the steer after 0.6: the one before it stays in
+  // the rotation (3 kept) however late the kill comes.
+  submit("s", tiny_scene(2.0, 0.5), true);
+  for (int i = 0; i < 1000 && get("s").samples() < 13; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   {
     v1::SetOmegaRequest req;

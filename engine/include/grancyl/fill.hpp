@@ -12,6 +12,17 @@ namespace grancyl {
 // Number fraction of big particles: the configured value, else equal volumes 1/(1+b^3).
 double big_number_fraction(const FillParams& fill);
 
+// A presegregated start's alternating blocks (small first, fill.blocks of them along L), each
+// as long as its share of its species' volume so the bed starts level: ceil(n/2) small blocks
+// share L (1 - phi_b), floor(n/2) big ones L phi_b, phi_b the big grains' volume fraction
+// (1/2 at equal volumes; f b^3 / (f b^3 + 1 - f) at a number fraction f: the mean grain
+// volume scales as b^3); none shorter than b d_s, though, where so few grains of one kind
+// would make their blocks thinner than a grain (the bed is then deeper there).
+struct BlockLengths {
+  double small = 0, big = 0;  // each block's length
+};
+BlockLengths presegregated_block_lengths(const FillParams& fill, double length, int blocks);
+
 // Mean nominal particle volume (pi/6)(d_s^3) weighted by species, big sizes scaled by b:
 // the volume the rho <-> N mapping uses (docs/model.md).
 double nominal_mean_volume(const FillParams& fill);

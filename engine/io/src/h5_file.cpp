@@ -330,10 +330,13 @@ H5File H5File::open(const std::filesystem::path& path, Open mode) {
   if (!f.valid()) {
     const std::string why = hdf5_error_text();
     if (why.find("unable to lock file") != std::string::npos)
-      throw FileInUse(path, "",
-                      "cannot open: another process has it open (a reader or a writer; close it, "
-                      "or read with HDF5_USE_FILE_LOCKING=FALSE) (HDF5: " +
-                          why + ")");
+      throw FileUnavailable(
+          path, "",
+          "cannot open: another process has it open (a reader or a writer; close it, "
+          "or read with HDF5_USE_FILE_LOCKING=FALSE) (HDF5: " +
+              why + ")");
+    if (why.find("Permission denied") != std::string::npos)
+      throw FileUnavailable(path, "", "cannot open: permission denied (HDF5: " + why + ")");
     throw_format(path, "",
                  why.empty() ? "cannot open (truncated or damaged)"
                              : "cannot open (truncated or damaged) (HDF5: " + why + ")");

@@ -267,8 +267,11 @@ H5mdWriter H5mdWriter::resume(const std::filesystem::path& path, std::int64_t re
   std::error_code ec;
   // A fresh start (resume_step < 0) owes nothing to an earlier attempt's file: its particle
   // set, box and parameters may be another scene's.
-  if (resume_step < 0 || !std::filesystem::exists(path, ec))
+  if (resume_step < 0 || !std::filesystem::exists(path, ec)) {
+    // Nor its sidecar, which would describe datasets this file no longer has.
+    std::filesystem::remove(std::filesystem::path(path.string() + ".xmf"), ec);
     return H5mdWriter(path, geometry, options, scene_toml);
+  }
   // Damaged (a writer killed mid-write): kept for its frames, as the time series does.
   std::string note;
   const auto set_aside = [&](const FileFormatError& e) {
@@ -281,8 +284,8 @@ H5mdWriter H5mdWriter::resume(const std::filesystem::path& path, std::int64_t re
   std::unique_ptr<Impl> impl;
   try {
     impl = std::make_unique<Impl>(H5File::open(path, detail::Open::kReadWrite));
-  } catch (const FileInUse&) {
-    throw;  // a reader elsewhere holds it: nothing wrong with the file
+  } catch (const FileUnavailable&) {
+    throw;  // held open elsewhere, or its permissions: nothing wrong with the file
   } catch (const FileFormatError& e) {
     set_aside(e);
   }

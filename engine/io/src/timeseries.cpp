@@ -110,8 +110,8 @@ TimeSeriesWriter::TimeSeriesWriter(const std::filesystem::path& path, int axial_
   std::string note;
   try {
     old = read_timeseries(path);
-  } catch (const FileInUse&) {
-    throw;  // held open elsewhere, not damaged
+  } catch (const FileUnavailable&) {
+    throw;  // held open elsewhere, or its permissions: not damaged
   } catch (const FileFormatError& e) {
     const std::filesystem::path aside = damaged_name(path);
     std::filesystem::rename(path, aside, ec);

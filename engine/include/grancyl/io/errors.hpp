@@ -23,10 +23,11 @@ class FileFormatError : public std::runtime_error {
   std::string object_;
 };
 
-// A file another process holds open (HDF5's file lock: a reader or a writer elsewhere). The
-// file itself is fine, so it must not be set aside as damaged; a FileFormatError still, for
-// the callers that only need to know the file cannot be opened now.
-class FileInUse : public FileFormatError {
+// A file that cannot be opened now for a reason outside it: another process holds it open
+// (HDF5's file lock: a reader or a writer elsewhere), or its permissions. The file itself is
+// fine, so it must not be set aside as damaged; a FileFormatError still, for the callers that
+// only need to know the file cannot be opened now.
+class FileUnavailable : public FileFormatError {
  public:
   using FileFormatError::FileFormatError;
 };

@@ -89,7 +89,7 @@ class H5mdWriter {
   // missing file, one without frames yet, or any file when resume_step < 0 (a fresh start) is
   // created as the constructor would. A damaged file is moved to "<file>.damaged" (.damaged.2,
   // ...) and a new one started, as recovery_note() then says; a file another process holds
-  // open throws FileInUse.
+  // open throws FileUnavailable.
   static H5mdWriter resume(const std::filesystem::path& file, std::int64_t resume_step,
                            const SnapshotGeometry& geometry, H5mdOptions options = {},
                            std::string_view scene_toml = {});
