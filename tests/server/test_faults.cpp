@@ -115,6 +115,9 @@ class FaultTest : public DaemonFixture {
       if (e.kind() == v1::EVENT_KIND_WARNING && e.message().find(".damaged") != std::string::npos)
         o.file_set_aside = true;
     const fs::path dir = data_dir() / "runs" / id;
+    // A kill between the move and its warning event leaves the moved file as the only trace.
+    for (const char* name : {"snapshots.h5.damaged", "timeseries.h5.damaged"})
+      if (std::error_code ec; fs::exists(dir / name, ec)) o.file_set_aside = true;
     try {
       const auto ts = grancyl::io::read_timeseries(dir / "timeseries.h5");
       o.series_steps.assign(ts.step.begin(), ts.step.end());
