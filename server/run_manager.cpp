@@ -74,6 +74,24 @@ Readout read_driver(const RunDriver& d) {
   return r;
 }
 
+// The steers a run applied, oldest first, from its milestones (newest first, as
+// latest_events gives them). A steer at a lower step than ones logged before it was taken
+// after a rewind (a resume from an older checkpoint, then a live steer): the timeline those
+// belonged to was abandoned there, so they go. One that repeats a step and Omega already
+// listed is a replay's (worded otherwise, so the log kept it), not a new steer.
+std::vector<OmegaChange> applied_steers(const std::vector<EventRecord>& milestones) {
+  std::vector<OmegaChange> applied;
+  for (auto r = milestones.rbegin(); r != milestones.rend(); ++r) {
+    const auto w = omega_change_target(r->message);
+    if (!w || std::any_of(applied.begin(), applied.end(),
+                          [&](const OmegaChange& c) { return c.step == r->step && c.omega == *w; }))
+      continue;
+    while (!applied.empty() && applied.back().step > r->step) applied.pop_back();
+    applied.push_back({r->step, *w});
+  }
+  return applied;
+}
+
 // Engine events that a deterministic replay from a checkpoint emits again, identically:
 // interval, steer and final checkpoints, snapshots, revolution milestones, the steers the
 // driver applies again at their steps, the end of the run.
@@ -503,22 +521,8 @@ void RunManager::worker_loop() {
       // last Omega asked for (not applied yet) at the resume; nothing the checkpoint holds.
       Scene scene = e.scene;
       scene.drum.omega = e.rec.omega;
-      // In log order. A steer at a lower step than ones logged before it was taken after a
-      // rewind (a resume from an older checkpoint, then a live steer): the timeline those
-      // belonged to was abandoned there, so they go. One that repeats a step and Omega already
-      // listed is a replay's (worded otherwise, so the log kept it), not a new steer.
-      std::vector<OmegaChange> applied;
-      auto milestones = registry_.latest_events(id, EventType::kMilestone, -1);
-      std::reverse(milestones.begin(), milestones.end());  // oldest first
-      for (const EventRecord& r : milestones) {
-        const auto w = omega_change_target(r.message);
-        if (!w || std::any_of(applied.begin(), applied.end(), [&](const OmegaChange& c) {
-              return c.step == r.step && c.omega == *w;
-            }))
-          continue;
-        while (!applied.empty() && applied.back().step > r.step) applied.pop_back();
-        applied.push_back({r.step, *w});
-      }
+      const std::vector<OmegaChange> applied =
+          applied_steers(registry_.latest_events(id, EventType::kMilestone, -1));
       const int threads = e.rec.threads;
       lk.unlock();
       std::string error;
