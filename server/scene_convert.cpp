@@ -189,6 +189,7 @@ void apply_scene_config(const v1::SceneConfig& c, Scene& s) {
     if (o.has_checkpoint_interval()) s.output.checkpoint_interval = o.checkpoint_interval();
     if (o.has_checkpoints_kept()) s.output.checkpoints_kept = o.checkpoints_kept();
     if (o.has_snapshot_every()) s.output.snapshot_every = o.snapshot_every();
+    if (o.has_author()) s.output.author = o.author();
   }
   if (c.has_gravity()) s.gravity = c.gravity();
   if (c.has_dt()) s.dt = c.dt();

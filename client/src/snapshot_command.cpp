@@ -114,7 +114,6 @@ int snapshot_command(Connection& c, const SnapshotArgs& a) {
     io::H5mdOptions o;
     o.selection = selection_for(a, d.frame);
     o.velocities = !d.frame.vx.empty();
-    o.author = "grancyl-client";
     const io::SnapshotGeometry g{d.drum_diameter, d.drum_length, geometry.periodic, geometry.b};
     io::H5mdWriter writer(a.out_file, g, o, info.scene_toml());
     writer.write(d.frame);

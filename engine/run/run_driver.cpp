@@ -131,6 +131,7 @@ void RunDriver::Impl::open_outputs() {
   if (scene.output.snapshot_every > 0) {
     io::H5mdOptions opt;
     opt.deflate = 1;
+    opt.author = scene.output.author;
     snapshots = std::make_unique<io::H5mdWriter>(
         io::H5mdWriter::resume(dir / "snapshots.h5", *resume_step, scene, opt, scene_toml));
     if (!snapshots->recovery_note().empty()) emit(EventKind::kWarning, snapshots->recovery_note());

@@ -77,9 +77,9 @@ constexpr std::string_view kForceKeys[] = {"k_n",
                                            "tangential_spring",
                                            "wall_friction"};
 constexpr std::string_view kNeighbourKeys[] = {"skin"};
-constexpr std::string_view kOutputKeys[] = {"sample_interval",  "axial_bin",
-                                            "radial_bin",       "checkpoint_interval",
-                                            "checkpoints_kept", "snapshot_every"};
+constexpr std::string_view kOutputKeys[] = {
+    "sample_interval",  "axial_bin",      "radial_bin", "checkpoint_interval",
+    "checkpoints_kept", "snapshot_every", "author"};
 
 // ---------------------------------------------------------------- formatting
 
@@ -523,6 +523,7 @@ void read_output(const TableReader& t, OutputParams& o) {
   t.read("checkpoint_interval", o.checkpoint_interval);
   t.read("checkpoints_kept", o.checkpoints_kept);
   t.read("snapshot_every", o.snapshot_every);
+  t.read("author", o.author);
 }
 
 Scene scene_from_table(const toml::table& root) {
@@ -569,12 +570,16 @@ double largest_diameter(const Scene& s) {
   return d > 0 ? d : max_diameter(s.fill);
 }
 
+void reject_control_characters(const std::string& key, const std::string& text) {
+  for (const char c : text) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+      reject(key, quote(text), "must not contain control characters");
+  }
+}
+
 void validate_name(const std::string& name) {
   if (name.empty()) reject_key("name", "must not be empty");
-  for (const char c : name) {
-    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
-      reject("name", quote(name), "must not contain control characters");
-  }
+  reject_control_characters("name", name);
 }
 
 void validate_run(const Scene& s) {
@@ -818,6 +823,7 @@ void validate_output(const Scene& s) {
   check_real("output.checkpoint_interval", o.checkpoint_interval, kPositive);
   check_int("output.checkpoints_kept", o.checkpoints_kept, 1, kMaxCheckpointsKept);
   check_int("output.snapshot_every", o.snapshot_every, 0, INT_MAX, "0: no snapshots");
+  reject_control_characters("output.author", o.author);
 }
 
 // ---------------------------------------------------------------- writing TOML
@@ -974,6 +980,8 @@ std::string scene_to_toml(const Scene& s) {
   w.real("checkpoint_interval", s.output.checkpoint_interval);
   w.integer("checkpoints_kept", s.output.checkpoints_kept);
   w.integer("snapshot_every", s.output.snapshot_every);
+  // Written only when set, so the scene text of runs without it is as before.
+  if (!s.output.author.empty()) w.string("author", s.output.author);
   write_particles(w, s.fill.particles);
   return w.take();
 }

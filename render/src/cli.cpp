@@ -141,6 +141,7 @@ void print_info(const io::H5mdReader& reader, const std::filesystem::path& file)
   std::printf("file        %s\n", file.c_str());
   std::printf("run id      %s\n", run_id_of(reader, file).c_str());
   std::printf("creator     %s\n", i.creator.c_str());
+  if (!i.author.empty()) std::printf("author      %s\n", i.author.c_str());
   std::printf("particles   %zu (%s)\n", i.particles, i.selection.c_str());
   std::printf("drum        D %g  L %g%s\n", i.drum_diameter, i.drum_length,
               i.periodic ? "  periodic" : "");

@@ -358,6 +358,18 @@ TEST(RunDriver, FreshStartOverAnAbortedAttemptsSnapshotsStartsTheFileAgain) {
   fs::remove_all(dir);
 }
 
+TEST(RunDriver, SnapshotsNameTheScenesAuthor) {
+  const auto dir = fresh_dir("author");
+  Scene s = tiny();
+  s.output.snapshot_every = 1;
+  s.output.author = "A. Researcher";
+  s.revolutions = 0.1;
+  RunDriver d(s, dir);
+  ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  EXPECT_EQ(io::H5mdReader(dir / "snapshots.h5").info().author, "A. Researcher");
+  fs::remove_all(dir);
+}
+
 TEST(RunDriver, SnapshotCadenceGoesOnAfterTheTimeSeriesIsLost) {
   // Snapshots every 2nd sample. On a resume the driver counts the samples taken from the time
   // series; here it is lost between the two halves of the run, and the count must follow from

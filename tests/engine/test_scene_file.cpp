@@ -109,6 +109,7 @@ void expect_same_scene(const Scene& a, const Scene& b) {
   EXPECT_SAME_DOUBLE(a.output.checkpoint_interval, b.output.checkpoint_interval);
   EXPECT_EQ(a.output.checkpoints_kept, b.output.checkpoints_kept);
   EXPECT_EQ(a.output.snapshot_every, b.output.snapshot_every);
+  EXPECT_EQ(a.output.author, b.output.author);
   EXPECT_SAME_DOUBLE(a.gravity, b.gravity);
   EXPECT_SAME_DOUBLE(a.dt, b.dt);
   EXPECT_SAME_DOUBLE(a.revolutions, b.revolutions);
@@ -395,7 +396,7 @@ Scene unusual_scene() {
   s.force.normal_damping = false;
   s.force.wall_friction = false;
   s.neighbour.skin = 0.30000000000000004;
-  s.output = {1.0 / 9, 2.4999999999999996, 0.7, 12.5, 1, 3};
+  s.output = {1.0 / 9, 2.4999999999999996, 0.7, 12.5, 1, 3, "J. \"Jo\" M\u00fcller \\ lab"};
   return s;
 }
 
@@ -568,6 +569,17 @@ TEST(SceneFileErrors, OutOfRange) {
   expect_rejected(with_n("output.snapshot_every = -1"), "output.snapshot_every", {"[0, "});
   expect_rejected(with_n("output.snapshot_every = 3000000000"), "output.snapshot_every");
   expect_rejected(with_n("name = \"\""), "name", {"must not be empty"});
+  expect_rejected(with_n("output.author = \"a\\tb\""), "output.author",
+                  {"must not contain control characters"});
+  expect_rejected(with_n("output.author = 3"), "output.author", {"must be a string"});
+}
+
+TEST(SceneFileRoundTrip, AuthorIsWrittenOnlyWhenSet) {
+  // Scenes without an author keep the text they had before the key existed.
+  EXPECT_EQ(scene_to_toml(default_scene()).find("author"), std::string::npos);
+  const Scene s = parse_scene(with_n("output.author = \"A. Researcher\""), "a.toml");
+  EXPECT_EQ(s.output.author, "A. Researcher");
+  expect_round_trip(s);
 }
 
 TEST(SceneFileErrors, DrumTooSmall) {

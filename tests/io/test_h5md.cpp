@@ -2,6 +2,7 @@
 // damaged files. (The layout as other programs see it is checked by check_files.py.)
 #include <fcntl.h>
 #include <hdf5.h>
+#include <pwd.h>
 #include <sys/file.h>
 #include <unistd.h>
 
@@ -63,6 +64,10 @@ TEST(H5md, FramesReadBackInIdOrder) {
   EXPECT_EQ(file.info.selection, "all");
   EXPECT_EQ(file.info.scene_toml, "name = \"x\"\n");
   EXPECT_EQ(file.info.creator, "grancyl " + std::string(io::version()));
+  // Without options.author the author is the account running the writer.
+  const passwd* me = getpwuid(geteuid());
+  ASSERT_NE(me, nullptr);
+  EXPECT_EQ(file.info.author, me->pw_name);
   for (int f = 0; f < frames; ++f) {
     const auto& fr = file.frames[static_cast<std::size_t>(f)];
     EXPECT_EQ(fr.step, 100 * (f + 1));
@@ -81,6 +86,17 @@ TEST(H5md, FramesReadBackInIdOrder) {
       EXPECT_EQ(fr.species[k], r % 2);
     }
   }
+}
+
+TEST(H5md, AuthorIsWrittenAsGiven) {
+  ScratchDir dir;
+  H5mdOptions o;
+  o.author = "Dennis C. Rapaport \u00e9 \"quoted\"";
+  {
+    H5mdWriter w(dir / "a.h5md", sample_scene(), o);
+    w.write(synthetic_frame(5, 0));
+  }
+  EXPECT_EQ(io::read_h5md(dir / "a.h5md").info.author, o.author);
 }
 
 TEST(H5md, PeriodicDrumAndNoVelocities) {

@@ -276,6 +276,7 @@ TEST(SceneConvert, StructuredOverlaysToml) {
   c->mutable_force()->mutable_gamma_s()->set_small_big(4.0);
   c->mutable_force()->mutable_mu_wall()->set_big(0.25);
   c->mutable_fill()->set_seed(99);
+  c->mutable_output()->set_author("A. Researcher");
   const grancyl::Scene s = gs::scene_from_request(req, tmp.path);
   EXPECT_EQ(s.name, "t");
   EXPECT_EQ(s.drum.diameter, 12.0);
@@ -286,6 +287,7 @@ TEST(SceneConvert, StructuredOverlaysToml) {
   EXPECT_EQ(s.force.mu_wall[1], 0.25);
   EXPECT_EQ(s.fill.n.value_or(0), 100);
   EXPECT_EQ(s.fill.seed, 99u);
+  EXPECT_EQ(s.output.author, "A. Researcher");
   EXPECT_EQ(s.drum.wall, grancyl::WallKind::kImage);
 
   // The wall of fixed grains, by name.
@@ -385,6 +387,9 @@ TEST(SceneConvert, ErrorsNameTheField) {
   EXPECT_EQ(message(req).rfind("scene.drum.wall_grain_diameter", 0), 0u) << message(req);
   EXPECT_NE(message(req).find("holes"), std::string::npos) << message(req);
   req.mutable_scene()->clear_drum();
+  req.mutable_scene()->mutable_output()->set_author("line\nbreak");
+  EXPECT_EQ(message(req).rfind("scene.output.author", 0), 0u) << message(req);
+  req.mutable_scene()->clear_output();
 
   grancyl::v1::SubmitRunRequest toml;
   toml.set_scene_toml("[drum]\nomgea = 1\n");

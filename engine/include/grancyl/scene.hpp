@@ -114,6 +114,7 @@ struct OutputParams {
   double checkpoint_interval = 50.0;  // revolutions between checkpoints
   int checkpoints_kept = 3;
   int snapshot_every = 0;  // write a snapshot every k-th sample (0: none)
+  std::string author;      // /h5md/author@name of the snapshots (empty: the user running it)
 };
 
 struct Scene {

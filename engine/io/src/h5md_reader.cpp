@@ -129,6 +129,8 @@ struct H5mdReader::Impl {
         info.creator += " " + f.read_string_attribute1("/h5md/creator", "version");
       }
     }
+    if (f.has("/h5md/author") && f.has_attribute("/h5md/author", "name"))
+      info.author = f.read_string_attribute1("/h5md/author", "name");
   }
 
   void read_geometry() {

@@ -1,5 +1,9 @@
+#include <pwd.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
+#include <cstdlib>
 #include <stdexcept>
 
 #include "grancyl/io/build_info.hpp"
@@ -20,6 +24,19 @@ constexpr hsize_t kStepChunk = 256;  // rows per chunk of the small per-frame da
 
 std::string element(const char* name) {
   return std::string(kGroup) + "/" + name;
+}
+
+// H5MD's author is a person: the account running the process (its passwd entry, else $USER,
+// as in a container whose uid has no entry), and the program's name only when neither exists.
+std::string user_running_this() {
+  std::array<char, 4096> buf{};
+  passwd entry{};
+  passwd* found = nullptr;
+  if (getpwuid_r(geteuid(), &entry, buf.data(), buf.size(), &found) == 0 && found &&
+      found->pw_name && *found->pw_name)
+    return found->pw_name;
+  if (const char* user = std::getenv("USER"); user && *user) return user;
+  return "grancyl";
 }
 
 }  // namespace
@@ -242,7 +259,8 @@ H5mdWriter::H5mdWriter(const std::filesystem::path& path, const SnapshotGeometry
   const std::array<int, 2> h5md_version{1, 1};
   f.write_attribute<int>("/h5md", "version", h5md_version);
   f.make_group("/h5md/author");
-  f.write_string_attribute("/h5md/author", "name", {options.author}, true);
+  const std::string author = options.author.empty() ? user_running_this() : options.author;
+  f.write_string_attribute("/h5md/author", "name", {author}, true);
   f.make_group("/h5md/creator");
   f.write_string_attribute("/h5md/creator", "name", {"grancyl"}, true);
   f.write_string_attribute("/h5md/creator", "version", {std::string(version())}, true);

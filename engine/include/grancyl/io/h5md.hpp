@@ -69,8 +69,8 @@ struct H5mdOptions {
   Selection selection;
   int deflate = 0;  // gzip level 0 (none) .. 9, with byte shuffling
   bool velocities = true;
-  bool xdmf = true;                // keep "<file>.xmf" up to date for ParaView
-  std::string author = "grancyl";  // /h5md/author@name (mandatory in H5MD)
+  bool xdmf = true;    // keep "<file>.xmf" up to date for ParaView
+  std::string author;  // /h5md/author@name (mandatory in H5MD); empty: the user running it
 };
 
 // Appends frames to one H5MD file. Each write() is flushed, so the file is complete after
@@ -139,6 +139,7 @@ struct SnapshotInfo {
   std::string selection;                      // "all", "random fraction 0.1 (seed 3)", ...
   std::string scene_toml;                     // empty when absent
   std::string creator;                        // /h5md/creator@name and version
+  std::string author;                         // /h5md/author@name; empty when absent
 };
 
 // Reads H5MD files frame by frame (grancyl's own and other programs' with a position element).
