@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -29,9 +30,32 @@ using namespace grancyl;
 
 namespace {
 
-RunDriver* g_active = nullptr;  // only for the SIGINT handler: pause and checkpoint cleanly
-extern "C" void on_sigint(int) {
-  if (g_active) g_active->request_pause();
+// Only for the signal handler. SIGINT (Ctrl-C), SIGTERM (kill, a batch system's time limit)
+// and SIGHUP (a closed terminal) pause the run with a checkpoint, so a run stopped from outside
+// loses nothing; a second signal, or one before the run has begun, acts as its default.
+std::atomic<RunDriver*> g_active{nullptr};
+volatile std::sig_atomic_t g_stop_signals = 0;
+extern "C" void on_stop_signal(int sig) {
+  RunDriver* driver = g_active.load();
+  if (!driver || g_stop_signals != 0) {
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+    return;
+  }
+  g_stop_signals = 1;
+  static constexpr char kNote[] =
+      "\n# pausing: writing a checkpoint (signal again to stop at once, losing what follows the "
+      "last checkpoint)\n";
+  [[maybe_unused]] const auto n = write(STDERR_FILENO, kNote, sizeof kNote - 1);
+  driver->request_pause();
+}
+void pause_on_stop_signals() {
+  for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction now {};
+    // Under nohup SIGHUP stays ignored: the user asked the run to outlive the terminal.
+    if (sig == SIGHUP && sigaction(sig, nullptr, &now) == 0 && now.sa_handler == SIG_IGN) continue;
+    std::signal(sig, on_stop_signal);
+  }
 }
 
 std::string eta_text(double seconds) {
@@ -151,7 +175,7 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
   };
   RunDriver driver(scene, out, obs);
   g_active = &driver;
-  std::signal(SIGINT, on_sigint);
+  pause_on_stop_signals();
   const auto outcome = driver.run();
   g_active = nullptr;
   if (tty) std::fprintf(stderr, "\r\033[K");
@@ -286,6 +310,8 @@ int main(int argc, char** argv) {
                   "radial profile depth bin (default: the run's output.radial_bin, else 1.0)")
       ->check(positive_length);
   app.footer(
+      "Ctrl-C, SIGTERM and SIGHUP pause a run with a checkpoint (a second signal stops it at\n"
+      "once); the same command resumes it.\n"
       "Exit status: 0 ok (or paused), 1 the run failed or was cancelled, or an output (or the\n"
       "file given to analyze) could not be read or written, 2 a usage error, a missing file\n"
       "or an invalid scene (fill.from_file included).");

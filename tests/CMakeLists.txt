@@ -17,6 +17,9 @@ if(TARGET grancyl)
   add_test(NAME app.fresh_run_replaces_old_outputs
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/apps/fresh_run_replaces_outputs.sh $<TARGET_FILE:grancyl>)
   set_tests_properties(app.fresh_run_replaces_old_outputs PROPERTIES LABELS unit TIMEOUT 120)
+  add_test(NAME app.stop_signals_pause_the_run
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/apps/stop_signals_pause_the_run.sh $<TARGET_FILE:grancyl>)
+  set_tests_properties(app.stop_signals_pause_the_run PROPERTIES LABELS unit TIMEOUT 180)
 endif()
 
 # Style: every C/C++ file as the root .clang-format lays it out. Only with clang-format 14

@@ -124,9 +124,9 @@ void Daemon::kill9() {
   pid_ = -1;
 }
 
-int Daemon::terminate() {
+int Daemon::terminate(int sig) {
   if (pid_ <= 0) return -1;
-  ::kill(pid_, SIGTERM);
+  ::kill(pid_, sig);
   int status = 0;
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (::waitpid(pid_, &status, WNOHANG) == 0) {

@@ -7,6 +7,7 @@
 #include <sys/types.h>
 
 #include <chrono>
+#include <csignal>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -43,9 +44,9 @@ class Daemon {
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   pid_t pid() const { return pid_; }
   std::shared_ptr<grpc::Channel> channel() const { return channel_; }
-  void kill9();             // SIGKILL and reap
-  int terminate();          // SIGTERM, wait; the exit status (-1: killed by a signal)
-  std::string log() const;  // the daemon's output so far
+  void kill9();                      // SIGKILL and reap
+  int terminate(int sig = SIGTERM);  // signal, wait; the exit status (-1: killed by a signal)
+  std::string log() const;           // the daemon's output so far
   const std::filesystem::path& log_file() const { return log_file_; }
   long rss_kib() const;        // resident set size from /proc (-1 if unknown)
   double cpu_seconds() const;  // user + system CPU time so far, all threads (-1 if unknown)

@@ -655,6 +655,22 @@ TEST_F(GrancyldTest, SigtermInterruptsAndRestartResumes) {
   EXPECT_TRUE(kinds.count(v1::EVENT_KIND_RECOVERED));
 }
 
+TEST_F(GrancyldTest, AHangupStopsTheDaemonAsPolitelyAsSigterm) {
+  // grancyld started by hand dies with its terminal: that must checkpoint, not kill the runs.
+  start_daemon();
+  submit("hup", tiny_scene(50.0, 0.2), true);
+  wait_for("hup", {v1::RUN_STATE_RUNNING});
+  for (int i = 0; i < 500 && get("hup").samples() < 2; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_EQ(daemon_->terminate(SIGHUP), 0) << daemon_->log();
+  EXPECT_NE(daemon_->log().find("checkpointing and pausing running runs"), std::string::npos)
+      << daemon_->log();
+  start_daemon();
+  std::set<v1::EventKind> kinds;
+  for (const auto& e : events("hup")) kinds.insert(e.kind());
+  EXPECT_TRUE(kinds.count(v1::EVENT_KIND_INTERRUPTED));
+}
+
 // Streams watching a run at SIGTERM see it interrupted: the INTERRUPTED event and state come
 // before the stream ends, and a stop_when_idle stream ends with OK, not UNAVAILABLE (which
 // it once got at the signal, before the run had paused).
