@@ -25,6 +25,7 @@
 #include "grancyl/scene_file.hpp"
 #include "grancyl/scene_warnings.hpp"
 #include "grancyl/simulation.hpp"
+#include "run_log.hpp"
 
 using namespace grancyl;
 
@@ -56,6 +57,20 @@ void pause_on_stop_signals() {
     if (sig == SIGHUP && sigaction(sig, nullptr, &now) == 0 && now.sa_handler == SIG_IGN) continue;
     std::signal(sig, on_stop_signal);
   }
+}
+
+std::string_view outcome_name(RunOutcome outcome) {
+  switch (outcome) {
+    case RunOutcome::kFinished:
+      return "finished";
+    case RunOutcome::kPaused:
+      return "paused";
+    case RunOutcome::kCancelled:
+      return "cancelled";
+    case RunOutcome::kFailed:
+      return "failed";
+  }
+  return "stopped";
 }
 
 std::string eta_text(double seconds) {
@@ -140,8 +155,14 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
       scene.dt, scene.revolutions, q.total_steps);
   std::printf("# output: %s\n", out.c_str());
   keep_users_scene_text(file, out, scene);
-  for (const auto& w : scene_warnings(scene, q))
+  std::filesystem::create_directories(out);
+  app::RunLog log(std::filesystem::path(out) / "events.log");
+  if (!log.problem().empty()) std::fprintf(stderr, "warning: %s\n", log.problem().c_str());
+  log.begin(scene.threads, scene.revolutions);
+  for (const auto& w : scene_warnings(scene, q)) {
     std::fprintf(stderr, "warning: %s\n", w.line().c_str());
+    log.warning(w.line());
+  }
   const bool tty = isatty(STDERR_FILENO);
   const auto t0 = std::chrono::steady_clock::now();
   RunObserver obs;
@@ -168,6 +189,7 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
     }
   };
   obs.on_event = [&](const RunEvent& e) {
+    log.event(e);
     if (e.kind == EventKind::kError || e.kind == EventKind::kWarning)
       std::fprintf(stderr, "%s%s\n", tty ? "\r\033[K" : "", e.message.c_str());
     else if (e.kind == EventKind::kResumed && !e.message.empty())
@@ -179,6 +201,8 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
   const auto outcome = driver.run();
   g_active = nullptr;
   if (tty) std::fprintf(stderr, "\r\033[K");
+  log.end(outcome_name(outcome), driver.step(), driver.revolutions_done(),
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   switch (outcome) {
     case RunOutcome::kFinished:
       std::printf("# finished; checkpoint %s\n", driver.latest_checkpoint().string().c_str());
@@ -280,7 +304,8 @@ int main(int argc, char** argv) {
   auto* run = app.add_subcommand("run", "run a scene in-process, one line per sample");
   run->add_option("scene", scene_file, "scene file (TOML)")->required()->check(CLI::ExistingFile);
   run->add_option("--revolutions", revolutions, "override the run length (revolutions)");
-  run->add_option("--out", out, "output directory (checkpoints, time series, snapshots)");
+  run->add_option("--out", out,
+                  "output directory (checkpoints, time series, snapshots, events.log)");
   run->add_option("--threads", threads, "worker threads (0: all cores)");
   auto* val = app.add_subcommand("validate", "check a scene file and print derived quantities");
   val->add_option("scene", scene_file, "scene file (TOML)")->required()->check(CLI::ExistingFile);

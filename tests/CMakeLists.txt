@@ -20,6 +20,9 @@ if(TARGET grancyl)
   add_test(NAME app.stop_signals_pause_the_run
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/apps/stop_signals_pause_the_run.sh $<TARGET_FILE:grancyl>)
   set_tests_properties(app.stop_signals_pause_the_run PROPERTIES LABELS unit TIMEOUT 180)
+  add_test(NAME app.run_writes_an_event_log
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/apps/run_writes_an_event_log.sh $<TARGET_FILE:grancyl>)
+  set_tests_properties(app.run_writes_an_event_log PROPERTIES LABELS unit TIMEOUT 120)
 endif()
 
 # Style: every C/C++ file as the root .clang-format lays it out. Only with clang-format 14
