@@ -6,23 +6,21 @@ foreach(d engine io plot render server client install)
   endif()
 endforeach()
 
-# The grancyl program itself.
+# The grancyl program itself: shell tests, each given the program's path (NAME SCRIPT).
 if(TARGET grancyl)
-  add_test(NAME app.run_keeps_the_users_scene_file
-           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/apps/run_keeps_own_scene.sh $<TARGET_FILE:grancyl>)
-  set_tests_properties(app.run_keeps_the_users_scene_file PROPERTIES LABELS unit TIMEOUT 120)
-  add_test(NAME app.validate_counts_file_starts
-           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/apps/validate_counts_file_starts.sh $<TARGET_FILE:grancyl>)
-  set_tests_properties(app.validate_counts_file_starts PROPERTIES LABELS unit TIMEOUT 120)
-  add_test(NAME app.fresh_run_replaces_old_outputs
-           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/apps/fresh_run_replaces_outputs.sh $<TARGET_FILE:grancyl>)
-  set_tests_properties(app.fresh_run_replaces_old_outputs PROPERTIES LABELS unit TIMEOUT 120)
-  add_test(NAME app.stop_signals_pause_the_run
-           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/apps/stop_signals_pause_the_run.sh $<TARGET_FILE:grancyl>)
-  set_tests_properties(app.stop_signals_pause_the_run PROPERTIES LABELS unit TIMEOUT 180)
-  add_test(NAME app.run_writes_an_event_log
-           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/apps/run_writes_an_event_log.sh $<TARGET_FILE:grancyl>)
-  set_tests_properties(app.run_writes_an_event_log PROPERTIES LABELS unit TIMEOUT 120)
+  foreach(app_test
+          run_keeps_the_users_scene_file:run_keeps_own_scene
+          validate_counts_file_starts:validate_counts_file_starts
+          fresh_run_replaces_old_outputs:fresh_run_replaces_outputs
+          stop_signals_pause_the_run:stop_signals_pause_the_run
+          run_writes_an_event_log:run_writes_an_event_log)
+    string(REPLACE ":" ";" parts ${app_test})
+    list(GET parts 0 name)
+    list(GET parts 1 script)
+    add_test(NAME app.${name}
+             COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/apps/${script}.sh $<TARGET_FILE:grancyl>)
+    set_tests_properties(app.${name} PROPERTIES LABELS unit TIMEOUT 180)
+  endforeach()
 endif()
 
 # Style: every C/C++ file as the root .clang-format lays it out. Only with clang-format 14
