@@ -1027,9 +1027,11 @@ RunView RunManager::set_omega(const std::string& id, double omega) {
     e.rec.omega = omega;
     registry_.update_run(e.rec);
     log_event(e, EventType::kSteered, "omega = " + format_double(omega));
+    // A run without a driver starts (or resumes) at rec.omega; one whose driver is being
+    // built took its scene before this steer, and gets it once the driver exists.
     if (e.driver && !e.constructing)
       d = e.driver;
-    else
+    else if (e.constructing)
       e.pending_omega = omega;
   }
   if (d) d->request_omega(omega);

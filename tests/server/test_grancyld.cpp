@@ -862,6 +862,33 @@ TEST_F(GrancyldTest, ASteerAfterTheLastCheckpointSurvivesACrash) {
   EXPECT_TRUE(stub_->CancelRun(ctx.get(), cancel, &info).ok());
 }
 
+// A steer before the run has a driver (submitted, not started) sets the Omega it starts at:
+// once it was also applied at step 0 as a change "from 0.6 to 0.6", with a checkpoint.
+TEST_F(GrancyldTest, ASteerBeforeTheStartIsTheOmegaItStartsAt) {
+  start_daemon();
+  submit("early", tiny_scene(0.2, 1.0), false);  // Omega 0.5 in the scene
+  v1::SetOmegaRequest req;
+  req.set_run_id("early");
+  v1::RunInfo info;
+  for (const double omega : {-0.3, 0.6}) {
+    req.set_omega(omega);
+    auto ctx = context();
+    ASSERT_TRUE(stub_->SetOmega(ctx.get(), req, &info).ok());
+  }
+  v1::StartRunRequest start;
+  start.set_run_id("early");
+  auto ctx = context();
+  ASSERT_TRUE(stub_->StartRun(ctx.get(), start, &info).ok());
+  info = wait_for("early", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED});
+  ASSERT_EQ(info.state(), v1::RUN_STATE_FINISHED) << info.last_error();
+  // 0.2 revolutions at Omega = 0.6 and dt = 0.005: 2 pi 0.2 / (0.6 dt) = 418.9, so 419 steps.
+  EXPECT_EQ(info.step(), 419);
+  for (const auto& e : events("early")) {
+    EXPECT_FALSE(e.message().starts_with("omega changed")) << e.message();
+    EXPECT_EQ(e.message().find("(steer)"), std::string::npos) << e.message();
+  }
+}
+
 // kill -9 mid-run; after a restart the run resumes from its last checkpoint by itself and ends
 // in exactly the state of an uninterrupted run of the same scene.
 TEST_F(GrancyldTest, CrashRecoveryIsExact) {
