@@ -150,7 +150,8 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
   const auto q = derive(counted);
   if (n_text.empty()) n_text = std::to_string(q.n);
   std::printf(
-      "# %s: N = %s, D = %g, L = %g, Omega = %g, dt = %g, %g revolutions (about %.0f steps)\n",
+      "# %s: N = %s, D = %g, L = %g, Omega = %g, dt = %g, to revolution %g (%.0f steps from t = 0 "
+      "at this Omega)\n",
       scene.name.c_str(), n_text.c_str(), scene.drum.diameter, scene.drum.length, scene.drum.omega,
       scene.dt, scene.revolutions, q.total_steps);
   std::printf("# output: %s\n", out.c_str());
@@ -190,8 +191,10 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
   };
   obs.on_event = [&](const RunEvent& e) {
     log.event(e);
+    // The run's errors are printed here, once: a failed run's last error is one of them.
     if (e.kind == EventKind::kError || e.kind == EventKind::kWarning)
-      std::fprintf(stderr, "%s%s\n", tty ? "\r\033[K" : "", e.message.c_str());
+      std::fprintf(stderr, "%s%s: %s\n", tty ? "\r\033[K" : "",
+                   e.kind == EventKind::kError ? "error" : "warning", e.message.c_str());
     else if (e.kind == EventKind::kResumed && !e.message.empty())
       std::printf("# %s\n", e.message.c_str());
   };
@@ -214,7 +217,6 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
     case RunOutcome::kCancelled:
       return 1;
     case RunOutcome::kFailed:
-      std::fprintf(stderr, "error: %s\n", driver.last_error().c_str());
       return 1;
   }
   return 1;
@@ -306,7 +308,8 @@ int main(int argc, char** argv) {
   run->add_option("--revolutions", revolutions, "override the run length (revolutions)");
   run->add_option("--out", out,
                   "output directory (checkpoints, time series, snapshots, events.log)");
-  run->add_option("--threads", threads, "worker threads (0: all cores)");
+  run->add_option("--threads", threads, "worker threads (0: all cores)")
+      ->check(CLI::Range(0, 4096));
   auto* val = app.add_subcommand("validate", "check a scene file and print derived quantities");
   val->add_option("scene", scene_file, "scene file (TOML)")->required()->check(CLI::ExistingFile);
   val->add_option("--particle-mm", mm, "small-particle size in mm, for physical units");

@@ -147,14 +147,18 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
   server->GetHealthCheckService()->SetServingStatus(true);
   server->GetHealthCheckService()->SetServingStatus(grancyl::v1::Grancyl::service_full_name(),
                                                     true);
-  if (!cfg.port_file.empty()) write_port_file(cfg.port_file, port);
+  // Port 0 asks the system for one: show the address as clients must dial it.
+  std::string listening = cfg.listen;
+  if (listening.ends_with(":0")) listening.replace(listening.size() - 1, 1, std::to_string(port));
   spdlog::info(
       "grancyld listening on {} (port {}, {}{}), data in {}, {} concurrent run(s) x {} thread(s)",
-      cfg.listen, port, cfg.tls_cert.empty() ? "plaintext" : "TLS",
+      listening, port, cfg.tls_cert.empty() ? "plaintext" : "TLS",
       cfg.tls_client_ca.empty() ? "" : " with client certificates", cfg.data_dir.string(),
       cfg.max_concurrent_runs, cfg.threads_per_run);
   if (auth)
     spdlog::info("bearer tokens required ({} accepted); health checks need none", auth->size());
+  // Last: whoever waits for the port file finds the lines above in the log.
+  if (!cfg.port_file.empty()) write_port_file(cfg.port_file, port);
 
   int sig = 0;
   sigwait(&signals, &sig);

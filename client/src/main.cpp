@@ -239,6 +239,16 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
+    // A misspelt command is left over as an extra word; CLI11 would only say that a
+    // subcommand is required.
+    if (app.get_subcommands().empty() && !app.remaining().empty()) {
+      std::string names;
+      for (const CLI::App* sub : app.get_subcommands({}))
+        names += (names.empty() ? "" : ", ") + sub->get_name();
+      std::fprintf(stderr, "grancyl-client: unknown command '%s'; the commands: %s\n",
+                   app.remaining().front().c_str(), names.c_str());
+      return static_cast<int>(gc::ExitCode::kUsage);
+    }
     const int rc = app.exit(e);
     return rc == 0 ? 0 : static_cast<int>(gc::ExitCode::kUsage);
   }

@@ -56,10 +56,14 @@ std::string status_code_name(grpc::StatusCode code) {
 
 namespace {
 
-std::string_view hint_for(grpc::StatusCode code) {
-  switch (code) {
+// What to do next, where the code (and for some codes the server's message) tells.
+std::string_view hint_for(const grpc::Status& status) {
+  const std::string& message = status.error_message();
+  const auto says = [&](std::string_view text) { return message.find(text) != std::string::npos; };
+  switch (status.error_code()) {
     case grpc::StatusCode::NOT_FOUND:
-      return "list runs with `grancyl-client list`";
+      // Only a missing run has a listing to look in (not an artifact, nor a health service).
+      return message.starts_with("no run ") ? "list runs with `grancyl-client list`" : "";
     case grpc::StatusCode::UNAUTHENTICATED:
       return "pass the server's token with --token TOKEN";
     case grpc::StatusCode::PERMISSION_DENIED:
@@ -67,7 +71,12 @@ std::string_view hint_for(grpc::StatusCode code) {
     case grpc::StatusCode::FAILED_PRECONDITION:
       return "see the run's state with `grancyl-client status ID`";
     case grpc::StatusCode::RESOURCE_EXHAUSTED:
-      return "the server is busy; try again later";
+      // A full queue or too many streams pass; a size limit of the server stays.
+      if (says("queue is full") || says("too many open streams"))
+        return "the server is busy; try again later";
+      return says("at most") || says("limit") ? "a limit set by the server's operator: retrying "
+                                                "will not help"
+                                              : "";
     case grpc::StatusCode::DEADLINE_EXCEEDED:
       return "allow more time with --timeout SECONDS";
     case grpc::StatusCode::UNIMPLEMENTED:
@@ -82,7 +91,7 @@ std::string_view hint_for(grpc::StatusCode code) {
 std::string server_error_message(std::string_view action, const grpc::Status& status) {
   std::string m = std::string(action) + ": " + status_code_name(status.error_code());
   if (!status.error_message().empty()) m += ": " + status.error_message();
-  const auto hint = hint_for(status.error_code());
+  const auto hint = hint_for(status);
   if (!hint.empty()) m += " (" + std::string(hint) + ")";
   return m;
 }

@@ -80,6 +80,12 @@ struct RunDriver::Impl {
   Clock::time_point last_sample_clock;
   std::int64_t last_sample_step = 0;
 
+  // The progress readings at the step reached; run() updates them after each batch of steps,
+  // and a failure inside a batch must not leave them at its start.
+  void record_position() {
+    step = sim->step_count();
+    revolutions = sim->revolutions();
+  }
   void emit(EventKind kind, std::string message) {
     if (observer.on_event)
       observer.on_event(
@@ -420,6 +426,7 @@ RunOutcome RunDriver::run() {
     m.emit(EventKind::kFinished, "finished " + std::to_string(sim.revolutions()) + " revolutions");
     return RunOutcome::kFinished;
   } catch (const SimulationError& e) {
+    m.record_position();
     {
       std::lock_guard lock(m.mutex);
       m.error = e.what();
@@ -429,6 +436,7 @@ RunOutcome RunDriver::run() {
   } catch (const io::WriteError& e) {
     // Disk full or unwritable: the state is still in memory and the previous checkpoint is
     // intact; pause so the operator can make room and resume.
+    m.record_position();
     {
       std::lock_guard lock(m.mutex);
       m.error = e.what();
@@ -436,6 +444,7 @@ RunOutcome RunDriver::run() {
     m.emit(EventKind::kError, std::string("write failed, run paused: ") + e.what());
     return RunOutcome::kPaused;
   } catch (const std::exception& e) {
+    m.record_position();
     {
       std::lock_guard lock(m.mutex);
       m.error = e.what();

@@ -218,7 +218,9 @@ void define_render_options(CLI::App& cmd, RenderArgs& a) {
                  "red-blue (red small, blue big)")
       ->check(CLI::IsMember({"paper", "red-blue"}))
       ->capture_default_str();
-  cmd.add_option("--range", a.range, "scalar colour range min:max (default: the data's)");
+  cmd.add_option("--range", a.range,
+                 "scalar colour range min:max (default: the drawn grains' 1st to 99th percentile; "
+                 "z0: 0 to L)");
   cmd.add_option("--run-id", a.run_id, "run id in the legend (default: the scene's name)");
   cmd.add_option("--note", a.notes, "an extra legend line (repeatable)");
   cmd.add_flag("--no-legend", a.no_legend, "no legend text");

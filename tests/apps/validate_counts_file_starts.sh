@@ -1,7 +1,8 @@
 #!/bin/sh
 # `grancyl validate` on a scene that starts from a file checks the file and counts its grains
 # as the run will (it once said "valid" for a missing file and N = 0 for a present one); a
-# missing scene file is a usage error, exit 2 (CLI11's own code was 105).
+# missing scene file is a usage error, exit 2 (CLI11's own code was 105), and so is a
+# negative --threads (once ignored without a word).
 set -eu
 bin=$1
 d=$(mktemp -d)
@@ -29,4 +30,9 @@ grep -q 'fill.from_file' "$d/out" || { echo "the error does not name fill.from_f
 rc=0
 "$bin" validate "$d/no-such-scene.toml" > "$d/out" 2>&1 || rc=$?
 [ "$rc" -eq 2 ] || { echo "validate of a missing scene file: exit $rc, expected 2"; exit 1; }
+rc=0
+"$bin" run "$d/tiny.toml" --out "$d/run3" --threads -3 > "$d/out" 2>&1 || rc=$?
+[ "$rc" -eq 2 ] || { echo "run --threads -3: exit $rc, expected 2"; cat "$d/out"; exit 1; }
+grep -q -- '--threads' "$d/out" || { echo "the error does not name --threads:"; cat "$d/out"; exit 1; }
+[ ! -e "$d/run3" ] || { echo "run --threads -3 started a run"; exit 1; }
 echo ok

@@ -75,6 +75,15 @@ TEST(ClientCli, UsageErrorsExit2) {
     EXPECT_EQ(r.exit_code, 2) << joined << "\n" << r.err;
     EXPECT_FALSE(r.err.empty()) << joined;
   }
+  // A misspelt command is named as such, with the commands there are (CLI11 alone said only
+  // that a subcommand is required), also after global options.
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"stauts", "r1"}, {"--server", "h:1", "stauts"}}) {
+    const auto r = client(args);
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("unknown command 'stauts'"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("status"), std::string::npos) << r.err;
+  }
 }
 
 TEST(ClientCli, ClosedPortExits4WithAHint) {

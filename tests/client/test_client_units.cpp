@@ -40,6 +40,26 @@ TEST(ClientStatus, MessagesSayWhatToDo) {
   const std::string m = gc::server_error_message(
       "pause run r1", grpc::Status(grpc::StatusCode::NOT_FOUND, "no run 'r1'"));
   EXPECT_EQ(m, "pause run r1: NOT_FOUND: no run 'r1' (list runs with `grancyl-client list`)");
+  // Hints that fit the message: none for a health service or an artifact; a size limit is not
+  // a busy server.
+  const auto message = [](grpc::StatusCode code, const char* text) {
+    return gc::server_error_message("x", grpc::Status(code, text));
+  };
+  EXPECT_EQ(message(grpc::StatusCode::NOT_FOUND, "service name unknown"),
+            "x: NOT_FOUND: service name unknown");
+  EXPECT_EQ(message(grpc::StatusCode::NOT_FOUND, "no artifact 'a.h5'"),
+            "x: NOT_FOUND: no artifact 'a.h5'");
+  EXPECT_EQ(message(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                    "scene has 300 particles; this server allows at most 100 (--max-particles)"),
+            "x: RESOURCE_EXHAUSTED: scene has 300 particles; this server allows at most 100 "
+            "(--max-particles) (a limit set by the server's operator: retrying will not help)");
+  EXPECT_EQ(message(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                    "run queue is full (8 runs waiting; see --max-queued-runs)"),
+            "x: RESOURCE_EXHAUSTED: run queue is full (8 runs waiting; see --max-queued-runs) "
+            "(the server is busy; try again later)");
+  EXPECT_EQ(message(grpc::StatusCode::RESOURCE_EXHAUSTED, "too many open streams: 9 of at most 8"),
+            "x: RESOURCE_EXHAUSTED: too many open streams: 9 of at most 8 (the server is busy; "
+            "try again later)");
   const auto e = gc::error_for(grpc::Status(grpc::StatusCode::UNAVAILABLE, "connect failed"),
                                "list runs", "h:1", false);
   EXPECT_EQ(e.code(), gc::ExitCode::kUnreachable);

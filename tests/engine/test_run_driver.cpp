@@ -285,13 +285,20 @@ TEST(RunDriver, BlowUpStopsWithErrorAndLeavesLastCheckpoint) {
   s.dt = 0.05;  // far too large for k_n = 1000
   s.fill.initial_speed = 3.0;
   std::string error;
+  std::int64_t error_step = -1;
   RunObserver obs;
   obs.on_event = [&](const RunEvent& e) {
-    if (e.kind == EventKind::kError) error = e.message;
+    if (e.kind == EventKind::kError) {
+      error = e.message;
+      error_step = e.step;
+    }
   };
   RunDriver d(s, dir, obs);
   EXPECT_EQ(d.run(), RunOutcome::kFailed);
   EXPECT_NE(error.find("step"), std::string::npos) << error;
+  // The progress reading is the step it failed at, not the start of its last batch of steps.
+  EXPECT_EQ(d.step(), error_step);
+  EXPECT_NE(error.find("step " + std::to_string(error_step)), std::string::npos) << error;
   EXPECT_NE(d.last_error().find("particle"), std::string::npos) << d.last_error();
   // Every row that reached the time series is finite.
   const auto ts = io::read_timeseries(dir / "timeseries.h5");

@@ -75,6 +75,9 @@ class GrancyldTest : public grancyl::test::DaemonFixture {
 
 TEST_F(GrancyldTest, HealthAndReflection) {
   start_daemon();
+  // Started with --listen 127.0.0.1:0, it logs the address a client dials, not port 0.
+  EXPECT_NE(daemon_->log().find("listening on " + daemon_->address() + " "), std::string::npos)
+      << daemon_->log();
   auto health = grpc::health::v1::Health::NewStub(daemon_->channel());
   for (const std::string service : {"", "grancyl.v1.Grancyl"}) {
     grpc::health::v1::HealthCheckRequest req;
