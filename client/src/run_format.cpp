@@ -166,6 +166,29 @@ std::vector<std::string> run_details(const v1::RunInfo& r) {
   return l;
 }
 
+std::vector<std::string> segregation_details(const std::vector<v1::Sample>& samples) {
+  if (samples.empty()) return {};
+  std::vector<std::string> l;
+  auto add = [&](const std::string& key, const std::string& value) {
+    l.push_back(pad_right(key + ":", 20) + value);
+  };
+  const auto signed_fixed = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%+.4f", v);
+    return std::string(buf);
+  };
+  const v1::Sample& last = samples.back();
+  add("S_a, S_r", fixed(last.s_a(), 4) + ", " + signed_fixed(last.s_r()) + " at revolution " +
+                      fixed(last.revolutions(), 2) + " (" + std::to_string(last.bands()) +
+                      (last.bands() == 1 ? " band)" : " bands)"));
+  // The largest |S_r|: a core of small grains (+) or an inverted one (-).
+  const auto peak = std::max_element(
+      samples.begin(), samples.end(),
+      [](const auto& a, const auto& b) { return std::abs(a.s_r()) < std::abs(b.s_r()); });
+  add("S_r peak", signed_fixed(peak->s_r()) + " at revolution " + fixed(peak->revolutions(), 2));
+  return l;
+}
+
 std::string run_summary(const v1::RunInfo& r) {
   std::string s = r.run_id() + ": " + state_name(r.state());
   if (r.state() == v1::RUN_STATE_QUEUED && r.queue_position() > 0)

@@ -33,6 +33,10 @@ std::string to_json(const google::protobuf::Message& message);
 std::vector<std::string> run_table(const std::vector<grancyl::v1::RunInfo>& runs);
 // `status`: "key: value" lines.
 std::vector<std::string> run_details(const grancyl::v1::RunInfo& run);
+// `status`: the segregation so far, "key: value" lines as run_details: the newest sample's
+// S_a, S_r and band count, and the S_r peak (the paper's early radial segregation: its height,
+// sign and time). Nothing for no samples.
+std::vector<std::string> segregation_details(const std::vector<grancyl::v1::Sample>& samples);
 // One line for a control command: "r1: paused at revolution 12.5 (step 2500)".
 std::string run_summary(const grancyl::v1::RunInfo& run);
 // `events`: "   3  2024-05-01 12:00:03  checkpoint  rev 10.00  step 2000  ckpt/000002000.h5"

@@ -175,6 +175,12 @@ TEST_F(ClientServer, SubmitWatchEventsFetchPlot) {
   EXPECT_NE(list.out.find("finished"), std::string::npos);
   EXPECT_NE(list.out.find("100.0%"), std::string::npos) << list.out;
 
+  // status shows the segregation so far: the newest S_a, S_r and the S_r peak.
+  const auto status = client({"status", id});
+  EXPECT_EQ(status.exit_code, 0) << status.err;
+  EXPECT_NE(status.out.find("at revolution 1.00 ("), std::string::npos) << status.out;
+  EXPECT_NE(status.out.find("S_r peak:"), std::string::npos) << status.out;
+
   const auto status_json = client({"--json", "status", id});
   EXPECT_EQ(status_json.exit_code, 0);
   EXPECT_NE(status_json.out.find("\"state\":\"RUN_STATE_FINISHED\""), std::string::npos)

@@ -89,6 +89,27 @@ TEST(ClientFormat, StatesAndDurations) {
   EXPECT_EQ(gc::format_si(12345), "12.3k");
 }
 
+TEST(ClientFormat, SegregationSoFar) {
+  EXPECT_TRUE(gc::segregation_details({}).empty());
+  // S_r rises to +0.41, then an inverted -0.52 outweighs it; the newest sample has 3 bands.
+  std::vector<v1::Sample> s(4);
+  const double revs[] = {0, 10, 15, 20}, s_r[] = {-0.13, 0.41, -0.52, 0.05};
+  for (int k = 0; k < 4; ++k) {
+    s[k].set_revolutions(revs[k]);
+    s[k].set_s_r(s_r[k]);
+    s[k].set_s_a(0.01 * k);
+  }
+  s[3].set_bands(3);
+  const auto l = gc::segregation_details(s);
+  ASSERT_EQ(l.size(), 2u);
+  EXPECT_EQ(l[0], "S_a, S_r:           0.0300, +0.0500 at revolution 20.00 (3 bands)");
+  EXPECT_EQ(l[1], "S_r peak:           -0.5200 at revolution 15.00");
+  s.resize(1);
+  s[0].set_bands(1);
+  EXPECT_EQ(gc::segregation_details(s)[0],
+            "S_a, S_r:           0.0000, -0.1300 at revolution 0.00 (1 band)");
+}
+
 TEST(ClientFormat, TableAndSummary) {
   v1::RunInfo r;
   r.set_run_id("quick-1");
