@@ -5,17 +5,18 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <iterator>
 #include <numbers>
+#include <optional>
 #include <sstream>
 
 #include "grancyl/fill.hpp"
@@ -26,37 +27,14 @@
 #include "grancyl/scene_warnings.hpp"
 #include "grancyl/simulation.hpp"
 #include "run_log.hpp"
+#include "stop_signals.hpp"
 
 using namespace grancyl;
 
 namespace {
 
-// Only for the signal handler. SIGINT (Ctrl-C), SIGTERM (kill, a batch system's time limit)
-// and SIGHUP (a closed terminal) pause the run with a checkpoint, so a run stopped from outside
-// loses nothing; a second signal, or one before the run has begun, acts as its default.
-std::atomic<RunDriver*> g_active{nullptr};
-volatile std::sig_atomic_t g_stop_signals = 0;
-extern "C" void on_stop_signal(int sig) {
-  RunDriver* driver = g_active.load();
-  if (!driver || g_stop_signals != 0) {
-    std::signal(sig, SIG_DFL);
-    std::raise(sig);
-    return;
-  }
-  g_stop_signals = 1;
-  static constexpr char kNote[] =
-      "\n# pausing: writing a checkpoint (signal again to stop at once, losing what follows the "
-      "last checkpoint)\n";
-  [[maybe_unused]] const auto n = write(STDERR_FILENO, kNote, sizeof kNote - 1);
-  driver->request_pause();
-}
-void pause_on_stop_signals() {
-  for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
-    struct sigaction now {};
-    // Under nohup SIGHUP stays ignored: the user asked the run to outlive the terminal.
-    if (sig == SIGHUP && sigaction(sig, nullptr, &now) == 0 && now.sa_handler == SIG_IGN) continue;
-    std::signal(sig, on_stop_signal);
-  }
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 std::string_view outcome_name(RunOutcome outcome) {
@@ -126,6 +104,7 @@ void keep_users_scene_text(const std::string& file, const std::string& out, cons
 
 int cmd_run(const std::string& file, std::optional<double> revolutions, const std::string& out,
             int threads) {
+  app::StopSignals stop;  // first: before the engine starts any thread
   Scene scene = load_scene_file(file);
   if (revolutions) scene.revolutions = *revolutions;
   if (threads > 0) scene.threads = threads;
@@ -179,8 +158,7 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
     std::fflush(stdout);
     if (tty) {
       const double frac = std::clamp(s.revolutions / planned, 0.0, 1.0);
-      const double el =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const double el = seconds_since(t0);
       const int w = 30, fill = static_cast<int>(frac * w);
       const double done = s.revolutions - *first_rev;
       std::fprintf(
@@ -198,28 +176,40 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
     else if (e.kind == EventKind::kResumed && !e.message.empty())
       std::printf("# %s\n", e.message.c_str());
   };
-  RunDriver driver(scene, out, obs);
-  g_active = &driver;
-  pause_on_stop_signals();
-  const auto outcome = driver.run();
-  g_active = nullptr;
+  // The driver goes before the process ends as a signal would: it closes the output files.
+  std::optional<RunDriver> driver;
+  try {
+    driver.emplace(scene, out, obs);
+  } catch (const std::exception& e) {
+    log.not_started(e.what(), seconds_since(t0));
+    throw;
+  }
+  stop.watch(&*driver);
+  const auto outcome = driver->run();
+  stop.watch(nullptr);
   if (tty) std::fprintf(stderr, "\r\033[K");
-  log.end(outcome_name(outcome), driver.step(), driver.revolutions_done(),
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  const int sig = stop.received();
+  std::string how(outcome_name(outcome));
+  if (sig != 0) how += std::string(" after SIG") + sigabbrev_np(sig);
+  log.end(how, driver->step(), driver->revolutions_done(), seconds_since(t0));
+  int rc = 1;
   switch (outcome) {
     case RunOutcome::kFinished:
-      std::printf("# finished; checkpoint %s\n", driver.latest_checkpoint().string().c_str());
-      return 0;
+      std::printf("# finished; checkpoint %s\n", driver->latest_checkpoint().string().c_str());
+      rc = 0;
+      break;
     case RunOutcome::kPaused:
       std::printf("# paused at revolution %.3f; run the same command again to resume\n",
-                  driver.revolutions_done());
-      return driver.last_error().empty() ? 0 : 1;
+                  driver->revolutions_done());
+      rc = driver->last_error().empty() ? 0 : 1;
+      break;
     case RunOutcome::kCancelled:
-      return 1;
     case RunOutcome::kFailed:
-      return 1;
+      break;
   }
-  return 1;
+  driver.reset();
+  if (sig != 0) stop.end_as_signalled();
+  return rc;
 }
 
 int cmd_validate(const std::string& file, std::optional<double> mm) {
@@ -338,11 +328,13 @@ int main(int argc, char** argv) {
                   "radial profile depth bin (default: the run's output.radial_bin, else 1.0)")
       ->check(positive_length);
   app.footer(
-      "Ctrl-C, SIGTERM and SIGHUP pause a run with a checkpoint (a second signal stops it at\n"
-      "once); the same command resumes it.\n"
-      "Exit status: 0 ok (or paused), 1 the run failed or was cancelled, or an output (or the\n"
-      "file given to analyze) could not be read or written, 2 a usage error, a missing file\n"
-      "or an invalid scene (fill.from_file included).");
+      "Ctrl-C, SIGTERM and SIGHUP pause a run with a checkpoint, and the process then ends as\n"
+      "the signal would (130, 143, 129 in a shell); a second signal stops it at once. The same\n"
+      "command resumes it.\n"
+      "Exit status: 0 ok (the run finished), 1 the run failed, or an output (or the file given\n"
+      "to analyze) could not be read or written (a failed write pauses the run: make room and\n"
+      "run again), 2 a usage error, a missing file or an invalid scene (fill.from_file\n"
+      "included).");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

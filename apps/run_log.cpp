@@ -64,7 +64,7 @@ RunLog::RunLog(const std::filesystem::path& file) {
     return;
   }
   if (fresh)
-    std::fprintf(file_, "# time (UTC)          %12s %11s  event       message\n", "step",
+    std::fprintf(file_, "# time (UTC)         %12s %11s  event       message\n", "step",
                  "revolutions");
   std::fflush(file_);
 }
@@ -109,12 +109,25 @@ void RunLog::event(const RunEvent& e) {
   line(e.step, e.revolutions, event_kind_name(e.kind), e.message);
 }
 
-void RunLog::end(std::string_view outcome, std::int64_t step, double revolutions,
-                 double wall_seconds) {
+namespace {
+
+std::string exit_text(std::string_view outcome, double wall_seconds) {
   char text[96];
   std::snprintf(text, sizeof text, "%.*s after %.1f s of wall time in this process",
                 static_cast<int>(outcome.size()), outcome.data(), wall_seconds);
-  line(step, revolutions, "exit", text);
+  return text;
+}
+
+}  // namespace
+
+void RunLog::not_started(std::string_view error, double wall_seconds) {
+  line("-", "-", "error", error);
+  line("-", "-", "exit", exit_text("failed", wall_seconds));
+}
+
+void RunLog::end(std::string_view outcome, std::int64_t step, double revolutions,
+                 double wall_seconds) {
+  line(step, revolutions, "exit", exit_text(outcome, wall_seconds));
 }
 
 }  // namespace grancyl::app

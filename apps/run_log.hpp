@@ -33,6 +33,8 @@ class RunLog {
   void warning(std::string_view text);
   // Every event but snapshots (the snapshot file records those itself).
   void event(const RunEvent& e);
+  // A run that could not start (its driver could not be built): the error and the exit.
+  void not_started(std::string_view error, double wall_seconds);
   // The end of this process's part: how it ended and the wall time it took.
   void end(std::string_view outcome, std::int64_t step, double revolutions, double wall_seconds);
 

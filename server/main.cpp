@@ -1,6 +1,7 @@
 // grancyld: serves grancyl.v1.Grancyl (plus grpc.health.v1 and server reflection) and runs the
-// simulations it is given on worker threads. SIGTERM / SIGINT: every running run pauses with a
-// checkpoint and is marked interrupted, then the daemon exits 0; the next start resumes them.
+// simulations it is given on worker threads. SIGTERM, SIGINT, and SIGHUP unless ignored (as
+// under nohup): every running run pauses with a checkpoint and is marked interrupted, then the
+// daemon exits 0; the next start resumes them.
 #include <fcntl.h>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
@@ -197,6 +198,9 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // A log piped into a reader that a signal ended too (`grancyld | tee log`) must not kill the
+  // daemon before its runs have checkpointed.
+  std::signal(SIGPIPE, SIG_IGN);
   // Block the shutdown signals before any thread exists, so that only sigwait() receives them.
   sigset_t signals;
   sigemptyset(&signals);

@@ -576,6 +576,18 @@ void RunManager::worker_loop() {
       if (!d) {
         e.rec.last_error = error;
         for (const std::string& why : set_aside) log_event(e, EventType::kWarning, why);
+        // What was asked of the driver that never came goes with it: a steer is in rec.omega
+        // already (the next driver starts there; applied again it would turn the drum back to
+        // an older Omega), a checkpoint or a pause has nothing to do, and a cancel ends it.
+        e.pending_omega.reset();
+        e.checkpoint_requested = false;
+        e.pause_requested = false;
+        if (std::exchange(e.cancel_requested, false)) {
+          set_state(e, RunState::kCancelled);
+          log_event(e, EventType::kCancelled,
+                    "cancelled before running (it could not start: " + error + ")");
+          continue;
+        }
         if (environment) {
           // As for a write that fails while the run steps: paused, for the operator to make
           // room and resume.
@@ -600,12 +612,13 @@ void RunManager::worker_loop() {
     }
     // Requests that arrived while the driver was being built. Pause requests are repeated by
     // on_event when run() announces itself (run() clears earlier ones).
+    // A steer is handed on under the lock, so that a SetOmega just after it (which goes to
+    // the driver itself, under the lock as well) cannot be overwritten by the older value.
     const bool cancel = e.cancel_requested;
     const bool checkpoint = std::exchange(e.checkpoint_requested, false);
-    const std::optional<double> omega = std::exchange(e.pending_omega, std::nullopt);
+    if (const auto omega = std::exchange(e.pending_omega, std::nullopt)) d->request_omega(*omega);
     lk.unlock();
 
-    if (omega) d->request_omega(*omega);
     if (checkpoint) d->request_checkpoint();
     if (cancel) d->request_cancel();
     spdlog::info("run {}: stepping ({} particles)", id, d->particle_count());
@@ -1004,7 +1017,6 @@ RunView RunManager::set_omega(const std::string& id, double omega) {
     throw ServiceError(ErrorCode::kInvalidArgument,
                        "omega = 0: must be non-zero (the run's length, samples and checkpoints "
                        "are counted in revolutions; negative turns the drum the other way)");
-  std::shared_ptr<RunDriver> d;
   {
     std::lock_guard lk(mu_);
     Entry& e = find(id);
@@ -1028,13 +1040,13 @@ RunView RunManager::set_omega(const std::string& id, double omega) {
     registry_.update_run(e.rec);
     log_event(e, EventType::kSteered, "omega = " + format_double(omega));
     // A run without a driver starts (or resumes) at rec.omega; one whose driver is being
-    // built took its scene before this steer, and gets it once the driver exists.
+    // built took its scene before this steer, and gets it once the driver exists. Handed on
+    // under the lock, so that steers reach the driver in the order rec.omega took them.
     if (e.driver && !e.constructing)
-      d = e.driver;
+      e.driver->request_omega(omega);
     else if (e.constructing)
       e.pending_omega = omega;
   }
-  if (d) d->request_omega(omega);
   return view(id);
 }
 

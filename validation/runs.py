@@ -87,7 +87,10 @@ def run_scene(binary, scene, run_dir, target, threads, nice, deadline, stop=None
         # Sleeping (not spinning) OpenMP waits: the cores are shared, and a spinning thread
         # steals time from its partner; results do not depend on it (docs/model.md).
         env.setdefault("OMP_WAIT_POLICY", "PASSIVE")
-        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env)
+        # A session of its own: a Ctrl-C at the terminal reaches this script alone, which
+        # passes on exactly one SIGINT (a second one would stop grancyl before its checkpoint).
+        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env,
+                                start_new_session=True)
         sent = False
         try:
             while True:
@@ -107,7 +110,8 @@ def run_scene(binary, scene, run_dir, target, threads, nice, deadline, stop=None
             sent = True
     t1 = time.time()
     got = run_dir_revolutions(run_dir)
-    if rc == 0:
+    # After the SIGINT sent above grancyl checkpoints and then ends as the signal would.
+    if rc == 0 or (sent and rc in (-signal.SIGINT, 128 + signal.SIGINT)):
         status = "finished" if got >= target - 1e-6 else "paused"
     with open(os.path.join(run_dir, "wall_log.jsonl"), "a") as f:
         f.write(json.dumps({"start": t0, "end": t1, "rc": rc, "target_revolutions": target,

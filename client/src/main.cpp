@@ -241,12 +241,15 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     // A misspelt command is left over as an extra word; CLI11 would only say that a
     // subcommand is required.
-    if (app.get_subcommands().empty() && !app.remaining().empty()) {
+    if (app.get_subcommands().empty() && !app.remaining().empty() &&
+        !app.remaining().front().starts_with("-")) {
+      const std::string word = app.remaining().front();  // remaining() is a copy
       std::string names;
       for (const CLI::App* sub : app.get_subcommands({}))
         names += (names.empty() ? "" : ", ") + sub->get_name();
-      std::fprintf(stderr, "grancyl-client: unknown command '%s'; the commands: %s\n",
-                   app.remaining().front().c_str(), names.c_str());
+      std::fprintf(stderr, "grancyl-client: unknown command '%s'; the commands: %s%s\n",
+                   word.c_str(), names.c_str(),
+                   word == "help" ? " (help: grancyl-client --help, or COMMAND --help)" : "");
       return static_cast<int>(gc::ExitCode::kUsage);
     }
     const int rc = app.exit(e);

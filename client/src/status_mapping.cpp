@@ -71,9 +71,11 @@ std::string_view hint_for(const grpc::Status& status) {
     case grpc::StatusCode::FAILED_PRECONDITION:
       return "see the run's state with `grancyl-client status ID`";
     case grpc::StatusCode::RESOURCE_EXHAUSTED:
-      // A full queue or too many streams pass; a size limit of the server stays.
+      // A full queue or too many streams pass; a size limit of the server stays. Too many
+      // unfinished runs: the server's message says what to do.
       if (says("queue is full") || says("too many open streams"))
         return "the server is busy; try again later";
+      if (says("not finished yet")) return "";
       return says("at most") || says("limit") ? "a limit set by the server's operator: retrying "
                                                 "will not help"
                                               : "";

@@ -44,6 +44,7 @@ constexpr std::int64_t kMaxParticles = 50'000'000;
 constexpr double kMaxPackingFraction = 0.62;
 constexpr int kMaxThreads = 4096;
 constexpr int kMaxCheckpointsKept = 1000;
+constexpr std::size_t kMaxAuthorBytes = 1024;
 // Slices per axial profile and bins per radial one: every sample stores a row of each.
 constexpr double kMaxProfileBins = 100'000;
 
@@ -824,6 +825,11 @@ void validate_output(const Scene& s) {
   check_int("output.checkpoints_kept", o.checkpoints_kept, 1, kMaxCheckpointsKept);
   check_int("output.snapshot_every", o.snapshot_every, 0, INT_MAX, "0: no snapshots");
   reject_control_characters("output.author", o.author);
+  // HDF5 keeps the attribute in the object header, which holds 64 KiB; a name is far shorter.
+  if (o.author.size() > kMaxAuthorBytes)
+    reject("output.author", quote(o.author.substr(0, 40)) + "...",
+           "is " + std::to_string(o.author.size()) + " bytes long; allowed: at most " +
+               std::to_string(kMaxAuthorBytes));
 }
 
 // ---------------------------------------------------------------- writing TOML

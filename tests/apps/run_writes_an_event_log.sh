@@ -31,3 +31,14 @@ n=$(wc -l < "$d/first")
 head -n "$n" "$log" | cmp -s - "$d/first" || fail "the resume rewrote the earlier lines"
 kinds=$(awk -v n="$n" 'NR > n {print $4}' "$log" | tr '\n' ' ')
 [ "$kinds" = "process warning resumed checkpoint finished exit " ] || fail "resume logged: $kinds"
+# A run that cannot start (its checkpoints are of another gamma_n) logs its error and exit too.
+sed 's/^\[fill\]$/[forces]\ngamma_n = 4.0\n[fill]/' "$d/scene.toml" > "$d/other.toml"
+grep -q 'gamma_n = 4' "$d/other.toml" || fail "could not write the changed scene"
+n=$(wc -l < "$log")
+rc=0
+"$bin" run "$d/other.toml" --out "$d/run" > /dev/null 2>&1 || rc=$?
+[ $rc -eq 1 ] || fail "a run whose checkpoints do not match: exit $rc, not 1"
+kinds=$(awk -v n="$n" 'NR > n {print $4}' "$log" | tr '\n' ' ')
+[ "$kinds" = "process warning error exit " ] || fail "a run that cannot start logged: $kinds"
+tail -n 1 "$log" | grep -Eq ' - +- +exit +failed after ' || fail "no failed exit: $(tail -n 1 "$log")"
+tail -n 2 "$log" | grep -q 'error .*gamma_n' || fail "the error does not name gamma_n: $(tail -n 2 "$log")"

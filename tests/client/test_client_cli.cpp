@@ -84,6 +84,12 @@ TEST(ClientCli, UsageErrorsExit2) {
     EXPECT_NE(r.err.find("unknown command 'stauts'"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("status"), std::string::npos) << r.err;
   }
+  const auto help = client({"help"});
+  EXPECT_NE(help.err.find("grancyl-client --help"), std::string::npos) << help.err;
+  // A misspelt option is not a command.
+  const auto option = client({"--bogus"});
+  EXPECT_EQ(option.exit_code, 2);
+  EXPECT_EQ(option.err.find("unknown command"), std::string::npos) << option.err;
 }
 
 TEST(ClientCli, ClosedPortExits4WithAHint) {

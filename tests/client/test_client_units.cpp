@@ -57,6 +57,11 @@ TEST(ClientStatus, MessagesSayWhatToDo) {
                     "run queue is full (8 runs waiting; see --max-queued-runs)"),
             "x: RESOURCE_EXHAUSTED: run queue is full (8 runs waiting; see --max-queued-runs) "
             "(the server is busy; try again later)");
+  const char* active =
+      "3 runs are not finished yet; this server holds at most 3 unfinished runs "
+      "(--max-active-runs): cancel some or wait for them";
+  EXPECT_EQ(message(grpc::StatusCode::RESOURCE_EXHAUSTED, active),
+            std::string("x: RESOURCE_EXHAUSTED: ") + active);
   EXPECT_EQ(message(grpc::StatusCode::RESOURCE_EXHAUSTED, "too many open streams: 9 of at most 8"),
             "x: RESOURCE_EXHAUSTED: too many open streams: 9 of at most 8 (the server is busy; "
             "try again later)");

@@ -572,6 +572,9 @@ TEST(SceneFileErrors, OutOfRange) {
   expect_rejected(with_n("output.author = \"a\\tb\""), "output.author",
                   {"must not contain control characters"});
   expect_rejected(with_n("output.author = 3"), "output.author", {"must be a string"});
+  expect_rejected(with_n("output.author = \"" + std::string(1025, 'a') + "\""), "output.author",
+                  {"1025 bytes long; allowed: at most 1024"});
+  EXPECT_NO_THROW(parse_scene(with_n("output.author = \"" + std::string(1024, 'a') + "\"")));
 }
 
 TEST(SceneFileRoundTrip, AuthorIsWrittenOnlyWhenSet) {

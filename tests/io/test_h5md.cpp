@@ -64,10 +64,11 @@ TEST(H5md, FramesReadBackInIdOrder) {
   EXPECT_EQ(file.info.selection, "all");
   EXPECT_EQ(file.info.scene_toml, "name = \"x\"\n");
   EXPECT_EQ(file.info.creator, "grancyl " + std::string(io::version()));
-  // Without options.author the author is the account running the writer.
+  // Without options.author the author is the account running the writer: its passwd entry,
+  // else $USER (a container's uid may have no entry).
   const passwd* me = getpwuid(geteuid());
-  ASSERT_NE(me, nullptr);
-  EXPECT_EQ(file.info.author, me->pw_name);
+  const char* user = std::getenv("USER");
+  EXPECT_EQ(file.info.author, me ? me->pw_name : user && *user ? user : "grancyl");
   for (int f = 0; f < frames; ++f) {
     const auto& fr = file.frames[static_cast<std::size_t>(f)];
     EXPECT_EQ(fr.step, 100 * (f + 1));

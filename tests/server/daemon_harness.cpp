@@ -72,10 +72,20 @@ Daemon::Daemon(const fs::path& data_dir, std::vector<std::string> args,
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, 1, log_file_.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
   posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  // The daemon's shutdown signals as they are by default, even when the tests themselves run
+  // under nohup (SIGHUP ignored) or in the background of a script (SIGINT ignored).
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  sigset_t defaults;
+  sigemptyset(&defaults);
+  for (const int sig : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&defaults, sig);
+  posix_spawnattr_setsigdefault(&attr, &defaults);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGDEF);
   const int rc = launcher.empty()
-                     ? posix_spawn(&pid_, bin.c_str(), &fa, nullptr, argv.data(), environ)
-                     : posix_spawnp(&pid_, argv[0], &fa, nullptr, argv.data(), environ);
+                     ? posix_spawn(&pid_, bin.c_str(), &fa, &attr, argv.data(), environ)
+                     : posix_spawnp(&pid_, argv[0], &fa, &attr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
+  posix_spawnattr_destroy(&attr);
   if (rc != 0) throw std::runtime_error("cannot start " + bin + ": " + std::strerror(rc));
 
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);

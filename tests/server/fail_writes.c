@@ -2,8 +2,9 @@
 // demand, as a damaged file or a failing device would, without root or a special file system.
 //
 // GRANCYL_FAIL_WRITES=<control file>. While the control file exists and holds
-// "<errno> <count> <path suffix>", the next <count> calls of write/pwrite/pwrite64 on a file
-// whose path ends in <path suffix> fail with <errno> (count < 0: every call). The count left is
+// "<errno> <count> <path suffix> [<delay ms>]", the next <count> calls of write/pwrite/pwrite64
+// on a file whose path ends in <path suffix> fail with <errno> (count < 0: every call), each
+// after <delay ms> (a slow device; it holds the writer where a test needs it). The count left is
 // written back; at 0 the control file is removed. Without the variable, or without the file,
 // every write goes through untouched.
 #define _GNU_SOURCE
@@ -28,6 +29,7 @@ static ssize_t real_write(int fd, const void* buf, size_t n) {
 
 // 0: let the write through; else the errno to fail it with.
 static int should_fail(int fd) {
+  long delay_ms = 0;
   const char* ctl = getenv("GRANCYL_FAIL_WRITES");
   if (!ctl || inside || access(ctl, F_OK) != 0) return 0;
   inside = 1;
@@ -47,11 +49,13 @@ static int should_fail(int fd) {
       long count = 0;
       char suffix[4096] = {0};
       const size_t plen = strlen(path);
-      if (got > 0 && sscanf(text, "%d %ld %4095s", &err, &count, suffix) == 3 && err > 0 &&
-          count != 0) {
+      long delay = 0;
+      if (got > 0 && sscanf(text, "%d %ld %4095s %ld", &err, &count, suffix, &delay) >= 3 &&
+          err > 0 && count != 0) {
         const size_t slen = strlen(suffix);
         if (plen >= slen && strcmp(path + plen - slen, suffix) == 0) {
           fail = err;
+          delay_ms = delay;
           if (count > 0) {
             --count;
             if (count == 0) {
@@ -72,6 +76,7 @@ static int should_fail(int fd) {
     pthread_mutex_unlock(&mu);
   }
   inside = 0;
+  if (fail && delay_ms > 0) usleep((useconds_t)(delay_ms * 1000));
   return fail;
 }
 

@@ -509,6 +509,13 @@ class FailingWrites {
     std::ofstream(tmp) << err << " 1 " << suffix << "\n";
     fs::rename(tmp, control_);
   }
+  // Every write to <suffix> fails, each after `delay_ms`, until disarm().
+  void fail_every(int err, const std::string& suffix, int delay_ms) {
+    const fs::path tmp = control_.string() + ".tmp";
+    std::ofstream(tmp) << err << " -1 " << suffix << " " << delay_ms << "\n";
+    fs::rename(tmp, control_);
+  }
+  void disarm() { fs::remove(control_); }
   bool armed() const { return fs::exists(control_); }
 
  private:
@@ -520,6 +527,49 @@ int count_events(const std::vector<v1::Event>& evs, v1::EventKind kind, const st
   for (const auto& e : evs)
     if (e.kind() == kind && e.message().find(text) != std::string::npos) ++n;
   return n;
+}
+
+// A steer that arrives while the driver is being built, when the build then fails (a full
+// disk: the run pauses): it is in the run's Omega already. Once it was also kept for the next
+// driver, which applied it after a later steer and turned the drum back to the older Omega.
+TEST_F(FaultTest, ASteerDuringAFailedStartIsNotAppliedLater) {
+  FailingWrites fail(tmp_.path() / "fail-writes");
+  daemon_ = std::make_unique<grancyl::test::Daemon>(
+      data_dir(), std::vector<std::string>{"--max-concurrent-runs", "1", "--threads-per-run", "1"},
+      nullptr, fail.launcher());
+  stub_ = v1::Grancyl::NewStub(daemon_->channel());
+  // The time series is created while the driver is built: each write to it fails after 1.5 s.
+  fail.fail_every(ENOSPC, "/runs/slow/timeseries.h5", 1500);
+  submit("slow", tiny_scene(0.2, 1.0), true);  // Omega 0.5 in the scene
+  for (int i = 0; i < 400 && get("slow").state() != v1::RUN_STATE_RUNNING; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  const auto steer = [&](double omega) {
+    v1::SetOmegaRequest req;
+    req.set_run_id("slow");
+    req.set_omega(omega);
+    v1::RunInfo info;
+    auto ctx = context();
+    const grpc::Status st = stub_->SetOmega(ctx.get(), req, &info);
+    ASSERT_TRUE(st.ok()) << st.error_message();
+  };
+  steer(0.7);  // while the driver is being built
+  const v1::RunInfo paused =
+      wait_for("slow", {v1::RUN_STATE_PAUSED, v1::RUN_STATE_FAILED, v1::RUN_STATE_FINISHED}, 60);
+  ASSERT_EQ(paused.state(), v1::RUN_STATE_PAUSED) << paused.last_error();
+  ASSERT_TRUE(has_event(events("slow"), v1::EVENT_KIND_ERROR, "cannot start"))
+      << describe(replayable(events("slow")));
+  fail.disarm();
+  steer(0.9);
+  resume("slow");
+  const v1::RunInfo done =
+      wait_for("slow", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED, v1::RUN_STATE_PAUSED}, 60);
+  ASSERT_EQ(done.state(), v1::RUN_STATE_FINISHED) << done.last_error();
+  // 0.2 revolutions at Omega = 0.9, dt = 0.005: 2 pi 0.2 / (0.9 dt) = 279.3, so 280 steps
+  // (0.7 would take 360).
+  EXPECT_EQ(done.step(), 280);
+  EXPECT_EQ(done.omega(), 0.9);
+  for (const auto& e : events("slow"))
+    EXPECT_FALSE(e.message().starts_with("omega changed")) << e.message();
 }
 
 // A write error of the file's own (not space, not permissions) in snapshots.h5 or
