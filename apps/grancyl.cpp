@@ -184,9 +184,15 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
     log.not_started(e.what(), seconds_since(t0));
     throw;
   }
-  stop.watch(&*driver);
+  stop.watch(*driver);
+  // Declared after the driver, so gone before it, even if run() (which throws nothing: its
+  // errors are its outcome) ever did: no signal can reach a driver that is gone.
+  const struct RunOver {
+    app::StopSignals& stop;
+    ~RunOver() { stop.run_over(); }
+  } run_over{stop};
   const auto outcome = driver->run();
-  stop.watch(nullptr);
+  stop.run_over();
   if (tty) std::fprintf(stderr, "\r\033[K");
   const int sig = stop.received();
   std::string how(outcome_name(outcome));
@@ -207,8 +213,10 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
     case RunOutcome::kFailed:
       break;
   }
-  driver.reset();
-  if (sig != 0) stop.end_as_signalled();
+  driver.reset();  // closes the output files
+  // Stopped by a signal, and nothing else went wrong: end as the signal would. A failure
+  // (a checkpoint that could not be written) keeps its own status.
+  if (stop.received() != 0 && rc == 0) stop.end_as_signalled();
   return rc;
 }
 

@@ -7,10 +7,17 @@
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <string>
 
 namespace grancyl::app {
 
 namespace {
+
+// "\n# <signal name><text>" on stderr.
+void note(int sig, const char* text) {
+  const std::string line = std::string("\n# ") + strsignal(sig) + text;
+  [[maybe_unused]] const auto n = write(STDERR_FILENO, line.data(), line.size());
+}
 
 [[noreturn]] void die_of(int sig) {
   std::signal(sig, SIG_DFL);
@@ -42,9 +49,15 @@ StopSignals::~StopSignals() {
   waiter_.join();
 }
 
-void StopSignals::watch(RunDriver* driver) {
+void StopSignals::watch(RunDriver& driver) {
   std::lock_guard lock(mu_);
-  driver_ = driver;
+  driver_ = &driver;
+}
+
+void StopSignals::run_over() {
+  std::lock_guard lock(mu_);
+  driver_ = nullptr;
+  over_ = true;
 }
 
 void StopSignals::wait_for_signals() {
@@ -53,16 +66,16 @@ void StopSignals::wait_for_signals() {
     const int sig = sigtimedwait(&set_, nullptr, &tick);
     if (sig <= 0) continue;  // the tick, or EINTR
     std::lock_guard lock(mu_);
-    if (!driver_ || received_ != 0) {
-      if (received_ != 0) std::fprintf(stderr, "\n# %s again: stopping at once\n", strsignal(sig));
-      std::fflush(stdout);
+    if (received_ != 0 || (!driver_ && !over_)) {
+      // At once: write(2) alone, no stdio, whose lock a thread stuck on a full pipe may hold.
+      if (received_ != 0) note(sig, ": again, stopping at once\n");
       die_of(sig);
     }
     received_ = sig;
-    std::fprintf(stderr,
-                 "\n# %s: pausing, writing a checkpoint (signal again to stop at once, losing "
-                 "what follows the last checkpoint)\n",
-                 strsignal(sig));
+    if (over_) continue;  // the run is over: end_as_signalled() takes it from here
+    note(sig,
+         ": pausing, writing a checkpoint (signal again to stop at once, losing what follows "
+         "the last checkpoint)\n");
     driver_->request_pause();
   }
 }

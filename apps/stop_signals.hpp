@@ -25,8 +25,11 @@ class StopSignals {
   StopSignals(const StopSignals&) = delete;
   StopSignals& operator=(const StopSignals&) = delete;
 
-  // From now on a signal pauses `driver`; nullptr: the run is over.
-  void watch(RunDriver* driver);
+  // From now on a signal pauses `driver`.
+  void watch(RunDriver& driver);
+  // The run is over (its driver may go): a first signal now is only recorded, for
+  // end_as_signalled(); a second one still ends the process at once.
+  void run_over();
   // The signal that asked the run to pause, 0 if none came.
   int received() const { return received_.load(); }
   // Ends the process as the signal received would have (exit status 128 + n in a shell), so
@@ -39,6 +42,7 @@ class StopSignals {
   sigset_t set_{};
   std::mutex mu_;
   RunDriver* driver_ = nullptr;
+  bool over_ = false;
   std::atomic<int> received_{0};
   std::atomic<bool> done_{false};
   std::thread waiter_;

@@ -974,6 +974,12 @@ RunView RunManager::checkpoint(const std::string& id, bool wait, Deadline deadli
                              ": the server shut down before this checkpoint; the run was "
                              "interrupted with a checkpoint of its own and resumes at the "
                              "daemon's next start");
+    // A run that could not go on (its driver could not be built, a write failed) wrote no
+    // checkpoint for this request; one that finished or paused wrote one of its own.
+    if (!served() && e.rec.state != RunState::kFinished && !e.rec.last_error.empty())
+      throw ServiceError(ErrorCode::kAborted,
+                         "run " + id + " stopped (" + std::string(to_string(e.rec.state)) +
+                             ") before this checkpoint was written: " + e.rec.last_error);
   }
   return view(id);
 }

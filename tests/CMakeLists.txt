@@ -17,8 +17,10 @@ if(TARGET grancyl)
     string(REPLACE ":" ";" parts ${app_test})
     list(GET parts 0 name)
     list(GET parts 1 script)
+    # Second argument, where the server's tests are built: their write-failing shim.
     add_test(NAME app.${name}
-             COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/apps/${script}.sh $<TARGET_FILE:grancyl>)
+             COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/apps/${script}.sh $<TARGET_FILE:grancyl>
+                     $<$<TARGET_EXISTS:grancyl_test_fail_writes>:$<TARGET_FILE:grancyl_test_fail_writes>>)
     set_tests_properties(app.${name} PROPERTIES LABELS unit TIMEOUT 180)
   endforeach()
 endif()

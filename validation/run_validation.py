@@ -156,12 +156,16 @@ def main(argv=None):
     os.makedirs(args.images, exist_ok=True)
     deadline = time.time() + 60 * args.budget_minutes if args.budget_minutes else None
 
-    stop = threading.Event()  # SIGTERM: checkpoint the running simulation and stop
+    # SIGTERM, or SIGHUP (a closed terminal; grancyl runs in a session of its own and does not
+    # get it): checkpoint the running simulation and stop.
+    stop = threading.Event()
 
     def on_term(signum, frame):  # noqa: ARG001
         stop.set()
 
     signal.signal(signal.SIGTERM, on_term)
+    if signal.getsignal(signal.SIGHUP) != signal.SIG_IGN:  # left alone under nohup
+        signal.signal(signal.SIGHUP, on_term)
     failed = []
     if not args.no_run:
         for rid, _, scene, targets in plan:

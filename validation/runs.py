@@ -61,6 +61,15 @@ def run_dir_revolutions(run_dir):
     return float(d["revolutions"][-1]) if len(d["revolutions"]) else 0.0
 
 
+def wait_through_interrupts(proc):
+    """Waits for grancyl to checkpoint and end, however often Ctrl-C is pressed meanwhile."""
+    while True:
+        try:
+            return proc.wait()
+        except KeyboardInterrupt:
+            log("grancyl is writing its checkpoint; waiting for it to end")
+
+
 def run_scene(binary, scene, run_dir, target, threads, nice, deadline, stop=None):
     """Run (or continue) `scene` in `run_dir` up to `target` revolutions. Returns 'finished',
     'paused' (deadline reached or `stop`, a threading.Event, set: SIGINT, grancyl checkpoints
@@ -105,9 +114,18 @@ def run_scene(binary, scene, run_dir, target, threads, nice, deadline, stop=None
                     proc.send_signal(signal.SIGINT)
                     sent = True
         except KeyboardInterrupt:
-            proc.send_signal(signal.SIGINT)
-            rc = proc.wait()
-            sent = True
+            # One SIGINT only: a second one stops grancyl before its checkpoint.
+            if not sent:
+                proc.send_signal(signal.SIGINT)
+                sent = True
+            rc = wait_through_interrupts(proc)
+        finally:
+            # Whatever ended this loop, grancyl is not left running on its own.
+            if proc.poll() is None:
+                if not sent:
+                    proc.send_signal(signal.SIGINT)
+                    sent = True
+                rc = wait_through_interrupts(proc)
     t1 = time.time()
     got = run_dir_revolutions(run_dir)
     # After the SIGINT sent above grancyl checkpoints and then ends as the signal would.

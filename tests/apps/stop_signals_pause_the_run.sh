@@ -5,6 +5,7 @@
 # from there. Under nohup (SIGHUP ignored) a hangup leaves the run going.
 set -eu
 bin=$1
+shim=${2:-}  # tests/server/fail_writes.c, if built: makes the pause's checkpoint fail
 d=$(mktemp -d)
 trap 'rm -rf "$d"' EXIT
 . "$(dirname "$0")/tiny_scene.sh"
@@ -91,3 +92,15 @@ rc=0
 wait "$pid" || rc=$?
 [ $rc -eq 143 ] || fail "nohup, then SIGTERM: exit $rc, not 143"
 check_paused "nohup, then SIGTERM" TERM
+
+# A pause whose checkpoint cannot be written (a full disk) is a failure, exit 1, not the
+# signal's status: a script must not take it for a clean stop.
+if [ -n "$shim" ]; then
+  echo "28 -1 .h5.tmp" > "$d/fail-writes"
+  start full env --default-signal=HUP LD_PRELOAD="$shim" GRANCYL_FAIL_WRITES="$d/fail-writes"
+  kill -s TERM "$pid"
+  rc=0
+  wait "$pid" || rc=$?
+  [ $rc -eq 1 ] || fail "a pause whose checkpoint failed: exit $rc, not 1: $(cat "$out.err")"
+  grep -q 'No space left' "$out.err" || fail "no write error reported: $(cat "$out.err")"
+fi

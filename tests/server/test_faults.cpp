@@ -553,6 +553,16 @@ TEST_F(FaultTest, ASteerDuringAFailedStartIsNotAppliedLater) {
     ASSERT_TRUE(st.ok()) << st.error_message();
   };
   steer(0.7);  // while the driver is being built
+  {            // A checkpoint asked for now is never written: the wait ends ABORTED, not OK.
+    v1::CheckpointRunRequest req;
+    req.set_run_id("slow");
+    req.set_wait(true);
+    v1::RunInfo info;
+    auto ctx = context(60);
+    const grpc::Status st = stub_->CheckpointRun(ctx.get(), req, &info);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::ABORTED) << st.error_message();
+    EXPECT_NE(st.error_message().find("No space left"), std::string::npos) << st.error_message();
+  }
   const v1::RunInfo paused =
       wait_for("slow", {v1::RUN_STATE_PAUSED, v1::RUN_STATE_FAILED, v1::RUN_STATE_FINISHED}, 60);
   ASSERT_EQ(paused.state(), v1::RUN_STATE_PAUSED) << paused.last_error();
