@@ -239,11 +239,17 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    // A misspelt command is left over as an extra word; CLI11 would only say that a
-    // subcommand is required.
-    if (app.get_subcommands().empty() && !app.remaining().empty() &&
-        !app.remaining().front().starts_with("-")) {
-      const std::string word = app.remaining().front();  // remaining() is a copy
+    // A misspelt command or option is left over as an extra word; CLI11 would only say that
+    // a subcommand is required.
+    const std::vector<std::string> left = app.remaining();  // a copy
+    if (app.get_subcommands().empty() && !left.empty()) {
+      const std::string& word = left.front();
+      if (word.starts_with("-")) {
+        std::fprintf(stderr,
+                     "grancyl-client: unknown option '%s' (grancyl-client --help lists them)\n",
+                     word.c_str());
+        return static_cast<int>(gc::ExitCode::kUsage);
+      }
       std::string names;
       for (const CLI::App* sub : app.get_subcommands({}))
         names += (names.empty() ? "" : ", ") + sub->get_name();

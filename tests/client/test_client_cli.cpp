@@ -89,7 +89,7 @@ TEST(ClientCli, UsageErrorsExit2) {
   // A misspelt option is not a command.
   const auto option = client({"--bogus"});
   EXPECT_EQ(option.exit_code, 2);
-  EXPECT_EQ(option.err.find("unknown command"), std::string::npos) << option.err;
+  EXPECT_NE(option.err.find("unknown option '--bogus'"), std::string::npos) << option.err;
 }
 
 TEST(ClientCli, ClosedPortExits4WithAHint) {
