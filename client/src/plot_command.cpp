@@ -7,6 +7,7 @@
 #include "json_text.hpp"
 #include "plot_data.hpp"
 #include "plot_file_source.hpp"
+#include "sample_follow.hpp"
 #include "scene_geometry.hpp"
 
 namespace grancyl::client {
@@ -35,23 +36,11 @@ PlotData from_server(Connection& c, const std::string& id) {
       std::fprintf(stderr, "warning: %s; using the default drum length\n", e.what());
     }
   }
-  long long since = -1;
-  for (;;) {
-    v1::GetSamplesRequest req;
-    req.set_run_id(id);
-    req.set_since_step(since);
-    req.set_max_samples(kSamplePage);
-    v1::GetSamplesResponse page;
-    auto ctx = c.call_context();
-    c.check(c.stub().GetSamples(ctx.get(), req, &page), "get samples of run " + id);
-    for (const auto& s : page.samples()) {
-      d.add_sample(s.revolutions(), s.s_a(), s.s_r(),
-                   {s.axial_profile().begin(), s.axial_profile().end()},
-                   {s.radial_profile().begin(), s.radial_profile().end()});
-      since = s.step();
-    }
-    if (!page.truncated() && page.samples_size() < kSamplePage) break;
-  }
+  for_each_stored_sample(c, id, true, kSamplePage, [&](const v1::Sample& s) {
+    d.add_sample(s.revolutions(), s.s_a(), s.s_r(),
+                 {s.axial_profile().begin(), s.axial_profile().end()},
+                 {s.radial_profile().begin(), s.radial_profile().end()});
+  });
 
   // The surface profile needs particle positions: the newest frame, if one comes in time.
   v1::StreamSnapshotsRequest req;

@@ -79,22 +79,6 @@ int final_status(const FollowResult& f, bool json) {
   return s == v1::RUN_STATE_FINISHED ? 0 : static_cast<int>(ExitCode::kServer);
 }
 
-// Every stored sample without its profiles, page by page (a response stops before 4 MiB).
-std::vector<v1::Sample> all_samples(Connection& c, const std::string& id) {
-  std::vector<v1::Sample> samples;
-  for (;;) {
-    v1::GetSamplesRequest req;
-    req.set_run_id(id);
-    if (!samples.empty()) req.set_since_step(samples.back().step());
-    req.set_omit_profiles(true);
-    v1::GetSamplesResponse resp;
-    auto ctx = c.call_context();
-    c.check(c.stub().GetSamples(ctx.get(), req, &resp), "samples of run " + id);
-    samples.insert(samples.end(), resp.samples().begin(), resp.samples().end());
-    if (!resp.truncated() || resp.samples().empty()) return samples;
-  }
-}
-
 }  // namespace
 
 int submit_command(Connection& c, const SubmitArgs& a) {
@@ -172,7 +156,12 @@ int status_command(Connection& c, const StatusArgs& a) {
     return 0;
   }
   print_lines(run_details(info));
-  if (info.samples() > 0) print_lines(segregation_details(all_samples(c, a.run_id)));
+  if (info.samples() > 0) {
+    std::vector<v1::Sample> samples;
+    for_each_stored_sample(c, a.run_id, false, 100'000,
+                           [&](const v1::Sample& s) { samples.push_back(s); });
+    print_lines(segregation_details(samples));
+  }
   if (a.scene) std::printf("\n%s", info.scene_toml().c_str());
   return 0;
 }

@@ -102,4 +102,24 @@ FollowResult follow_samples(Connection& c, const std::string& run_id, std::FILE*
   return result;
 }
 
+void for_each_stored_sample(Connection& c, const std::string& run_id, bool profiles, int page,
+                            const std::function<void(const v1::Sample&)>& each) {
+  long long since = -1;
+  for (;;) {
+    v1::GetSamplesRequest req;
+    req.set_run_id(run_id);
+    req.set_since_step(since);
+    req.set_max_samples(page);
+    req.set_omit_profiles(!profiles);
+    v1::GetSamplesResponse resp;
+    auto ctx = c.call_context();
+    c.check(c.stub().GetSamples(ctx.get(), req, &resp), "get samples of run " + run_id);
+    for (const auto& s : resp.samples()) {
+      each(s);
+      since = s.step();
+    }
+    if (!resp.truncated() && resp.samples_size() < page) return;
+  }
+}
+
 }  // namespace grancyl::client
