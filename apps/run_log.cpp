@@ -4,22 +4,12 @@
 
 #include <cerrno>
 #include <cstring>
-#include <ctime>
 
 #include "grancyl/io/build_info.hpp"
 
 namespace grancyl::app {
 
 namespace {
-
-std::string utc_now() {
-  const std::time_t now = std::time(nullptr);
-  std::tm t{};
-  gmtime_r(&now, &t);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &t);
-  return buf;
-}
 
 std::string host_name() {
   char buf[256] = {};
@@ -79,7 +69,7 @@ void RunLog::line(const std::string& step, const std::string& revolutions, std::
   std::string one_line(text);
   for (char& c : one_line)
     if (c == '\n' || c == '\r') c = ' ';
-  std::fprintf(file_, "%s %12s %11s  %-10.*s  %s\n", utc_now().c_str(), step.c_str(),
+  std::fprintf(file_, "%s %12s %11s  %-10.*s  %s\n", io::utc_now().c_str(), step.c_str(),
                revolutions.c_str(), static_cast<int>(kind.size()), kind.data(), one_line.c_str());
   std::fflush(file_);
 }

@@ -2,6 +2,7 @@
 // setup, clear errors for damaged files, rotation, and a full disk.
 #include <cmath>
 #include <cstdlib>
+#include <ctime>
 #include <functional>
 
 #include "grancyl/io/checkpoint.hpp"
@@ -115,6 +116,7 @@ TEST(Checkpoint, InfoAndSceneText) {
   scene.name = "info test";
   const std::string toml = scene_to_toml(scene);
   io::write_checkpoint(dir / "a.h5", random_state(50, 5, 1), scene, toml);
+  const std::time_t after = std::time(nullptr);  // taken just after the write
   const auto info = io::read_checkpoint_info(dir / "a.h5");
   EXPECT_EQ(info.format_version, io::kCheckpointFormatVersion);
   EXPECT_EQ(info.build_id, io::build_id());
@@ -124,7 +126,15 @@ TEST(Checkpoint, InfoAndSceneText) {
   EXPECT_EQ(info.step, 123456789012);
   EXPECT_EQ(info.particles, 50u);
   EXPECT_EQ(info.contacts, 5u);
-  EXPECT_EQ(info.created.size(), 20u);  // 2024-01-02T03:04:05Z
+  // ISO 8601 in UTC, the write's own second: read back with timegm (UTC, not local time).
+  ASSERT_EQ(info.created.size(), 20u);  // 2024-01-02T03:04:05Z
+  std::tm t{};
+  const char* end = strptime(info.created.c_str(), "%Y-%m-%dT%H:%M:%SZ", &t);
+  ASSERT_NE(end, nullptr) << info.created;
+  EXPECT_EQ(*end, '\0');
+  const std::time_t created = timegm(&t);
+  EXPECT_GE(created, after - 120) << info.created;  // the write came just before `after`,
+  EXPECT_LE(created, after) << info.created;        // by at most the test's own run time
   const Scene back = io::read_checkpoint_scene(dir / "a.h5");
   EXPECT_EQ(back.name, "info test");
   EXPECT_EQ(io::physics_fields(back), io::physics_fields(scene));

@@ -1,5 +1,7 @@
 #include "grancyl/io/build_info.hpp"
 
+#include <ctime>
+
 // Both come from engine/io/CMakeLists.txt; the fallbacks keep a hand-built copy compiling.
 #ifndef GRANCYL_VERSION
 #define GRANCYL_VERSION "unknown"
@@ -15,6 +17,15 @@ std::string_view version() {
 }
 std::string_view build_id() {
   return GRANCYL_BUILD_ID;
+}
+
+std::string utc_now() {
+  const std::time_t now = std::time(nullptr);
+  std::tm t{};
+  gmtime_r(&now, &t);  // gmtime_r, not gmtime: the daemon's threads share no static buffer
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &t);
+  return buf;
 }
 
 }  // namespace grancyl::io

@@ -1,12 +1,11 @@
 #include "grancyl/io/checkpoint.hpp"
 
 #include <array>
-#include <chrono>
 #include <cmath>
-#include <ctime>
 #include <span>
 #include <vector>
 
+#include "grancyl/io/build_info.hpp"
 #include "h5_file.hpp"
 
 namespace grancyl::io {
@@ -51,15 +50,6 @@ constexpr std::array<DoubleArray, 21> kParticleDoubles{{
 // Chunked so that every chunk carries a Fletcher-32 checksum: a flipped bit is a read error,
 // not a silently different restart.
 const DatasetOptions kArray{.chunk_elements = 1u << 16, .deflate = 0, .checksum = true};
-
-std::string utc_now() {
-  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
 
 template <class T>
 void put(H5File& f, const std::string& name, const std::vector<T>& v) {
