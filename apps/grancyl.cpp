@@ -102,6 +102,17 @@ void keep_users_scene_text(const std::string& file, const std::string& out, cons
         stored.string().c_str(), keep.string().c_str());
 }
 
+// A fill.from_file that cannot be loaded, reported as a scene error (exit 2): the key, what is
+// wrong with the file, and the scene file's line, as for the errors found when it is read.
+int report_from_file_error(const std::string& scene_file, const std::exception& e) {
+  const std::string key = "fill.from_file";
+  std::string what = e.what();
+  if (what.rfind(key, 0) != 0) what = key + ": " + what;  // an HDF5 reader's "FILE: problem"
+  std::fprintf(stderr, "error: %s: %s%s\n", scene_file.c_str(), what.c_str(),
+               scene_file_line_note(scene_file, key).c_str());
+  return 2;
+}
+
 int cmd_run(const std::string& file, std::optional<double> revolutions, const std::string& out,
             int threads) {
   app::StopSignals stop;  // first: before the engine starts any thread
@@ -120,8 +131,7 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
       std::error_code ec;
       const auto ckpts = std::filesystem::path(out) / "checkpoints";
       if (!std::filesystem::exists(ckpts, ec) || std::filesystem::is_empty(ckpts, ec)) {
-        std::fprintf(stderr, "error: %s: %s\n", file.c_str(), e.what());
-        return 2;
+        return report_from_file_error(file, e);
       }
       n_text = "as in its checkpoints";
     }
@@ -229,8 +239,7 @@ int cmd_validate(const std::string& file, std::optional<double> mm) {
     try {
       loaded = scene_with_particles_from_file(scene);
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "error: %s: %s\n", file.c_str(), e.what());
-      return 2;
+      return report_from_file_error(file, e);
     }
   }
   const auto q = derive(loaded, mm);

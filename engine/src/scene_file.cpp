@@ -959,6 +959,14 @@ Scene load_scene_file(const std::filesystem::path& path) {
   return scene;
 }
 
+std::string scene_file_line_note(const std::filesystem::path& path, const std::string& key) {
+  try {
+    return line_note(toml::parse(read_text_file(path), path.string()), key);
+  } catch (const std::exception&) {
+    return {};  // the file has changed or gone since it was read: no line to point to
+  }
+}
+
 std::string scene_to_toml(const Scene& s) {
   TomlWriter w;
   w.comment("grancyl scene file (reference: docs/scene-file.md)");

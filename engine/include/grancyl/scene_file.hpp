@@ -35,6 +35,10 @@ Scene parse_scene(std::string_view toml_text, std::string_view source = "<string
 // file's directory, so a scene and the checkpoint it starts from can move together.
 Scene load_scene_file(const std::filesystem::path& path);
 
+// " (line 12)" when `key` ("fill.from_file") is set in the scene file, else "": for errors
+// found after the scene was read, such as a fill.from_file that cannot be loaded.
+std::string scene_file_line_note(const std::filesystem::path& path, const std::string& key);
+
 // Writes every field of the scene, so that parse_scene(scene_to_toml(s)) == s bit for bit
 // (doubles are printed in their shortest exact form). The scene should be valid; an invalid
 // one is still written, but parsing it back will fail.
