@@ -1,4 +1,5 @@
-# grancyl_proto: C++ messages and gRPC stubs for grancyl.v1 and grpc.health.v1.
+# grancyl_proto: C++ messages and gRPC stubs for grancyl.v1, grpc.health.v1 and
+# grpc.reflection.v1.
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG QUIET)
 if(gRPC_FOUND)
@@ -14,7 +15,8 @@ set(_src ${CMAKE_CURRENT_SOURCE_DIR})
 set(_gen ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${_gen})
 
-set(GRANCYL_PROTO_FILES grancyl/v1/grancyl.proto grpc/health/v1/health.proto)
+set(GRANCYL_PROTO_FILES grancyl/v1/grancyl.proto grpc/health/v1/health.proto
+                        grpc/reflection/v1/reflection.proto)
 set(_generated)
 foreach(p ${GRANCYL_PROTO_FILES})
   string(REGEX REPLACE "\\.proto$" "" stem ${p})

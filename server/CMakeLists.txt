@@ -20,6 +20,7 @@ add_library(grancyld_core STATIC
   grpc_service.cpp
   ids.cpp
   proto_convert.cpp
+  reflection_v1.cpp
   run_manager.cpp
   run_registry.cpp
   run_state.cpp

@@ -67,6 +67,11 @@ TokenAuth::TokenAuth(const std::vector<std::string>& tokens) {
   for (const std::string& t : tokens) digests_.push_back(sha256(t));
 }
 
+bool TokenAuth::checked_by_handler(std::string_view method) {
+  return method.starts_with("/grancyl.v1.Grancyl/") ||
+         method.starts_with("/grpc.reflection.v1.ServerReflection/");
+}
+
 bool TokenAuth::exempt(std::string_view method) {
   return method.starts_with("/grpc.health.v1.Health/");
 }
@@ -133,8 +138,8 @@ class AuthInterceptor : public grpc::experimental::Interceptor {
     using grpc::experimental::InterceptionHookPoints;
     if (methods->QueryInterceptionHookPoint(InterceptionHookPoints::POST_RECV_INITIAL_METADATA)) {
       const std::string_view method = info_->method() ? info_->method() : "";
-      // grancyl.v1 handlers answer UNAUTHENTICATED themselves; health needs no token.
-      if (!method.starts_with("/grancyl.v1.Grancyl/") && !TokenAuth::exempt(method)) {
+      // Our own handlers answer UNAUTHENTICATED themselves; health needs no token.
+      if (!TokenAuth::checked_by_handler(method) && !TokenAuth::exempt(method)) {
         if (const auto* md = methods->GetRecvInitialMetadata()) {
           if (const auto why = auth_->check(*md)) {
             auth_->log_refusal(method, info_->server_context()->peer(), *why);

@@ -3,10 +3,10 @@
 //
 // Every call must carry `authorization: Bearer <token>` with one of the tokens of the token
 // file, except the grpc.health.v1.Health methods (probes and container HEALTHCHECKs have no
-// token). grancyl.v1.Grancyl handlers check it themselves and answer UNAUTHENTICATED; every
-// other service (server reflection) is checked by an interceptor, which can only cancel the
-// call (gRPC C++ interceptors cannot choose the status). Refusals are logged with the peer
-// address and the reason, never with the token.
+// token). Our own handlers (grancyl.v1.Grancyl, grpc.reflection.v1) check it themselves and
+// answer UNAUTHENTICATED; every other service (gRPC's grpc.reflection.v1alpha) is checked by an
+// interceptor, which can only cancel the call (gRPC C++ interceptors cannot choose the status).
+// Refusals are logged with the peer address and the reason, never with the token.
 #pragma once
 
 #include <grpcpp/grpcpp.h>
@@ -35,6 +35,9 @@ class TokenAuth {
 
   std::size_t size() const { return digests_.size(); }
 
+  // True for the methods whose handlers call authenticate() themselves.
+  static bool checked_by_handler(std::string_view method);
+
   // True for methods that need no token ("/grpc.health.v1.Health/Check", ".../Watch").
   static bool exempt(std::string_view method);
 
@@ -58,7 +61,7 @@ class TokenAuth {
   mutable long suppressed_ = 0;
 };
 
-// Checks calls to services other than grancyl.v1.Grancyl and grpc.health.v1.Health.
+// Checks calls to the services whose handlers do not (checked_by_handler) and that need a token.
 class AuthInterceptorFactory : public grpc::experimental::ServerInterceptorFactoryInterface {
  public:
   explicit AuthInterceptorFactory(std::shared_ptr<const TokenAuth> auth) : auth_(std::move(auth)) {}

@@ -21,6 +21,7 @@
 #include "config.hpp"
 #include "grpc/health/v1/health.pb.h"
 #include "grpc_service.hpp"
+#include "reflection_v1.hpp"
 #include "run_manager.hpp"
 #include "run_registry.hpp"
 
@@ -105,7 +106,12 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
   // nothing would pull health.pb.cc out of the static library; naming one of its types links it,
   // and with it the descriptor that reflection serves (grpcurl describes and calls from that).
   (void)grpc::health::v1::HealthCheckRequest::descriptor();
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();  // v1alpha
+  gs::ReflectionV1Service reflection_v1(
+      {grancyl::v1::Grancyl::service_full_name(), "grpc.health.v1.Health",
+       grpc::reflection::v1::ServerReflection::service_full_name(),
+       "grpc.reflection.v1alpha.ServerReflection"},
+      auth);
   grpc::ServerBuilder builder;
   int port = 0;
   builder.AddListeningPort(cfg.listen, creds, &port);
@@ -113,6 +119,7 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
   // share it, the kernel handing each connection to either: refuse the port instead.
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   builder.RegisterService(&service);
+  builder.RegisterService(&reflection_v1);
   builder.SetMaxReceiveMessageSize(cfg.max_receive_message_bytes);  // scenes with particle lists
   builder.SetMaxSendMessageSize(cfg.max_send_message_bytes);
   if (cfg.keepalive > 0) {

@@ -14,6 +14,7 @@
 #include "grancyl/v1/grancyl.grpc.pb.h"
 #include "grancyld_fixture.hpp"
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "grpc/reflection/v1/reflection.grpc.pb.h"
 #include "reflection_list.grpc.pb.h"
 
 namespace {
@@ -28,6 +29,50 @@ std::string read_file(const fs::path& p) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+// Lists the services on reflection protocol Refl and describes each from reflection alone,
+// with the files it imports (a client builds its descriptor pool from these alone).
+template <class Refl, class Request, class Response>
+void check_reflection(const std::shared_ptr<grpc::Channel>& channel) {
+  SCOPED_TRACE(Refl::service_full_name());
+  auto refl = Refl::NewStub(channel);
+  auto ctx = context();
+  auto stream = refl->ServerReflectionInfo(ctx.get());
+  Request req;
+  req.set_list_services("");
+  ASSERT_TRUE(stream->Write(req));
+  Response resp;
+  ASSERT_TRUE(stream->Read(&resp));
+  std::set<std::string> names;
+  for (const auto& s : resp.list_services_response().service()) names.insert(s.name());
+  for (const char* name :
+       {"grancyl.v1.Grancyl", "grpc.health.v1.Health", "grpc.reflection.v1.ServerReflection",
+        "grpc.reflection.v1alpha.ServerReflection"})
+    EXPECT_TRUE(names.count(name)) << name;
+  // grpcurl describes (and calls) grpc.health.v1.Health from reflection alone, so every
+  // service listed must have its descriptor in the daemon, not only its name.
+  for (const auto& symbol : names) {
+    req.set_file_containing_symbol(symbol);
+    ASSERT_TRUE(stream->Write(req));
+    ASSERT_TRUE(stream->Read(&resp));
+    EXPECT_FALSE(resp.has_error_response())
+        << symbol << ": " << resp.error_response().error_message();
+    EXPECT_GT(resp.file_descriptor_response().file_descriptor_proto_size(), 0) << symbol;
+  }
+  req.set_file_containing_symbol("grancyl.v1.Grancyl");
+  ASSERT_TRUE(stream->Write(req));
+  ASSERT_TRUE(stream->Read(&resp));
+  std::set<std::string> files;
+  for (const auto& bytes : resp.file_descriptor_response().file_descriptor_proto()) {
+    google::protobuf::FileDescriptorProto fd;
+    ASSERT_TRUE(fd.ParseFromString(bytes));
+    files.insert(fd.name());
+  }
+  EXPECT_TRUE(files.count("grancyl/v1/grancyl.proto"));
+  EXPECT_TRUE(files.count("google/protobuf/timestamp.proto"));
+  stream->WritesDone();
+  EXPECT_TRUE(stream->Finish().ok());
 }
 
 class GrancyldTest : public grancyl::test::DaemonFixture {
@@ -88,41 +133,87 @@ TEST_F(GrancyldTest, HealthAndReflection) {
     EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::SERVING) << service;
   }
 
-  auto refl = grpc::reflection::v1alpha::ServerReflection::NewStub(daemon_->channel());
+  namespace alpha = grpc::reflection::v1alpha;
+  check_reflection<alpha::ServerReflection, alpha::ServerReflectionRequest,
+                   alpha::ServerReflectionResponse>(daemon_->channel());
+  namespace r1 = grpc::reflection::v1;
+  check_reflection<r1::ServerReflection, r1::ServerReflectionRequest, r1::ServerReflectionResponse>(
+      daemon_->channel());
+}
+
+// What v1alpha's test messages do not have: by file name, by method, the errors, and a
+// descriptor pool built from the answers alone that knows every method and message.
+TEST_F(GrancyldTest, ReflectionV1AnswersWhatGrpcurlAsks) {
+  start_daemon();
+  namespace r1 = grpc::reflection::v1;
+  auto refl = r1::ServerReflection::NewStub(daemon_->channel());
   auto ctx = context();
   auto stream = refl->ServerReflectionInfo(ctx.get());
-  grpc::reflection::v1alpha::ServerReflectionRequest req;
-  req.set_list_services("");
-  ASSERT_TRUE(stream->Write(req));
-  grpc::reflection::v1alpha::ServerReflectionResponse resp;
-  ASSERT_TRUE(stream->Read(&resp));
-  std::set<std::string> names;
-  for (const auto& s : resp.list_services_response().service()) names.insert(s.name());
-  EXPECT_TRUE(names.count("grancyl.v1.Grancyl"));
-  EXPECT_TRUE(names.count("grpc.health.v1.Health"));
-  // The service's schema is served too (what grpc_cli / grpcurl need).
-  // ... for every service it lists: grpcurl describes (and calls) grpc.health.v1.Health from
-  // reflection alone, so its descriptor must be in the daemon, not only its name.
-  for (const auto& symbol : names) {
-    req.set_file_containing_symbol(symbol);
-    ASSERT_TRUE(stream->Write(req));
-    ASSERT_TRUE(stream->Read(&resp));
-    EXPECT_FALSE(resp.has_error_response())
-        << symbol << ": " << resp.error_response().error_message();
-    EXPECT_GT(resp.file_descriptor_response().file_descriptor_proto_size(), 0) << symbol;
-  }
-  // ... with the files they import: a client builds its descriptor pool from these alone.
-  req.set_file_containing_symbol("grancyl.v1.Grancyl");
-  ASSERT_TRUE(stream->Write(req));
-  ASSERT_TRUE(stream->Read(&resp));
-  std::set<std::string> files;
+  const auto ask = [&](const r1::ServerReflectionRequest& req) {
+    r1::ServerReflectionResponse resp;
+    EXPECT_TRUE(stream->Write(req));
+    EXPECT_TRUE(stream->Read(&resp));
+    EXPECT_EQ(resp.original_request().SerializeAsString(), req.SerializeAsString());
+    return resp;
+  };
+  r1::ServerReflectionRequest req;
+  req.set_host("example:1");
+  req.set_file_by_filename("grancyl/v1/grancyl.proto");
+  auto resp = ask(req);
+  EXPECT_EQ(resp.valid_host(), "example:1");
+  google::protobuf::DescriptorPool pool;
   for (const auto& bytes : resp.file_descriptor_response().file_descriptor_proto()) {
     google::protobuf::FileDescriptorProto fd;
     ASSERT_TRUE(fd.ParseFromString(bytes));
-    files.insert(fd.name());
+    ASSERT_NE(pool.BuildFile(fd), nullptr) << fd.name() << ": imports must come first";
   }
-  EXPECT_TRUE(files.count("grancyl/v1/grancyl.proto"));
-  EXPECT_TRUE(files.count("google/protobuf/timestamp.proto"));
+  const auto* service = pool.FindServiceByName("grancyl.v1.Grancyl");
+  ASSERT_NE(service, nullptr);
+  // Every method the daemon's own descriptor has, with the same request and response types.
+  const auto* linked = v1::RunInfo::descriptor()->file()->FindServiceByName("Grancyl");
+  ASSERT_NE(linked, nullptr);
+  ASSERT_EQ(service->method_count(), linked->method_count());
+  for (int i = 0; i < linked->method_count(); ++i) {
+    const auto* m = service->FindMethodByName(linked->method(i)->name());
+    ASSERT_NE(m, nullptr) << linked->method(i)->name();
+    EXPECT_EQ(m->input_type()->full_name(), linked->method(i)->input_type()->full_name());
+    EXPECT_EQ(m->output_type()->full_name(), linked->method(i)->output_type()->full_name());
+    EXPECT_EQ(m->server_streaming(), linked->method(i)->server_streaming());
+  }
+  ASSERT_NE(service->FindMethodByName("SubmitRun"), nullptr);
+  EXPECT_EQ(service->FindMethodByName("SubmitRun")->input_type()->full_name(),
+            "grancyl.v1.SubmitRunRequest");
+  // A method and a message find the same file.
+  for (const std::string symbol : {"grancyl.v1.Grancyl.SubmitRun", "grancyl.v1.RunInfo"}) {
+    req.set_file_containing_symbol(symbol);
+    resp = ask(req);
+    ASSERT_TRUE(resp.has_file_descriptor_response()) << symbol;
+    google::protobuf::FileDescriptorProto last;
+    const auto& files = resp.file_descriptor_response().file_descriptor_proto();
+    ASSERT_TRUE(last.ParseFromString(files[files.size() - 1]));
+    EXPECT_EQ(last.name(), "grancyl/v1/grancyl.proto") << symbol;
+  }
+  // Unknown names: NOT_FOUND in the stream, which goes on.
+  req.set_file_containing_symbol("grancyl.v1.NoSuchThing");
+  resp = ask(req);
+  EXPECT_EQ(resp.error_response().error_code(), static_cast<int>(grpc::StatusCode::NOT_FOUND));
+  EXPECT_NE(resp.error_response().error_message().find("grancyl.v1.NoSuchThing"),
+            std::string::npos);
+  req.set_file_by_filename("no/such.proto");
+  EXPECT_EQ(ask(req).error_response().error_code(), static_cast<int>(grpc::StatusCode::NOT_FOUND));
+  req.mutable_file_containing_extension()->set_containing_type("grancyl.v1.RunInfo");
+  req.mutable_file_containing_extension()->set_extension_number(1000);
+  EXPECT_EQ(ask(req).error_response().error_code(), static_cast<int>(grpc::StatusCode::NOT_FOUND));
+  req.set_all_extension_numbers_of_type("grancyl.v1.RunInfo");  // proto3: none
+  resp = ask(req);
+  ASSERT_TRUE(resp.has_all_extension_numbers_response());
+  EXPECT_EQ(resp.all_extension_numbers_response().base_type_name(), "grancyl.v1.RunInfo");
+  EXPECT_EQ(resp.all_extension_numbers_response().extension_number_size(), 0);
+  req.set_all_extension_numbers_of_type("grancyl.v1.Nope");
+  EXPECT_EQ(ask(req).error_response().error_code(), static_cast<int>(grpc::StatusCode::NOT_FOUND));
+  req.Clear();  // asks nothing
+  EXPECT_EQ(ask(req).error_response().error_code(),
+            static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
   stream->WritesDone();
   EXPECT_TRUE(stream->Finish().ok());
 }

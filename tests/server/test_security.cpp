@@ -10,6 +10,7 @@
 
 #include "grancyld_fixture.hpp"
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "grpc/reflection/v1/reflection.grpc.pb.h"
 #include "reflection_list.grpc.pb.h"
 #include "test_pki.hpp"
 
@@ -59,18 +60,34 @@ grpc::Status watch_events_status(v1::Grancyl::Stub& stub, const std::string& tok
   return reader->Finish();
 }
 
+// One list_services on reflection protocol Refl (a namespace's ServerReflection service).
+template <class Refl, class Request, class Response>
 grpc::Status reflection_status(const std::shared_ptr<grpc::Channel>& ch, const std::string& token) {
-  auto refl = grpc::reflection::v1alpha::ServerReflection::NewStub(ch);
+  auto refl = Refl::NewStub(ch);
   auto ctx = ctx_with(token);
   auto stream = refl->ServerReflectionInfo(ctx.get());
-  grpc::reflection::v1alpha::ServerReflectionRequest req;
+  Request req;
   req.set_list_services("");
-  grpc::reflection::v1alpha::ServerReflectionResponse resp;
+  Response resp;
   const bool got = stream->Write(req) && stream->Read(&resp);
   stream->WritesDone();
   const grpc::Status st = stream->Finish();
   if (st.ok() && !got) return {grpc::StatusCode::UNKNOWN, "no reflection answer"};
   return st;
+}
+
+grpc::Status reflection_v1alpha_status(const std::shared_ptr<grpc::Channel>& ch,
+                                       const std::string& token) {
+  namespace r = grpc::reflection::v1alpha;
+  return reflection_status<r::ServerReflection, r::ServerReflectionRequest,
+                           r::ServerReflectionResponse>(ch, token);
+}
+
+grpc::Status reflection_v1_status(const std::shared_ptr<grpc::Channel>& ch,
+                                  const std::string& token) {
+  namespace r = grpc::reflection::v1;
+  return reflection_status<r::ServerReflection, r::ServerReflectionRequest,
+                           r::ServerReflectionResponse>(ch, token);
 }
 
 bool serving(const std::shared_ptr<grpc::Channel>& ch) {
@@ -143,9 +160,15 @@ TEST_F(SecurityTest, TlsWithTokens) {
     auto ctx3 = ctx_with("");
     EXPECT_EQ(stub_->GetRun(ctx3.get(), g, &info).error_code(), grpc::StatusCode::UNAUTHENTICATED);
   }
-  // Reflection is no way around the token (the interceptor cancels the call).
-  EXPECT_FALSE(reflection_status(daemon_->channel(), "").ok());
-  EXPECT_TRUE(reflection_status(daemon_->channel(), kToken1).ok());
+  // Reflection is no way around the token: v1alpha's call is cancelled (by the interceptor),
+  // v1's answered UNAUTHENTICATED (by its handler), as grancyl.v1's calls are.
+  EXPECT_FALSE(reflection_v1alpha_status(daemon_->channel(), "").ok());
+  EXPECT_TRUE(reflection_v1alpha_status(daemon_->channel(), kToken1).ok());
+  EXPECT_EQ(reflection_v1_status(daemon_->channel(), "").error_code(),
+            grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(reflection_v1_status(daemon_->channel(), "not-a-token").error_code(),
+            grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_TRUE(reflection_v1_status(daemon_->channel(), kToken1).ok());
 
   // A plaintext client gets nowhere; nor does TLS with another CA.
   auto plain = v1::Grancyl::NewStub(
@@ -188,8 +211,11 @@ TEST_F(SecurityTest, TokensOverPlaintext) {
   EXPECT_EQ(list_runs(*stub_, "").error_code(), grpc::StatusCode::UNAUTHENTICATED);
   EXPECT_EQ(list_runs(*stub_, "nope").error_code(), grpc::StatusCode::UNAUTHENTICATED);
   EXPECT_TRUE(list_runs(*stub_, kToken2).ok());
-  EXPECT_FALSE(reflection_status(daemon_->channel(), "").ok());
-  EXPECT_TRUE(reflection_status(daemon_->channel(), kToken2).ok());
+  EXPECT_FALSE(reflection_v1alpha_status(daemon_->channel(), "").ok());
+  EXPECT_TRUE(reflection_v1alpha_status(daemon_->channel(), kToken2).ok());
+  EXPECT_EQ(reflection_v1_status(daemon_->channel(), "").error_code(),
+            grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_TRUE(reflection_v1_status(daemon_->channel(), kToken2).ok());
   // Many refusals in a row: logged, but rate-limited, and still never a token.
   for (int i = 0; i < 60; ++i) list_runs(*stub_, "wrong-" + std::to_string(i));
   const std::string log = daemon_->log();
