@@ -3,6 +3,7 @@
 # same run, 1 and 2 cores. Prints ns per particle-step for both and the ratio.
 #   bench/compare_lammps.sh [BUILD_DIR]      (NRUN=steps timed, default 3000)
 set -euo pipefail
+case "${1:-}" in -h|--help) sed -n "2,4p" "$0" | sed "s/^# \{0,1\}//"; exit 0 ;; esac
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=$(cd "${1:-$ROOT/build}" && pwd)
 PEER=${PEER:-$ROOT/../shared/peers/lammps}

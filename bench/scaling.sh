@@ -3,6 +3,7 @@
 # Prints ns per particle-step for each; the issue asks for all four within 1.3x of each other.
 #   bench/scaling.sh [BUILD_DIR] [THREADS]
 set -euo pipefail
+case "${1:-}" in -h|--help) sed -n "2,4p" "$0" | sed "s/^# \{0,1\}//"; exit 0 ;; esac
 BUILD=$(cd "${1:-build}" && pwd)
 T=${2:-1}
 STEPS=${STEPS:-600}

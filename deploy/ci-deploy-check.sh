@@ -9,6 +9,7 @@
 #   cancel, SIGTERM again.
 # Also `systemd-analyze verify`s deploy/grancyld.service when systemd-analyze exists.
 # Loopback traffic only; every step has a time limit. Exit status 0 when everything passed.
+#   deploy/ci-deploy-check.sh      (no arguments; settings in the environment)
 #
 # Environment:
 #   SKIP_APT=1        do not run install-deps.sh (the packages are already there)
@@ -23,7 +24,7 @@
 #                     check with `list`)
 #   KEEP=1            keep the temporary work dir (logs, data dir) for inspection
 set -euo pipefail
-case "${1:-}" in -h|--help) sed -n "2,24p" "$0" | sed "s/^# \{0,1\}//"; exit 0 ;; esac
+case "${1:-}" in -h|--help) sed -n "2,25p" "$0" | sed "s/^# \{0,1\}//"; exit 0 ;; esac
 
 here=$(cd "$(dirname "$0")" && pwd)
 src=$(cd "$here/.." && pwd)

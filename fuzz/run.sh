@@ -6,6 +6,7 @@
 # oom-*); copy a reproducer to tests/fuzz/corpus/<kind>/found-<what>... once it is fixed, or to
 # tests/fuzz/corpus/open-issues/<kind>/ while it is not (see docs/reliability.md).
 set -euo pipefail
+case "${1:-}" in -h|--help) sed -n "2,7p" "$0" | sed "s/^# \{0,1\}//"; exit 0 ;; esac
 build=${1:?usage: fuzz/run.sh BUILD_DIR [SECONDS] [TARGET...]}
 seconds=${2:-60}
 shift $(( $# > 1 ? 2 : 1 ))

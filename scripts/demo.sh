@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Installs what is needed (Debian 12, apt-get), builds, starts grancyld on loopback, submits the
 # quick scene with grancyl-client, shows its progress and writes its plots to ./quick-results.
+#   scripts/demo.sh   (environment: SKIP_APT=1 packages installed, BUILD dir, OUT dir, SCENE file)
 set -euo pipefail
-case "${1:-}" in -h|--help) sed -n "2,3p" "$0" | sed "s/^# \{0,1\}//"; exit 0 ;; esac
+case "${1:-}" in -h|--help) sed -n "2,4p" "$0" | sed "s/^# \{0,1\}//"; exit 0 ;; esac
 cd "$(dirname "$0")/.."
 BUILD=${BUILD:-build}
 OUT=${OUT:-quick-results}

@@ -25,6 +25,18 @@ if(TARGET grancyl)
   endforeach()
 endif()
 
+# --help: every program built here and every script under bench/ deploy/ fuzz/ scripts/
+# validation/ (found by the test itself).
+set(_help_programs)
+foreach(program grancyl grancyld grancyl-client grancyl-render bench_drum bench_accuracy
+        bench_stability bench_render)
+  list(APPEND _help_programs $<$<TARGET_EXISTS:${program}>:$<TARGET_FILE:${program}>>)
+endforeach()
+add_test(NAME everything_takes_help
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/everything_takes_help.sh ${PROJECT_SOURCE_DIR}
+                 ${_help_programs})
+set_tests_properties(everything_takes_help PROPERTIES LABELS unit TIMEOUT 300)
+
 # Style: every C/C++ file as the root .clang-format lays it out. Only with clang-format 14
 # (Debian 12's), the version the tree is formatted with: others lay out a few constructs
 # differently.

@@ -1,7 +1,7 @@
 # Fails when a C/C++ source under the project's code directories differs from what
 # clang-format makes of it with the root .clang-format (the style the brief asks for).
 # Run by ctest as `style.clang_format`: cmake -DCLANG_FORMAT=... -DSOURCE_DIR=... -P this.
-set(dirs apps bench client engine fuzz render server tests)
+set(dirs apps bench client engine fuzz plot render server tests)
 set(files "")
 foreach(d ${dirs})
   file(GLOB_RECURSE found "${SOURCE_DIR}/${d}/*.cpp" "${SOURCE_DIR}/${d}/*.hpp"
