@@ -21,7 +21,10 @@ include(CTest)
 
 add_compile_options(-Wall -Wextra)
 if(GRANCYL_NATIVE)
-  add_compile_options(-march=native)
+  # Without -ffp-contract=off GCC would fuse a*b+c into FMAs wherever the machine has them
+  # (the kernels already forbid it): a native build's trajectory would part bitwise from the
+  # portable build's, and a checkpoint moved between them would continue differently.
+  add_compile_options(-march=native -ffp-contract=off)
 endif()
 
 find_package(OpenMP REQUIRED COMPONENTS CXX)
