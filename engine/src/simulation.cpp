@@ -246,7 +246,12 @@ void Simulation::Impl::build_lists_from(const std::vector<double>& rx,
     auto& cap = cap_parts[t];
     wall.clear();
     cap.clear();
-    for (std::size_t i = n * t / nt; i < n * (t + 1) / nt; ++i) {
+    // Room for the whole block at once: a bed that shifts towards the wall must not make a
+    // later rebuild allocate (no allocation in the step loop).
+    const std::size_t begin = n * t / nt, end = n * (t + 1) / nt;
+    if (wall.capacity() < end - begin) wall.reserve(end - begin);
+    if (cap.capacity() < end - begin) cap.reserve(end - begin);
+    for (std::size_t i = begin; i < end; ++i) {
       const double reach = wall_reach(p.diameter[i]) + margin;
       const double rho = std::sqrt(rx[i] * rx[i] + ry[i] * ry[i]);
       if (R - rho < reach) {
@@ -263,6 +268,8 @@ void Simulation::Impl::build_lists_from(const std::vector<double>& rx,
   }
   wall_list.clear();
   cap_list.clear();
+  if (wall_list.capacity() < n) wall_list.reserve(n);
+  if (cap_list.capacity() < n) cap_list.reserve(n);
   for (int t = 0; t < threads; ++t) {
     wall_list.insert(wall_list.end(), wall_parts[t].begin(), wall_parts[t].end());
     cap_list.insert(cap_list.end(), cap_parts[t].begin(), cap_parts[t].end());

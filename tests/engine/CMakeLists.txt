@@ -8,6 +8,15 @@ foreach(t test_contact_law test_observables test_simulation test_neighbour_list 
     gtest_discover_tests(${t} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
   endif()
 endforeach()
+# No allocation in the step loop: an executable of its own, as it replaces operator new.
+# OMP_WAIT_POLICY=PASSIVE: two OpenMP threads spinning at every barrier while another test
+# holds the other core take minutes for seconds' work (scripts/test.sh sets it for all tests).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_step_allocations.cpp)
+  add_executable(test_step_allocations test_step_allocations.cpp)
+  target_link_libraries(test_step_allocations PRIVATE grancyl_engine GTest::gtest_main)
+  gtest_discover_tests(test_step_allocations PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60
+                       ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+endif()
 
 # Scene files (TOML): parsing, validation, round trip and the example scenes.
 if(TARGET grancyl_scene_file)
