@@ -5,7 +5,9 @@ find_package(PNG REQUIRED)
 
 if(TARGET grancyl_client_core)
   add_executable(test_client_units test_client_units.cpp)
-  target_link_libraries(test_client_units PRIVATE grancyl_client_core PNG::PNG GTest::gtest_main)
+  # grancyl_engine: only for default_scene(), against which the client's own defaults are checked.
+  target_link_libraries(test_client_units PRIVATE grancyl_client_core grancyl_engine PNG::PNG
+                        GTest::gtest_main)
   gtest_discover_tests(test_client_units PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
   add_executable(test_client_connection test_client_connection.cpp)

@@ -11,6 +11,7 @@
 #include "exit_codes.hpp"
 #include "fetch_plan.hpp"
 #include "frame_decode.hpp"
+#include "grancyl/scene.hpp"
 #include "json_text.hpp"
 #include "plot_data.hpp"
 #include "progress.hpp"
@@ -285,6 +286,19 @@ TEST(ClientScene, Geometry) {
   EXPECT_DOUBLE_EQ(g.radial_bin, 0.5);
   EXPECT_DOUBLE_EQ(g.axial_bin, 2.5);  // default
   EXPECT_THROW(gc::scene_geometry("[drum\n"), std::runtime_error);
+}
+
+// The client reads scenes without the engine's parser, so it keeps its own copy of the few
+// defaults it needs; this test (which may link the engine, the client may not) keeps them equal.
+TEST(ClientScene, DefaultsAreTheEngines) {
+  const auto g = gc::scene_geometry("name = \"x\"\n");
+  const grancyl::Scene s = grancyl::default_scene();
+  EXPECT_EQ(g.drum_diameter, s.drum.diameter);
+  EXPECT_EQ(g.drum_length, s.drum.length);
+  EXPECT_EQ(g.axial_bin, s.output.axial_bin);
+  EXPECT_EQ(g.radial_bin, s.output.radial_bin);
+  EXPECT_EQ(g.b, s.fill.b);
+  EXPECT_EQ(g.periodic, s.drum.periodic);
 }
 
 TEST(ClientFrames, DecodesBothEncodings) {
