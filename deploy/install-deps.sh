@@ -19,8 +19,10 @@ set -eu
 # Build: what the CMakeLists find_package / pkg_check_modules / find_program (libssl-dev:
 # SHA-256 digests in server/; grpc++_reflection ships in libgrpc++-dev). Test: GTest/GMock,
 # python3 with h5py and numpy (tests/io and the validation script scripts/test.sh runs, on
-# /usr/bin/python3), openssl (the TLS tests make their certificates with it, and skip
-# without it); git puts the commit into the build id stored in every HDF5 file.
+# /usr/bin/python3), python3-grpcio and python3-protobuf (a generic gRPC client in another
+# language drives grancyld from reflection alone), openssl (the TLS tests make their
+# certificates with it, and skip without it); git puts the commit into the build id stored in
+# every HDF5 file.
 # libeigen3-dev and libbenchmark-dev are part of the project's declared dependency set.
 BUILD_PACKAGES="
 cmake g++ make pkg-config
@@ -29,7 +31,7 @@ libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
 libhdf5-dev libspdlog-dev libssl-dev libsqlite3-dev libpng-dev
 libcli11-dev libtomlplusplus-dev
 libgtest-dev libgmock-dev libbenchmark-dev
-python3 python3-h5py python3-numpy openssl git
+python3 python3-h5py python3-numpy python3-grpcio python3-protobuf openssl git
 "
 # Nice to have: more HDF5 readers for tests/io (MDAnalysis, XDMF) and the style test
 # (clang-format 14), each skipped when absent.

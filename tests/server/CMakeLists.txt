@@ -40,6 +40,20 @@ target_compile_definitions(test_grancyld PRIVATE GRANCYLD_PATH="$<TARGET_FILE:gr
 add_dependencies(test_grancyld grancyld)
 gtest_discover_tests(test_grancyld PROPERTIES LABELS integration TIMEOUT 300 DISCOVERY_TIMEOUT 60)
 
+# A generic gRPC client in another language: Python's grpcio and protobuf, grancyl's messages
+# built from server reflection alone (deploy/install-deps.sh installs both packages).
+execute_process(COMMAND /usr/bin/python3 -c "import grpc, google.protobuf"
+                RESULT_VARIABLE _py_grpc OUTPUT_QUIET ERROR_QUIET)
+if(_py_grpc EQUAL 0)
+  add_test(NAME grancyld.generic_python_client
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/generic_client.py
+                   $<TARGET_FILE:grancyld> $<TARGET_FILE:protobuf::protoc> ${PROJECT_SOURCE_DIR}/proto)
+  set_tests_properties(grancyld.generic_python_client PROPERTIES LABELS integration TIMEOUT 300)
+else()
+  message(STATUS "grancyld.generic_python_client: skipped (/usr/bin/python3 lacks grpc or "
+                 "google.protobuf: apt-get install python3-grpcio python3-protobuf)")
+endif()
+
 # Hardening (docs/reliability.md): access control and names, limits, faults, load. Each is its
 # own executable so that ctest can run them in parallel and time them separately.
 foreach(t security limits faults load)
