@@ -21,10 +21,14 @@ include(CTest)
 
 add_compile_options(-Wall -Wextra)
 if(GRANCYL_NATIVE)
-  # Without -ffp-contract=off GCC would fuse a*b+c into FMAs wherever the machine has them
-  # (the kernels already forbid it): a native build's trajectory would part bitwise from the
-  # portable build's, and a checkpoint moved between them would continue differently.
-  add_compile_options(-march=native -ffp-contract=off)
+  add_compile_options(-march=native)
+endif()
+# Without -ffp-contract=off GCC fuses a*b+c into FMAs wherever the target has them (the
+# kernels forbid it themselves): a native or non-x86 build's trajectory would part bitwise
+# from the portable x86-64 build's, and a checkpoint moved between them continue differently.
+# Portable x86-64 code has no FMA, so it is left as it was.
+if(GRANCYL_NATIVE OR NOT CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  add_compile_options(-ffp-contract=off)
 endif()
 
 find_package(OpenMP REQUIRED COMPONENTS CXX)

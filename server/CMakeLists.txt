@@ -20,11 +20,13 @@ add_library(grancyld_core STATIC
   grpc_service.cpp
   ids.cpp
   proto_convert.cpp
-  reflection_v1.cpp
   run_manager.cpp
   run_registry.cpp
   run_state.cpp
   scene_convert.cpp)
+if(GRANCYL_OWN_REFLECTION_V1)
+  target_sources(grancyld_core PRIVATE reflection_v1.cpp)
+endif()
 target_include_directories(grancyld_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(grancyld_core PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(grancyld_core

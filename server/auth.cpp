@@ -68,8 +68,12 @@ TokenAuth::TokenAuth(const std::vector<std::string>& tokens) {
 }
 
 bool TokenAuth::checked_by_handler(std::string_view method) {
-  return method.starts_with("/grancyl.v1.Grancyl/") ||
-         method.starts_with("/grpc.reflection.v1.ServerReflection/");
+  if (method.starts_with("/grancyl.v1.Grancyl/")) return true;
+#if GRANCYL_OWN_REFLECTION_V1
+  // Ours (server/reflection_v1.cpp), not gRPC's: that one the interceptor checks.
+  if (method == "/grpc.reflection.v1.ServerReflection/ServerReflectionInfo") return true;
+#endif
+  return false;
 }
 
 bool TokenAuth::exempt(std::string_view method) {

@@ -21,7 +21,9 @@
 #include "config.hpp"
 #include "grpc/health/v1/health.pb.h"
 #include "grpc_service.hpp"
+#if GRANCYL_OWN_REFLECTION_V1
 #include "reflection_v1.hpp"
+#endif
 #include "run_manager.hpp"
 #include "run_registry.hpp"
 
@@ -106,12 +108,14 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
   // nothing would pull health.pb.cc out of the static library; naming one of its types links it,
   // and with it the descriptor that reflection serves (grpcurl describes and calls from that).
   (void)grpc::health::v1::HealthCheckRequest::descriptor();
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();  // v1alpha
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();  // v1alpha (and v1 from gRPC 1.60)
+#if GRANCYL_OWN_REFLECTION_V1
   gs::ReflectionV1Service reflection_v1(
       {grancyl::v1::Grancyl::service_full_name(), "grpc.health.v1.Health",
        grpc::reflection::v1::ServerReflection::service_full_name(),
        "grpc.reflection.v1alpha.ServerReflection"},
       auth);
+#endif
   grpc::ServerBuilder builder;
   int port = 0;
   builder.AddListeningPort(cfg.listen, creds, &port);
@@ -119,7 +123,9 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
   // share it, the kernel handing each connection to either: refuse the port instead.
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   builder.RegisterService(&service);
+#if GRANCYL_OWN_REFLECTION_V1
   builder.RegisterService(&reflection_v1);
+#endif
   builder.SetMaxReceiveMessageSize(cfg.max_receive_message_bytes);  // scenes with particle lists
   builder.SetMaxSendMessageSize(cfg.max_send_message_bytes);
   if (cfg.keepalive > 0) {

@@ -12,16 +12,17 @@ namespace {
 namespace pb = google::protobuf;
 namespace refl = grpc::reflection::v1;
 
-// The file and every file it imports, each once, imports first: a client builds its own
-// descriptor pool from these alone (it cannot know which files it already has).
+// The file first, then every file it imports, each once (the order gRPC's own servers use:
+// grpcurl takes the first file as the answer and looks the symbol up in it). A client builds
+// its own descriptor pool from these alone.
 void add_with_imports(const pb::FileDescriptor* file, std::set<std::string>& sent,
                       refl::FileDescriptorResponse& out) {
   if (!sent.insert(file->name()).second) return;
-  for (int i = 0; i < file->dependency_count(); ++i)
-    add_with_imports(file->dependency(i), sent, out);
   pb::FileDescriptorProto proto;
   file->CopyTo(&proto);
   proto.SerializeToString(out.add_file_descriptor_proto());
+  for (int i = 0; i < file->dependency_count(); ++i)
+    add_with_imports(file->dependency(i), sent, out);
 }
 
 void set_error(refl::ServerReflectionResponse& r, grpc::StatusCode code, const std::string& msg) {

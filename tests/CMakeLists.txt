@@ -25,8 +25,8 @@ if(TARGET grancyl)
   endforeach()
 endif()
 
-# --help: every program built here and every script under bench/ deploy/ fuzz/ scripts/
-# validation/ (found by the test itself).
+# --help: every program built here and every script directly in bench/ deploy/ fuzz/
+# scripts/ validation/ (found by the test itself).
 set(_help_programs)
 foreach(program grancyl grancyld grancyl-client grancyl-render bench_drum bench_accuracy
         bench_stability bench_render)
@@ -34,7 +34,8 @@ foreach(program grancyl grancyld grancyl-client grancyl-render bench_drum bench_
 endforeach()
 add_test(NAME everything_takes_help
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/everything_takes_help.sh ${PROJECT_SOURCE_DIR}
-                 ${_help_programs})
+                 ${_help_programs}
+         COMMAND_EXPAND_LISTS)  # a program not built adds no (empty) argument
 set_tests_properties(everything_takes_help PROPERTIES LABELS unit TIMEOUT 300)
 
 # Style: every C/C++ file as the root .clang-format lays it out. Only with clang-format 14

@@ -1,7 +1,7 @@
 #!/bin/sh
 # Every program and script a user may run answers --help: exit 0, a text that names it, and
 # nothing else done (a script that took --help for an argument could start a build or an
-# apt-get). Scripts are found by their .sh name under the user-facing directories, so a new
+# apt-get). Scripts are found by their .sh name directly in the user-facing directories, so a new
 # one is covered without being listed here; they must handle -h|--help before doing anything.
 #   tests/everything_takes_help.sh SOURCE_DIR [PROGRAM...]
 set -eu
@@ -33,7 +33,10 @@ for script in "$src"/bench/*.sh "$src"/deploy/*.sh "$src"/fuzz/*.sh "$src"/scrip
   check "$rel" "$base" bash "$script"
 done
 for program in "$@"; do
-  check "$(basename "$program")" "$(basename "$program")" "$program"
+  [ -n "$program" ] || continue  # a program this build leaves out
+  name=$(basename "$program")
+  # Absolute: check runs it from the scratch directory.
+  check "$name" "$name" "$(cd "$(dirname "$program")" && pwd)/$name"
 done
 [ "$fail" -eq 0 ] && echo ok
 exit "$fail"

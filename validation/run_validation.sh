@@ -11,8 +11,12 @@ PY=${GRANCYL_VALIDATION_PYTHON:-/usr/bin/python3}
 case "${1:-}" in
   -h|--help)
     sed -n "2,7p" "$0" | sed "s/^# \{0,1\}//"
-    printf '\nThe options of validation/run_validation.py:\n'
-    exec "$PY" validation/run_validation.py --help ;;
+    if "$PY" -c 'import h5py, numpy' 2>/dev/null; then
+      printf '\nThe options of validation/run_validation.py:\n'
+      exec "$PY" validation/run_validation.py --help
+    fi
+    printf '\n(%s lacks h5py/numpy: apt-get install python3-h5py python3-numpy)\n' "$PY"
+    exit 0 ;;
 esac
 if ! "$PY" -c 'import h5py, numpy' 2>/dev/null; then
   echo "run_validation.sh: $PY lacks h5py/numpy (apt-get install python3-h5py python3-numpy)" >&2

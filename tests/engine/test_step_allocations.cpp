@@ -1,7 +1,9 @@
 // "No allocation in the step loop": once a run has warmed up (its buffers sized, with
 // headroom, by the first neighbour-list builds), steps allocate nothing from the heap, the
 // list rebuilds among them included. Counted by replacing the global operator new for this
-// executable; any allocation on any thread (OpenMP's workers too) while counting counts.
+// executable: any C++ allocation on any thread (OpenMP's workers too) while counting counts;
+// malloc called from C code (libgomp's own) is not seen. The engine has no over-aligned types,
+// so the aligned forms, left to the library, are not used.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -105,10 +107,10 @@ TEST(StepLoop, WarmStepsAllocateNothingInEveryKernelVariant) {
 TEST(StepLoop, TheCounterSeesAnAllocation) {
   allocations = 0;
   counting = true;
-  auto* v = new std::vector<double>(100);
+  void* p = ::operator new(64);  // called directly: a new-expression may be elided (C++14)
   counting = false;
-  delete v;
-  EXPECT_EQ(allocations.load(), 2);  // the vector object and its buffer
+  ::operator delete(p);
+  EXPECT_EQ(allocations.load(), 1);
 }
 
 }  // namespace

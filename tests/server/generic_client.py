@@ -65,15 +65,29 @@ class Reflected:
         listed = list(info(iter([refl.ServerReflectionRequest(list_services="")]), timeout=10))
         self.services = [s.name for s in listed[0].list_services_response.service]
         asks = [refl.ServerReflectionRequest(file_containing_symbol=s) for s in self.services]
-        added = set()
+        files = {}
         for answer in info(iter(asks), timeout=10):
+            symbol = answer.original_request.file_containing_symbol
             check(answer.WhichOneof("message_response") == "file_descriptor_response",
-                  f"reflection describes {answer.original_request.file_containing_symbol}")
-            for raw in answer.file_descriptor_response.file_descriptor_proto:
-                fd = descriptor_pb2.FileDescriptorProto.FromString(raw)
-                if fd.name not in added:  # imports come first, so each builds on the ones before
-                    self.pool.Add(fd)
-                    added.add(fd.name)
+                  f"reflection describes {symbol}")
+            protos = [descriptor_pb2.FileDescriptorProto.FromString(raw)
+                      for raw in answer.file_descriptor_response.file_descriptor_proto]
+            # The defining file first, as grpcurl expects, then the files it imports.
+            check(bool(protos) and symbol.startswith(protos[0].package + "."),
+                  f"the first file of {symbol}'s answer defines it")
+            files.update((fd.name, fd) for fd in protos)
+        added = set()
+
+        def add(name):  # imports before the files that use them
+            if name in added:
+                return
+            for dep in files[name].dependency:
+                add(dep)
+            self.pool.Add(files[name])
+            added.add(name)
+
+        for name in files:
+            add(name)
 
     def message(self, name):
         return GetMessageClass(self.pool.FindMessageTypeByName(name))

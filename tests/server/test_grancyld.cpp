@@ -1,6 +1,7 @@
 // Integration tests: a real grancyld on 127.0.0.1, driven through the generated stubs.
 // Scenes are tiny (D = 10, L = 8, 200 particles) so a run takes about a second.
 #include <google/protobuf/descriptor.pb.h>
+#include <google/protobuf/descriptor_database.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
@@ -14,7 +15,9 @@
 #include "grancyl/v1/grancyl.grpc.pb.h"
 #include "grancyld_fixture.hpp"
 #include "grpc/health/v1/health.grpc.pb.h"
+#if GRANCYL_OWN_REFLECTION_V1  // else gRPC serves v1, and may not install its stubs
 #include "grpc/reflection/v1/reflection.grpc.pb.h"
+#endif
 #include "reflection_list.grpc.pb.h"
 
 namespace {
@@ -63,14 +66,16 @@ void check_reflection(const std::shared_ptr<grpc::Channel>& channel) {
   req.set_file_containing_symbol("grancyl.v1.Grancyl");
   ASSERT_TRUE(stream->Write(req));
   ASSERT_TRUE(stream->Read(&resp));
-  std::set<std::string> files;
+  std::vector<std::string> files;
   for (const auto& bytes : resp.file_descriptor_response().file_descriptor_proto()) {
     google::protobuf::FileDescriptorProto fd;
     ASSERT_TRUE(fd.ParseFromString(bytes));
-    files.insert(fd.name());
+    files.push_back(fd.name());
   }
-  EXPECT_TRUE(files.count("grancyl/v1/grancyl.proto"));
-  EXPECT_TRUE(files.count("google/protobuf/timestamp.proto"));
+  // The file that defines the symbol first: grpcurl takes the first file as the answer.
+  ASSERT_FALSE(files.empty());
+  EXPECT_EQ(files.front(), "grancyl/v1/grancyl.proto");
+  EXPECT_NE(std::find(files.begin(), files.end(), "google/protobuf/timestamp.proto"), files.end());
   stream->WritesDone();
   EXPECT_TRUE(stream->Finish().ok());
 }
@@ -136,10 +141,14 @@ TEST_F(GrancyldTest, HealthAndReflection) {
   namespace alpha = grpc::reflection::v1alpha;
   check_reflection<alpha::ServerReflection, alpha::ServerReflectionRequest,
                    alpha::ServerReflectionResponse>(daemon_->channel());
+#if GRANCYL_OWN_REFLECTION_V1
   namespace r1 = grpc::reflection::v1;
   check_reflection<r1::ServerReflection, r1::ServerReflectionRequest, r1::ServerReflectionResponse>(
       daemon_->channel());
+#endif
 }
+
+#if GRANCYL_OWN_REFLECTION_V1
 
 // What v1alpha's test messages do not have: by file name, by method, the errors, and a
 // descriptor pool built from the answers alone that knows every method and message.
@@ -161,12 +170,19 @@ TEST_F(GrancyldTest, ReflectionV1AnswersWhatGrpcurlAsks) {
   req.set_file_by_filename("grancyl/v1/grancyl.proto");
   auto resp = ask(req);
   EXPECT_EQ(resp.valid_host(), "example:1");
-  google::protobuf::DescriptorPool pool;
+  // The requested file first (grpcurl takes the first as the answer), then its imports.
+  google::protobuf::SimpleDescriptorDatabase db;
+  std::vector<std::string> names;
   for (const auto& bytes : resp.file_descriptor_response().file_descriptor_proto()) {
     google::protobuf::FileDescriptorProto fd;
     ASSERT_TRUE(fd.ParseFromString(bytes));
-    ASSERT_NE(pool.BuildFile(fd), nullptr) << fd.name() << ": imports must come first";
+    names.push_back(fd.name());
+    ASSERT_TRUE(db.Add(fd)) << fd.name();
   }
+  ASSERT_FALSE(names.empty());
+  EXPECT_EQ(names.front(), "grancyl/v1/grancyl.proto");
+  EXPECT_NE(std::find(names.begin(), names.end(), "google/protobuf/timestamp.proto"), names.end());
+  google::protobuf::DescriptorPool pool(&db);
   const auto* service = pool.FindServiceByName("grancyl.v1.Grancyl");
   ASSERT_NE(service, nullptr);
   // Every method the daemon's own descriptor has, with the same request and response types.
@@ -188,10 +204,11 @@ TEST_F(GrancyldTest, ReflectionV1AnswersWhatGrpcurlAsks) {
     req.set_file_containing_symbol(symbol);
     resp = ask(req);
     ASSERT_TRUE(resp.has_file_descriptor_response()) << symbol;
-    google::protobuf::FileDescriptorProto last;
+    google::protobuf::FileDescriptorProto first;
     const auto& files = resp.file_descriptor_response().file_descriptor_proto();
-    ASSERT_TRUE(last.ParseFromString(files[files.size() - 1]));
-    EXPECT_EQ(last.name(), "grancyl/v1/grancyl.proto") << symbol;
+    ASSERT_FALSE(files.empty()) << symbol;
+    ASSERT_TRUE(first.ParseFromString(files[0]));
+    EXPECT_EQ(first.name(), "grancyl/v1/grancyl.proto") << symbol;
   }
   // Unknown names: NOT_FOUND in the stream, which goes on.
   req.set_file_containing_symbol("grancyl.v1.NoSuchThing");
@@ -217,6 +234,7 @@ TEST_F(GrancyldTest, ReflectionV1AnswersWhatGrpcurlAsks) {
   stream->WritesDone();
   EXPECT_TRUE(stream->Finish().ok());
 }
+#endif  // GRANCYL_OWN_REFLECTION_V1
 
 TEST_F(GrancyldTest, InvalidRequestsMapToStatusCodes) {
   start_daemon();

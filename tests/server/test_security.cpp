@@ -10,7 +10,9 @@
 
 #include "grancyld_fixture.hpp"
 #include "grpc/health/v1/health.grpc.pb.h"
+#if GRANCYL_OWN_REFLECTION_V1
 #include "grpc/reflection/v1/reflection.grpc.pb.h"
+#endif
 #include "reflection_list.grpc.pb.h"
 #include "test_pki.hpp"
 
@@ -83,12 +85,14 @@ grpc::Status reflection_v1alpha_status(const std::shared_ptr<grpc::Channel>& ch,
                            r::ServerReflectionResponse>(ch, token);
 }
 
+#if GRANCYL_OWN_REFLECTION_V1
 grpc::Status reflection_v1_status(const std::shared_ptr<grpc::Channel>& ch,
                                   const std::string& token) {
   namespace r = grpc::reflection::v1;
   return reflection_status<r::ServerReflection, r::ServerReflectionRequest,
                            r::ServerReflectionResponse>(ch, token);
 }
+#endif
 
 bool serving(const std::shared_ptr<grpc::Channel>& ch) {
   auto health = grpc::health::v1::Health::NewStub(ch);
@@ -164,11 +168,13 @@ TEST_F(SecurityTest, TlsWithTokens) {
   // v1's answered UNAUTHENTICATED (by its handler), as grancyl.v1's calls are.
   EXPECT_FALSE(reflection_v1alpha_status(daemon_->channel(), "").ok());
   EXPECT_TRUE(reflection_v1alpha_status(daemon_->channel(), kToken1).ok());
+#if GRANCYL_OWN_REFLECTION_V1
   EXPECT_EQ(reflection_v1_status(daemon_->channel(), "").error_code(),
             grpc::StatusCode::UNAUTHENTICATED);
   EXPECT_EQ(reflection_v1_status(daemon_->channel(), "not-a-token").error_code(),
             grpc::StatusCode::UNAUTHENTICATED);
   EXPECT_TRUE(reflection_v1_status(daemon_->channel(), kToken1).ok());
+#endif
 
   // A plaintext client gets nowhere; nor does TLS with another CA.
   auto plain = v1::Grancyl::NewStub(
@@ -213,9 +219,11 @@ TEST_F(SecurityTest, TokensOverPlaintext) {
   EXPECT_TRUE(list_runs(*stub_, kToken2).ok());
   EXPECT_FALSE(reflection_v1alpha_status(daemon_->channel(), "").ok());
   EXPECT_TRUE(reflection_v1alpha_status(daemon_->channel(), kToken2).ok());
+#if GRANCYL_OWN_REFLECTION_V1
   EXPECT_EQ(reflection_v1_status(daemon_->channel(), "").error_code(),
             grpc::StatusCode::UNAUTHENTICATED);
   EXPECT_TRUE(reflection_v1_status(daemon_->channel(), kToken2).ok());
+#endif
   // Many refusals in a row: logged, but rate-limited, and still never a token.
   for (int i = 0; i < 60; ++i) list_runs(*stub_, "wrong-" + std::to_string(i));
   const std::string log = daemon_->log();
