@@ -21,7 +21,13 @@ add_library(grancyl_engine
   src/pair_kernel_avx2.cpp
   src/pair_kernel_avx512.cpp
   src/candidate_scan_avx512.cpp
-  src/simulation.cpp)
+  src/simulation.cpp
+  src/simulation_setup.cpp
+  src/simulation_lists.cpp
+  src/simulation_step.cpp
+  src/boundary_forces.cpp
+  src/simulation_checks.cpp
+  src/simulation_measures.cpp)
 add_library(grancyl::engine ALIAS grancyl_engine)
 target_include_directories(grancyl_engine PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

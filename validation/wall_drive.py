@@ -150,7 +150,7 @@ def lattice_contacts(ck):
 
 
 def wall_contacts(ck):
-    """The curved wall's contacts rebuilt as engine/src/simulation.cpp wall_forces() does:
+    """The curved wall's contacts rebuilt as engine/src/boundary_forces.cpp wall_forces() does:
     an image grain of the grain's diameter on the wall surface, moving with the wall."""
     if ck["par"].get("drum.wall") == "grains":
         return lattice_contacts(ck)

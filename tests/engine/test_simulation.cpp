@@ -493,7 +493,7 @@ TEST(Determinism, EveryInstructionSetGivesTheSameBits) {
 
 TEST(Determinism, PackingTheKernelRecordsWhileKickingGivesTheSameBits) {
   // Large drums pack the AVX-512 kernel's records during the first half kick, small ones in a
-  // pass of their own (simulation.cpp); GRANCYL_PACK_WHILE_KICKING forces either.
+  // pass of their own (simulation_setup.cpp); GRANCYL_PACK_WHILE_KICKING forces either.
   std::vector<std::unique_ptr<Simulation>> sims;
   for (const char* pack : {"0", "1"})
     for (int threads : {1, 2}) {
