@@ -21,6 +21,10 @@ add_library(grancyld_core STATIC
   ids.cpp
   proto_convert.cpp
   run_manager.cpp
+  run_outputs.cpp
+  run_queries.cpp
+  run_recovery.cpp
+  run_worker.cpp
   run_registry.cpp
   run_state.cpp
   scene_convert.cpp)

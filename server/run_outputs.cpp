@@ -1,0 +1,73 @@
+#include "run_outputs.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <numbers>
+#include <system_error>
+
+#include "grancyl/io/checkpoint.hpp"
+#include "grancyl/io/errors.hpp"
+
+namespace grancyl::server {
+namespace fs = std::filesystem;
+
+// A Frame of the state in a checkpoint (a run that finished right after a restart has taken
+// no sample of its own).
+std::shared_ptr<const Frame> frame_from_checkpoint(const fs::path& file) {
+  const SimulationState st = io::read_checkpoint_unchecked(file);
+  return std::make_shared<Frame>(
+      io::make_frame(st.particles, st.step, st.time, st.phase / (2 * std::numbers::pi)));
+}
+
+// A run without a checkpoint starts again from step 0. Whatever an earlier attempt that was
+// killed before its first checkpoint appended to the time series and the snapshots must go,
+// or its rows at step 0 would stay in front of the new ones.
+void discard_outputs_without_checkpoint(const fs::path& dir) {
+  std::error_code ec;
+  for (const auto& f : fs::directory_iterator(dir / "checkpoints", ec)) {
+    const std::string name = f.path().filename().string();
+    if (name.starts_with("ckpt-") && name.ends_with(".h5")) return;
+  }
+  for (const char* name : {"timeseries.h5", "snapshots.h5", "snapshots.h5.xmf"}) {
+    if (fs::remove(dir / name, ec))
+      spdlog::info("{}: removed {} of an attempt without a checkpoint", dir.string(), name);
+  }
+}
+
+// An output file a crash left damaged, so that RunDriver cannot reopen it, is moved to
+// "<file>.damaged" (or .damaged.2, ...: io::damaged_name, as the time series writer does) and the
+// run continues with a new one; checkpoints and the scene are never touched. Returns what was done,
+// or nullopt if `file` is not such an output.
+std::optional<std::string> set_aside_damaged_output(const fs::path& dir, const fs::path& file) {
+  const std::string name = file.filename().string();
+  if (file.parent_path().lexically_normal() != dir.lexically_normal() ||
+      (name != "snapshots.h5" && name != "timeseries.h5"))
+    return std::nullopt;
+  std::error_code ec;
+  const fs::path aside = io::damaged_name(file);
+  fs::rename(file, aside, ec);
+  if (ec) return std::nullopt;
+  fs::remove(fs::path(file.string() + ".xmf"), ec);
+  return name + " is damaged (most likely by a daemon that stopped mid-write); moved to " +
+         aside.filename().string() +
+         " (the frames and rows written before are in it), continuing with a new file";
+}
+
+// A write error of the environment (space, permissions, the device) rather than of a file.
+bool environment_error(const std::string& error) {
+  for (const char* env : {"disk full", "No space left", "Permission denied",
+                          "Read-only file system", "Disk quota exceeded", "Input/output error"})
+    if (error.find(env) != std::string::npos) return true;
+  return false;
+}
+
+// The output file ("snapshots.h5", "timeseries.h5") a RunDriver write error names, if the
+// error is the file's own (damage) rather than the environment's (space, permissions).
+std::optional<std::string> damaged_output_named(const std::string& error, const fs::path& dir) {
+  if (environment_error(error)) return std::nullopt;
+  for (const char* name : {"snapshots.h5", "timeseries.h5"})
+    if (error.find((dir / name).string() + ":") != std::string::npos) return std::string(name);
+  return std::nullopt;
+}
+
+}  // namespace grancyl::server
