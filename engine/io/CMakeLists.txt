@@ -7,6 +7,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 add_library(grancyl_formats
   src/errors.cpp
   src/h5_file.cpp
+  src/durable_write.cpp
   src/build_info.cpp
   src/selection.cpp
   src/xdmf.cpp

@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "durable_write.hpp"
 #include "grancyl/io/errors.hpp"
 
 namespace grancyl::io::detail {
@@ -225,17 +226,5 @@ class Appendable {
                                const std::string& problem);
 [[noreturn]] void throw_write(const std::filesystem::path& file, const std::string& object,
                               const std::string& problem);
-
-// Fails with WriteError("disk full") unless the file system holding `file` has `bytes` plus a
-// margin free: incremental writers call it before each append so that HDF5 itself never hits
-// ENOSPC.
-void require_free_space(const std::filesystem::path& file, std::uintmax_t bytes);
-// Writes bytes to a new file, fsyncs it; removes it and throws WriteError on any failure.
-void write_bytes(const std::filesystem::path& file, const std::vector<char>& bytes);
-
-// fsync a file or a directory; throws WriteError.
-void sync_path(const std::filesystem::path& p, bool directory);
-// Atomically replaces `target` by `tmp` (same directory) and makes the rename durable.
-void durable_rename(const std::filesystem::path& tmp, const std::filesystem::path& target);
 
 }  // namespace grancyl::io::detail
