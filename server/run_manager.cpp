@@ -1,3 +1,6 @@
+// RunManager: the run table and the queue, its commands (submit, start, pause, resume,
+// checkpoint, cancel, steer) and shutdown. Recovery, the workers and the read side are in
+// run_recovery.cpp, run_worker.cpp and run_queries.cpp.
 #include "run_manager.hpp"
 
 #include <spdlog/spdlog.h>
@@ -137,8 +140,6 @@ bool RunManager::closed() const {
   std::lock_guard lk(mu_);
   return closed_;
 }
-
-// ---------------------------------------------------------------- commands
 
 void RunManager::check_limits(const Scene& scene) const {
   const std::int64_t n = resolved_particle_count(scene);

@@ -2,6 +2,8 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
+#include <numbers>
 
 #include "run_entry.hpp"
 #include "run_outputs.hpp"

@@ -1,7 +1,5 @@
 // Forces of the drum on the grains: the rough rotating curved wall (an image grain, or a lattice
 // of fixed grains), and the smooth end caps.
-#include <omp.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>

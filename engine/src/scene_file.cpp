@@ -15,7 +15,6 @@
 #include <cmath>
 #include <cstdint>
 #include <fstream>
-#include <numbers>
 #include <optional>
 #include <span>
 #include <sstream>
@@ -33,11 +32,11 @@ SceneError::SceneError(std::string key, const std::string& message)
 
 namespace {
 
-using detail::check_int;
-using detail::format_toml_float;
-using detail::quote;
-using detail::reject;
-using detail::reject_key;
+using detail::scene_text::check_int;
+using detail::scene_text::format_toml_float;
+using detail::scene_text::quote;
+using detail::scene_text::reject;
+using detail::scene_text::reject_key;
 
 using KeyList = std::span<const std::string_view>;
 
@@ -81,8 +80,6 @@ std::string join(KeyList keys) {
   }
   return out;
 }
-
-// ---------------------------------------------------------------- reading TOML
 
 std::size_t edit_distance(std::string_view a, std::string_view b) {
   std::vector<std::size_t> row(b.size() + 1);

@@ -4,7 +4,9 @@
 #include <cmath>
 #include <cstdio>
 
-namespace grancyl::detail {
+#include "grancyl/scene_file.hpp"
+
+namespace grancyl::detail::scene_text {
 
 // Shortest decimal text that reads back as the same double ("0.7", "1e-05", "inf").
 std::string format_number(double v) {
@@ -90,4 +92,4 @@ void check_int(const std::string& key, std::int64_t v, std::int64_t lo, std::int
   }
 }
 
-}  // namespace grancyl::detail
+}  // namespace grancyl::detail::scene_text

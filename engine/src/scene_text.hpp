@@ -8,9 +8,7 @@
 #include <string>
 #include <string_view>
 
-#include "grancyl/scene_file.hpp"
-
-namespace grancyl::detail {
+namespace grancyl::detail::scene_text {
 
 // Shortest decimal text that reads back as the same double ("0.7", "1e-05", "inf").
 std::string format_number(double v);
@@ -36,4 +34,4 @@ std::string quote(std::string_view s);
 void check_int(const std::string& key, std::int64_t v, std::int64_t lo, std::int64_t hi,
                std::string_view why = {});
 
-}  // namespace grancyl::detail
+}  // namespace grancyl::detail::scene_text

@@ -19,13 +19,13 @@ namespace grancyl {
 
 namespace {
 
-using detail::check_int;
-using detail::format_approx;
-using detail::format_number;
-using detail::format_vec3;
-using detail::quote;
-using detail::reject;
-using detail::reject_key;
+using detail::scene_text::check_int;
+using detail::scene_text::format_approx;
+using detail::scene_text::format_number;
+using detail::scene_text::format_vec3;
+using detail::scene_text::quote;
+using detail::scene_text::reject;
+using detail::scene_text::reject_key;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr std::int64_t kMaxParticles = 50'000'000;

@@ -1,7 +1,11 @@
 // Scene -> TOML scene file: every field written out, so the text alone reproduces the run.
+#include <array>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "grancyl/fill.hpp"
 #include "grancyl/scene_file.hpp"
@@ -11,9 +15,9 @@ namespace grancyl {
 
 namespace {
 
-using detail::format_toml_float;
-using detail::format_vec3;
-using detail::quote;
+using detail::scene_text::format_toml_float;
+using detail::scene_text::format_vec3;
+using detail::scene_text::quote;
 
 class TomlWriter {
  public:

@@ -2,7 +2,7 @@
 
 #include <omp.h>
 
-#include <cmath>
+#include <algorithm>
 #include <numbers>
 #include <stdexcept>
 #include <unordered_map>

@@ -1,6 +1,4 @@
 // What stops a run with a clear message: a grain outside the drum, an overlap past kBlowUpOverlap.
-#include <omp.h>
-
 #include <algorithm>
 #include <cmath>
 #include <sstream>

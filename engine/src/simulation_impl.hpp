@@ -28,17 +28,6 @@ struct KernelFeatures {
   bool periodic;  // minimum image along the axis, no end caps
 };
 
-// Leapfrog half kick of translation and rotation; gravity g acts along -y.
-inline void half_kick(Particles& p, std::size_t i, double h, double g) {
-  const double im = p.inv_mass[i], ii = p.inv_inertia[i];
-  p.vx[i] += h * p.fx[i] * im;
-  p.vy[i] += h * (p.fy[i] * im - g);
-  p.vz[i] += h * p.fz[i] * im;
-  p.wx[i] += h * p.tx[i] * ii;
-  p.wy[i] += h * p.ty[i] * ii;
-  p.wz[i] += h * p.tz[i] * ii;
-}
-
 }  // namespace detail
 
 struct Simulation::Impl {

@@ -1,5 +1,5 @@
 // Simulation::Impl's setup: contact coefficients per species pair, the kernel for the scene's
-// features.
+// features, where the kernel's per-grain records are packed, the particles placed.
 #include <omp.h>
 
 #include <cstdlib>

@@ -16,9 +16,18 @@ namespace {
 // Grains placed at reduced size grow by (1 / kGrowTime) of full size per time unit.
 constexpr double kGrowTime = 5.0;  // MD time units
 
-}  // namespace
+// Leapfrog half kick of translation and rotation; gravity g acts along -y.
+inline void half_kick(Particles& p, std::size_t i, double h, double g) {
+  const double im = p.inv_mass[i], ii = p.inv_inertia[i];
+  p.vx[i] += h * p.fx[i] * im;
+  p.vy[i] += h * (p.fy[i] * im - g);
+  p.vz[i] += h * p.fz[i] * im;
+  p.wx[i] += h * p.tx[i] * ii;
+  p.wy[i] += h * p.ty[i] * ii;
+  p.wz[i] += h * p.tz[i] * ii;
+}
 
-using detail::half_kick;
+}  // namespace
 
 void Simulation::Impl::kick_drift() {
   const std::size_t n = p.size();

@@ -276,6 +276,31 @@ TEST_F(FaultTest, RandomKillsResumeExactly) {
       }
     }
   };
+  // The daemon stops restarting a run that it found running at the same step five times in a
+  // row (a crash loop; RunManager::kMaxFruitlessRestarts). On a loaded machine kills can come
+  // faster than a resumed run takes its first sample, and that guard would pause the run, not
+  // the daemon's recovery fail. So after two such restarts the next kill waits for a sample
+  // past the step the run was resumed at.
+  auto wait_for_progress_if_stalled = [&](const std::string& id) {
+    std::int64_t at = -1;
+    int stalled = 0;
+    const std::vector<v1::Event> log = events(id);
+    for (auto e = log.rbegin(); e != log.rend(); ++e) {
+      if (e->kind() != v1::EVENT_KIND_RECOVERED) continue;
+      if (e->message().find("while the run was running") == std::string::npos) break;
+      if (at >= 0 && e->step() != at) break;
+      at = e->step();
+      ++stalled;
+    }
+    if (stalled < 2) return;
+    for (int i = 0; i < 12000; ++i) {  // a minute at most
+      const std::vector<v1::Sample> got = samples(id);
+      if (!got.empty() && got.back().step() > at) return;
+      const v1::RunState state = get(id).state();
+      if (state != v1::RUN_STATE_RUNNING && state != v1::RUN_STATE_QUEUED) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  };
   top_up();
   while (kills < target && elapsed() < budget && !HasFatalFailure()) {
     std::string running;
@@ -289,6 +314,7 @@ TEST_F(FaultTest, RandomKillsResumeExactly) {
       top_up();
       continue;
     }
+    wait_for_progress_if_stalled(running);
     {
       Watchers watchers(daemon_->channel(), running);
       const int mode = static_cast<int>(rng() % 3);

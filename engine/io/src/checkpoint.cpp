@@ -5,6 +5,7 @@
 #include <span>
 #include <vector>
 
+#include "durable_write.hpp"
 #include "grancyl/io/build_info.hpp"
 #include "h5_file.hpp"
 

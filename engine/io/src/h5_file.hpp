@@ -13,7 +13,6 @@
 #include <utility>
 #include <vector>
 
-#include "durable_write.hpp"
 #include "grancyl/io/errors.hpp"
 
 namespace grancyl::io::detail {

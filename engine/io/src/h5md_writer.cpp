@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <stdexcept>
 
+#include "durable_write.hpp"
 #include "grancyl/io/build_info.hpp"
 #include "grancyl/io/h5md.hpp"
 #include "h5_file.hpp"

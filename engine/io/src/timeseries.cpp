@@ -4,6 +4,7 @@
 #include <array>
 #include <span>
 
+#include "durable_write.hpp"
 #include "grancyl/io/build_info.hpp"
 #include "h5_file.hpp"
 
