@@ -17,6 +17,7 @@ add_library(grancyld_core STATIC
   auth.cpp
   config.cpp
   frame_filter.cpp
+  frame_parts.cpp
   grpc_service.cpp
   ids.cpp
   proto_convert.cpp

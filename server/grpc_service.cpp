@@ -10,6 +10,7 @@
 #include "artifacts.hpp"
 #include "errors.hpp"
 #include "frame_filter.hpp"
+#include "frame_parts.hpp"
 #include "grancyl/scene_file.hpp"
 #include "grancyl/scene_warnings.hpp"
 #include "paging.hpp"
@@ -397,6 +398,18 @@ Status GrancylService::StreamSnapshots(ServerContext* ctx, const v1::StreamSnaps
               std::to_string(options_.max_frames_per_second) + " frames/s (--max-snapshot-fps)");
     if (req->max_frames() < 0)
       throw ServiceError(ErrorCode::kInvalidArgument, "max_frames: must be >= 0");
+    // Frames above this go as parts; the default is under a gRPC client's default limit.
+    constexpr std::int64_t kMinPartBytes = 64 << 10;
+    const std::int64_t part_bytes =
+        req->max_message_bytes() == 0
+            ? std::min<std::int64_t>(options_.max_chunk_bytes, options_.max_send_message_bytes)
+            : req->max_message_bytes();
+    if (part_bytes < kMinPartBytes || part_bytes > options_.max_send_message_bytes)
+      throw ServiceError(ErrorCode::kInvalidArgument,
+                         "max_message_bytes = " + std::to_string(req->max_message_bytes()) +
+                             ": allowed range [" + std::to_string(kMinPartBytes) + ", " +
+                             std::to_string(options_.max_send_message_bytes) +
+                             "] bytes (--max-send-message-bytes), or 0 for 4 MiB - 64 KiB");
     StreamSlot slot(*this, ctx, "StreamSnapshots");
     const double fps =
         asked > 0 ? asked
@@ -408,6 +421,7 @@ Status GrancylService::StreamSnapshots(ServerContext* ctx, const v1::StreamSnaps
     shape.clear_max_frames_per_second();
     shape.clear_max_frames();
     shape.clear_stop_when_idle();
+    shape.clear_max_message_bytes();  // parts are cut per stream from the shared frame
     const std::string cache_key = shape.SerializeAsString();
     std::uint64_t sent_version = 0;
     std::int64_t sent_step = -1;
@@ -431,8 +445,8 @@ Status GrancylService::StreamSnapshots(ServerContext* ctx, const v1::StreamSnaps
         v1::Frame msg = *shared;
         if (sent > 0 && fv.version > sent_version + 1)
           msg.set_frames_dropped(fv.version - sent_version - 1);
-        check_send_size(msg, "ask for a fraction, a slab, some species or uint16 positions");
-        if (!slot.write(writer, msg)) return Status::CANCELLED;
+        for (const v1::Frame& part : split_frame(msg, static_cast<std::size_t>(part_bytes)))
+          if (!slot.write(writer, part)) return Status::CANCELLED;
         sent_version = fv.version;
         sent_step = fv.frame->step;
         ++sent;

@@ -1,6 +1,7 @@
 #include "frame_decode.hpp"
 
 #include <string>
+#include <utility>
 
 #include "exit_codes.hpp"
 
@@ -18,6 +19,41 @@ std::uint16_t u16_at(const std::string& bytes, std::size_t i) {
 }
 
 }  // namespace
+
+void append_frame_part(grancyl::v1::Frame& whole, const grancyl::v1::Frame& part) {
+  require(part.step() == whole.step() && part.parts() == whole.parts() &&
+              part.part() == whole.part() + 1 && part.part() < part.parts() &&
+              part.encoding() == whole.encoding(),
+          "part " + std::to_string(part.part()) + " of " + std::to_string(part.parts()) +
+              " at step " + std::to_string(part.step()) + " does not follow part " +
+              std::to_string(whole.part()) + " at step " + std::to_string(whole.step()));
+  whole.set_part(part.part());
+  whole.mutable_id()->Add(part.id().begin(), part.id().end());
+  whole.mutable_species()->append(part.species());
+  whole.mutable_xyz_u16()->append(part.xyz_u16());
+  for (auto [to, from] : {std::pair{whole.mutable_diameter(), &part.diameter()},
+                          {whole.mutable_x(), &part.x()},
+                          {whole.mutable_y(), &part.y()},
+                          {whole.mutable_z(), &part.z()},
+                          {whole.mutable_vx(), &part.vx()},
+                          {whole.mutable_vy(), &part.vy()},
+                          {whole.mutable_vz(), &part.vz()}})
+    to->Add(from->begin(), from->end());
+}
+
+bool read_whole_frame(grpc::ClientReaderInterface<grancyl::v1::Frame>& reader,
+                      grancyl::v1::Frame* whole) {
+  if (!reader.Read(whole)) return false;
+  require(whole->part() == 0, "a frame began with part " + std::to_string(whole->part()));
+  grancyl::v1::Frame part;
+  while (whole->part() + 1 < whole->parts()) {
+    if (!reader.Read(&part)) return false;  // cut off (cancelled, or the server went away)
+    append_frame_part(*whole, part);
+  }
+  whole->set_part(0);
+  whole->set_parts(1);
+  return true;
+}
 
 DecodedFrame decode_frame(const grancyl::v1::Frame& w) {
   DecodedFrame d;

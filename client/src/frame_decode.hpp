@@ -2,6 +2,8 @@
 // compute from them.
 #pragma once
 
+#include <grpcpp/support/sync_stream.h>
+
 #include "grancyl/observables.hpp"
 #include "grancyl/records.hpp"
 #include "grancyl/v1/grancyl.pb.h"
@@ -13,6 +15,16 @@ struct DecodedFrame {
   double drum_diameter = 0, drum_length = 0;
   std::uint32_t total_particles = 0;
 };
+
+// The next part of a frame the server sent in parts (Frame.part, Frame.parts) appended to
+// `whole`, which holds parts 0 .. part - 1. Throws ClientError(kServer) if `part` is not that
+// next part of the same frame.
+void append_frame_part(grancyl::v1::Frame& whole, const grancyl::v1::Frame& part);
+
+// Reads the next whole frame from a StreamSnapshots stream, joining its parts; false when the
+// stream ends before a whole frame came (its Finish() then says why).
+bool read_whole_frame(grpc::ClientReaderInterface<grancyl::v1::Frame>& reader,
+                      grancyl::v1::Frame* whole);
 
 // Throws ClientError(kServer) if the arrays disagree in length.
 DecodedFrame decode_frame(const grancyl::v1::Frame& wire);

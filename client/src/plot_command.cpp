@@ -50,7 +50,7 @@ PlotData from_server(Connection& c, const std::string& id) {
   auto ctx = c.bounded_stream_context();
   auto reader = c.stub().StreamSnapshots(ctx.get(), req);
   v1::Frame wire;
-  if (reader->Read(&wire)) {
+  if (read_whole_frame(*reader, &wire)) {
     d.surface = surface_profile_of(decode_frame(wire));
     d.surface_frames = 1;
     ctx->TryCancel();

@@ -94,7 +94,7 @@ int snapshot_command(Connection& c, const SnapshotArgs& a) {
   InterruptScope scope([raw] { raw->TryCancel(); });
   auto reader = c.stub().StreamSnapshots(ctx.get(), req);
   v1::Frame wire;
-  const bool got = reader->Read(&wire);
+  const bool got = read_whole_frame(*reader, &wire);
   if (got) ctx->TryCancel();
   const grpc::Status status = reader->Finish();
   if (scope.interrupted() && !got) return 130;

@@ -399,3 +399,95 @@ TEST(ClientPlots, WritesThePictures) {
   EXPECT_EQ(gc::write_plots(d, dir).size(), 2u);  // no axial data, no surface: skipped
   fs::remove_all(dir);
 }
+
+// ---- frames that come in parts (StreamSnapshots splits frames over max_message_bytes)
+
+namespace {
+
+// Plays back a list of messages as a StreamSnapshots reader would.
+class ScriptedFrames : public grpc::ClientReaderInterface<grancyl::v1::Frame> {
+ public:
+  explicit ScriptedFrames(std::vector<grancyl::v1::Frame> m) : messages_(std::move(m)) {}
+  bool Read(grancyl::v1::Frame* f) override {
+    if (next_ == messages_.size()) return false;
+    *f = messages_[next_++];
+    return true;
+  }
+  bool NextMessageSize(uint32_t* size) override {
+    *size = next_ < messages_.size() ? static_cast<uint32_t>(messages_[next_].ByteSizeLong()) : 0;
+    return next_ < messages_.size();
+  }
+  grpc::Status Finish() override { return grpc::Status::OK; }
+  void WaitForInitialMetadata() override {}
+
+ private:
+  std::vector<grancyl::v1::Frame> messages_;
+  std::size_t next_ = 0;
+};
+
+grancyl::v1::Frame frame_part(std::int64_t step, std::uint32_t part, std::uint32_t parts,
+                              std::vector<std::uint32_t> ids) {
+  grancyl::v1::Frame f;
+  f.set_step(step);
+  f.set_part(part);
+  f.set_parts(parts);
+  f.set_total_particles(100);
+  for (const std::uint32_t id : ids) {
+    f.add_id(id);
+    f.mutable_species()->push_back(static_cast<char>(id % 2));
+    f.add_diameter(id % 2 ? 1.8f : 1.0f);
+    f.add_x(static_cast<float>(id));
+    f.add_y(0.5f * static_cast<float>(id));
+    f.add_z(2.0f);
+  }
+  return f;
+}
+
+}  // namespace
+
+TEST(FrameParts, TheClientJoinsTheParts) {
+  ScriptedFrames r({frame_part(10, 0, 3, {1, 2}), frame_part(10, 1, 3, {3}),
+                    frame_part(10, 2, 3, {4, 5, 6}), frame_part(20, 0, 1, {9})});
+  grancyl::v1::Frame f;
+  ASSERT_TRUE(gc::read_whole_frame(r, &f));
+  EXPECT_EQ(f.step(), 10);
+  EXPECT_EQ(f.parts(), 1u);
+  ASSERT_EQ(f.id_size(), 6);
+  for (int k = 0; k < 6; ++k) {
+    EXPECT_EQ(f.id(k), static_cast<std::uint32_t>(k + 1));
+    EXPECT_EQ(f.x(k), static_cast<float>(k + 1));
+  }
+  EXPECT_EQ(f.species().size(), 6u);
+  // The joined frame decodes as a whole one would.
+  const gc::DecodedFrame d = gc::decode_frame(f);
+  EXPECT_EQ(d.frame.id.size(), 6u);
+  EXPECT_DOUBLE_EQ(d.frame.y[5], 3.0);
+  // A whole frame (one part, or a server that sends no part fields) is taken as it is.
+  ASSERT_TRUE(gc::read_whole_frame(r, &f));
+  EXPECT_EQ(f.step(), 20);
+  EXPECT_EQ(f.id_size(), 1);
+  EXPECT_FALSE(gc::read_whole_frame(r, &f));
+  ScriptedFrames old({frame_part(30, 0, 0, {1, 2, 3})});
+  ASSERT_TRUE(gc::read_whole_frame(old, &f));
+  EXPECT_EQ(f.id_size(), 3);
+}
+
+TEST(FrameParts, PartsOutOfOrderOrOfAnotherFrameAreAServerError) {
+  auto fails = [](std::vector<grancyl::v1::Frame> m) {
+    ScriptedFrames r(std::move(m));
+    grancyl::v1::Frame f;
+    try {
+      gc::read_whole_frame(r, &f);
+    } catch (const gc::ClientError& e) {
+      return e.code() == gc::ExitCode::kServer;
+    }
+    return false;
+  };
+  EXPECT_TRUE(fails({frame_part(10, 1, 2, {1})}));                             // no part 0
+  EXPECT_TRUE(fails({frame_part(10, 0, 3, {1}), frame_part(10, 2, 3, {2})}));  // part 1 missing
+  EXPECT_TRUE(fails({frame_part(10, 0, 2, {1}), frame_part(11, 1, 2, {2})}));  // another step
+  // Cut off between parts: no frame, and the stream's status says why.
+  ScriptedFrames cut({frame_part(10, 0, 2, {1})});
+  grancyl::v1::Frame f;
+  EXPECT_FALSE(gc::read_whole_frame(cut, &f));
+}

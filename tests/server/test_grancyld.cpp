@@ -562,6 +562,76 @@ TEST_F(GrancyldTest, AFinishedRunStillHasAFrameAfterARestart) {
   EXPECT_TRUE(reader->Finish().ok());
 }
 
+// A frame larger than max_message_bytes comes as consecutive parts that each fit and join back
+// into exactly the frame sent whole; max_frames counts frames, not parts.
+TEST_F(GrancyldTest, LargeFramesComeInPartsThatJoinBackIntoTheWholeFrame) {
+  start_daemon();
+  const std::string scene =
+      "name = \"parts\"\nrevolutions = 0.02\nthreads = 1\n"
+      "[drum]\ndiameter = 30.0\nlength = 24.0\nomega = 0.5\n"
+      "[fill]\nn = 6000\nseed = 3\n[output]\nsample_interval = 0.01\n";
+  submit("parts", scene, true);
+  const v1::RunInfo info = wait_for("parts", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED});
+  ASSERT_EQ(info.state(), v1::RUN_STATE_FINISHED) << info.last_error();
+  auto stream = [&](std::int64_t max_bytes) {
+    v1::StreamSnapshotsRequest req;
+    req.set_run_id("parts");
+    req.set_max_frames(1);
+    req.set_include_velocities(true);
+    req.set_max_message_bytes(max_bytes);
+    auto ctx = context(60);
+    auto reader = stub_->StreamSnapshots(ctx.get(), req);
+    std::vector<v1::Frame> got;
+    v1::Frame f;
+    while (reader->Read(&f)) got.push_back(f);
+    const grpc::Status st = reader->Finish();
+    EXPECT_TRUE(st.ok()) << st.error_message();
+    return got;
+  };
+  const std::vector<v1::Frame> whole = stream(64 << 20);
+  ASSERT_EQ(whole.size(), 1u);
+  EXPECT_EQ(whole[0].parts(), 1u);
+  ASSERT_EQ(whole[0].id_size(), 6000);
+  ASSERT_GT(whole[0].ByteSizeLong(), 2u * (64 << 10));  // 6,000 x about 30 bytes
+  const std::vector<v1::Frame> parts = stream(64 << 10);
+  ASSERT_GE(parts.size(), 3u);
+  v1::Frame joined = parts[0];
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    EXPECT_LE(parts[k].ByteSizeLong(), std::size_t{64 << 10});
+    EXPECT_EQ(parts[k].part(), k);
+    EXPECT_EQ(parts[k].parts(), parts.size());
+    EXPECT_EQ(parts[k].step(), whole[0].step());
+    if (k == 0) continue;
+    joined.mutable_id()->MergeFrom(parts[k].id());
+    joined.mutable_species()->append(parts[k].species());
+    joined.mutable_diameter()->MergeFrom(parts[k].diameter());
+    joined.mutable_x()->MergeFrom(parts[k].x());
+    joined.mutable_y()->MergeFrom(parts[k].y());
+    joined.mutable_z()->MergeFrom(parts[k].z());
+    joined.mutable_vx()->MergeFrom(parts[k].vx());
+    joined.mutable_vy()->MergeFrom(parts[k].vy());
+    joined.mutable_vz()->MergeFrom(parts[k].vz());
+  }
+  joined.set_part(0);
+  joined.set_parts(1);
+  EXPECT_EQ(joined.SerializeAsString(), whole[0].SerializeAsString());
+
+  // Out of range: below one part's floor, above the server's send limit.
+  for (const std::int64_t bad : {std::int64_t{1000}, std::int64_t{1} << 40}) {
+    v1::StreamSnapshotsRequest req;
+    req.set_run_id("parts");
+    req.set_max_message_bytes(bad);
+    auto ctx = context(30);
+    auto reader = stub_->StreamSnapshots(ctx.get(), req);
+    v1::Frame f;
+    EXPECT_FALSE(reader->Read(&f));
+    const grpc::Status st = reader->Finish();
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << bad;
+    EXPECT_NE(st.error_message().find("max_message_bytes"), std::string::npos)
+        << st.error_message();
+  }
+}
+
 TEST_F(GrancyldTest, SnapshotStreamDownsamples) {
   start_daemon();
   const std::string id = "frames";

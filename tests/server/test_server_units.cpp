@@ -13,6 +13,7 @@
 #include "config.hpp"
 #include "errors.hpp"
 #include "frame_filter.hpp"
+#include "frame_parts.hpp"
 #include "ids.hpp"
 #include "paging.hpp"
 #include "proto_convert.hpp"
@@ -667,4 +668,111 @@ TEST(Recovery, SamplesOfTheAttemptThatDiedAreForgotten) {
   ASSERT_FALSE(samples.empty());
   for (const auto& s : samples) EXPECT_LE(s.step, v.record.step);
   m.shutdown();
+}
+
+// ---- frames in parts (StreamSnapshots max_message_bytes)
+
+namespace {
+
+v1::Frame frame_of(int n, v1::PositionEncoding enc, bool velocities) {
+  v1::Frame f;
+  f.set_step(4242);
+  f.set_time(21.21);
+  f.set_revolutions(1.5);
+  f.set_total_particles(static_cast<std::uint32_t>(2 * n));
+  f.set_encoding(enc);
+  f.set_drum_diameter(30);
+  f.set_drum_length(120);
+  f.set_frames_dropped(3);
+  f.mutable_quant_origin()->set_x(-15);
+  f.mutable_quant_scale()->set_x(0.001);
+  for (int i = 0; i < n; ++i) {
+    f.add_id(static_cast<std::uint32_t>(7 * i + (i % 3) * 100000));  // varints of 1 to 3 bytes
+    f.mutable_species()->push_back(static_cast<char>(i % 2));
+    f.add_diameter(i % 2 ? 1.8f : 1.0f);
+    if (enc == v1::POSITION_ENCODING_UINT16) {
+      for (int b = 0; b < 6; ++b) f.mutable_xyz_u16()->push_back(static_cast<char>((i + b) & 0xff));
+    } else {
+      f.add_x(0.1f * static_cast<float>(i));
+      f.add_y(-0.2f * static_cast<float>(i));
+      f.add_z(0.3f * static_cast<float>(i));
+    }
+    if (velocities) {
+      f.add_vx(static_cast<float>(i));
+      f.add_vy(static_cast<float>(-i));
+      f.add_vz(0.5f);
+    }
+  }
+  return f;
+}
+
+// The parts' per-particle fields appended in order, and their header from part 0.
+v1::Frame joined(const std::vector<v1::Frame>& parts) {
+  v1::Frame w = parts.at(0);
+  for (std::size_t k = 1; k < parts.size(); ++k) {
+    const v1::Frame& p = parts[k];
+    w.mutable_id()->MergeFrom(p.id());
+    w.mutable_species()->append(p.species());
+    w.mutable_xyz_u16()->append(p.xyz_u16());
+    w.mutable_diameter()->MergeFrom(p.diameter());
+    w.mutable_x()->MergeFrom(p.x());
+    w.mutable_y()->MergeFrom(p.y());
+    w.mutable_z()->MergeFrom(p.z());
+    w.mutable_vx()->MergeFrom(p.vx());
+    w.mutable_vy()->MergeFrom(p.vy());
+    w.mutable_vz()->MergeFrom(p.vz());
+  }
+  w.clear_part();
+  w.clear_parts();
+  return w;
+}
+
+}  // namespace
+
+TEST(FrameParts, AFrameThatFitsGoesWhole) {
+  const v1::Frame f = frame_of(100, v1::POSITION_ENCODING_FLOAT32, true);
+  const auto parts = gs::split_frame(f, 1 << 20);
+  ASSERT_EQ(parts.size(), 1u);
+  EXPECT_EQ(parts[0].part(), 0u);
+  EXPECT_EQ(parts[0].parts(), 1u);
+  v1::Frame back = parts[0];
+  back.clear_part();
+  back.clear_parts();
+  EXPECT_EQ(back.SerializeAsString(), f.SerializeAsString());
+}
+
+TEST(FrameParts, ALargeFrameIsCutIntoPartsThatFitAndJoinBackExactly) {
+  for (const auto enc : {v1::POSITION_ENCODING_FLOAT32, v1::POSITION_ENCODING_UINT16})
+    for (const bool velocities : {false, true}) {
+      const v1::Frame f = frame_of(5000, enc, velocities);
+      const std::size_t limit = 16 << 10;
+      ASSERT_GT(f.ByteSizeLong(), 4 * limit);
+      const auto parts = gs::split_frame(f, limit);
+      ASSERT_GE(parts.size(), 5u);
+      // No more parts than the size needs with headers: within one of the ideal count.
+      EXPECT_LE(parts.size(), f.ByteSizeLong() / limit + 2);
+      int particles = 0;
+      for (std::size_t k = 0; k < parts.size(); ++k) {
+        const v1::Frame& p = parts[k];
+        EXPECT_LE(p.ByteSizeLong(), limit) << "part " << k;
+        EXPECT_EQ(p.part(), k);
+        EXPECT_EQ(p.parts(), parts.size());
+        EXPECT_EQ(p.step(), f.step());
+        EXPECT_EQ(p.total_particles(), f.total_particles());
+        EXPECT_EQ(p.frames_dropped(), f.frames_dropped());
+        EXPECT_EQ(p.drum_length(), f.drum_length());
+        EXPECT_EQ(p.quant_scale().x(), f.quant_scale().x());
+        EXPECT_GT(p.id_size(), 0);
+        EXPECT_EQ(p.species().size(), static_cast<std::size_t>(p.id_size()));
+        particles += p.id_size();
+      }
+      EXPECT_EQ(particles, f.id_size());
+      EXPECT_EQ(joined(parts).SerializeAsString(), f.SerializeAsString())
+          << "encoding " << enc << ", velocities " << velocities;
+    }
+}
+
+TEST(FrameParts, ALimitBelowOneParticleIsRefused) {
+  const v1::Frame f = frame_of(10, v1::POSITION_ENCODING_FLOAT32, true);
+  EXPECT_THROW(gs::split_frame(f, 40), std::length_error);
 }
