@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace grancyl::server {
 
@@ -42,12 +43,12 @@ v1::Frame part_of(const v1::Frame& whole, const v1::Frame& header, int first, in
 
 }  // namespace
 
-std::vector<v1::Frame> split_frame(const v1::Frame& whole, std::size_t max_bytes) {
+std::vector<v1::Frame> split_frame(v1::Frame whole, std::size_t max_bytes) {
   std::vector<v1::Frame> parts;
   if (whole.ByteSizeLong() <= max_bytes) {
-    parts.push_back(whole);
-    parts.back().set_part(0);
-    parts.back().set_parts(1);
+    whole.set_part(0);
+    whole.set_parts(1);
+    parts.push_back(std::move(whole));
     return parts;
   }
   v1::Frame header = whole;  // the header fields, repeated in every part

@@ -13,6 +13,7 @@ namespace grancyl::server {
 // `whole` itself (part 0 of 1) if it fits `max_bytes`, else the fewest parts that each fit:
 // particles [first, last) of the frame in order, header fields repeated, part / parts set.
 // Throws std::length_error if a single particle with the header does not fit.
-std::vector<grancyl::v1::Frame> split_frame(const grancyl::v1::Frame& whole, std::size_t max_bytes);
+// Taken by value: a frame that fits is moved through, not copied.
+std::vector<grancyl::v1::Frame> split_frame(grancyl::v1::Frame whole, std::size_t max_bytes);
 
 }  // namespace grancyl::server

@@ -445,7 +445,8 @@ Status GrancylService::StreamSnapshots(ServerContext* ctx, const v1::StreamSnaps
         v1::Frame msg = *shared;
         if (sent > 0 && fv.version > sent_version + 1)
           msg.set_frames_dropped(fv.version - sent_version - 1);
-        for (const v1::Frame& part : split_frame(msg, static_cast<std::size_t>(part_bytes)))
+        for (const v1::Frame& part :
+             split_frame(std::move(msg), static_cast<std::size_t>(part_bytes)))
           if (!slot.write(writer, part)) return Status::CANCELLED;
         sent_version = fv.version;
         sent_step = fv.frame->step;
