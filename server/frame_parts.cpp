@@ -41,31 +41,37 @@ v1::Frame part_of(const v1::Frame& whole, const v1::Frame& header, int first, in
   return p;
 }
 
+// Moves the per-particle fields of `from` into `to`, leaving `from` the header alone.
+void take_particles(v1::Frame& from, v1::Frame& to) {
+  to.mutable_id()->Swap(from.mutable_id());
+  to.mutable_species()->swap(*from.mutable_species());
+  to.mutable_diameter()->Swap(from.mutable_diameter());
+  to.mutable_x()->Swap(from.mutable_x());
+  to.mutable_y()->Swap(from.mutable_y());
+  to.mutable_z()->Swap(from.mutable_z());
+  to.mutable_xyz_u16()->swap(*from.mutable_xyz_u16());
+  to.mutable_vx()->Swap(from.mutable_vx());
+  to.mutable_vy()->Swap(from.mutable_vy());
+  to.mutable_vz()->Swap(from.mutable_vz());
+}
+
 }  // namespace
 
 std::vector<v1::Frame> split_frame(v1::Frame whole, std::size_t max_bytes) {
   std::vector<v1::Frame> parts;
+  whole.set_part(0);
+  whole.set_parts(1);  // measured with the fields it goes out with
   if (whole.ByteSizeLong() <= max_bytes) {
-    whole.set_part(0);
-    whole.set_parts(1);
     parts.push_back(std::move(whole));
     return parts;
   }
-  v1::Frame header = whole;  // the header fields, repeated in every part
-  header.clear_id();
-  header.clear_species();
-  header.clear_diameter();
-  header.clear_x();
-  header.clear_y();
-  header.clear_z();
-  header.clear_xyz_u16();
-  header.clear_vx();
-  header.clear_vy();
-  header.clear_vz();
-  const int n = whole.id_size();
+  v1::Frame particles;
+  take_particles(whole, particles);
+  const v1::Frame& header = whole;  // every other field, repeated in each part
+  const int n = particles.id_size();
   // Equal runs of particles; one more part whenever one of them is still too large (ids are
   // varints, so runs of equal length differ a little in size).
-  const std::size_t body = whole.ByteSizeLong();
+  const std::size_t body = particles.ByteSizeLong() + header.ByteSizeLong();
   int k = static_cast<int>((body + max_bytes - 1) / max_bytes);
   for (; k <= n; ++k) {
     parts.clear();
@@ -73,7 +79,7 @@ std::vector<v1::Frame> split_frame(v1::Frame whole, std::size_t max_bytes) {
     for (int i = 0; i < k && fits; ++i) {
       const int first = static_cast<int>(static_cast<long long>(n) * i / k);
       const int last = static_cast<int>(static_cast<long long>(n) * (i + 1) / k);
-      parts.push_back(part_of(whole, header, first, last));
+      parts.push_back(part_of(particles, header, first, last));
       parts.back().set_part(static_cast<std::uint32_t>(i));
       parts.back().set_parts(static_cast<std::uint32_t>(k));
       fits = parts.back().ByteSizeLong() <= max_bytes;

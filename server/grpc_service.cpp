@@ -398,18 +398,16 @@ Status GrancylService::StreamSnapshots(ServerContext* ctx, const v1::StreamSnaps
               std::to_string(options_.max_frames_per_second) + " frames/s (--max-snapshot-fps)");
     if (req->max_frames() < 0)
       throw ServiceError(ErrorCode::kInvalidArgument, "max_frames: must be >= 0");
-    // Frames above this go as parts; the default is under a gRPC client's default limit.
+    // A client that asks for parts gets none larger than it accepts nor than this server sends;
+    // one that does not gets whole frames (and an error for a frame over the send limit).
     constexpr std::int64_t kMinPartBytes = 64 << 10;
-    const std::int64_t part_bytes =
-        req->max_message_bytes() == 0
-            ? std::min<std::int64_t>(options_.max_chunk_bytes, options_.max_send_message_bytes)
-            : req->max_message_bytes();
-    if (part_bytes < kMinPartBytes || part_bytes > options_.max_send_message_bytes)
+    const std::int64_t asked_bytes = req->max_message_bytes();
+    if (asked_bytes != 0 && asked_bytes < kMinPartBytes)
       throw ServiceError(ErrorCode::kInvalidArgument,
-                         "max_message_bytes = " + std::to_string(req->max_message_bytes()) +
-                             ": allowed range [" + std::to_string(kMinPartBytes) + ", " +
-                             std::to_string(options_.max_send_message_bytes) +
-                             "] bytes (--max-send-message-bytes), or 0 for 4 MiB - 64 KiB");
+                         "max_message_bytes = " + std::to_string(asked_bytes) +
+                             ": allowed 0 (whole frames) or at least " +
+                             std::to_string(kMinPartBytes) + " bytes");
+    const std::int64_t part_bytes = std::min(asked_bytes, options_.max_send_message_bytes);
     StreamSlot slot(*this, ctx, "StreamSnapshots");
     const double fps =
         asked > 0 ? asked
@@ -445,9 +443,17 @@ Status GrancylService::StreamSnapshots(ServerContext* ctx, const v1::StreamSnaps
         v1::Frame msg = *shared;
         if (sent > 0 && fv.version > sent_version + 1)
           msg.set_frames_dropped(fv.version - sent_version - 1);
-        for (const v1::Frame& part :
-             split_frame(std::move(msg), static_cast<std::size_t>(part_bytes)))
-          if (!slot.write(writer, part)) return Status::CANCELLED;
+        if (asked_bytes == 0) {
+          msg.set_parts(1);
+          check_send_size(msg,
+                          "ask for a fraction, a slab, some species, uint16 positions, or the "
+                          "frame in parts (max_message_bytes)");
+          if (!slot.write(writer, msg)) return Status::CANCELLED;
+        } else {
+          for (const v1::Frame& part :
+               split_frame(std::move(msg), static_cast<std::size_t>(part_bytes)))
+            if (!slot.write(writer, part)) return Status::CANCELLED;
+        }
         sent_version = fv.version;
         sent_step = fv.frame->step;
         ++sent;

@@ -4,6 +4,8 @@
 
 #include <grpcpp/support/sync_stream.h>
 
+#include <cstdint>
+
 #include "grancyl/observables.hpp"
 #include "grancyl/records.hpp"
 #include "grancyl/v1/grancyl.pb.h"
@@ -15,6 +17,10 @@ struct DecodedFrame {
   double drum_diameter = 0, drum_length = 0;
   std::uint32_t total_particles = 0;
 };
+
+// What StreamSnapshots calls ask for as max_message_bytes: larger frames come in parts (the
+// server caps them at its own send limit), which read_whole_frame joins.
+inline constexpr std::int64_t kFramePartBytes = 4 << 20;
 
 // The next part of a frame the server sent in parts (Frame.part, Frame.parts) appended to
 // `whole`, which holds parts 0 .. part - 1. Throws ClientError(kServer) if `part` is not that

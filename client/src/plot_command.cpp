@@ -47,6 +47,7 @@ PlotData from_server(Connection& c, const std::string& id) {
   req.set_run_id(id);
   req.set_max_frames(1);
   req.set_stop_when_idle(true);
+  req.set_max_message_bytes(kFramePartBytes);  // joined by read_whole_frame
   auto ctx = c.bounded_stream_context();
   auto reader = c.stub().StreamSnapshots(ctx.get(), req);
   v1::Frame wire;

@@ -4,6 +4,7 @@
 #include <cstdlib>
 
 #include "exit_codes.hpp"
+#include "frame_decode.hpp"
 
 namespace grancyl::client {
 
@@ -38,6 +39,7 @@ v1::StreamSnapshotsRequest snapshot_request(const SnapshotArgs& a) {
   req.set_include_velocities(true);
   req.set_stop_when_idle(true);
   req.set_encoding(v1::POSITION_ENCODING_FLOAT32);
+  req.set_max_message_bytes(kFramePartBytes);  // joined by read_whole_frame
   if (a.fraction) {
     if (!(*a.fraction > 0 && *a.fraction <= 1))
       throw ClientError(ExitCode::kUsage, "--fraction " + std::to_string(*a.fraction) +

@@ -43,13 +43,33 @@ class ClientServer : public ::testing::Test {
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_ / "data");
+    start_daemon();
+  }
+
+  // (Re)starts grancyld on the test's data directory, with `extra` flags.
+  void start_daemon(std::vector<std::string> extra = {}) {
+    if (daemon_) {
+      daemon_->signal(SIGTERM);
+      daemon_->wait(std::chrono::seconds(30));
+    }
+    address_.clear();
     const fs::path port_file = dir_ / "port";
-    daemon_ = std::make_unique<BackgroundProcess>(
-        std::vector<std::string>{kDaemon, "--listen", "127.0.0.1:0", "--port-file",
-                                 port_file.string(), "--data-dir", (dir_ / "data").string(),
-                                 "--log-level", "warn", "--max-concurrent-runs", "2",
-                                 "--threads-per-run", "1"},
-        dir_, "grancyld");
+    fs::remove(port_file);
+    std::vector<std::string> args{kDaemon,
+                                  "--listen",
+                                  "127.0.0.1:0",
+                                  "--port-file",
+                                  port_file.string(),
+                                  "--data-dir",
+                                  (dir_ / "data").string(),
+                                  "--log-level",
+                                  "warn",
+                                  "--max-concurrent-runs",
+                                  "2",
+                                  "--threads-per-run",
+                                  "1"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    daemon_ = std::make_unique<BackgroundProcess>(args, dir_, "grancyld");
     // grancyld writes the port file atomically ("PORT\n") once it serves.
     for (int i = 0; i < 600 && address_.empty(); ++i) {
       std::string port = read_text(port_file);
@@ -433,4 +453,22 @@ TEST_F(ClientServer, RenderLiveRunAndFile) {
   EXPECT_GT(bright, 100);
   // Neither a file nor --run: a usage error.
   EXPECT_EQ(client({"render", "-o", live.string()}).exit_code, 2);
+}
+
+// A frame larger than the server sends in one message (here 64 KiB, 3,000 grains with
+// velocities about 100 kB) reaches `snapshot` in parts, joined into one file with every grain.
+TEST_F(ClientServer, SnapshotOfAFrameLargerThanOneMessage) {
+  start_daemon({"--max-send-message-bytes", "65536"});
+  const std::string id = submit(
+      "name = \"wide\"\nrevolutions = 0.02\nthreads = 1\n"
+      "[drum]\ndiameter = 24.0\nlength = 24.0\nomega = 0.5\n"
+      "[fill]\nn = 3000\nseed = 5\n[output]\nsample_interval = 0.01\n",
+      {"--start"});
+  ASSERT_FALSE(id.empty());
+  ASSERT_TRUE(wait_for_state(id, "finished", 120)) << state_of(id);
+  const fs::path snap = dir_ / "wide.h5";
+  const auto s = client({"snapshot", id, "--out", snap.string()}, std::chrono::seconds(60));
+  if (s.err.find("without HDF5") != std::string::npos) GTEST_SKIP() << "client built without HDF5";
+  EXPECT_EQ(s.exit_code, 0) << s.err;
+  EXPECT_NE(s.out.find("3000 of 3000 particles"), std::string::npos) << s.out;
 }

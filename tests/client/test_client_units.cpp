@@ -439,7 +439,29 @@ grancyl::v1::Frame frame_part(std::int64_t step, std::uint32_t part, std::uint32
     f.add_x(static_cast<float>(id));
     f.add_y(0.5f * static_cast<float>(id));
     f.add_z(2.0f);
+    f.add_vx(-static_cast<float>(id));
+    f.add_vy(0.25f);
+    f.add_vz(3.0f * static_cast<float>(id));
   }
+  return f;
+}
+
+// The same as uint16 positions: x y z of particle id are id, 2 id, 3 id.
+grancyl::v1::Frame u16_part(std::int64_t step, std::uint32_t part, std::uint32_t parts,
+                            std::vector<std::uint32_t> ids) {
+  grancyl::v1::Frame f = frame_part(step, part, parts, ids);
+  f.clear_x();
+  f.clear_y();
+  f.clear_z();
+  f.set_encoding(grancyl::v1::POSITION_ENCODING_UINT16);
+  f.mutable_quant_scale()->set_x(1);
+  f.mutable_quant_scale()->set_y(1);
+  f.mutable_quant_scale()->set_z(1);
+  for (const std::uint32_t id : ids)
+    for (const std::uint32_t q : {id, 2 * id, 3 * id}) {
+      f.mutable_xyz_u16()->push_back(static_cast<char>(q & 0xff));
+      f.mutable_xyz_u16()->push_back(static_cast<char>(q >> 8));
+    }
   return f;
 }
 
@@ -458,10 +480,17 @@ TEST(FrameParts, TheClientJoinsTheParts) {
     EXPECT_EQ(f.x(k), static_cast<float>(k + 1));
   }
   EXPECT_EQ(f.species().size(), 6u);
-  // The joined frame decodes as a whole one would.
+  // The joined frame decodes as a whole one would: every per-particle field in order.
   const gc::DecodedFrame d = gc::decode_frame(f);
-  EXPECT_EQ(d.frame.id.size(), 6u);
-  EXPECT_DOUBLE_EQ(d.frame.y[5], 3.0);
+  ASSERT_EQ(d.frame.id.size(), 6u);
+  for (std::size_t k = 0; k < 6; ++k) {
+    const double id = static_cast<double>(k + 1);
+    EXPECT_EQ(d.frame.species[k], (k + 1) % 2);
+    EXPECT_DOUBLE_EQ(d.frame.diameter[k], (k + 1) % 2 ? 1.8f : 1.0f);
+    EXPECT_DOUBLE_EQ(d.frame.y[k], 0.5 * id);
+    EXPECT_DOUBLE_EQ(d.frame.vx[k], -id);
+    EXPECT_DOUBLE_EQ(d.frame.vz[k], 3.0 * id);
+  }
   // A whole frame (one part, or a server that sends no part fields) is taken as it is.
   ASSERT_TRUE(gc::read_whole_frame(r, &f));
   EXPECT_EQ(f.step(), 20);
@@ -470,6 +499,14 @@ TEST(FrameParts, TheClientJoinsTheParts) {
   ScriptedFrames old({frame_part(30, 0, 0, {1, 2, 3})});
   ASSERT_TRUE(gc::read_whole_frame(old, &f));
   EXPECT_EQ(f.id_size(), 3);
+  // uint16 positions are joined too.
+  ScriptedFrames u16({u16_part(40, 0, 2, {1, 2}), u16_part(40, 1, 2, {300})});
+  ASSERT_TRUE(gc::read_whole_frame(u16, &f));
+  const gc::DecodedFrame q = gc::decode_frame(f);
+  ASSERT_EQ(q.frame.id.size(), 3u);
+  EXPECT_NEAR(q.frame.x[2], 300.0, 1e-9);
+  EXPECT_NEAR(q.frame.z[2], 900.0, 1e-9);
+  EXPECT_NEAR(q.frame.y[1], 4.0, 1e-9);
 }
 
 TEST(FrameParts, PartsOutOfOrderOrOfAnotherFrameAreAServerError) {
@@ -486,6 +523,8 @@ TEST(FrameParts, PartsOutOfOrderOrOfAnotherFrameAreAServerError) {
   EXPECT_TRUE(fails({frame_part(10, 1, 2, {1})}));                             // no part 0
   EXPECT_TRUE(fails({frame_part(10, 0, 3, {1}), frame_part(10, 2, 3, {2})}));  // part 1 missing
   EXPECT_TRUE(fails({frame_part(10, 0, 2, {1}), frame_part(11, 1, 2, {2})}));  // another step
+  EXPECT_TRUE(fails({frame_part(10, 0, 2, {1}), frame_part(10, 1, 3, {2})}));  // another count
+  EXPECT_TRUE(fails({frame_part(10, 0, 2, {1}), u16_part(10, 1, 2, {2})}));    // encoding
   // Cut off between parts: no frame, and the stream's status says why.
   ScriptedFrames cut({frame_part(10, 0, 2, {1})});
   grancyl::v1::Frame f;

@@ -577,6 +577,8 @@ TEST_F(GrancyldTest, LargeFramesComeInPartsThatJoinBackIntoTheWholeFrame) {
     v1::StreamSnapshotsRequest req;
     req.set_run_id("parts");
     req.set_max_frames(1);
+    // One frame per 1000 s: paced per part, the stream would not end within its deadline.
+    req.set_max_frames_per_second(0.001);
     req.set_include_velocities(true);
     req.set_max_message_bytes(max_bytes);
     auto ctx = context(60);
@@ -588,7 +590,7 @@ TEST_F(GrancyldTest, LargeFramesComeInPartsThatJoinBackIntoTheWholeFrame) {
     EXPECT_TRUE(st.ok()) << st.error_message();
     return got;
   };
-  const std::vector<v1::Frame> whole = stream(64 << 20);
+  const std::vector<v1::Frame> whole = stream(0);  // not asked for parts: whole
   ASSERT_EQ(whole.size(), 1u);
   EXPECT_EQ(whole[0].parts(), 1u);
   ASSERT_EQ(whole[0].id_size(), 6000);
@@ -616,8 +618,10 @@ TEST_F(GrancyldTest, LargeFramesComeInPartsThatJoinBackIntoTheWholeFrame) {
   joined.set_parts(1);
   EXPECT_EQ(joined.SerializeAsString(), whole[0].SerializeAsString());
 
-  // Out of range: below one part's floor, above the server's send limit.
-  for (const std::int64_t bad : {std::int64_t{1000}, std::int64_t{1} << 40}) {
+  // Larger than the server sends: capped at its send limit (64 MiB here), so one part.
+  EXPECT_EQ(stream(std::int64_t{1} << 40).size(), 1u);
+  // Out of range: negative, or below the floor of a part.
+  for (const std::int64_t bad : {std::int64_t{1000}, std::int64_t{-1}}) {
     v1::StreamSnapshotsRequest req;
     req.set_run_id("parts");
     req.set_max_message_bytes(bad);

@@ -223,7 +223,22 @@ TEST_F(LimitsTest, MessageSizes) {
     req.set_max_frames(1);
     auto ctx = context(60);
     auto reader = stub_->StreamSnapshots(ctx.get(), req);
-    // Over the send limit the frame comes in parts, each within it.
+    v1::Frame f;
+    EXPECT_FALSE(reader->Read(&f));
+    const grpc::Status st = reader->Finish();
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+    EXPECT_TRUE(mentions(st, "--max-send-message-bytes")) << st.error_message();
+    EXPECT_TRUE(mentions(st, "fraction")) << st.error_message();
+    EXPECT_TRUE(mentions(st, "max_message_bytes")) << st.error_message();
+  }
+  {  // Asked for in parts of up to 1 MiB, it comes in parts within the server's 64 KiB.
+    v1::StreamSnapshotsRequest req;
+    req.set_run_id("big");
+    req.set_include_velocities(true);
+    req.set_max_frames(1);
+    req.set_max_message_bytes(1 << 20);
+    auto ctx = context(60);
+    auto reader = stub_->StreamSnapshots(ctx.get(), req);
     v1::Frame f;
     int messages = 0, particles = 0;
     std::uint32_t parts = 0;
@@ -238,19 +253,6 @@ TEST_F(LimitsTest, MessageSizes) {
     EXPECT_GE(messages, 2);
     EXPECT_EQ(parts, static_cast<std::uint32_t>(messages));
     EXPECT_EQ(particles, 3000);
-  }
-  {  // A part size above the server's send limit is refused, naming the flag.
-    v1::StreamSnapshotsRequest req;
-    req.set_run_id("big");
-    req.set_max_frames(1);
-    req.set_max_message_bytes(1 << 20);
-    auto ctx = context(60);
-    auto reader = stub_->StreamSnapshots(ctx.get(), req);
-    v1::Frame f;
-    EXPECT_FALSE(reader->Read(&f));
-    const grpc::Status st = reader->Finish();
-    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-    EXPECT_TRUE(mentions(st, "--max-send-message-bytes")) << st.error_message();
   }
   {  // A fifth of the particles fits one message.
     v1::StreamSnapshotsRequest req;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <thread>
 
 #include "artifacts.hpp"
@@ -775,4 +776,43 @@ TEST(FrameParts, ALargeFrameIsCutIntoPartsThatFitAndJoinBackExactly) {
 TEST(FrameParts, ALimitBelowOneParticleIsRefused) {
   const v1::Frame f = frame_of(10, v1::POSITION_ENCODING_FLOAT32, true);
   EXPECT_THROW(gs::split_frame(f, 40), std::length_error);
+}
+
+TEST(FrameParts, AFrameAtTheLimitGoesWholeAndOneByteLessSplitsIt) {
+  v1::Frame f = frame_of(3000, v1::POSITION_ENCODING_FLOAT32, false);
+  v1::Frame sent = f;
+  sent.set_parts(1);  // a whole frame goes out with parts = 1: that is what must fit
+  const std::size_t size = sent.ByteSizeLong();
+  const auto at = gs::split_frame(f, size);
+  ASSERT_EQ(at.size(), 1u);
+  EXPECT_LE(at[0].ByteSizeLong(), size);
+  const auto below = gs::split_frame(f, size - 1);
+  EXPECT_EQ(below.size(), 2u);
+  for (const auto& p : below) EXPECT_LE(p.ByteSizeLong(), size - 1);
+}
+
+// Every repeated or bytes field of Frame is one entry (or a fixed number of bytes) per
+// particle, and split_frame must slice it: a field added to the message without being added
+// to the splitter would be sent whole in every part. Each one is filled here, so joined()
+// reproduces the frame only if the splitter slices each (the join test above).
+TEST(FrameParts, EveryPerParticleFieldOfFrameIsSliced) {
+  const std::set<std::string> sliced = {"id", "species", "diameter", "x",  "y",
+                                        "z",  "xyz_u16", "vx",       "vy", "vz"};
+  const auto* d = v1::Frame::descriptor();
+  for (int i = 0; i < d->field_count(); ++i) {
+    const auto* field = d->field(i);
+    const bool per_particle =
+        field->is_repeated() || field->type() == google::protobuf::FieldDescriptor::TYPE_BYTES;
+    EXPECT_EQ(per_particle, sliced.count(field->name()) == 1) << field->name();
+  }
+  // And each of them is filled by frame_of in one encoding or the other.
+  const v1::Frame a = frame_of(4, v1::POSITION_ENCODING_FLOAT32, true);
+  const v1::Frame b = frame_of(4, v1::POSITION_ENCODING_UINT16, true);
+  for (const auto& name : sliced) {
+    const auto* field = d->FindFieldByName(name);
+    const auto* r = v1::Frame::GetReflection();
+    const bool filled = field->is_repeated() ? r->FieldSize(a, field) + r->FieldSize(b, field) > 0
+                                             : r->HasField(a, field) || r->HasField(b, field);
+    EXPECT_TRUE(filled) << name;
+  }
 }
