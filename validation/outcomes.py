@@ -77,6 +77,12 @@ BAND_SETTLED_FRACTION = 0.5  # the paper's rule (run B): no pattern change "duri
 
 SA_DRIFT = 0.05  # settled bands: S_a steady within this over the latter half of the held count
 BAND_MIN_REVS = 200.0  # the paper's bands take hundreds of revolutions to form
+# Runs whose bands the paper says came only "eventually", with no time given: R ("eventually
+# three axial bands") and S ("eventually two weakly developed axial bands appear (the outcome of
+# this long run is less clear than usual since a final state had yet to develop)"). A settled
+# count, none included, is compared with theirs only at the paper's run length.
+LATE_BANDS = frozenset({"R", "S"})
+LATE_BANDS_TEXT = ", ".join(sorted(LATE_BANDS))  # for the report
 
 
 EARLY_MIN_REVS = 10.0  # the paper's early peaks come "after some 10-20 revolutions"
@@ -415,6 +421,12 @@ def verdict(run_id, ref, radial, bands, revs, pre_note=None, ck=None):
     tol = lambda n: max(1, round(0.25 * n))  # noqa: E731  (band counts vary between seeds)
     if revs < BAND_MIN_REVS and b_final == 0:
         a_ok = None
+    elif settled and not long_enough and ref["id"].strip() in LATE_BANDS:
+        a_ok = None
+        mine = f"{b_final} settled since revolution {b_settled:.0f}" if b_final else (
+            f"none in {revs:.0f} revolutions")
+        notes.append(f"bands: {mine}; the paper's come only \"eventually\" in its "
+                     f"{paper_revs:.0f} revolutions, so they are compared at that length")
     elif long_enough or settled:
         a_ok = abs(b_final - p_final) <= tol(p_final)
         how = "" if long_enough else f" (settled since revolution {b_settled:.0f})"

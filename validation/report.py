@@ -317,6 +317,8 @@ All quantities come from each run's `timeseries.h5` (`docs/timeseries.md`); S_r 
   has a change (7→5) and the settled count is outside the tolerance (below) of its final count
   but within that of its initial one, the verdict stays open: the paper does not say when its
   change came. A final count of 0 that has held is reported as "no bands in N revolutions".
+  Runs whose bands the paper says came only "eventually" ({LATE_BANDS_TEXT}: its
+  text gives no time) are compared only at ≥ 90 % of the paper's revolutions.
 - **Wall layer.** A grain touches the curved wall at a centre distance d_i (docs/model.md), so
   big centres stay d_b − d_s farther from the wall than small ones (about 0.8 at b = 1.8, 0.5
   at 1.5, 0.3 at 1.3) and the grains next to the
