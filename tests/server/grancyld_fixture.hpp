@@ -112,6 +112,15 @@ class DaemonFixture : public ::testing::Test {
     EXPECT_TRUE(st.ok()) << st.error_message();
   }
 
+  // The status of a StreamSnapshots call that is expected to fail before its first frame.
+  grpc::Status refused_stream(const v1::StreamSnapshotsRequest& req) {
+    auto ctx = context(30);
+    auto reader = stub_->StreamSnapshots(ctx.get(), req);
+    v1::Frame f;
+    EXPECT_FALSE(reader->Read(&f)) << "a frame came";
+    return reader->Finish();
+  }
+
   std::vector<v1::Event> events(const std::string& id) {
     v1::GetEventsRequest req;
     req.set_run_id(id);

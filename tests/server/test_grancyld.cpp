@@ -625,11 +625,7 @@ TEST_F(GrancyldTest, LargeFramesComeInPartsThatJoinBackIntoTheWholeFrame) {
     v1::StreamSnapshotsRequest req;
     req.set_run_id("parts");
     req.set_max_message_bytes(bad);
-    auto ctx = context(30);
-    auto reader = stub_->StreamSnapshots(ctx.get(), req);
-    v1::Frame f;
-    EXPECT_FALSE(reader->Read(&f));
-    const grpc::Status st = reader->Finish();
+    const grpc::Status st = refused_stream(req);
     EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << bad;
     EXPECT_NE(st.error_message().find("max_message_bytes"), std::string::npos)
         << st.error_message();

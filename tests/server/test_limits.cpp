@@ -406,11 +406,7 @@ TEST_F(LimitsTest, SnapshotRateCap) {
     v1::StreamSnapshotsRequest req;
     req.set_run_id("frames");
     req.set_max_frames_per_second(fps);
-    auto ctx = context(30);
-    auto reader = stub_->StreamSnapshots(ctx.get(), req);
-    v1::Frame f;
-    EXPECT_FALSE(reader->Read(&f));
-    const grpc::Status st = reader->Finish();
+    const grpc::Status st = refused_stream(req);
     EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << fps;
     if (fps > 5) {
       EXPECT_TRUE(mentions(st, "--max-snapshot-fps")) << st.error_message();
