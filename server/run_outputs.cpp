@@ -7,6 +7,7 @@
 
 #include "grancyl/io/checkpoint.hpp"
 #include "grancyl/io/errors.hpp"
+#include "grancyl/io/salvage.hpp"
 
 namespace grancyl::server {
 namespace fs = std::filesystem;
@@ -34,23 +35,26 @@ void discard_outputs_without_checkpoint(const fs::path& dir) {
   }
 }
 
-// An output file a crash left damaged, so that RunDriver cannot reopen it, is moved to
-// "<file>.damaged" (or .damaged.2, ...: io::damaged_name, as the time series writer does) and the
-// run continues with a new one; checkpoints and the scene are never touched. Returns what was done,
-// or nullopt if `file` is not such an output.
+// An output file a crash left damaged, so that RunDriver cannot reopen or append to it, is
+// moved to "<file>.damaged" (or .damaged.2, ...: io::damaged_name) and the frames or rows that
+// still read are copied into a new file at its name (io::salvage_snapshots / salvage_timeseries),
+// which the run then continues; checkpoints and the scene are never touched. Returns what was
+// done, or nullopt if `file` is not such an output or could not be moved.
 std::optional<std::string> set_aside_damaged_output(const fs::path& dir, const fs::path& file) {
   const std::string name = file.filename().string();
   if (file.parent_path().lexically_normal() != dir.lexically_normal() ||
       (name != "snapshots.h5" && name != "timeseries.h5"))
     return std::nullopt;
-  std::error_code ec;
-  const fs::path aside = io::damaged_name(file);
-  fs::rename(file, aside, ec);
-  if (ec) return std::nullopt;
-  fs::remove(fs::path(file.string() + ".xmf"), ec);
-  return name + " is damaged (most likely by a daemon that stopped mid-write); moved to " +
-         aside.filename().string() +
-         " (the frames and rows written before are in it), continuing with a new file";
+  try {
+    const bool snapshots = name == "snapshots.h5";
+    const io::SalvageReport s =
+        snapshots ? io::salvage_snapshots(file) : io::salvage_timeseries(file);
+    return name + " is damaged (most likely by a daemon that stopped mid-write); " +
+           s.describe(snapshots ? "frame" : "row") + "; the run goes on";
+  } catch (const std::exception& e) {
+    spdlog::warn("{}: cannot set {} aside: {}", dir.string(), name, e.what());
+    return std::nullopt;
+  }
 }
 
 // A write error of the environment (space, permissions, the device) rather than of a file.

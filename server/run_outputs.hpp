@@ -20,10 +20,10 @@ std::shared_ptr<const Frame> frame_from_checkpoint(const std::filesystem::path& 
 // or its rows at step 0 would stay in front of the new ones.
 void discard_outputs_without_checkpoint(const std::filesystem::path& dir);
 
-// An output file a crash left damaged, so that RunDriver cannot reopen it, is moved to
-// "<file>.damaged" (or .damaged.2, ...: io::damaged_name, as the time series writer does) and the
-// run continues with a new one; checkpoints and the scene are never touched. Returns what was done,
-// or nullopt if `file` is not such an output.
+// An output file a crash left damaged, so that RunDriver cannot reopen or append to it, is
+// moved to "<file>.damaged" (or .damaged.2, ...) and what still reads of it is copied into a
+// new file at its name (io/salvage.hpp), which the run continues; checkpoints and the scene are
+// never touched. Returns what was done, or nullopt if `file` is not such an output.
 std::optional<std::string> set_aside_damaged_output(const std::filesystem::path& dir,
                                                     const std::filesystem::path& file);
 

@@ -12,6 +12,7 @@ add_library(grancyl_formats
   src/selection.cpp
   src/xdmf.cpp
   src/h5md_writer.cpp
+  src/h5md_salvage.cpp
   src/h5md_reader.cpp
   src/timeseries.cpp)
 add_library(grancyl::formats ALIAS grancyl_formats)

@@ -1,7 +1,7 @@
 # I/O tests: checkpoints, H5MD snapshots, time series, analysis (engine/io).
 find_package(HDF5 REQUIRED COMPONENTS C)  # the surgery helpers damage files with the raw C API
 
-foreach(t test_checkpoint test_h5md test_timeseries test_analyze test_damaged_files)
+foreach(t test_checkpoint test_h5md test_timeseries test_analyze test_damaged_files test_salvage)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}.cpp)
     add_executable(${t} ${t}.cpp)
     target_link_libraries(${t} PRIVATE grancyl_io HDF5::HDF5 GTest::gtest_main)

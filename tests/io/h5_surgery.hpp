@@ -67,17 +67,20 @@ inline void extend_rows(const std::filesystem::path& p, const char* path, hsize_
   H5Dclose(d);
 }
 
-// File offset of the first chunk of a chunked dataset (to flip a byte in its data).
-inline haddr_t first_chunk_address(const std::filesystem::path& p, const char* path) {
+// File offset of the chunk that holds row `row` (the first index) of a chunked dataset, to
+// flip a byte in its data.
+inline haddr_t chunk_address(const std::filesystem::path& p, const char* path, hsize_t row = 0) {
   hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   hid_t d = H5Dopen2(f, path, H5P_DEFAULT);
-  hsize_t offset[1] = {0};
+  hid_t plist = H5Dget_create_plist(d);
+  std::vector<hsize_t> chunk(8, 1), offset(8, 0);
+  const int rank = H5Pget_chunk(plist, 8, chunk.data());
+  H5Pclose(plist);
+  offset[0] = row / chunk[0] * chunk[0];
   unsigned mask = 0;
   haddr_t addr = HADDR_UNDEF;
   hsize_t size = 0;
-  hid_t space = H5Dget_space(d);
-  H5Dget_chunk_info(d, space, 0, offset, &mask, &addr, &size);
-  H5Sclose(space);
+  if (rank > 0) H5Dget_chunk_info_by_coord(d, offset.data(), &mask, &addr, &size);
   H5Dclose(d);
   H5Fclose(f);
   return addr;

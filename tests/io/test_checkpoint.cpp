@@ -280,7 +280,7 @@ TEST(Checkpoint, FlippedBitIsDetectedByTheChecksum) {
   ScratchDir dir;
   const Scene scene = small_scene();
   io::write_checkpoint(dir / "a.h5", random_state(1000, 10, 1), scene, "");
-  const haddr_t at = iotest::first_chunk_address(dir / "a.h5", "/particles/vx");
+  const haddr_t at = iotest::chunk_address(dir / "a.h5", "/particles/vx");
   ASSERT_NE(at, HADDR_UNDEF);
   iotest::flip_byte(dir / "a.h5", at + 100);
   const auto e = expect_throw<FileFormatError>([&] { io::read_checkpoint(dir / "a.h5", scene); });

@@ -176,6 +176,12 @@ TEST(H5md, SpeciesSlabsAndIdLists) {
   EXPECT_THROW(selected(Selection::id_list({5, 1000}), f), std::invalid_argument);
   EXPECT_THROW(selected(Selection::axial_slab(50, 60), f), std::invalid_argument);
   EXPECT_NE(Selection::axial_slab(2, 3).describe().find("first frame"), std::string::npos);
+  EXPECT_EQ(Selection::strided_fraction(0.5).describe(), "strided fraction 0.5 (every 2nd id)");
+  EXPECT_TRUE(Selection::strided_fraction(1.0 / 3).describe().ends_with("(every 3rd id)"));
+  EXPECT_EQ(Selection::strided_fraction(0.01).describe(), "strided fraction 0.01 (every 100th id)");
+  EXPECT_TRUE(Selection::strided_fraction(1.0 / 21).describe().ends_with("(every 21st id)"));
+  EXPECT_TRUE(Selection::strided_fraction(1.0 / 12).describe().ends_with("(every 12th id)"));
+  EXPECT_EQ(Selection::strided_fraction(1).describe(), "strided fraction 1 (every id)");
 }
 
 TEST(H5md, SlabIsResolvedAtTheFirstFrameAndFollowed) {

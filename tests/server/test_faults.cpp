@@ -88,10 +88,15 @@ struct Outcome {
   bool file_set_aside = false;  // grancyld moved a damaged snapshots.h5 / timeseries.h5 aside
 };
 
-// `got` is the end of `ref`: what a file started anew after a crash holds.
-bool is_tail_of(const std::vector<std::int64_t>& got, const std::vector<std::int64_t>& ref) {
-  return got.size() <= ref.size() &&
-         std::equal(got.begin(), got.end(), ref.end() - static_cast<std::ptrdiff_t>(got.size()));
+// `got` is a start of `ref` followed by its end: what a damaged file set aside after a crash
+// leaves, its frames or rows that still read copied into the new file (none if it did not
+// open, all if it did) and the run's own from its restart on.
+bool is_start_and_end_of(const std::vector<std::int64_t>& got,
+                         const std::vector<std::int64_t>& ref) {
+  const auto start = std::mismatch(got.begin(), got.end(), ref.begin(), ref.end()).first;
+  const auto rest = static_cast<std::size_t>(got.end() - start);
+  return rest <= ref.size() &&
+         std::equal(start, got.end(), ref.end() - static_cast<std::ptrdiff_t>(rest));
 }
 
 class FaultTest : public DaemonFixture {
@@ -161,9 +166,9 @@ class FaultTest : public DaemonFixture {
         << describe(got.events) << " want:\n"
         << describe(ref.events);
     if (got.file_set_aside) {
-      // The file begun anew holds the frames / rows from the restart on.
-      EXPECT_TRUE(is_tail_of(got.series_steps, ref.series_steps)) << id << ": timeseries.h5 rows";
-      EXPECT_TRUE(is_tail_of(got.snapshot_steps, ref.snapshot_steps))
+      EXPECT_TRUE(is_start_and_end_of(got.series_steps, ref.series_steps))
+          << id << ": timeseries.h5 rows";
+      EXPECT_TRUE(is_start_and_end_of(got.snapshot_steps, ref.snapshot_steps))
           << id << ": snapshots.h5 frames";
     } else {
       EXPECT_EQ(got.series_steps, ref.series_steps) << id << ": timeseries.h5 rows";
@@ -662,9 +667,15 @@ TEST_F(FaultTest, DamagedOutputIsSetAsideAndTheRunGoesOn) {
   EXPECT_TRUE(fs::exists(data_dir() / "runs" / "dmg" / "timeseries.h5.damaged"));
   Outcome got = outcome("dmg");
   EXPECT_TRUE(got.file_set_aside);
-  expect_same(got, ref, "dmg");  // the new files hold the frames / rows from the restart on
-  EXPECT_FALSE(got.snapshot_steps.empty());
-  EXPECT_LT(got.snapshot_steps.size(), ref.snapshot_steps.size());
+  expect_same(got, ref, "dmg");
+  // Nothing lost: a failed write leaves the earlier frames and rows readable, and they were
+  // copied into the new files, so these hold all of the uninterrupted run's.
+  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "frames copied into a new snapshots.h5"))
+      << describe(replayable(evs));
+  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "rows copied into a new timeseries.h5"))
+      << describe(replayable(evs));
+  EXPECT_EQ(got.snapshot_steps, ref.snapshot_steps);
+  EXPECT_EQ(got.series_steps, ref.series_steps);
 
   // 2. A full disk is not damage: paused, the file stays where it is; ResumeRun finishes it.
   submit("full", scene, true);

@@ -1,5 +1,7 @@
 #include "grancyl/io/errors.hpp"
 
+#include "grancyl/io/salvage.hpp"
+
 namespace grancyl::io {
 
 namespace {
@@ -37,6 +39,26 @@ std::filesystem::path damaged_name(const std::filesystem::path& file) {
     aside += ".damaged." + std::to_string(k);
   }
   return aside;
+}
+
+std::string SalvageReport::describe(const std::string& unit) const {
+  const std::string name = aside.filename().string();
+  const std::string original = name.substr(0, name.find(".damaged"));
+  std::string text = "moved to " + name;
+  if (kept == 0) {
+    text += "; nothing in it could be read back (" +
+            (stopped.empty() ? "no " + unit + "s" : stopped) + "), starting a new " + original;
+    return text;
+  }
+  const auto count = [&](std::size_t k) {
+    return std::to_string(k) + " " + unit + (k == 1 ? "" : "s");
+  };
+  if (kept == found)
+    text += "; its " + count(kept) + " copied into a new " + original;
+  else
+    text += "; the first " + count(kept) + " of " + std::to_string(found) + " copied into a new " +
+            original + " (" + stopped + ")";
+  return text;
 }
 
 }  // namespace grancyl::io

@@ -9,7 +9,9 @@
 #include "durable_write.hpp"
 #include "grancyl/io/build_info.hpp"
 #include "grancyl/io/h5md.hpp"
+#include "grancyl/io/salvage.hpp"
 #include "h5_file.hpp"
+#include "h5md_layout.hpp"
 #include "xdmf.hpp"
 
 namespace grancyl::io {
@@ -18,14 +20,10 @@ namespace {
 
 using detail::Appendable;
 using detail::H5File;
+using detail::h5md_element;
 using detail::Shape;
 
-constexpr const char* kGroup = "/particles/all";
 constexpr hsize_t kStepChunk = 256;  // rows per chunk of the small per-frame datasets
-
-std::string element(const char* name) {
-  return std::string(kGroup) + "/" + name;
-}
 
 // H5MD's author is a person: the account running the process (its passwd entry, else $USER,
 // as in a container whose uid has no entry), and the program's name only when neither exists.
@@ -64,37 +62,41 @@ struct H5mdWriter::Impl {
   // before its first frame has no particles group at all rather than a box without edges.
   void create_elements() {
     const hsize_t n = ids.size();
-    file.make_group(element("box"));
+    file.make_group(h5md_element("box"));
     const int dimension = 3;
-    file.write_attribute<int>(element("box"), "dimension", std::span<const int>(&dimension, 1),
+    file.write_attribute<int>(h5md_element("box"), "dimension", std::span<const int>(&dimension, 1),
                               true);
-    file.write_string_attribute(element("box"), "boundary",
+    file.write_string_attribute(h5md_element("box"), "boundary",
                                 {"none", "none", periodic ? "periodic" : "none"});
-    step = Appendable::create(file, element("position/step"), H5T_NATIVE_INT64, {}, kStepChunk, 0);
-    time = Appendable::create(file, element("position/time"), H5T_NATIVE_DOUBLE, {}, kStepChunk, 0);
-    position =
-        Appendable::create(file, element("position/value"), H5T_NATIVE_FLOAT, {n, 3}, 1, deflate);
+    step = Appendable::create(file, h5md_element("position/step"), H5T_NATIVE_INT64, {}, kStepChunk,
+                              0);
+    time = Appendable::create(file, h5md_element("position/time"), H5T_NATIVE_DOUBLE, {},
+                              kStepChunk, 0);
+    position = Appendable::create(file, h5md_element("position/value"), H5T_NATIVE_FLOAT, {n, 3}, 1,
+                                  deflate);
     if (velocities) {
-      velocity =
-          Appendable::create(file, element("velocity/value"), H5T_NATIVE_FLOAT, {n, 3}, 1, deflate);
+      velocity = Appendable::create(file, h5md_element("velocity/value"), H5T_NATIVE_FLOAT, {n, 3},
+                                    1, deflate);
     }
-    species = Appendable::create(file, element("species/value"), H5T_NATIVE_UINT8, {n}, 1, deflate);
+    species =
+        Appendable::create(file, h5md_element("species/value"), H5T_NATIVE_UINT8, {n}, 1, deflate);
     diameter =
-        Appendable::create(file, element("diameter/value"), H5T_NATIVE_FLOAT, {n}, 1, deflate);
-    id = Appendable::create(file, element("id/value"), H5T_NATIVE_INT32, {n}, 1, deflate);
+        Appendable::create(file, h5md_element("diameter/value"), H5T_NATIVE_FLOAT, {n}, 1, deflate);
+    id = Appendable::create(file, h5md_element("id/value"), H5T_NATIVE_INT32, {n}, 1, deflate);
     // The box as a 3x3 matrix: H5MD allows a vector for a rectangular box, but MDAnalysis
     // reads only the matrix form.
-    edges = Appendable::create(file, element("box/edges/value"), H5T_NATIVE_DOUBLE, {3, 3},
+    edges = Appendable::create(file, h5md_element("box/edges/value"), H5T_NATIVE_DOUBLE, {3, 3},
                                kStepChunk, 0);
     revolutions = Appendable::create(file, "/observables/revolutions/value", H5T_NATIVE_DOUBLE, {},
                                      kStepChunk, 0);
     // H5MD: elements sampled together share one step and one time dataset (hard links).
-    std::vector<std::string> sharing{element("species"), element("diameter"), element("id"),
-                                     element("box/edges"), "/observables/revolutions"};
-    if (velocities) sharing.push_back(element("velocity"));
+    std::vector<std::string> sharing{h5md_element("species"), h5md_element("diameter"),
+                                     h5md_element("id"), h5md_element("box/edges"),
+                                     "/observables/revolutions"};
+    if (velocities) sharing.push_back(h5md_element("velocity"));
     for (const auto& e : sharing) {
-      file.hard_link(element("position/step"), e + "/step");
-      file.hard_link(element("position/time"), e + "/time");
+      file.hard_link(h5md_element("position/step"), e + "/step");
+      file.hard_link(h5md_element("position/time"), e + "/time");
     }
     file.write<std::uint32_t>("/parameters/selected_ids", std::span<const std::uint32_t>(ids), {n});
   }
@@ -110,15 +112,15 @@ struct H5mdWriter::Impl {
 
   void open_elements() {
     const hsize_t n = ids.size();
-    step = Appendable::open(file, element("position/step"), {});
-    time = Appendable::open(file, element("position/time"), {});
-    position = Appendable::open(file, element("position/value"), {n, 3});
-    velocities = file.has(element("velocity/value"));
-    if (velocities) velocity = Appendable::open(file, element("velocity/value"), {n, 3});
-    species = Appendable::open(file, element("species/value"), {n});
-    diameter = Appendable::open(file, element("diameter/value"), {n});
-    id = Appendable::open(file, element("id/value"), {n});
-    edges = Appendable::open(file, element("box/edges/value"), {3, 3});
+    step = Appendable::open(file, h5md_element("position/step"), {});
+    time = Appendable::open(file, h5md_element("position/time"), {});
+    position = Appendable::open(file, h5md_element("position/value"), {n, 3});
+    velocities = file.has(h5md_element("velocity/value"));
+    if (velocities) velocity = Appendable::open(file, h5md_element("velocity/value"), {n, 3});
+    species = Appendable::open(file, h5md_element("species/value"), {n});
+    diameter = Appendable::open(file, h5md_element("diameter/value"), {n});
+    id = Appendable::open(file, h5md_element("id/value"), {n});
+    edges = Appendable::open(file, h5md_element("box/edges/value"), {3, 3});
     revolutions = Appendable::open(file, "/observables/revolutions/value", {});
   }
 
@@ -146,7 +148,7 @@ struct H5mdWriter::Impl {
   void add_views(std::size_t frame) {
     const hsize_t n = ids.size();
     for (const auto& e : viewed()) {
-      file.make_row_view(detail::frame_view(e.name, frame), element(e.name) + "/value", e.type,
+      file.make_row_view(detail::frame_view(e.name, frame), h5md_element(e.name) + "/value", e.type,
                          frame, e.vector ? Shape{n, 3} : Shape{n});
     }
   }
@@ -291,14 +293,15 @@ H5mdWriter H5mdWriter::resume(const std::filesystem::path& path, std::int64_t re
     std::filesystem::remove(std::filesystem::path(path.string() + ".xmf"), ec);
     return H5mdWriter(path, geometry, options, scene_toml);
   }
-  // Damaged (a writer killed mid-write): kept for its frames, as the time series does.
+  // Damaged (a writer killed mid-write): the frames that still read go into a new file at the
+  // same name (salvage_snapshots), which is then reopened as any other; the damaged file is
+  // kept beside it.
   std::string note;
-  const auto set_aside = [&](const FileFormatError& e) {
-    const std::filesystem::path aside = damaged_name(path);
-    std::filesystem::rename(path, aside, ec);
-    if (ec) throw e;
-    std::filesystem::remove(std::filesystem::path(path.string() + ".xmf"), ec);
-    note = std::string(e.what()) + "; moved to " + aside.string() + ", starting a new file";
+  bool salvaged = false;
+  const auto salvage = [&](const FileFormatError& e) {
+    const SalvageReport s = salvage_snapshots(path);
+    note = std::string(e.what()) + "; " + s.describe("frame");
+    salvaged = s.kept > 0;
   };
   std::unique_ptr<Impl> impl;
   try {
@@ -306,7 +309,7 @@ H5mdWriter H5mdWriter::resume(const std::filesystem::path& path, std::int64_t re
   } catch (const FileUnavailable&) {
     throw;  // held open elsewhere, or its permissions: nothing wrong with the file
   } catch (const FileFormatError& e) {
-    set_aside(e);
+    salvage(e);
   }
   if (impl) {
     // A readable file of another kind is not this writer's to move.
@@ -320,8 +323,20 @@ H5mdWriter H5mdWriter::resume(const std::filesystem::path& path, std::int64_t re
         return H5mdWriter(std::move(impl));
       } catch (const FileFormatError& e) {
         impl.reset();  // closes the file before it is moved
-        set_aside(e);
+        salvage(e);
       }
+    }
+  }
+  if (salvaged) {
+    // The copy is this writer's own layout; should even it not reopen, start afresh.
+    try {
+      impl = std::make_unique<Impl>(H5File::open(path, detail::Open::kReadWrite));
+      impl->reopen(resume_step, options.xdmf, scene_toml);
+      impl->note = std::move(note);
+      return H5mdWriter(std::move(impl));
+    } catch (const FileFormatError& e) {
+      impl.reset();
+      note += "; the copy did not reopen (" + std::string(e.what()) + ")";
     }
   }
   H5mdWriter fresh(path, geometry, options, scene_toml);

@@ -29,6 +29,17 @@ std::uint32_t stride_of(double fraction) {
   return static_cast<std::uint32_t>(std::max(1.0, std::round(1.0 / std::min(fraction, 1.0))));
 }
 
+// 1st, 2nd, 3rd, 4th, ..., 11th, 12th, 13th, 21st, ...
+std::string ordinal(std::uint64_t k) {
+  const char* suffix = "th";
+  if (k % 100 < 11 || k % 100 > 13) {
+    if (k % 10 == 1) suffix = "st";
+    if (k % 10 == 2) suffix = "nd";
+    if (k % 10 == 3) suffix = "rd";
+  }
+  return std::to_string(k) + suffix;
+}
+
 }  // namespace
 
 Selection Selection::random_fraction(double fraction, std::uint64_t seed) {
@@ -84,7 +95,8 @@ std::string Selection::describe() const {
       return "random fraction " + num(fraction) + " (seed " + std::to_string(seed) + ")";
     case Kind::kStridedFraction:
       return "strided fraction " + num(fraction) + " (every " +
-             std::to_string(stride_of(fraction)) + "th id)";
+             (stride_of(fraction) == 1 ? std::string() : ordinal(stride_of(fraction)) + " ") +
+             "id)";
     case Kind::kSpecies:
       return "species " + std::to_string(species);
     case Kind::kAxialSlab:

@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <array>
 #include <span>
+#include <system_error>
 
 #include "durable_write.hpp"
 #include "grancyl/io/build_info.hpp"
+#include "grancyl/io/salvage.hpp"
 #include "h5_file.hpp"
 
 namespace grancyl::io {
@@ -240,6 +242,41 @@ TimeSeries read_timeseries(const std::filesystem::path& path) {
   ts.axial = axial.read_rows<double>(0, rows);
   ts.radial = radial.read_rows<double>(0, rows);
   return ts;
+}
+
+SalvageReport salvage_timeseries(const std::filesystem::path& path) {
+  SalvageReport report;
+  TimeSeries old;
+  try {
+    old = read_timeseries(path);
+    report.found = old.rows();
+  } catch (const FileUnavailable&) {
+    throw;  // held open elsewhere, or its permissions: not damaged, not ours to move
+  } catch (const FileFormatError& e) {
+    report.stopped = e.what();
+  }
+  std::filesystem::path tmp = path;
+  tmp += ".salvage";
+  std::error_code ec;
+  if (old.rows() > 0) {
+    try {
+      TimeSeriesWriter copy(tmp, old.axial_slices, old.radial_bins);
+      for (std::size_t r = 0; r < old.rows(); ++r) copy.append(old.sample(r));
+      copy.close();
+      report.kept = old.rows();
+    } catch (...) {
+      std::filesystem::remove(tmp, ec);
+      throw;
+    }
+  }
+  report.aside = damaged_name(path);
+  std::filesystem::rename(path, report.aside, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw WriteError(path, "cannot move the damaged file to " + report.aside.string());
+  }
+  if (report.kept > 0) detail::durable_rename(tmp, path);
+  return report;
 }
 
 }  // namespace grancyl::io

@@ -1,0 +1,232 @@
+// Salvage of damaged outputs (io/salvage.hpp): the frames and rows that still read are copied
+// into a new file at the old name, the damaged file is kept beside it, and a resume appends to
+// the copy.
+#include <hdf5.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "grancyl/io/h5md.hpp"
+#include "grancyl/io/salvage.hpp"
+#include "grancyl/io/timeseries.hpp"
+#include "h5_surgery.hpp"
+#include "io_test_helpers.hpp"
+#include "sample_data.hpp"
+
+namespace grancyl {
+namespace {
+
+using io::H5mdOptions;
+using io::H5mdWriter;
+using iotest::sample_scene;
+using iotest::ScratchDir;
+using iotest::synthetic_frame;
+
+constexpr int kN = 51;  // coprime to 7, as synthetic_frame wants
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::vector<char> bytes(const std::filesystem::path& p) {
+  const std::string s = slurp(p);
+  return {s.begin(), s.end()};
+}
+
+int deflate_level(const std::filesystem::path& p, const char* dataset) {
+  hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t d = H5Dopen2(f, dataset, H5P_DEFAULT);
+  hid_t plist = H5Dget_create_plist(d);
+  unsigned flags = 0, level = 0;
+  std::size_t n = 1;
+  const herr_t found =
+      H5Pget_filter_by_id2(plist, H5Z_FILTER_DEFLATE, &flags, &n, &level, 0, nullptr, nullptr);
+  H5Pclose(plist);
+  H5Dclose(d);
+  H5Fclose(f);
+  return found < 0 ? 0 : static_cast<int>(level);
+}
+
+void expect_same_frame(const io::SnapshotFrame& got, const io::SnapshotFrame& want, int k) {
+  EXPECT_EQ(got.step, want.step) << "frame " << k;
+  EXPECT_EQ(got.time, want.time) << "frame " << k;
+  EXPECT_EQ(got.revolutions, want.revolutions) << "frame " << k;
+  EXPECT_EQ(got.id, want.id) << "frame " << k;
+  EXPECT_EQ(got.x, want.x) << "frame " << k;
+  EXPECT_EQ(got.y, want.y) << "frame " << k;
+  EXPECT_EQ(got.z, want.z) << "frame " << k;
+  EXPECT_EQ(got.vx, want.vx) << "frame " << k;
+  EXPECT_EQ(got.vz, want.vz) << "frame " << k;
+  EXPECT_EQ(got.species, want.species) << "frame " << k;
+  EXPECT_EQ(got.diameter, want.diameter) << "frame " << k;
+}
+
+// Five compressed frames of a strided selection, then frame 3's positions made unreadable
+// (a flipped byte in the zlib header of its chunk: one chunk per frame).
+struct DamagedAtFrame3 {
+  ScratchDir dir;
+  std::filesystem::path file = dir / "s.h5md";
+  io::SnapshotFile original;
+  std::vector<char> damaged_bytes;
+
+  DamagedAtFrame3() {
+    {
+      H5mdOptions o;
+      o.deflate = 2;
+      o.selection = io::Selection::strided_fraction(0.5);
+      o.author = "A. Researcher";
+      H5mdWriter w(file, sample_scene(), o, "name = \"salvage\"\n");
+      for (int f = 0; f < 5; ++f) w.write(synthetic_frame(kN, f));
+    }
+    original = io::read_h5md(file);
+    iotest::flip_byte(file, iotest::chunk_address(file, "/particles/all/position/value", 3));
+    damaged_bytes = bytes(file);
+  }
+};
+
+TEST(Salvage, SnapshotFramesBeforeADamagedOneGoIntoANewFile) {
+  DamagedAtFrame3 d;
+  EXPECT_THROW(io::read_h5md(d.file), io::FileFormatError);  // the damage is real
+  const io::SalvageReport r = io::salvage_snapshots(d.file);
+  EXPECT_EQ(r.found, 5u);
+  EXPECT_EQ(r.kept, 3u);
+  EXPECT_NE(r.stopped.find("frame 3"), std::string::npos) << r.stopped;
+  EXPECT_EQ(r.aside, d.dir / "s.h5md.damaged");
+  EXPECT_EQ(bytes(r.aside), d.damaged_bytes);  // kept as it was
+  const std::string text = r.describe("frame");
+  EXPECT_NE(text.find("moved to s.h5md.damaged"), std::string::npos) << text;
+  EXPECT_NE(text.find("the first 3 frames of 5 copied into a new s.h5md"), std::string::npos)
+      << text;
+
+  const io::SnapshotFile copy = io::read_h5md(d.file);
+  EXPECT_EQ(copy.info.selection, d.original.info.selection);
+  EXPECT_EQ(copy.info.selection, "strided fraction 0.5 (every 2nd id)");
+  EXPECT_EQ(copy.info.author, "A. Researcher");
+  EXPECT_EQ(copy.info.scene_toml, "name = \"salvage\"\n");
+  EXPECT_EQ(copy.info.particles, d.original.info.particles);
+  EXPECT_EQ(copy.info.drum_diameter, 14);
+  EXPECT_EQ(copy.info.drum_length, 12);
+  ASSERT_TRUE(copy.info.b);
+  EXPECT_EQ(*copy.info.b, 2.0);
+  EXPECT_EQ(deflate_level(d.file, "/particles/all/position/value"), 2);
+  ASSERT_EQ(copy.frames.size(), 3u);
+  for (int k = 0; k < 3; ++k)
+    expect_same_frame(copy.frames[static_cast<std::size_t>(k)],
+                      d.original.frames[static_cast<std::size_t>(k)], k);
+
+  // A resume appends to the copy as to any file, with the sidecar for all its frames.
+  {
+    H5mdWriter w = H5mdWriter::resume(d.file, 100000, sample_scene());
+    EXPECT_EQ(w.frames(), 3u);
+    EXPECT_TRUE(w.recovery_note().empty()) << w.recovery_note();
+    w.write(synthetic_frame(kN, 5));
+  }
+  const io::SnapshotFile resumed = io::read_h5md(d.file);
+  ASSERT_EQ(resumed.frames.size(), 4u);
+  EXPECT_EQ(resumed.frames[3].step, 600);
+  EXPECT_EQ(resumed.frames[3].id, d.original.frames[0].id);  // the same particle rows
+  const std::string sidecar = slurp(d.dir / "s.h5md.xmf");
+  EXPECT_NE(sidecar.find("frame 3"), std::string::npos) << sidecar;
+}
+
+TEST(Salvage, ResumeCopiesTheFramesOfAFileItCannotReopen) {
+  // The box edges in a shape the writer refuses: a stand-in for the damage a killed writer
+  // left in a run (an XDMF link that would not delete, docs/reliability.md) that the in-place
+  // reopen cannot get past while every frame still reads.
+  ScratchDir dir;
+  const auto file = dir / "s.h5md";
+  {
+    H5mdWriter w(file, sample_scene());
+    for (int f = 0; f < 4; ++f) w.write(synthetic_frame(kN, f));
+  }
+  const io::SnapshotFile original = io::read_h5md(file);
+  iotest::reshape_dataset(file, "/particles/all/box/edges/value", {4, 2});
+  {
+    // Resumed from the checkpoint at step 300: the fourth frame (step 400) is dropped.
+    H5mdWriter w = H5mdWriter::resume(file, 300, sample_scene());
+    EXPECT_EQ(w.frames(), 3u);
+    const std::string note = w.recovery_note();
+    EXPECT_NE(note.find("box/edges/value"), std::string::npos) << note;
+    EXPECT_NE(note.find("moved to s.h5md.damaged; its 4 frames copied into a new s.h5md"),
+              std::string::npos)
+        << note;
+    w.write(synthetic_frame(kN, 3, 350));
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir / "s.h5md.damaged"));
+  const io::SnapshotFile resumed = io::read_h5md(file);
+  ASSERT_EQ(resumed.frames.size(), 4u);
+  for (int k = 0; k < 3; ++k)
+    expect_same_frame(resumed.frames[static_cast<std::size_t>(k)],
+                      original.frames[static_cast<std::size_t>(k)], k);
+  EXPECT_EQ(resumed.frames[3].step, 350);
+  EXPECT_EQ(resumed.info.selection, "all");
+  EXPECT_NE(slurp(dir / "s.h5md.xmf").find("frame 3"), std::string::npos);
+}
+
+TEST(Salvage, AnUnreadableSnapshotFileIsOnlyMovedAside) {
+  ScratchDir dir;
+  const auto file = dir / "s.h5md";
+  {
+    H5mdWriter w(file, sample_scene());
+    for (int f = 0; f < 3; ++f) w.write(synthetic_frame(kN, f));
+  }
+  iotest::truncate_to(file, 0.5);
+  const io::SalvageReport r = io::salvage_snapshots(file);
+  EXPECT_EQ(r.kept, 0u);
+  EXPECT_EQ(r.found, 0u);
+  EXPECT_FALSE(std::filesystem::exists(file));
+  EXPECT_FALSE(std::filesystem::exists(dir / "s.h5md.salvage"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "s.h5md.damaged"));
+  const std::string text = r.describe("frame");
+  EXPECT_NE(text.find("nothing in it could be read back"), std::string::npos) << text;
+}
+
+TEST(Salvage, TimeSeriesRowsGoIntoANewFileAndAResumeAppends) {
+  ScratchDir dir;
+  const auto file = dir / "ts.h5";
+  {
+    io::TimeSeriesWriter w(file, 5, 4);
+    for (int k = 0; k < 7; ++k) w.append(iotest::synthetic_sample(k));
+  }
+  const io::TimeSeries original = io::read_timeseries(file);
+  const std::vector<char> before = bytes(file);
+  const io::SalvageReport r = io::salvage_timeseries(file);
+  EXPECT_EQ(r.kept, 7u);
+  EXPECT_EQ(r.found, 7u);
+  EXPECT_EQ(bytes(r.aside), before);
+  EXPECT_NE(r.describe("row").find("its 7 rows copied into a new ts.h5"), std::string::npos)
+      << r.describe("row");
+  const io::TimeSeries copy = io::read_timeseries(file);
+  EXPECT_EQ(copy.axial_slices, 5);
+  EXPECT_EQ(copy.radial_bins, 4);
+  EXPECT_EQ(copy.step, original.step);
+  EXPECT_EQ(copy.time, original.time);
+  EXPECT_EQ(copy.revolutions, original.revolutions);
+  EXPECT_EQ(copy.s_a, original.s_a);
+  EXPECT_EQ(copy.s_r, original.s_r);
+  EXPECT_EQ(copy.kinetic_energy, original.kinetic_energy);
+  EXPECT_EQ(copy.particle_steps_per_second, original.particle_steps_per_second);
+  EXPECT_EQ(copy.bands, original.bands);
+  EXPECT_EQ(copy.axial, original.axial);
+  EXPECT_EQ(copy.radial, original.radial);
+  {
+    io::TimeSeriesWriter w(file, 5, 4, original.step.back());
+    EXPECT_EQ(w.rows(), 7u);
+    EXPECT_TRUE(w.recovery_note().empty()) << w.recovery_note();
+    w.append(iotest::synthetic_sample(7));
+  }
+  EXPECT_EQ(io::read_timeseries(file).rows(), 8u);
+
+  // Unreadable: only moved aside, under the next free name.
+  iotest::truncate_to(file, 0.4);
+  const io::SalvageReport lost = io::salvage_timeseries(file);
+  EXPECT_EQ(lost.kept, 0u);
+  EXPECT_EQ(lost.aside, dir / "ts.h5.damaged.2");
+  EXPECT_FALSE(std::filesystem::exists(file));
+}
+
+}  // namespace
+}  // namespace grancyl
