@@ -39,6 +39,9 @@ struct RunManager::Entry {
   // takes pointers under the lock and copies (profiles and all) after it.
   std::deque<std::shared_ptr<const Sample>> recent;
   int damaged_retries = 0;  // damaged output files set aside by this process
+  // An output file a failed write damaged ("snapshots.h5"), to be set aside and salvaged by
+  // the worker that builds the next driver, outside the lock (the copy can take seconds).
+  std::optional<std::string> damaged_output;
 };
 
 }  // namespace grancyl::server

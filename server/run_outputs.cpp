@@ -45,6 +45,7 @@ std::optional<std::string> set_aside_damaged_output(const fs::path& dir, const f
   if (file.parent_path().lexically_normal() != dir.lexically_normal() ||
       (name != "snapshots.h5" && name != "timeseries.h5"))
     return std::nullopt;
+  if (std::error_code ec; !fs::exists(file, ec)) return std::nullopt;
   try {
     const bool snapshots = name == "snapshots.h5";
     const io::SalvageReport s =

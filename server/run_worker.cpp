@@ -240,6 +240,7 @@ void RunManager::worker_loop() {
       const std::vector<OmegaChange> applied =
           applied_steers(registry_.latest_events(id, EventType::kMilestone, -1));
       const int threads = e.rec.threads;
+      const std::optional<std::string> damaged = std::exchange(e.damaged_output, std::nullopt);
       lk.unlock();
       std::string error;
       // A write failed for want of space or permission, or no checkpoint can be read now:
@@ -247,6 +248,11 @@ void RunManager::worker_loop() {
       bool environment = false;
       std::vector<std::string> set_aside;
       discard_outputs_without_checkpoint(runs_dir_ / id);
+      // A file the last write damaged: moved aside, what still reads copied into a new one
+      // (should that fail, the driver's own resume sets it aside if it cannot reopen it).
+      if (damaged)
+        if (auto aside = set_aside_damaged_output(runs_dir_ / id, runs_dir_ / id / *damaged))
+          set_aside.push_back(*aside);
       for (int attempt = 0; !d && attempt < 3; ++attempt) {
         try {
           // Resumes from the newest valid checkpoint in the run directory, if there is one.
@@ -386,19 +392,17 @@ void RunManager::worker_loop() {
               // The old driver goes first, under the lock (a rare path): it closes its handles
               // on the files before they are moved, and no other worker can build the new
               // driver while this process still has timeseries.h5 open for writing (HDF5
-              // refuses a second open of a file with other flags in the same process).
+              // refuses a second open of a file with other flags in the same process). The
+              // worker that builds the next driver sets the file aside and salvages it.
               d.reset();
               release.reset();
-              if (auto aside = set_aside_damaged_output(runs_dir_ / id, runs_dir_ / id / *name)) {
+              e.damaged_output = *name;
+              try {
+                enqueue(e);
                 ++e.damaged_retries;
-                log_event(e, EventType::kWarning, *aside);
-                spdlog::warn("run {}: {}", id, *aside);
-                try {
-                  enqueue(e);
-                  break;
-                } catch (const ServiceError&) {
-                  // queue full: pause for the operator below
-                }
+                break;
+              } catch (const ServiceError&) {
+                e.damaged_output.reset();  // queue full: pause for the operator below
               }
             }
           }

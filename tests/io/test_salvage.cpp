@@ -1,8 +1,13 @@
 // Salvage of damaged outputs (io/salvage.hpp): the frames and rows that still read are copied
 // into a new file at the old name, the damaged file is kept beside it, and a resume appends to
 // the copy.
+#include <fcntl.h>
 #include <hdf5.h>
+#include <sys/file.h>
+#include <unistd.h>
 
+#include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -53,12 +58,15 @@ int deflate_level(const std::filesystem::path& p, const char* dataset) {
 void expect_same_frame(const io::SnapshotFrame& got, const io::SnapshotFrame& want, int k) {
   EXPECT_EQ(got.step, want.step) << "frame " << k;
   EXPECT_EQ(got.time, want.time) << "frame " << k;
-  EXPECT_EQ(got.revolutions, want.revolutions) << "frame " << k;
+  if (!(std::isnan(got.revolutions) && std::isnan(want.revolutions))) {
+    EXPECT_EQ(got.revolutions, want.revolutions) << "frame " << k;
+  }
   EXPECT_EQ(got.id, want.id) << "frame " << k;
   EXPECT_EQ(got.x, want.x) << "frame " << k;
   EXPECT_EQ(got.y, want.y) << "frame " << k;
   EXPECT_EQ(got.z, want.z) << "frame " << k;
   EXPECT_EQ(got.vx, want.vx) << "frame " << k;
+  EXPECT_EQ(got.vy, want.vy) << "frame " << k;
   EXPECT_EQ(got.vz, want.vz) << "frame " << k;
   EXPECT_EQ(got.species, want.species) << "frame " << k;
   EXPECT_EQ(got.diameter, want.diameter) << "frame " << k;
@@ -94,7 +102,9 @@ TEST(Salvage, SnapshotFramesBeforeADamagedOneGoIntoANewFile) {
   EXPECT_EQ(r.found, 5u);
   EXPECT_EQ(r.kept, 3u);
   EXPECT_NE(r.stopped.find("frame 3"), std::string::npos) << r.stopped;
+  EXPECT_EQ(r.original, "s.h5md");
   EXPECT_EQ(r.aside, d.dir / "s.h5md.damaged");
+  EXPECT_FALSE(std::filesystem::exists(d.dir / "s.h5md.salvage.tmp"));
   EXPECT_EQ(bytes(r.aside), d.damaged_bytes);  // kept as it was
   const std::string text = r.describe("frame");
   EXPECT_NE(text.find("moved to s.h5md.damaged"), std::string::npos) << text;
@@ -112,6 +122,7 @@ TEST(Salvage, SnapshotFramesBeforeADamagedOneGoIntoANewFile) {
   ASSERT_TRUE(copy.info.b);
   EXPECT_EQ(*copy.info.b, 2.0);
   EXPECT_EQ(deflate_level(d.file, "/particles/all/position/value"), 2);
+  EXPECT_EQ(copy.info.creator, d.original.info.creator);
   ASSERT_EQ(copy.frames.size(), 3u);
   for (int k = 0; k < 3; ++k)
     expect_same_frame(copy.frames[static_cast<std::size_t>(k)],
@@ -182,6 +193,69 @@ TEST(Salvage, AnUnreadableSnapshotFileIsOnlyMovedAside) {
   EXPECT_TRUE(std::filesystem::exists(dir / "s.h5md.damaged"));
   const std::string text = r.describe("frame");
   EXPECT_NE(text.find("nothing in it could be read back"), std::string::npos) << text;
+}
+
+TEST(Salvage, AFrameKilledPartWayIsLeftOutAndMissingElementsStayMissing) {
+  // No velocities and no /observables/revolutions (an older file), and a writer killed after
+  // it had appended the step and the positions of a fourth frame.
+  ScratchDir dir;
+  const auto file = dir / "s.h5md";
+  {
+    H5mdOptions o;
+    o.velocities = false;
+    H5mdWriter w(file, sample_scene(), o);
+    for (int f = 0; f < 3; ++f) w.write(synthetic_frame(kN, f));
+  }
+  iotest::delete_link(file, "/observables");
+  const io::SnapshotFile original = io::read_h5md(file);
+  iotest::extend_rows(file, "/particles/all/position/step", 1);
+  iotest::extend_rows(file, "/particles/all/position/value", 1);
+  const io::SalvageReport r = io::salvage_snapshots(file);
+  EXPECT_EQ(r.found, 3u);
+  EXPECT_EQ(r.kept, 3u);
+  const io::SnapshotFile copy = io::read_h5md(file);
+  ASSERT_EQ(copy.frames.size(), 3u);
+  for (int k = 0; k < 3; ++k) {
+    const auto& f = copy.frames[static_cast<std::size_t>(k)];
+    expect_same_frame(f, original.frames[static_cast<std::size_t>(k)], k);
+    EXPECT_TRUE(f.vx.empty());
+    EXPECT_TRUE(std::isnan(f.revolutions));
+  }
+}
+
+TEST(Salvage, AFileHeldOpenElsewhereIsLeftAlone) {
+  const char* locking = std::getenv("HDF5_USE_FILE_LOCKING");
+  if (locking && std::string(locking) == "FALSE") GTEST_SKIP() << "HDF5 file locking is off";
+  ScratchDir dir;
+  const auto file = dir / "s.h5md";
+  {
+    H5mdWriter w(file, sample_scene());
+    w.write(synthetic_frame(kN, 0));
+  }
+  const std::vector<char> before = bytes(file);
+  // A lock on another open file description stands for a writer in another process.
+  const int fd = ::open(file.c_str(), O_RDONLY);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX), 0);
+  EXPECT_THROW(io::salvage_snapshots(file), io::FileUnavailable);
+  ::close(fd);
+  EXPECT_EQ(bytes(file), before);
+  EXPECT_FALSE(std::filesystem::exists(dir / "s.h5md.damaged"));
+}
+
+TEST(Salvage, NoRoomForTheCopyOnlyMovesTheFileAside) {
+  // The copy's name taken by a directory that cannot be removed stands for a copy that cannot
+  // be written (a full disk).
+  DamagedAtFrame3 d;
+  std::filesystem::create_directories(d.dir / "s.h5md.salvage.tmp" / "busy");
+  const io::SalvageReport r = io::salvage_snapshots(d.file);
+  EXPECT_EQ(r.kept, 0u);
+  EXPECT_NE(r.stopped.find("the copy failed"), std::string::npos) << r.stopped;
+  EXPECT_FALSE(std::filesystem::exists(d.file));
+  EXPECT_EQ(bytes(r.aside), d.damaged_bytes);
+  // The resume that follows starts a new file.
+  H5mdWriter w = H5mdWriter::resume(d.file, 1000, sample_scene());
+  EXPECT_EQ(w.frames(), 0u);
 }
 
 TEST(Salvage, TimeSeriesRowsGoIntoANewFileAndAResumeAppends) {

@@ -93,6 +93,8 @@ struct Outcome {
 // open, all if it did) and the run's own from its restart on.
 bool is_start_and_end_of(const std::vector<std::int64_t>& got,
                          const std::vector<std::int64_t>& ref) {
+  if (std::adjacent_find(got.begin(), got.end(), std::greater_equal<>()) != got.end())
+    return false;  // a frame or row twice, or out of order
   const auto start = std::mismatch(got.begin(), got.end(), ref.begin(), ref.end()).first;
   const auto rest = static_cast<std::size_t>(got.end() - start);
   return rest <= ref.size() &&

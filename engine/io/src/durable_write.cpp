@@ -64,4 +64,40 @@ void durable_rename(const std::filesystem::path& tmp, const std::filesystem::pat
   sync_path(dir, true);
 }
 
+std::filesystem::path salvage_name(const std::filesystem::path& file) {
+  std::filesystem::path tmp = file;
+  tmp += ".salvage.tmp";
+  return tmp;
+}
+
+std::filesystem::path set_damaged_aside(const std::filesystem::path& file,
+                                        const std::filesystem::path* replacement) {
+  const std::filesystem::path aside = damaged_name(file);
+  const auto dir = file.has_parent_path() ? file.parent_path() : std::filesystem::path(".");
+  std::error_code ec;
+  if (!replacement) {
+    std::filesystem::rename(file, aside, ec);
+    if (ec) throw WriteError(file, "cannot move it to " + aside.string() + ": " + ec.message());
+    sync_path(dir, true);
+    return aside;
+  }
+  // A file system without hard links gets a copy.
+  std::filesystem::create_hard_link(file, aside, ec);
+  if (ec) {
+    std::error_code copy_ec;
+    std::filesystem::copy_file(file, aside, copy_ec);
+    if (copy_ec) {
+      std::filesystem::remove(aside, copy_ec);
+      throw WriteError(file, "cannot keep it as " + aside.string() + ": " + ec.message());
+    }
+  }
+  try {
+    durable_rename(*replacement, file);
+  } catch (...) {
+    std::filesystem::remove(aside, ec);
+    throw;
+  }
+  return aside;
+}
+
 }  // namespace grancyl::io::detail

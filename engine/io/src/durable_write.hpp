@@ -20,4 +20,15 @@ void sync_path(const std::filesystem::path& p, bool directory);
 // Atomically replaces `target` by `tmp` (same directory) and makes the rename durable.
 void durable_rename(const std::filesystem::path& tmp, const std::filesystem::path& target);
 
+// Moves a damaged `file` to damaged_name(file) and, given a `replacement` (same directory), puts
+// that at `file`. The damaged file is linked under its new name before the replacement is
+// renamed over it, so at every moment of a crash `file` names the damaged file or its
+// replacement, never nothing. Returns the damaged file's new name; throws WriteError, with
+// `file` still the damaged file.
+// "<file>.salvage.tmp": where a salvage writes its copy (grancyld lists no *.tmp as a run's
+// artifact).
+std::filesystem::path salvage_name(const std::filesystem::path& file);
+std::filesystem::path set_damaged_aside(const std::filesystem::path& file,
+                                        const std::filesystem::path* replacement = nullptr);
+
 }  // namespace grancyl::io::detail

@@ -43,7 +43,6 @@ std::filesystem::path damaged_name(const std::filesystem::path& file) {
 
 std::string SalvageReport::describe(const std::string& unit) const {
   const std::string name = aside.filename().string();
-  const std::string original = name.substr(0, name.find(".damaged"));
   std::string text = "moved to " + name;
   if (kept == 0) {
     text += "; nothing in it could be read back (" +

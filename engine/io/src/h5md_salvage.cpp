@@ -6,6 +6,7 @@
 #include <limits>
 #include <optional>
 #include <system_error>
+#include <vector>
 
 #include "durable_write.hpp"
 #include "grancyl/io/h5md.hpp"
@@ -44,7 +45,8 @@ struct DamagedSnapshots {
   std::vector<std::uint32_t> ids;
   std::vector<std::int64_t> steps;
   std::vector<double> times;
-  Appendable position, velocity, species, diameter, revolutions;
+  std::string build_id, creator_version;
+  Appendable position, velocity, species, diameter, id, revolutions;
   std::size_t frames = 0;  // rows every element holds
 
   explicit DamagedSnapshots(H5File f) : file(std::move(f)) {
@@ -72,6 +74,7 @@ struct DamagedSnapshots {
       velocity = Appendable::open(file, h5md_element("velocity/value"), {n, 3});
     species = Appendable::open(file, h5md_element("species/value"), {n});
     diameter = Appendable::open(file, h5md_element("diameter/value"), {n});
+    id = Appendable::open(file, h5md_element("id/value"), {n});
     if (file.has("/observables/revolutions/value"))
       revolutions = Appendable::open(file, "/observables/revolutions/value", {});
     options.deflate = deflate_level(position);
@@ -79,20 +82,23 @@ struct DamagedSnapshots {
     options.selection = Selection::id_list(ids);
     steps = step.read_all<std::int64_t>();
     times = time.read_all<double>();
-    // A writer killed part-way through a frame leaves the elements of different lengths.
-    frames = std::min({steps.size(), times.size(), static_cast<std::size_t>(position.rows()),
-                       static_cast<std::size_t>(species.rows()),
-                       static_cast<std::size_t>(diameter.rows())});
-    if (options.velocities) frames = std::min(frames, static_cast<std::size_t>(velocity.rows()));
+    // A writer killed part-way through a frame leaves the elements of different lengths: the
+    // frames every element holds, as the writer's own reopen counts them.
+    frames = std::min(steps.size(), times.size());
+    for (const Appendable* a : {&position, &velocity, &species, &diameter, &id, &revolutions})
+      if (a->id() >= 0) frames = std::min(frames, static_cast<std::size_t>(a->rows()));
+    if (file.has_attribute("/parameters", "build_id"))
+      build_id = file.read_string_attribute1("/parameters", "build_id");
+    if (file.has_attribute("/h5md/creator", "version"))
+      creator_version = file.read_string_attribute1("/h5md/creator", "version");
   }
 
   Frame frame(std::size_t k) const {
     Frame f;
     f.step = steps[k];
     f.time = times[k];
-    f.revolutions = revolutions.id() >= 0 && k < revolutions.rows()
-                        ? revolutions.read_rows<double>(k, 1).at(0)
-                        : std::numeric_limits<double>::quiet_NaN();
+    f.revolutions = revolutions.id() >= 0 ? revolutions.read_rows<double>(k, 1).at(0)
+                                          : std::numeric_limits<double>::quiet_NaN();
     f.id = ids;
     const std::size_t n = ids.size();
     const auto split = [n](const std::vector<float>& xyz, std::vector<float>& x,
@@ -112,6 +118,18 @@ struct DamagedSnapshots {
     f.diameter = diameter.read_rows<float>(k, 1);
     return f;
   }
+
+  // What the public writer wrote as its own: the selection as the damaged file described it
+  // (not the ids it resolved to), and the build and version that wrote the frames.
+  void restore_provenance(const std::filesystem::path& copy) const {
+    H5File fixed = H5File::open(copy, detail::Open::kReadWrite);
+    fixed.write_string_attribute("/parameters", "selection", {selection}, true);
+    if (!build_id.empty())
+      fixed.write_string_attribute("/parameters", "build_id", {build_id}, true);
+    if (!creator_version.empty())
+      fixed.write_string_attribute("/h5md/creator", "version", {creator_version}, true);
+    fixed.close();
+  }
 };
 
 }  // namespace
@@ -119,6 +137,7 @@ struct DamagedSnapshots {
 SalvageReport salvage_snapshots(const std::filesystem::path& path) {
   detail::QuietErrors quiet;
   SalvageReport report;
+  report.original = path.filename().string();
   std::optional<DamagedSnapshots> old;
   try {
     old.emplace(H5File::open(path, detail::Open::kRead));
@@ -128,9 +147,9 @@ SalvageReport salvage_snapshots(const std::filesystem::path& path) {
   } catch (const FileFormatError& e) {
     report.stopped = e.what();
   }
-  std::filesystem::path tmp = path;
-  tmp += ".salvage";
+  const std::filesystem::path tmp = detail::salvage_name(path);
   std::error_code ec;
+  std::filesystem::remove(tmp, ec);  // left by a salvage a crash cut short
   if (old && old->frames > 0) {
     try {
       H5mdWriter copy(tmp, old->geometry, old->options, old->scene_toml);
@@ -148,30 +167,18 @@ SalvageReport salvage_snapshots(const std::filesystem::path& path) {
         ++report.kept;
       }
       copy.close();
-      if (report.kept > 0) {
-        // The selection as the damaged file described it, not as the ids it resolved to.
-        H5File fixed = H5File::open(tmp, detail::Open::kReadWrite);
-        fixed.write_string_attribute("/parameters", "selection", {old->selection}, true);
-        fixed.close();
-      }
-    } catch (...) {
+      if (report.kept > 0) old->restore_provenance(tmp);
+    } catch (const std::exception& e) {
+      // No room for a copy (or a write that failed): the damaged file is only set aside, as
+      // before salvage existed, and the run starts a new file.
       std::filesystem::remove(tmp, ec);
-      throw;
+      report.kept = 0;
+      report.stopped = std::string("the copy failed: ") + e.what();
     }
   }
   old.reset();  // closes the damaged file before it is moved
-  report.aside = damaged_name(path);
-  std::filesystem::rename(path, report.aside, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw WriteError(path, "cannot move the damaged file to " + report.aside.string());
-  }
+  report.aside = detail::set_damaged_aside(path, report.kept > 0 ? &tmp : nullptr);
   std::filesystem::remove(std::filesystem::path(path.string() + ".xmf"), ec);
-  if (report.kept > 0) {
-    detail::durable_rename(tmp, path);
-  } else {
-    std::filesystem::remove(tmp, ec);
-  }
   return report;
 }
 

@@ -246,6 +246,7 @@ TimeSeries read_timeseries(const std::filesystem::path& path) {
 
 SalvageReport salvage_timeseries(const std::filesystem::path& path) {
   SalvageReport report;
+  report.original = path.filename().string();
   TimeSeries old;
   try {
     old = read_timeseries(path);
@@ -255,27 +256,21 @@ SalvageReport salvage_timeseries(const std::filesystem::path& path) {
   } catch (const FileFormatError& e) {
     report.stopped = e.what();
   }
-  std::filesystem::path tmp = path;
-  tmp += ".salvage";
+  const std::filesystem::path tmp = detail::salvage_name(path);
   std::error_code ec;
+  std::filesystem::remove(tmp, ec);  // left by a salvage a crash cut short
   if (old.rows() > 0) {
     try {
       TimeSeriesWriter copy(tmp, old.axial_slices, old.radial_bins);
       for (std::size_t r = 0; r < old.rows(); ++r) copy.append(old.sample(r));
       copy.close();
       report.kept = old.rows();
-    } catch (...) {
-      std::filesystem::remove(tmp, ec);
-      throw;
+    } catch (const std::exception& e) {
+      std::filesystem::remove(tmp, ec);  // no room for a copy: only set aside
+      report.stopped = std::string("the copy failed: ") + e.what();
     }
   }
-  report.aside = damaged_name(path);
-  std::filesystem::rename(path, report.aside, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw WriteError(path, "cannot move the damaged file to " + report.aside.string());
-  }
-  if (report.kept > 0) detail::durable_rename(tmp, path);
+  report.aside = detail::set_damaged_aside(path, report.kept > 0 ? &tmp : nullptr);
   return report;
 }
 

@@ -87,9 +87,11 @@ class H5mdWriter {
   // (a restart from an older checkpoint) and appends after the rest, keeping the file's own
   // selection, velocities and compression; /parameters/scene_toml becomes `scene_toml`. A
   // missing file, one without frames yet, or any file when resume_step < 0 (a fresh start) is
-  // created as the constructor would. A damaged file is moved to "<file>.damaged" (.damaged.2,
-  // ...) and a new one started, as recovery_note() then says; a file another process holds
-  // open throws FileUnavailable.
+  // created as the constructor would. A file that cannot be reopened is moved to
+  // "<file>.damaged" (.damaged.2, ...; as the failed reopen left it) and the frames that still
+  // read are copied into a new file at `file` (salvage_snapshots, grancyl/io/salvage.hpp), which
+  // is then resumed, or a new one started if none read, as recovery_note() then says; a file
+  // another process holds open throws FileUnavailable.
   static H5mdWriter resume(const std::filesystem::path& file, std::int64_t resume_step,
                            const SnapshotGeometry& geometry, H5mdOptions options = {},
                            std::string_view scene_toml = {});

@@ -13,6 +13,7 @@
 namespace grancyl::io {
 
 struct SalvageReport {
+  std::string original;         // the file's name ("snapshots.h5")
   std::filesystem::path aside;  // where the damaged file went
   std::size_t kept = 0;         // frames (rows) copied into the new file at the old name
   std::size_t found = 0;        // frames (rows) the damaged file claims; 0 if it does not open
@@ -24,14 +25,17 @@ struct SalvageReport {
 
 // The frames of an H5MD snapshot file this library wrote, in order up to the first that does
 // not read whole (every element's row, at increasing steps), copied with the file's particle
-// rows, selection, /parameters, author, velocities and compression. The new file has no XDMF
-// views or sidecar: the resume that follows writes them. With no frame to keep, the file is
-// only moved aside. Throws FileUnavailable (another process holds it, permissions: nothing is
-// moved) and WriteError (the new file could not be written: the damaged file stays at `file`).
+// rows, selection, /parameters (its build_id too), author, creator version, velocities and
+// compression. The new file has no XDMF views or sidecar: the resume that follows writes
+// them. With no frame to keep, or no room for the copy (`stopped` says why), the file is only
+// moved aside. The copy is written as "<file>.salvage.tmp" and renamed over `file` after the
+// damaged file has its new name, so a crash at any point leaves `file` the damaged file or
+// the copy. Throws FileUnavailable (another process holds the file, permissions: nothing is
+// moved) and WriteError (it could not be moved: it stays at `file`).
 SalvageReport salvage_snapshots(const std::filesystem::path& file);
 
-// The rows of a time series that read_timeseries() still reads, copied into a new file;
-// with none, the file is only moved aside. Throws as salvage_snapshots().
+// The rows of a time series that read_timeseries() still reads, copied into a new file in the
+// same way; with none, the file is only moved aside. Throws as salvage_snapshots().
 SalvageReport salvage_timeseries(const std::filesystem::path& file);
 
 }  // namespace grancyl::io
