@@ -226,6 +226,12 @@ def main():
     check_mdanalysis(snap, 50, 4)
     check_xdmf_items(snap)
     check_xdmf(snap, 50, 4)
+    # The same file after a salvage and a resume (as after a crash).
+    salvaged = os.path.join(outdir, "salvaged.h5md")
+    check_h5md_layout(salvaged, 50, 4)
+    check_mdanalysis(salvaged, 50, 4)
+    check_xdmf_items(salvaged)
+    check_xdmf(salvaged, 50, 4)
     check_timeseries(os.path.join(outdir, "ts.h5"), 3)
     check_live_timeseries(make_samples, outdir)
     if skipped:

@@ -1,5 +1,5 @@
 // Writes small files of known content for check_files.py (h5py, MDAnalysis, XDMF).
-//   make_samples DIR         snap.h5md, subset.h5md, periodic.h5md, ts.h5
+//   make_samples DIR         snap.h5md, subset.h5md, periodic.h5md, salvaged.h5md, ts.h5
 //   make_samples --hold DIR  ts-live.h5 in steps: 3 rows, wait for a line on stdin, 2 more,
 //                            wait, close (a reader checks the file in between)
 // Frame and sample contents: sample_data.hpp.
@@ -7,9 +7,11 @@
 #include <exception>
 #include <filesystem>
 #include <iostream>
+#include <stdexcept>
 #include <string>
 
 #include "grancyl/io/h5md.hpp"
+#include "grancyl/io/salvage.hpp"
 #include "grancyl/io/timeseries.hpp"
 #include "sample_data.hpp"
 
@@ -59,6 +61,20 @@ int main(int argc, char** argv) try {
   {
     H5mdWriter w(dir / "periodic.h5md", sample_scene(true));
     w.write(synthetic_frame(n, 0));
+  }
+  {
+    // snap.h5md again, through salvage_snapshots and the resume that follows it (as after a
+    // crash): the readers must take the copy as they take the original.
+    H5mdOptions o;
+    o.deflate = 4;
+    o.author = "make_samples";
+    {
+      H5mdWriter w(dir / "salvaged.h5md", sample_scene(false), o, "[drum]\ndiameter = 14.0\n");
+      for (int f = 0; f < frames; ++f) w.write(synthetic_frame(n, f));
+    }
+    const SalvageReport r = salvage_snapshots(dir / "salvaged.h5md");
+    if (r.kept != static_cast<std::size_t>(frames)) throw std::runtime_error(r.describe("frame"));
+    H5mdWriter::resume(dir / "salvaged.h5md", 1'000'000, sample_scene(false), o).close();
   }
   {
     TimeSeriesWriter w(dir / "ts.h5", 5, 4);
