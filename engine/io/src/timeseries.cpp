@@ -116,8 +116,8 @@ TimeSeriesWriter::TimeSeriesWriter(const std::filesystem::path& path, int axial_
   } catch (const FileUnavailable&) {
     throw;  // held open elsewhere, or its permissions: not damaged
   } catch (const FileFormatError& e) {
-    const std::filesystem::path aside = damaged_name(path);
-    std::filesystem::rename(path, aside, ec);
+    // Nothing in it reads (salvage_timeseries would copy nothing): kept aside, never replaced.
+    const std::filesystem::path aside = detail::set_damaged_aside(path);
     note = std::string(e.what()) + "; moved to " + aside.string() + ", starting a new file";
   }
   std::filesystem::path tmp = path;
