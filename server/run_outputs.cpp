@@ -48,6 +48,8 @@ std::optional<std::string> set_aside_damaged_output(const fs::path& dir, const f
   if (std::error_code ec; !fs::exists(file, ec)) return std::nullopt;
   try {
     const bool snapshots = name == "snapshots.h5";
+    spdlog::info("{}: {} is damaged; copying what still reads of it into a new file", dir.string(),
+                 name);
     const io::SalvageReport s =
         snapshots ? io::salvage_snapshots(file) : io::salvage_timeseries(file);
     return name + " is damaged (most likely by a daemon that stopped mid-write); " +
