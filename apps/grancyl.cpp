@@ -22,6 +22,7 @@
 #include "grancyl/fill.hpp"
 #include "grancyl/io/analyze.hpp"
 #include "grancyl/run/initial_file.hpp"
+#include "grancyl/run/output_sizes.hpp"
 #include "grancyl/run/run_driver.hpp"
 #include "grancyl/scene_file.hpp"
 #include "grancyl/scene_warnings.hpp"
@@ -271,6 +272,16 @@ int cmd_validate(const std::string& file, std::optional<double> mm) {
       "  bed depth h          %.1f (base compressed by h g / k_n = %.1f%%; one heavier grain's\n"
       "                       weight on a contact: %.1f%%; a blow-up at %.0f%%)\n",
       q.bed_depth, 100 * q.base_compression, 100 * q.weight_compression, 100 * kBlowUpOverlap);
+  const OutputSizes sizes = estimate_output_sizes(loaded, q.n);
+  std::printf("  outputs at the end   time series %s (%lld samples)",
+              byte_text(sizes.timeseries_bytes).c_str(), static_cast<long long>(sizes.samples));
+  if (sizes.snapshot_frames > 0)
+    std::printf("; snapshots %s before compression (%lld frames)",
+                byte_text(sizes.snapshot_bytes).c_str(),
+                static_cast<long long>(sizes.snapshot_frames));
+  std::printf(";\n                       checkpoints about %s each, %d kept; at most %s in all\n",
+              byte_text(sizes.checkpoint_bytes).c_str(), sizes.checkpoints_kept,
+              byte_text(sizes.total_bytes()).c_str());
   if (q.time_unit_s) {
     std::printf("  time unit T_MD       %.5f s (particle size %g mm)\n", *q.time_unit_s, *mm);
     std::printf("  rotation rate        %.2f rpm\n", *q.rpm);

@@ -1,5 +1,5 @@
 # grancyl_run: drives a Simulation through a planned run with its HDF5 outputs.
-add_library(grancyl_run run_driver.cpp initial_file.cpp)
+add_library(grancyl_run run_driver.cpp initial_file.cpp output_sizes.cpp)
 add_library(grancyl::run ALIAS grancyl_run)
 set_target_properties(grancyl_run PROPERTIES EXPORT_NAME run)
 target_include_directories(grancyl_run PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -15,6 +15,7 @@
 #include "grancyl/io/timeseries.hpp"
 #include "grancyl/observables.hpp"
 #include "grancyl/run/initial_file.hpp"
+#include "grancyl/run/output_sizes.hpp"
 #include "grancyl/scene_file.hpp"
 #include "grancyl/simulation.hpp"
 
@@ -26,10 +27,6 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
-
-int radial_bin_count(const Scene& s) {
-  return std::max(1, static_cast<int>(std::ceil(s.drum.diameter / s.output.radial_bin)));
-}
 
 }  // namespace
 

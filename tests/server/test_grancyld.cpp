@@ -773,6 +773,19 @@ TEST_F(GrancyldTest, RiskySettingsAreWarningsInTheEventLog) {
   // The submission's response carries the same warnings.
   const std::vector<std::string> answered(resp.warnings().begin(), resp.warnings().end());
   EXPECT_EQ(answered, soft);
+  EXPECT_FALSE(mentions(plain, "output:"));
+  // A run whose files outgrow the data directory's disk: 10^9 revolutions with a frame at
+  // every sample (about 10^11 frames of 200 grains: exabytes).
+  v1::SubmitRunRequest huge;
+  huge.set_scene_toml(tiny_scene(1e9, 1e6, 1, "huge", 0.01));
+  huge.set_validate_only(true);
+  v1::SubmitRunResponse answer;
+  auto ctx2 = context();
+  ASSERT_TRUE(stub_->SubmitRun(ctx2.get(), huge, &answer).ok());
+  const std::vector<std::string> disk(answer.warnings().begin(), answer.warnings().end());
+  EXPECT_TRUE(mentions(disk, "output: the run's files take up to "))
+      << ::testing::PrintToString(disk);
+  EXPECT_TRUE(mentions(disk, "free: it pauses when the disk is full"));
 }
 
 TEST_F(GrancyldTest, QueueAndLimits) {

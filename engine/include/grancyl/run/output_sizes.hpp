@@ -1,0 +1,36 @@
+// What a run's files hold at its end (RunDriver writes them; docs/timeseries.md, docs/h5md.md,
+// docs/checkpoint.md): the counts are exact, the sizes the data they hold, for planning the
+// disk of a long run (`grancyl validate`, grancyld's submit warnings).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "grancyl/scene.hpp"
+
+namespace grancyl {
+
+// Radial profile bins of the time series: ceil(D / output.radial_bin), at least 1.
+int radial_bin_count(const Scene& scene);
+
+struct OutputSizes {
+  std::int64_t samples = 0;          // timeseries.h5 rows: one at t = 0, one per sample_interval,
+                                     // and one at the end when it falls between two
+  std::int64_t snapshot_frames = 0;  // snapshots.h5 frames: every snapshot_every-th sample
+  double timeseries_bytes = 0;       // its datasets (HDF5 adds a few kB)
+  double snapshot_bytes = 0;         // before compression (deflate 1 takes about a quarter off)
+  double checkpoint_bytes = 0;       // one checkpoint, with about 3 stored contacts per grain
+  int checkpoints_kept = 0;
+  // Everything at its largest: the rotation holds one checkpoint more while it writes a new one.
+  double total_bytes() const {
+    return timeseries_bytes + snapshot_bytes + (checkpoints_kept + 1) * checkpoint_bytes;
+  }
+};
+
+// For a run of `scene` from t = 0 to its planned revolutions with n grains.
+OutputSizes estimate_output_sizes(const Scene& scene, std::int64_t n);
+
+// "4.1 MB", "1.23 GB": decimal units, three significant figures.
+std::string byte_text(double bytes);
+
+}  // namespace grancyl
