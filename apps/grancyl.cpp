@@ -114,6 +114,21 @@ int report_from_file_error(const std::string& scene_file, const std::exception& 
   return 2;
 }
 
+// What a resumed run's directory holds already of the files the estimate counts.
+double outputs_written(const std::filesystem::path& dir) {
+  double total = 0;
+  std::error_code ec;
+  for (const char* name : {"timeseries.h5", "snapshots.h5"})
+    if (const auto size = std::filesystem::file_size(dir / name, ec); !ec)
+      total += static_cast<double>(size);
+  for (const auto& e : std::filesystem::directory_iterator(dir / "checkpoints", ec))
+    if (std::error_code e2; e.is_regular_file(e2)) {
+      const auto size = e.file_size(e2);
+      if (!e2) total += static_cast<double>(size);
+    }
+  return total;
+}
+
 int cmd_run(const std::string& file, std::optional<double> revolutions, const std::string& out,
             int threads) {
   app::StopSignals stop;  // first: before the engine starts any thread
@@ -150,7 +165,10 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
   app::RunLog log(std::filesystem::path(out) / "events.log");
   if (!log.problem().empty()) std::fprintf(stderr, "warning: %s\n", log.problem().c_str());
   log.begin(scene.threads, scene.revolutions);
-  for (const auto& w : scene_warnings(scene, q)) {
+  auto warnings = scene_warnings(scene, q);
+  if (auto disk = disk_space_warning(counted, q.n, out, outputs_written(out)))
+    warnings.push_back(*disk);
+  for (const auto& w : warnings) {
     std::fprintf(stderr, "warning: %s\n", w.line().c_str());
     log.warning(w.line());
   }

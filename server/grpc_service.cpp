@@ -191,20 +191,6 @@ GrancylService::~GrancylService() {
   if (monitor_.joinable()) monitor_.join();
 }
 
-// A run whose files would not fit on the data directory's file system today: it would pause
-// on a full disk part-way (not refused: other runs may finish and free the space first).
-std::optional<SceneWarning> GrancylService::disk_warning(const Scene& scene, std::int64_t n) const {
-  const OutputSizes sizes = estimate_output_sizes(scene, n);
-  std::error_code ec;
-  const auto space = std::filesystem::space(options_.runs_dir, ec);
-  if (ec || static_cast<double>(space.available) >= sizes.total_bytes()) return std::nullopt;
-  return SceneWarning{"output",
-                      "the run's files take up to " + byte_text(sizes.total_bytes()) +
-                          " at its end (grancyl validate lists them), the data directory has " +
-                          byte_text(static_cast<double>(space.available)) +
-                          " free: it pauses when the disk is full"};
-}
-
 Status GrancylService::SubmitRun(ServerContext* ctx, const v1::SubmitRunRequest* req,
                                  v1::SubmitRunResponse* resp) {
   return guarded(ctx, "SubmitRun", [&] {
@@ -215,7 +201,9 @@ Status GrancylService::SubmitRun(ServerContext* ctx, const v1::SubmitRunRequest*
     resp->set_scene_toml(scene_to_toml(scene));
     const DerivedQuantities derived = derive(scene);
     auto warnings = scene_warnings(scene, derived);
-    if (auto disk = disk_warning(scene, derived.n)) warnings.push_back(*disk);
+    // Not refused: other runs may finish and free the space first.
+    if (auto disk = disk_space_warning(scene, derived.n, options_.runs_dir))
+      warnings.push_back(*disk);
     for (const auto& w : warnings) resp->add_warnings(w.line());
     // A long particle list makes the echo large: leave it out rather than send a response the
     // client cannot take after its run was created.

@@ -13,13 +13,11 @@
 #include <map>
 #include <memory>
 #include <mutex>
-#include <optional>
 #include <set>
 #include <string>
 #include <thread>
 
 #include "auth.hpp"
-#include "grancyl/scene_warnings.hpp"
 #include "grancyl/v1/grancyl.grpc.pb.h"
 #include "run_manager.hpp"
 
@@ -93,7 +91,6 @@ class GrancylService final : public grancyl::v1::Grancyl::Service {
   // RESOURCE_EXHAUSTED if `m` is larger than --max-send-message-bytes.
   void check_send_size(const google::protobuf::Message& m, const std::string& hint) const;
   std::int64_t client_budget() const;  // bytes a cut response may take
-  std::optional<SceneWarning> disk_warning(const Scene& scene, std::int64_t n) const;
 
   // Encoded frames shared by snapshot streams that ask for the same selection of the same
   // frame (a hundred viewers of one run cost one encoding a frame).

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <system_error>
 
 #include "grancyl/observables.hpp"
 
@@ -40,6 +41,20 @@ OutputSizes estimate_output_sizes(const Scene& scene, std::int64_t n) {
   o.checkpoint_bytes = 96e3 + grains * (200 + (history ? 3 * 32 : 0));
   o.checkpoints_kept = out.checkpoints_kept;
   return o;
+}
+
+std::optional<SceneWarning> disk_space_warning(const Scene& scene, std::int64_t n,
+                                               const std::filesystem::path& dir, double written) {
+  const double total = estimate_output_sizes(scene, n).total_bytes();
+  std::error_code ec;
+  const auto space = std::filesystem::space(dir, ec);
+  const auto free = static_cast<double>(space.available);
+  if (ec || free >= total - written) return std::nullopt;
+  return SceneWarning{"output", "the run's files take up to " + byte_text(total) +
+                                    " at its end (grancyl validate lists them), " +
+                                    (written > 0 ? byte_text(written) + " written so far; " : "") +
+                                    "the disk of " + dir.string() + " has " + byte_text(free) +
+                                    " free: the run pauses when it is full"};
 }
 
 std::string byte_text(double bytes) {

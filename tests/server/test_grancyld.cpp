@@ -785,7 +785,7 @@ TEST_F(GrancyldTest, RiskySettingsAreWarningsInTheEventLog) {
   const std::vector<std::string> disk(answer.warnings().begin(), answer.warnings().end());
   EXPECT_TRUE(mentions(disk, "output: the run's files take up to "))
       << ::testing::PrintToString(disk);
-  EXPECT_TRUE(mentions(disk, "free: it pauses when the disk is full"));
+  EXPECT_TRUE(mentions(disk, "free: the run pauses when it is full"));
 }
 
 TEST_F(GrancyldTest, QueueAndLimits) {

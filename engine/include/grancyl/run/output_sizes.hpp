@@ -4,9 +4,12 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
+#include <optional>
 #include <string>
 
 #include "grancyl/scene.hpp"
+#include "grancyl/scene_warnings.hpp"
 
 namespace grancyl {
 
@@ -29,6 +32,13 @@ struct OutputSizes {
 
 // For a run of `scene` from t = 0 to its planned revolutions with n grains.
 OutputSizes estimate_output_sizes(const Scene& scene, std::int64_t n);
+
+// A warning ("output: ...") when the files still to be written (the estimate less `written`,
+// what the run's directory holds already) outgrow the space free on `dir`'s file system now: the
+// run would pause on a full disk part-way. Nothing when they fit or the space is unknown.
+std::optional<SceneWarning> disk_space_warning(const Scene& scene, std::int64_t n,
+                                               const std::filesystem::path& dir,
+                                               double written = 0);
 
 // "4.1 MB", "1.23 GB": decimal units, three significant figures.
 std::string byte_text(double bytes);
