@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "grancyl/quoted_text.hpp"
 #include "grancyl/scene_file.hpp"
 
 namespace grancyl::detail::scene_text {
@@ -43,35 +44,7 @@ std::string format_vec3(const std::array<double, 3>& a) {
 
 // A TOML basic string: quotes, backslashes and control characters escaped.
 std::string quote(std::string_view s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    switch (c) {
-      case '"':
-        out += "\\\"";
-        break;
-      case '\\':
-        out += "\\\\";
-        break;
-      case '\n':
-        out += "\\n";
-        break;
-      case '\t':
-        out += "\\t";
-        break;
-      case '\r':
-        out += "\\r";
-        break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(c));
-          out += buf;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
+  return quoted_text(s);
 }
 
 [[noreturn]] void reject(const std::string& key, std::string_view shown, std::string_view reason) {

@@ -344,6 +344,8 @@ TEST(ClientFrames, DecodesBothEncodings) {
 TEST(ClientJson, Strings) {
   EXPECT_EQ(gc::json_string("a\"b\\c\n"), "\"a\\\"b\\\\c\\n\"");
   EXPECT_EQ(gc::json_string(std::string("\x01", 1)), "\"\\u0001\"");
+  EXPECT_EQ(gc::json_string("tab\there \x7f"), "\"tab\\there \\u007f\"");  // DEL too (TOML's rule)
+  EXPECT_EQ(gc::json_string("\xc3\xa9"), "\"\xc3\xa9\"");                  // UTF-8 passes as it is
 }
 
 TEST(ClientPlots, AverageAndPadding) {
