@@ -166,8 +166,10 @@ int cmd_run(const std::string& file, std::optional<double> revolutions, const st
   if (!log.problem().empty()) std::fprintf(stderr, "warning: %s\n", log.problem().c_str());
   log.begin(scene.threads, scene.revolutions);
   auto warnings = scene_warnings(scene, q);
-  if (auto disk = disk_space_warning(counted, q.n, out, outputs_written(out)))
-    warnings.push_back(*disk);
+  // (Not for a resume whose start file has gone: its N is the checkpoints', unknown here.)
+  if (n_text == std::to_string(q.n))
+    if (auto disk = disk_space_warning(counted, q.n, out, outputs_written(out)))
+      warnings.push_back(*disk);
   for (const auto& w : warnings) {
     std::fprintf(stderr, "warning: %s\n", w.line().c_str());
     log.warning(w.line());
@@ -297,9 +299,11 @@ int cmd_validate(const std::string& file, std::optional<double> mm) {
     std::printf("; snapshots %s before compression (%lld frames)",
                 byte_text(sizes.snapshot_bytes).c_str(),
                 static_cast<long long>(sizes.snapshot_frames));
-  std::printf(";\n                       checkpoints about %s each, %d kept; at most %s in all\n",
-              byte_text(sizes.checkpoint_bytes).c_str(), sizes.checkpoints_kept,
-              byte_text(sizes.total_bytes()).c_str());
+  std::printf(
+      ";\n                       checkpoints about %s each, %d kept; about %s in all "
+      "(%s while writing)\n",
+      byte_text(sizes.checkpoint_bytes).c_str(), sizes.checkpoints_kept,
+      byte_text(sizes.at_rest_bytes()).c_str(), byte_text(sizes.total_bytes()).c_str());
   if (q.time_unit_s) {
     std::printf("  time unit T_MD       %.5f s (particle size %g mm)\n", *q.time_unit_s, *mm);
     std::printf("  rotation rate        %.2f rpm\n", *q.rpm);

@@ -396,13 +396,17 @@ void RunManager::worker_loop() {
               // worker that builds the next driver sets the file aside and salvages it.
               d.reset();
               release.reset();
+              // Kept until a worker builds the run's next driver, however that comes (this
+              // requeue, or ResumeRun after a pause); a cancel leaves the file as it is, and a
+              // daemon restart forgets it (the resume then sets the file aside if it cannot
+              // reopen it, or meets the damage at its next write and comes here again).
               e.damaged_output = *name;
+              ++e.damaged_retries;
               try {
                 enqueue(e);
-                ++e.damaged_retries;
                 break;
               } catch (const ServiceError&) {
-                e.damaged_output.reset();  // queue full: pause for the operator below
+                // queue full: pause for the operator below
               }
             }
           }

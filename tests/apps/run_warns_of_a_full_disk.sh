@@ -15,10 +15,10 @@ fail() {
 tiny_scene small 60 > "$d/small.toml"
 printf '[output]\nsample_interval = 0.01\nsnapshot_every = 1\n' >> "$d/small.toml"
 "$bin" validate "$d/small.toml" > "$d/validate.out"
-# 0.02 revolutions: samples at 0, 0.01 and 0.02, each one a frame.
+# 0.02 revolutions: samples at 0, 0.01 and 0.02, each one a frame; one checkpoint (at the end).
 grep -q 'outputs at the end   time series .* (3 samples); snapshots .* (3 frames)' \
   "$d/validate.out" || fail "validate: $(cat "$d/validate.out")"
-grep -q 'checkpoints about .* each, 3 kept; at most .* in all' "$d/validate.out" ||
+grep -q 'checkpoints about .* each, 1 kept; about .* in all (.* while writing)' "$d/validate.out" ||
   fail "validate: $(cat "$d/validate.out")"
 "$bin" run "$d/small.toml" --out "$d/small" > /dev/null 2> "$d/small.err"
 ! grep -q 'output:' "$d/small.err" || fail "a small run warned: $(cat "$d/small.err")"
@@ -34,7 +34,7 @@ done
 kill -INT "$pid"
 wait "$pid" || true
 pid=
-grep -q "warning: output: the run's files take up to .* at its end .*free: the run pauses when it is full" \
+grep -q "warning: output: the run's files need about .* by its end .*free: the run pauses when it is full" \
   "$d/huge.err" || fail "no disk warning: $(cat "$d/huge.err")"
 grep -q "warning.*output: the run's files" "$d/huge/events.log" || fail "not in events.log"
 echo "ok"

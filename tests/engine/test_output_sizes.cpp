@@ -79,16 +79,18 @@ void expect_estimate_matches_run(const Scene& s, const std::string& name) {
         << name;
     EXPECT_EQ(o.snapshot_bytes, numeric_bytes(dir / "snapshots.h5")) << name;
   }
-  // Checkpoints: the whole file (HDF5's metadata included), whose contact count the estimate
-  // can only guess (3 per grain with the tangential spring, about 2.8 in a turning bed; far
-  // fewer in this short run): within a third.
   int checkpoints = 0;
-  for (const auto& e : fs::directory_iterator(dir / "checkpoints")) {
-    ++checkpoints;
-    const auto size = static_cast<double>(fs::file_size(e.path()));
-    EXPECT_NEAR(o.checkpoint_bytes / size, 1.0, 1.0 / 3) << e.path();
-  }
-  EXPECT_EQ(checkpoints, s.output.checkpoints_kept) << name;
+  double at_rest = 0;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file() && e.path().filename() != "events.log" &&
+        e.path().filename() != "scene.toml") {
+      at_rest += static_cast<double>(e.file_size());
+      if (e.path().parent_path().filename() == "checkpoints") ++checkpoints;
+    }
+  EXPECT_EQ(checkpoints, o.checkpoints_kept) << name;
+  // The whole directory, HDF5's metadata and the sidecar included, and the checkpoints whose
+  // contact count the estimate guesses: within a quarter.
+  EXPECT_NEAR(o.at_rest_bytes() / at_rest, 1.0, 0.25) << name << ": " << at_rest << " bytes";
   fs::remove_all(dir);
 }
 
@@ -107,6 +109,66 @@ TEST(OutputSizes, APlanEndingBetweenSamplesHasOneMoreAtItsEnd) {
   s.force.k_g_wall = 0;
   expect_estimate_matches_run(s, "offgrid");
   EXPECT_EQ(estimate_output_sizes(s, 160).samples, 11);  // 0, 0.1, ..., 0.9, then 0.95
+}
+
+// The newest checkpoint of a short run of the quick scene with n grains.
+double checkpoint_size(std::int64_t n, bool spring, const std::string& name) {
+  Scene s = default_scene();
+  s.drum.diameter = 20;
+  s.drum.length = 24;
+  s.drum.omega = 0.2;
+  s.fill.n = n;
+  s.revolutions = 0.05;
+  s.force.k_g = spring ? 500 : 0;
+  s.force.k_g_wall = spring ? 500 : 0;
+  s.threads = 1;
+  const fs::path dir =
+      fs::temp_directory_path() / ("grancyl-test-ckpt-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  {
+    RunDriver d(s, dir);
+    EXPECT_EQ(d.run(), RunOutcome::kFinished);
+  }
+  double newest = 0;
+  std::string newest_name;
+  for (const auto& e : fs::directory_iterator(dir / "checkpoints"))
+    if (e.path().filename().string() > newest_name) {
+      newest_name = e.path().filename().string();
+      newest = static_cast<double>(e.file_size());
+    }
+  fs::remove_all(dir);
+  const double estimate = estimate_output_sizes(s, n).checkpoint_bytes;
+  EXPECT_NEAR(estimate / newest, 1.0, 0.2) << name << ": " << newest << " bytes";
+  return newest;
+}
+
+TEST(OutputSizes, ACheckpointGrowsByThePerGrainBytes) {
+  // Without the spring no contacts are stored: what a grain adds is its state alone, 200
+  // bytes by the estimate; the rest is HDF5's metadata, 80 kB by it. Both within a tenth.
+  const double small = checkpoint_size(1300, false, "1300"),
+               big = checkpoint_size(2600, false, "2600");
+  const double per_grain = (big - small) / 1300;
+  EXPECT_NEAR(per_grain / 200, 1.0, 0.1) << per_grain;
+  EXPECT_NEAR((small - 1300 * per_grain) / 80e3, 1.0, 0.1) << small - 1300 * per_grain;
+  // With it, the contacts add 2 to 4 of 32 bytes each a grain.
+  const double contacts = (checkpoint_size(2600, true, "2600-spring") - big) / 2600 / 32;
+  EXPECT_GT(contacts, 1.0);
+  EXPECT_LT(contacts, 5.0);
+}
+
+TEST(OutputSizes, HugeRunsAreCountedWithoutOverflowAtOneSampleAStepAtMost) {
+  Scene s = small_drum();
+  s.revolutions = 1e300;
+  const OutputSizes huge = estimate_output_sizes(s, 160);
+  EXPECT_GT(huge.samples, std::int64_t{1} << 62);
+  EXPECT_GT(huge.total_bytes(), 1e20);
+  // A sample interval shorter than a step: one sample a step (252 steps for 0.1 revolutions
+  // at 2,513.3 a revolution), as a real run takes them.
+  s.revolutions = 0.1;
+  s.output.sample_interval = 1e-6;
+  s.output.snapshot_every = 0;
+  EXPECT_EQ(estimate_output_sizes(s, 160).samples, 1 + 252);
+  expect_estimate_matches_run(s, "every-step");
 }
 
 TEST(OutputSizes, ByteTextHasThreeFigures) {

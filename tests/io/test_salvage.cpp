@@ -177,6 +177,23 @@ TEST(Salvage, ResumeCopiesTheFramesOfAFileItCannotReopen) {
   EXPECT_NE(slurp(dir / "s.h5md.xmf").find("frame 3"), std::string::npos);
 }
 
+TEST(Salvage, ACrashBetweenTheLinkAndTheRenameIsTakenUpWhereItStopped) {
+  // The damaged file already linked as s.h5md.damaged and the copy not yet renamed over it:
+  // the next salvage keeps that name rather than linking the same file as .damaged.2.
+  DamagedAtFrame3 d;
+  std::filesystem::create_hard_link(d.file, d.dir / "s.h5md.damaged");
+  const io::SalvageReport r = io::salvage_snapshots(d.file);
+  EXPECT_EQ(r.aside, d.dir / "s.h5md.damaged");
+  EXPECT_FALSE(std::filesystem::exists(d.dir / "s.h5md.damaged.2"));
+  EXPECT_EQ(bytes(r.aside), d.damaged_bytes);
+  EXPECT_EQ(io::read_h5md(d.file).frames.size(), 3u);
+  // A dangling link takes a name too: the next damaged copy goes past it.
+  std::filesystem::create_symlink(d.dir / "gone", d.dir / "s.h5md.damaged.2");
+  iotest::truncate_to(d.file, 0.5);
+  const io::SalvageReport again = io::salvage_snapshots(d.file);
+  EXPECT_EQ(again.aside, d.dir / "s.h5md.damaged.3");
+}
+
 TEST(Salvage, AnUnreadableSnapshotFileIsOnlyMovedAside) {
   ScratchDir dir;
   const auto file = dir / "s.h5md";

@@ -783,7 +783,7 @@ TEST_F(GrancyldTest, RiskySettingsAreWarningsInTheEventLog) {
   auto ctx2 = context();
   ASSERT_TRUE(stub_->SubmitRun(ctx2.get(), huge, &answer).ok());
   const std::vector<std::string> disk(answer.warnings().begin(), answer.warnings().end());
-  EXPECT_TRUE(mentions(disk, "output: the run's files take up to "))
+  EXPECT_TRUE(mentions(disk, "output: the run's files need about "))
       << ::testing::PrintToString(disk);
   EXPECT_TRUE(mentions(disk, "free: the run pauses when it is full"));
 }

@@ -72,29 +72,46 @@ std::filesystem::path salvage_name(const std::filesystem::path& file) {
 
 std::filesystem::path set_damaged_aside(const std::filesystem::path& file,
                                         const std::filesystem::path* replacement) {
-  const std::filesystem::path aside = damaged_name(file);
   const auto dir = file.has_parent_path() ? file.parent_path() : std::filesystem::path(".");
   std::error_code ec;
   if (!replacement) {
+    const std::filesystem::path aside = damaged_name(file);
     std::filesystem::rename(file, aside, ec);
     if (ec) throw WriteError(file, "cannot move it to " + aside.string() + ": " + ec.message());
     sync_path(dir, true);
     return aside;
   }
-  // A file system without hard links gets a copy.
+  // A crash between the link and the rename below left the damaged file under both names:
+  // that name is kept, not a second one made.
+  std::filesystem::path aside = file;
+  aside += ".damaged";
+  for (int k = 2; std::filesystem::exists(std::filesystem::symlink_status(aside, ec)); ++k) {
+    if (std::filesystem::equivalent(file, aside, ec)) {
+      durable_rename(*replacement, file);
+      return aside;
+    }
+    aside = file;
+    aside += ".damaged." + std::to_string(k);
+  }
   std::filesystem::create_hard_link(file, aside, ec);
+  if (ec == std::errc::file_exists) throw WriteError(file, aside.string() + " appeared meanwhile");
   if (ec) {
+    // A file system without hard links: a copy, on disk before the original is replaced.
     std::error_code copy_ec;
     std::filesystem::copy_file(file, aside, copy_ec);
-    if (copy_ec) {
-      std::filesystem::remove(aside, copy_ec);
-      throw WriteError(file, "cannot keep it as " + aside.string() + ": " + ec.message());
+    try {
+      if (copy_ec)
+        throw WriteError(file, "cannot keep it as " + aside.string() + ": " + ec.message());
+      sync_path(aside, false);
+    } catch (...) {
+      if (!copy_ec) std::filesystem::remove(aside, copy_ec);  // only the copy made here
+      throw;
     }
   }
   try {
     durable_rename(*replacement, file);
   } catch (...) {
-    std::filesystem::remove(aside, ec);
+    std::filesystem::remove(aside, ec);  // made above: `file` is still the damaged file
     throw;
   }
   return aside;

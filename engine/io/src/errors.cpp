@@ -34,7 +34,8 @@ std::filesystem::path damaged_name(const std::filesystem::path& file) {
   std::error_code ec;
   std::filesystem::path aside = file;
   aside += ".damaged";
-  for (int k = 2; std::filesystem::exists(aside, ec); ++k) {
+  // Any entry takes the name, a dangling link too (exists() would follow it).
+  for (int k = 2; std::filesystem::exists(std::filesystem::symlink_status(aside, ec)); ++k) {
     aside = file;
     aside += ".damaged." + std::to_string(k);
   }

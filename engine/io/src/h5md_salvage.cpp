@@ -46,7 +46,7 @@ struct DamagedSnapshots {
   std::vector<std::int64_t> steps;
   std::vector<double> times;
   std::string build_id, creator_version;
-  Appendable position, velocity, species, diameter, id, revolutions;
+  Appendable position, velocity, species, diameter, id, edges, revolutions;
   std::size_t frames = 0;  // rows every element holds
 
   explicit DamagedSnapshots(H5File f) : file(std::move(f)) {
@@ -75,6 +75,13 @@ struct DamagedSnapshots {
     species = Appendable::open(file, h5md_element("species/value"), {n});
     diameter = Appendable::open(file, h5md_element("diameter/value"), {n});
     id = Appendable::open(file, h5md_element("id/value"), {n});
+    // The box edges are the drum's (the copy writes its own): counted as the writer's reopen
+    // counts them when they read, and not needed when they do not.
+    try {
+      edges = Appendable::open(file, h5md_element("box/edges/value"), {3, 3});
+    } catch (const FileFormatError&) {
+      edges = Appendable();
+    }
     if (file.has("/observables/revolutions/value"))
       revolutions = Appendable::open(file, "/observables/revolutions/value", {});
     options.deflate = deflate_level(position);
@@ -85,7 +92,8 @@ struct DamagedSnapshots {
     // A writer killed part-way through a frame leaves the elements of different lengths: the
     // frames every element holds, as the writer's own reopen counts them.
     frames = std::min(steps.size(), times.size());
-    for (const Appendable* a : {&position, &velocity, &species, &diameter, &id, &revolutions})
+    for (const Appendable* a :
+         {&position, &velocity, &species, &diameter, &id, &edges, &revolutions})
       if (a->id() >= 0) frames = std::min(frames, static_cast<std::size_t>(a->rows()));
     if (file.has_attribute("/parameters", "build_id"))
       build_id = file.read_string_attribute1("/parameters", "build_id");

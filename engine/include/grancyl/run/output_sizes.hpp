@@ -1,6 +1,7 @@
 // What a run's files hold at its end (RunDriver writes them; docs/timeseries.md, docs/h5md.md,
-// docs/checkpoint.md): the counts are exact, the sizes the data they hold, for planning the
-// disk of a long run (`grancyl validate`, grancyld's submit warnings).
+// docs/checkpoint.md), for planning the disk of a long run (`grancyl validate`, the warnings of
+// `grancyl run` and grancyld's SubmitRun): the counts are exact, the data sizes of the time
+// series and snapshots too, the metadata and checkpoints estimates from measured files.
 #pragma once
 
 #include <cstdint>
@@ -17,17 +18,24 @@ namespace grancyl {
 int radial_bin_count(const Scene& scene);
 
 struct OutputSizes {
-  std::int64_t samples = 0;          // timeseries.h5 rows: one at t = 0, one per sample_interval,
-                                     // and one at the end when it falls between two
+  std::int64_t samples = 0;          // timeseries.h5 rows: one at t = 0, one per sample_interval
+                                     // (at most one a step), and one at the end when it falls
+                                     // between two
   std::int64_t snapshot_frames = 0;  // snapshots.h5 frames: every snapshot_every-th sample
-  double timeseries_bytes = 0;       // its datasets (HDF5 adds a few kB)
-  double snapshot_bytes = 0;         // before compression (deflate 1 takes about a quarter off)
-  double checkpoint_bytes = 0;       // one checkpoint, with about 3 stored contacts per grain
-  int checkpoints_kept = 0;
-  // Everything at its largest: the rotation holds one checkpoint more while it writes a new one.
-  double total_bytes() const {
-    return timeseries_bytes + snapshot_bytes + (checkpoints_kept + 1) * checkpoint_bytes;
+  double timeseries_bytes = 0;       // the data of its datasets
+  double snapshot_bytes = 0;         // the same, before compression (deflate 1 takes about a
+                                     // quarter off)
+  double metadata_bytes = 0;         // HDF5's metadata of both and the XDMF sidecar, measured
+  double checkpoint_bytes = 0;       // one checkpoint (its contact count varies: a guess)
+  int checkpoints_kept = 0;          // on disk at the end: output.checkpoints_kept, or fewer
+                                     // when the run writes fewer
+  // The run directory at the end: the files above and the checkpoints kept.
+  double at_rest_bytes() const {
+    return timeseries_bytes + snapshot_bytes + metadata_bytes + checkpoints_kept * checkpoint_bytes;
   }
+  // The most on disk at once: one checkpoint more while the rotation writes a new one, and a
+  // second time series while a resume rewrites it.
+  double total_bytes() const { return at_rest_bytes() + checkpoint_bytes + timeseries_bytes; }
 };
 
 // For a run of `scene` from t = 0 to its planned revolutions with n grains.
