@@ -60,18 +60,10 @@ std::optional<std::string> set_aside_damaged_output(const fs::path& dir, const f
   }
 }
 
-// A write error of the environment (space, permissions, the device) rather than of a file.
-bool environment_error(const std::string& error) {
-  for (const char* env : {"disk full", "No space left", "Permission denied",
-                          "Read-only file system", "Disk quota exceeded", "Input/output error"})
-    if (error.find(env) != std::string::npos) return true;
-  return false;
-}
-
 // The output file ("snapshots.h5", "timeseries.h5") a RunDriver write error names, if the
 // error is the file's own (damage) rather than the environment's (space, permissions).
 std::optional<std::string> damaged_output_named(const std::string& error, const fs::path& dir) {
-  if (environment_error(error)) return std::nullopt;
+  if (io::environment_error(error)) return std::nullopt;
   for (const char* name : {"snapshots.h5", "timeseries.h5"})
     if (error.find((dir / name).string() + ":") != std::string::npos) return std::string(name);
   return std::nullopt;

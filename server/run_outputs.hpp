@@ -27,8 +27,6 @@ void discard_outputs_without_checkpoint(const std::filesystem::path& dir);
 std::optional<std::string> set_aside_damaged_output(const std::filesystem::path& dir,
                                                     const std::filesystem::path& file);
 
-// A write error of the environment (space, permissions, the device) rather than of a file.
-bool environment_error(const std::string& error);
 
 // The output file ("snapshots.h5", "timeseries.h5") a RunDriver write error names, if the
 // error is the file's own (damage) rather than the environment's (space, permissions).

@@ -274,7 +274,7 @@ void RunManager::worker_loop() {
         } catch (const io::WriteError& err) {
           error = err.what();
           // A full disk or a permission problem is not the file's fault: leave it in place.
-          if (environment_error(error)) {
+          if (io::environment_error(error)) {
             environment = true;
             break;
           }

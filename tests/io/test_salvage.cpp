@@ -4,12 +4,18 @@
 #include <fcntl.h>
 #include <hdf5.h>
 #include <sys/file.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
+#include <csignal>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <sstream>
+#include <thread>
 
 #include "grancyl/io/h5md.hpp"
 #include "grancyl/io/salvage.hpp"
@@ -273,6 +279,76 @@ TEST(Salvage, NoRoomForTheCopyOnlyMovesTheFileAside) {
   // The resume that follows starts a new file.
   H5mdWriter w = H5mdWriter::resume(d.file, 1000, sample_scene());
   EXPECT_EQ(w.frames(), 0u);
+}
+
+TEST(Salvage, AWriterKilledAtRandomAlwaysLeavesFramesThatResumeInOrder) {
+  // A child process appends frames (deflated, 1,999 grains: a few ms each) until it is killed
+  // with SIGKILL at a random moment, over and over; after every kill a resume must open the
+  // file (in place, or through a salvage) and every frame it keeps must be whole and exact.
+  ScratchDir dir;
+  const auto file = dir / "s.h5md";
+  constexpr int kGrains = 1999;  // coprime to 7
+  const auto frame_of = [](std::int64_t step) {
+    return synthetic_frame(kGrains, static_cast<int>(step / 100 - 1), step);
+  };
+  unsigned seed = 12345;
+  int repaired = 0;
+  std::size_t previous = 0;                                       // frames after the last resume
+  const char* rounds_env = std::getenv("GRANCYL_SALVAGE_KILLS");  // more by hand
+  const int rounds = rounds_env ? std::atoi(rounds_env) : 40;
+  for (int round = 0; round < rounds; ++round) {
+    const pid_t child = ::fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      try {
+        H5mdOptions o;
+        o.deflate = 1;
+        H5mdWriter w =
+            H5mdWriter::resume(file, std::numeric_limits<std::int64_t>::max(), sample_scene(), o);
+        for (std::int64_t step = 100 * static_cast<std::int64_t>(w.frames() + 1);; step += 100)
+          w.write(frame_of(step));
+      } catch (...) {
+      }
+      ::_exit(3);  // only a failed open or write ends the loop
+    }
+    seed = seed * 1103515245u + 12345u;
+    std::this_thread::sleep_for(std::chrono::microseconds(2000 + (seed >> 8) % 30000));
+    ::kill(child, SIGKILL);
+    int status = 0;
+    ::waitpid(child, &status, 0);
+    ASSERT_TRUE(WIFSIGNALED(status)) << "round " << round << ": the writer stopped by itself";
+    H5mdOptions o;
+    o.deflate = 1;
+    std::size_t frames = 0;
+    {
+      H5mdWriter w =
+          H5mdWriter::resume(file, std::numeric_limits<std::int64_t>::max(), sample_scene(), o);
+      frames = w.frames();
+      if (!w.recovery_note().empty()) {
+        ++repaired;
+        if (rounds_env) std::printf("%s\n", w.recovery_note().c_str());
+      }
+    }
+    const io::SnapshotFile got = io::read_h5md(file);
+    ASSERT_EQ(got.frames.size(), frames) << "round " << round;
+    for (std::size_t k = 0; k < got.frames.size(); ++k) {
+      const auto& f = got.frames[k];
+      ASSERT_EQ(f.step, 100 * static_cast<std::int64_t>(k + 1)) << "round " << round;
+      const Frame want = frame_of(f.step);
+      // Rows are in id order; frame k's id r has x = 0.01 r + k (synthetic_frame).
+      for (std::size_t r = 0; r < f.id.size(); r += 97)
+        ASSERT_EQ(f.x[r], static_cast<float>(0.01 * f.id[r] + static_cast<double>(k)))
+            << "round " << round << " frame " << k;
+      ASSERT_EQ(f.id.size(), want.id.size());
+    }
+    // The child only appended: a kill tears at most the last few frames it was writing, so
+    // nothing that a resume had kept before is lost.
+    EXPECT_GE(frames + 4, previous) << "round " << round << ": " << previous << " -> " << frames;
+    previous = frames;
+  }
+  std::printf("random kills: %zu frames kept after %d kills; %d resumes repaired the file\n",
+              previous, rounds, repaired);
+  EXPECT_GT(previous, 0u);
 }
 
 TEST(Salvage, TimeSeriesRowsGoIntoANewFileAndAResumeAppends) {

@@ -30,6 +30,13 @@ CheckpointMismatch::CheckpointMismatch(const std::filesystem::path& file, const 
       stored_(stored),
       expected_(expected) {}
 
+bool environment_error(const std::string& error) {
+  for (const char* env : {"disk full", "No space left", "Permission denied",
+                          "Read-only file system", "Disk quota exceeded", "Input/output error"})
+    if (error.find(env) != std::string::npos) return true;
+  return false;
+}
+
 std::filesystem::path damaged_name(const std::filesystem::path& file) {
   std::error_code ec;
   std::filesystem::path aside = file;

@@ -831,6 +831,30 @@ void Appendable::resize(hsize_t rows) {
   rows_ = rows;
 }
 
+bool Appendable::row_stored(hsize_t row) const {
+  QuietErrors quiet;
+  if (row >= rows_) return false;
+  Hid plist(H5Dget_create_plist(dset_.get()));
+  Shape chunk(row_.size() + 1, 1);
+  if (!plist.valid() || H5Pget_layout(plist.get()) != H5D_CHUNKED ||
+      H5Pget_chunk(plist.get(), static_cast<int>(chunk.size()), chunk.data()) < 0)
+    return true;  // contiguous or compact: stored with the dataset
+  // Every chunk across the row (a huge row is split along its first axis).
+  Shape offset(chunk.size(), 0);
+  offset[0] = row / chunk[0] * chunk[0];
+  const hsize_t across = row_.empty() ? 1 : (row_[0] + chunk[1] - 1) / chunk[1];
+  for (hsize_t c = 0; c < across; ++c) {
+    if (!row_.empty()) offset[1] = c * chunk[1];
+    unsigned mask = 0;
+    haddr_t addr = HADDR_UNDEF;
+    hsize_t size = 0;
+    if (H5Dget_chunk_info_by_coord(dset_.get(), offset.data(), &mask, &addr, &size) < 0 ||
+        addr == HADDR_UNDEF)
+      return false;
+  }
+  return true;
+}
+
 void Appendable::refresh() {
   QuietErrors quiet;
   if (H5Drefresh(dset_.get()) < 0) throw_format(file_, name_, with_hdf5("cannot refresh"));

@@ -208,6 +208,9 @@ class Appendable {
   std::vector<T> read_all() const;
   template <class T>
   std::vector<T> read_rows(hsize_t first, hsize_t count) const;
+  // Whether the chunks holding `row` are in the file. A writer killed mid-flush can leave the
+  // extent grown with a chunk never indexed: that row then reads as the fill value, no error.
+  bool row_stored(hsize_t row) const;
 
  private:
   void append_raw(hid_t mem_type, const void* row);

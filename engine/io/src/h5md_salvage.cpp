@@ -102,6 +102,11 @@ struct DamagedSnapshots {
   }
 
   Frame frame(std::size_t k) const {
+    // A row the extent counts whose chunk was never indexed reads as zeros, without an error.
+    for (const Appendable* a : {&position, &velocity, &species, &diameter})
+      if (a->id() >= 0 && !a->row_stored(k))
+        throw FileFormatError(file.path(), h5md_element("position/value"),
+                              "frame " + std::to_string(k) + " is not all on disk");
     Frame f;
     f.step = steps[k];
     f.time = times[k];

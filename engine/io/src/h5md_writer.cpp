@@ -24,6 +24,7 @@ using detail::h5md_element;
 using detail::Shape;
 
 constexpr hsize_t kStepChunk = 256;  // rows per chunk of the small per-frame datasets
+constexpr int kMaxTornFrames = 4;    // unreadable frames at the end a resume drops by itself
 
 // H5MD's author is a person: the account running the process (its passwd entry, else $USER,
 // as in a container whose uid has no entry), and the program's name only when neither exists.
@@ -145,11 +146,14 @@ struct H5mdWriter::Impl {
   }
 
   // Per-frame views for the XDMF sidecar (see xdmf.hpp).
+  // Those missing only: a writer killed among a frame's views leaves some of them made.
   void add_views(std::size_t frame) {
     const hsize_t n = ids.size();
     for (const auto& e : viewed()) {
-      file.make_row_view(detail::frame_view(e.name, frame), h5md_element(e.name) + "/value", e.type,
-                         frame, e.vector ? Shape{n, 3} : Shape{n});
+      const std::string view = detail::frame_view(e.name, frame);
+      if (file.has(view)) continue;
+      file.make_row_view(view, h5md_element(e.name) + "/value", e.type, frame,
+                         e.vector ? Shape{n, 3} : Shape{n});
     }
   }
 
@@ -175,6 +179,30 @@ struct H5mdWriter::Impl {
   }
 
   void write(const Frame& f);
+
+  // Whether every element's row of frame k is on disk and reads (its chunks indexed, inside
+  // the file, decompressing), and its step and box are what a written frame has (those share
+  // chunks of kStepChunk rows, where a row never written reads as 0).
+  bool frame_reads(hsize_t k, const std::vector<std::int64_t>& steps) const {
+    if (k > 0 && steps[k] <= steps[k - 1]) return false;
+    try {
+      for (const Appendable* a : {&position, &velocity, &species, &diameter, &id}) {
+        if (a->id() >= 0 && !a->row_stored(k)) return false;
+      }
+      for (const Appendable* a : {&position, &velocity}) {
+        if (a->id() >= 0) (void)a->read_rows<float>(k, 1);
+      }
+      if (edges.read_rows<double>(k, 1) != std::vector<double>(box.begin(), box.end()))
+        return false;
+      (void)species.read_rows<std::uint8_t>(k, 1);
+      (void)diameter.read_rows<float>(k, 1);
+      (void)id.read_rows<std::int32_t>(k, 1);
+      (void)revolutions.read_rows<double>(k, 1);
+      return true;
+    } catch (const FileFormatError&) {
+      return false;
+    }
+  }
 };
 
 void H5mdWriter::Impl::write(const Frame& f) {
@@ -298,7 +326,7 @@ H5mdWriter H5mdWriter::resume(const std::filesystem::path& path, std::int64_t re
   // kept beside it.
   std::string note;
   bool salvaged = false;
-  const auto salvage = [&](const FileFormatError& e) {
+  const auto salvage = [&](const std::exception& e) {
     const SalvageReport s = salvage_snapshots(path);
     note = std::string(e.what()) + "; " + s.describe("frame");
     salvaged = s.kept > 0;
@@ -323,6 +351,12 @@ H5mdWriter H5mdWriter::resume(const std::filesystem::path& path, std::int64_t re
         return H5mdWriter(std::move(impl));
       } catch (const FileFormatError& e) {
         impl.reset();  // closes the file before it is moved
+        salvage(e);
+      } catch (const WriteError& e) {
+        // An in-place edit the damage refused ("cannot remove" a sidecar view whose object
+        // header a kill left half-written); a full disk or a permission is not damage.
+        if (environment_error(e.what())) throw;
+        impl.reset();
         salvage(e);
       }
     }
@@ -359,15 +393,27 @@ void H5mdWriter::Impl::reopen(std::int64_t resume_step, bool keep_xdmf,
   // is appended first): keep the frames every element holds, as the time series keeps rows.
   keep = std::min<hsize_t>(keep, frame_times.size());
   for (Appendable* a : values()) keep = std::min(keep, a->rows());
+  // The frames just before the kill may be listed but not all on disk (a chunk indexed beyond
+  // the end of the file): the last ones that do not read whole are dropped as well; more than
+  // a few is no longer a cut-off write, and the file is salvaged instead (resume()).
+  int torn = 0;
+  for (; keep > 0 && !frame_reads(keep - 1, steps); ++torn, --keep)
+    if (torn == kMaxTornFrames)
+      file.fail_format(
+          h5md_element("position/value"),
+          "more than " + std::to_string(kMaxTornFrames) + " unreadable frames at its end");
+  if (torn > 0)
+    note = file.path().filename().string() + ": dropped the last " + std::to_string(torn) +
+           " frame" + (torn == 1 ? "" : "s") +
+           ", not all on disk (a writer stopped while writing it); resuming after frame " +
+           std::to_string(keep);
   for (Appendable* a : values()) a->resize(keep);
   step.resize(keep);
   time.resize(keep);
   remove_views_from(keep);
   write_connectivity();
   if (xdmf) {
-    for (hsize_t k = 0; k < keep; ++k) {
-      if (!file.has(detail::frame_view("position", k))) add_views(k);
-    }
+    for (hsize_t k = 0; k < keep; ++k) add_views(k);
   }
   // The scene as resumed (an edited output.axial_bin, a steered Omega): what readers of the
   // file (grancyl analyze) take as the run's scene from now on.

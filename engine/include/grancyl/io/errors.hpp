@@ -66,6 +66,10 @@ class NoReadableCheckpoint : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Whether a write error's message is the environment's (no space, permissions, a read-only
+// file system, a quota, the device) rather than damage in the file written.
+bool environment_error(const std::string& message);
+
 // Where a damaged file is moved to keep what it holds: "<file>.damaged", or "<file>.damaged.2",
 // ".3", ... the first name not taken, so that a second damaged copy never replaces the first.
 std::filesystem::path damaged_name(const std::filesystem::path& file);
