@@ -351,6 +351,59 @@ TEST(Salvage, AWriterKilledAtRandomAlwaysLeavesFramesThatResumeInOrder) {
   EXPECT_GT(previous, 0u);
 }
 
+TEST(Salvage, ATimeSeriesWriterKilledAtRandomAlwaysLeavesRowsThatResumeInOrder) {
+  // As above for the time series (SWMR, rewritten at each resume): after every SIGKILL the
+  // resume keeps whole rows in order, their values exact, and never fewer than before but the
+  // one being written.
+  ScratchDir dir;
+  const auto file = dir / "ts.h5";
+  unsigned seed = 54321;
+  std::size_t previous = 0;
+  const char* rounds_env = std::getenv("GRANCYL_SALVAGE_KILLS");
+  const int rounds = rounds_env ? std::atoi(rounds_env) : 40;
+  for (int round = 0; round < rounds; ++round) {
+    const pid_t child = ::fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      try {
+        io::TimeSeriesWriter w(file, 40, 30, std::numeric_limits<std::int64_t>::max());
+        for (int k = static_cast<int>(w.rows());; ++k)
+          w.append(iotest::synthetic_sample(k, 40, 30));
+      } catch (...) {
+      }
+      ::_exit(3);
+    }
+    seed = seed * 1103515245u + 12345u;
+    std::this_thread::sleep_for(std::chrono::microseconds(2000 + (seed >> 8) % 30000));
+    ::kill(child, SIGKILL);
+    int status = 0;
+    ::waitpid(child, &status, 0);
+    ASSERT_TRUE(WIFSIGNALED(status)) << "round " << round << ": the writer stopped by itself";
+    std::size_t rows = 0;
+    {
+      io::TimeSeriesWriter w(file, 40, 30, std::numeric_limits<std::int64_t>::max());
+      rows = w.rows();
+      if (rounds_env && !w.recovery_note().empty()) std::printf("%s\n", w.recovery_note().c_str());
+    }
+    const io::TimeSeries got = io::read_timeseries(file);
+    ASSERT_EQ(got.rows(), rows) << "round " << round;
+    for (std::size_t r = 0; r < rows; ++r) {
+      const Sample want = iotest::synthetic_sample(static_cast<int>(r), 40, 30);
+      ASSERT_EQ(got.step[r], want.step) << "round " << round << " row " << r;
+      ASSERT_EQ(got.s_r[r], want.s_r) << "round " << round << " row " << r;
+      ASSERT_EQ(got.bands[r], want.bands) << "round " << round << " row " << r;
+      ASSERT_EQ(got.axial[r * 40 + 39], want.axial_profile[39])
+          << "round " << round << " row " << r;
+      ASSERT_EQ(got.radial[r * 30 + 29], want.radial_profile[29])
+          << "round " << round << " row " << r;
+    }
+    EXPECT_GE(rows + 1, previous) << "round " << round << ": " << previous << " -> " << rows;
+    previous = rows;
+  }
+  std::printf("random kills: %zu rows kept after %d kills\n", previous, rounds);
+  EXPECT_GT(previous, 0u);
+}
+
 TEST(Salvage, TimeSeriesRowsGoIntoANewFileAndAResumeAppends) {
   ScratchDir dir;
   const auto file = dir / "ts.h5";
