@@ -307,12 +307,16 @@ TEST(Salvage, AWriterKilledAtRandomAlwaysLeavesFramesThatResumeInOrder) {
             H5mdWriter::resume(file, std::numeric_limits<std::int64_t>::max(), sample_scene(), o);
         for (std::int64_t step = 100 * static_cast<std::int64_t>(w.frames() + 1);; step += 100)
           w.write(frame_of(step));
-      } catch (...) {
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "writer: %s\n", e.what());
       }
       ::_exit(3);  // only a failed open or write ends the loop
     }
     seed = seed * 1103515245u + 12345u;
-    std::this_thread::sleep_for(std::chrono::microseconds(2000 + (seed >> 8) % 30000));
+    // Until the file has something in it the child gets longer (its start takes a few ms, more
+    // on a loaded machine); then any moment.
+    const int floor_us = previous == 0 ? 100000 : 2000;
+    std::this_thread::sleep_for(std::chrono::microseconds(floor_us + (seed >> 8) % 30000));
     ::kill(child, SIGKILL);
     int status = 0;
     ::waitpid(child, &status, 0);
@@ -329,6 +333,7 @@ TEST(Salvage, AWriterKilledAtRandomAlwaysLeavesFramesThatResumeInOrder) {
         if (rounds_env) std::printf("%s\n", w.recovery_note().c_str());
       }
     }
+    if (frames == 0) continue;  // killed before its first frame (a file with none is not read)
     const io::SnapshotFile got = io::read_h5md(file);
     ASSERT_EQ(got.frames.size(), frames) << "round " << round;
     for (std::size_t k = 0; k < got.frames.size(); ++k) {
@@ -336,14 +341,17 @@ TEST(Salvage, AWriterKilledAtRandomAlwaysLeavesFramesThatResumeInOrder) {
       ASSERT_EQ(f.step, 100 * static_cast<std::int64_t>(k + 1)) << "round " << round;
       const Frame want = frame_of(f.step);
       // Rows are in id order; frame k's id r has x = 0.01 r + k (synthetic_frame).
-      for (std::size_t r = 0; r < f.id.size(); r += 97)
+      ASSERT_EQ(f.time, want.time) << "round " << round << " frame " << k;
+      for (std::size_t r = 0; r < f.id.size(); r += 97) {
         ASSERT_EQ(f.x[r], static_cast<float>(0.01 * f.id[r] + static_cast<double>(k)))
             << "round " << round << " frame " << k;
+        ASSERT_EQ(f.vx[r], static_cast<float>(f.id[r])) << "round " << round << " frame " << k;
+      }
       ASSERT_EQ(f.id.size(), want.id.size());
     }
-    // The child only appended: a kill tears at most the last few frames it was writing, so
-    // nothing that a resume had kept before is lost.
-    EXPECT_GE(frames + 4, previous) << "round " << round << ": " << previous << " -> " << frames;
+    // The child only appended: a kill tears at most the frames it was writing, so nothing that
+    // a resume had kept before is lost.
+    EXPECT_GE(frames, previous) << "round " << round << ": " << previous << " -> " << frames;
     previous = frames;
   }
   std::printf("random kills: %zu frames kept after %d kills; %d resumes repaired the file\n",
@@ -353,8 +361,8 @@ TEST(Salvage, AWriterKilledAtRandomAlwaysLeavesFramesThatResumeInOrder) {
 
 TEST(Salvage, ATimeSeriesWriterKilledAtRandomAlwaysLeavesRowsThatResumeInOrder) {
   // As above for the time series (SWMR, rewritten at each resume): after every SIGKILL the
-  // resume keeps whole rows in order, their values exact, and never fewer than before but the
-  // one being written.
+  // resume keeps whole rows in order, their values exact, and never fewer than the resume
+  // before had kept.
   ScratchDir dir;
   const auto file = dir / "ts.h5";
   unsigned seed = 54321;
@@ -374,7 +382,10 @@ TEST(Salvage, ATimeSeriesWriterKilledAtRandomAlwaysLeavesRowsThatResumeInOrder) 
       ::_exit(3);
     }
     seed = seed * 1103515245u + 12345u;
-    std::this_thread::sleep_for(std::chrono::microseconds(2000 + (seed >> 8) % 30000));
+    // Until the file has something in it the child gets longer (its start takes a few ms, more
+    // on a loaded machine); then any moment.
+    const int floor_us = previous == 0 ? 100000 : 2000;
+    std::this_thread::sleep_for(std::chrono::microseconds(floor_us + (seed >> 8) % 30000));
     ::kill(child, SIGKILL);
     int status = 0;
     ::waitpid(child, &status, 0);
@@ -397,7 +408,7 @@ TEST(Salvage, ATimeSeriesWriterKilledAtRandomAlwaysLeavesRowsThatResumeInOrder) 
       ASSERT_EQ(got.radial[r * 30 + 29], want.radial_profile[29])
           << "round " << round << " row " << r;
     }
-    EXPECT_GE(rows + 1, previous) << "round " << round << ": " << previous << " -> " << rows;
+    EXPECT_GE(rows, previous) << "round " << round << ": " << previous << " -> " << rows;
     previous = rows;
   }
   std::printf("random kills: %zu rows kept after %d kills\n", previous, rounds);

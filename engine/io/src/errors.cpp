@@ -32,7 +32,8 @@ CheckpointMismatch::CheckpointMismatch(const std::filesystem::path& file, const 
 
 bool environment_error(const std::string& error) {
   for (const char* env : {"disk full", "No space left", "Permission denied",
-                          "Read-only file system", "Disk quota exceeded", "Input/output error"})
+                          "Read-only file system", "Disk quota exceeded", "Input/output error",
+                          "Too many open files", "File too large", "Stale file handle"})
     if (error.find(env) != std::string::npos) return true;
   return false;
 }

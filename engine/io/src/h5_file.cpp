@@ -851,6 +851,9 @@ bool Appendable::row_stored(hsize_t row) const {
     if (H5Dget_chunk_info_by_coord(dset_.get(), offset.data(), &mask, &addr, &size) < 0 ||
         addr == HADDR_UNDEF)
       return false;
+    std::error_code ec;
+    const auto bytes = std::filesystem::file_size(file_, ec);
+    if (!ec && addr + size > bytes) return false;  // indexed, never written
   }
   return true;
 }

@@ -181,13 +181,19 @@ struct H5mdWriter::Impl {
   void write(const Frame& f);
 
   // Whether every element's row of frame k is on disk and reads (its chunks indexed, inside
-  // the file, decompressing), and its step and box are what a written frame has (those share
-  // chunks of kStepChunk rows, where a row never written reads as 0).
-  bool frame_reads(hsize_t k, const std::vector<std::int64_t>& steps) const {
-    if (k > 0 && steps[k] <= steps[k - 1]) return false;
+  // the file, decompressing), and its step, time and box are what a written frame has (those
+  // share chunks of kStepChunk rows, where a row never written reads as 0).
+  bool frame_reads(hsize_t k, const std::vector<std::int64_t>& steps,
+                   const std::vector<double>& frame_times) const {
+    if (k > 0 && (steps[k] <= steps[k - 1] || !(frame_times[k] > frame_times[k - 1]))) return false;
     try {
       for (const Appendable* a : {&position, &velocity, &species, &diameter, &id}) {
         if (a->id() >= 0 && !a->row_stored(k)) return false;
+      }
+      // The first row of a kStepChunk chunk: the chunk itself must be there.
+      if (k % kStepChunk == 0) {
+        for (const Appendable* a : {&step, &time, &edges, &revolutions})
+          if (!a->row_stored(k)) return false;
       }
       for (const Appendable* a : {&position, &velocity}) {
         if (a->id() >= 0) (void)a->read_rows<float>(k, 1);
@@ -353,9 +359,10 @@ H5mdWriter H5mdWriter::resume(const std::filesystem::path& path, std::int64_t re
         impl.reset();  // closes the file before it is moved
         salvage(e);
       } catch (const WriteError& e) {
-        // An in-place edit the damage refused ("cannot remove" a sidecar view whose object
-        // header a kill left half-written); a full disk or a permission is not damage.
-        if (environment_error(e.what())) throw;
+        // An in-place HDF5 edit the damage refused ("cannot remove" a sidecar view whose
+        // object header a kill left half-written); a full disk or a permission is not damage,
+        // nor is a sidecar (.xmf) that cannot be written.
+        if (environment_error(e.what()) || e.file() != path) throw;
         impl.reset();
         salvage(e);
       }
@@ -383,8 +390,20 @@ void H5mdWriter::Impl::reopen(std::int64_t resume_step, bool keep_xdmf,
   xdmf = keep_xdmf;
   ids = file.read_1d<std::uint32_t>("/parameters/selected_ids", -1);
   open_elements();
-  const auto first_edges = edges.read_rows<double>(0, std::min<hsize_t>(edges.rows(), 1));
-  if (first_edges.size() == 9) std::copy_n(first_edges.begin(), 9, box.begin());
+  // The box is the drum's (/parameters), which every frame's edges repeat; a file without
+  // those attributes takes its first frame's.
+  const auto D = file.has_attribute("/parameters", "drum_diameter")
+                     ? file.read_attribute<double>("/parameters", "drum_diameter")
+                     : std::vector<double>{};
+  const auto L = file.has_attribute("/parameters", "drum_length")
+                     ? file.read_attribute<double>("/parameters", "drum_length")
+                     : std::vector<double>{};
+  if (D.size() == 1 && L.size() == 1) {
+    box = {D[0], 0, 0, 0, D[0], 0, 0, 0, L[0]};
+  } else {
+    const auto first_edges = edges.read_rows<double>(0, std::min<hsize_t>(edges.rows(), 1));
+    if (first_edges.size() == 9) std::copy_n(first_edges.begin(), 9, box.begin());
+  }
   const auto steps = step.read_all<std::int64_t>();
   const auto frame_times = time.read_all<double>();
   auto keep = static_cast<hsize_t>(std::upper_bound(steps.begin(), steps.end(), resume_step) -
@@ -396,24 +415,42 @@ void H5mdWriter::Impl::reopen(std::int64_t resume_step, bool keep_xdmf,
   // The frames just before the kill may be listed but not all on disk (a chunk indexed beyond
   // the end of the file): the last ones that do not read whole are dropped as well; more than
   // a few is no longer a cut-off write, and the file is salvaged instead (resume()).
+  // Before any edit: a check that fails leaves the file as it was for the salvage.
+  const hsize_t listed = keep;
   int torn = 0;
-  for (; keep > 0 && !frame_reads(keep - 1, steps); ++torn, --keep)
+  for (; keep > 0 && !frame_reads(keep - 1, steps, frame_times); ++torn, --keep)
     if (torn == kMaxTornFrames)
       file.fail_format(
           h5md_element("position/value"),
           "more than " + std::to_string(kMaxTornFrames) + " unreadable frames at its end");
-  if (torn > 0)
+  if (torn > 0) {
+    // Frames up to the checkpoint resumed from were synced before it was written: one of
+    // those not whole is damage, lost; later ones the run writes again.
+    const std::int64_t first = steps[keep], last = steps[listed - 1];
     note = file.path().filename().string() + ": dropped the last " + std::to_string(torn) +
-           " frame" + (torn == 1 ? "" : "s") +
-           ", not all on disk (a writer stopped while writing it); resuming after frame " +
-           std::to_string(keep);
+           " frame" +
+           (torn == 1 ? " (step " + std::to_string(first)
+                      : "s (steps " + std::to_string(first) + ".." + std::to_string(last)) +
+           "), not all on disk; " +
+           (first <= resume_step ? "lost, as they were before the checkpoint resumed from"
+                                 : "the run writes them again");
+  }
+  detail::require_free_space(file.path(), 64 * 1024);  // the edits below are small
   for (Appendable* a : values()) a->resize(keep);
   step.resize(keep);
   time.resize(keep);
   remove_views_from(keep);
   write_connectivity();
   if (xdmf) {
-    for (hsize_t k = 0; k < keep; ++k) add_views(k);
+    // Views are made in frame order, so a file with as many as frames lacks them at most in
+    // its last few (a kill among them); one with fewer (a salvaged copy, xdmf turned on) gets
+    // them all.
+    bool all_there = true;
+    for (const auto& e : viewed())
+      all_there = all_there && file.has(std::string("/xdmf/") + e.name) &&
+                  file.children(std::string("/xdmf/") + e.name).size() >= keep;
+    const hsize_t from = all_there && keep > kMaxTornFrames + 1 ? keep - kMaxTornFrames - 1 : 0;
+    for (hsize_t k = from; k < keep; ++k) add_views(k);
   }
   // The scene as resumed (an edited output.axial_bin, a steered Omega): what readers of the
   // file (grancyl analyze) take as the run's scene from now on.
