@@ -27,7 +27,6 @@ void discard_outputs_without_checkpoint(const std::filesystem::path& dir);
 std::optional<std::string> set_aside_damaged_output(const std::filesystem::path& dir,
                                                     const std::filesystem::path& file);
 
-
 // The output file ("snapshots.h5", "timeseries.h5") a RunDriver write error names, if the
 // error is the file's own (damage) rather than the environment's (space, permissions).
 std::optional<std::string> damaged_output_named(const std::string& error,
