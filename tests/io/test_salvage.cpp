@@ -281,6 +281,30 @@ TEST(Salvage, NoRoomForTheCopyOnlyMovesTheFileAside) {
   EXPECT_EQ(w.frames(), 0u);
 }
 
+// Runs `write` (an endless appender) in a child process and kills it with SIGKILL after a
+// pseudo-random wait from `seed`: longer while the file is still empty (`empty`: the child's
+// start takes a few ms, more on a loaded machine), then any moment. True if the kill ended it.
+template <class Write>
+bool killed_while_writing(Write write, unsigned& seed, bool empty) {
+  const pid_t child = ::fork();
+  if (child < 0) return false;
+  if (child == 0) {
+    try {
+      write();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "writer: %s\n", e.what());
+    }
+    ::_exit(3);  // only a failed open or write ends the loop
+  }
+  seed = seed * 1103515245u + 12345u;
+  const int floor_us = empty ? 100000 : 2000;
+  std::this_thread::sleep_for(std::chrono::microseconds(floor_us + (seed >> 8) % 30000));
+  ::kill(child, SIGKILL);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  return WIFSIGNALED(status);
+}
+
 TEST(Salvage, AWriterKilledAtRandomAlwaysLeavesFramesThatResumeInOrder) {
   // A child process appends frames (deflated, 1,999 grains: a few ms each) until it is killed
   // with SIGKILL at a random moment, over and over; after every kill a resume must open the
@@ -297,30 +321,16 @@ TEST(Salvage, AWriterKilledAtRandomAlwaysLeavesFramesThatResumeInOrder) {
   const char* rounds_env = std::getenv("GRANCYL_SALVAGE_KILLS");  // more by hand
   const int rounds = rounds_env ? std::atoi(rounds_env) : 40;
   for (int round = 0; round < rounds; ++round) {
-    const pid_t child = ::fork();
-    ASSERT_GE(child, 0);
-    if (child == 0) {
-      try {
-        H5mdOptions o;
-        o.deflate = 1;
-        H5mdWriter w =
-            H5mdWriter::resume(file, std::numeric_limits<std::int64_t>::max(), sample_scene(), o);
-        for (std::int64_t step = 100 * static_cast<std::int64_t>(w.frames() + 1);; step += 100)
-          w.write(frame_of(step));
-      } catch (const std::exception& e) {
-        std::fprintf(stderr, "writer: %s\n", e.what());
-      }
-      ::_exit(3);  // only a failed open or write ends the loop
-    }
-    seed = seed * 1103515245u + 12345u;
-    // Until the file has something in it the child gets longer (its start takes a few ms, more
-    // on a loaded machine); then any moment.
-    const int floor_us = previous == 0 ? 100000 : 2000;
-    std::this_thread::sleep_for(std::chrono::microseconds(floor_us + (seed >> 8) % 30000));
-    ::kill(child, SIGKILL);
-    int status = 0;
-    ::waitpid(child, &status, 0);
-    ASSERT_TRUE(WIFSIGNALED(status)) << "round " << round << ": the writer stopped by itself";
+    const auto append_frames = [&] {
+      H5mdOptions o;
+      o.deflate = 1;
+      H5mdWriter w =
+          H5mdWriter::resume(file, std::numeric_limits<std::int64_t>::max(), sample_scene(), o);
+      for (std::int64_t step = 100 * static_cast<std::int64_t>(w.frames() + 1);; step += 100)
+        w.write(frame_of(step));
+    };
+    ASSERT_TRUE(killed_while_writing(append_frames, seed, previous == 0))
+        << "round " << round << ": the writer stopped by itself";
     H5mdOptions o;
     o.deflate = 1;
     std::size_t frames = 0;
@@ -370,26 +380,12 @@ TEST(Salvage, ATimeSeriesWriterKilledAtRandomAlwaysLeavesRowsThatResumeInOrder) 
   const char* rounds_env = std::getenv("GRANCYL_SALVAGE_KILLS");
   const int rounds = rounds_env ? std::atoi(rounds_env) : 40;
   for (int round = 0; round < rounds; ++round) {
-    const pid_t child = ::fork();
-    ASSERT_GE(child, 0);
-    if (child == 0) {
-      try {
-        io::TimeSeriesWriter w(file, 40, 30, std::numeric_limits<std::int64_t>::max());
-        for (int k = static_cast<int>(w.rows());; ++k)
-          w.append(iotest::synthetic_sample(k, 40, 30));
-      } catch (...) {
-      }
-      ::_exit(3);
-    }
-    seed = seed * 1103515245u + 12345u;
-    // Until the file has something in it the child gets longer (its start takes a few ms, more
-    // on a loaded machine); then any moment.
-    const int floor_us = previous == 0 ? 100000 : 2000;
-    std::this_thread::sleep_for(std::chrono::microseconds(floor_us + (seed >> 8) % 30000));
-    ::kill(child, SIGKILL);
-    int status = 0;
-    ::waitpid(child, &status, 0);
-    ASSERT_TRUE(WIFSIGNALED(status)) << "round " << round << ": the writer stopped by itself";
+    const auto append_rows = [&] {
+      io::TimeSeriesWriter w(file, 40, 30, std::numeric_limits<std::int64_t>::max());
+      for (int k = static_cast<int>(w.rows());; ++k) w.append(iotest::synthetic_sample(k, 40, 30));
+    };
+    ASSERT_TRUE(killed_while_writing(append_rows, seed, previous == 0))
+        << "round " << round << ": the writer stopped by itself";
     std::size_t rows = 0;
     {
       io::TimeSeriesWriter w(file, 40, 30, std::numeric_limits<std::int64_t>::max());

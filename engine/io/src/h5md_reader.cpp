@@ -4,6 +4,7 @@
 
 #include "grancyl/io/h5md.hpp"
 #include "h5_file.hpp"
+#include "h5md_layout.hpp"
 
 namespace grancyl::io {
 
@@ -188,19 +189,9 @@ struct H5mdReader::Impl {
     fr.time = times[k];
     fr.revolutions = revolutions[k];
     const std::size_t n = info.particles;
-    auto split = [n](const std::vector<double>& xyz, std::vector<double>& x, std::vector<double>& y,
-                     std::vector<double>& z) {
-      x.resize(n);
-      y.resize(n);
-      z.resize(n);
-      for (std::size_t i = 0; i < n; ++i) {
-        x[i] = xyz[3 * i];
-        y[i] = xyz[3 * i + 1];
-        z[i] = xyz[3 * i + 2];
-      }
-    };
-    split(position.read_rows<double>(k, 1), fr.x, fr.y, fr.z);
-    if (velocity.present()) split(velocity.row<double>(file, k), fr.vx, fr.vy, fr.vz);
+    detail::split_xyz(position.read_rows<double>(k, 1), n, fr.x, fr.y, fr.z);
+    if (velocity.present())
+      detail::split_xyz(velocity.row<double>(file, k), n, fr.vx, fr.vy, fr.vz);
     fr.species = species.row<std::uint8_t>(file, k);
     fr.diameter = diameter.row<double>(file, k);
     fr.id = id.row<std::uint32_t>(file, k);

@@ -8,11 +8,11 @@
 #include <system_error>
 #include <vector>
 
-#include "durable_write.hpp"
 #include "grancyl/io/h5md.hpp"
 #include "grancyl/io/salvage.hpp"
 #include "h5_file.hpp"
 #include "h5md_layout.hpp"
+#include "salvage_file.hpp"
 
 namespace grancyl::io {
 
@@ -114,19 +114,8 @@ struct DamagedSnapshots {
                                           : std::numeric_limits<double>::quiet_NaN();
     f.id = ids;
     const std::size_t n = ids.size();
-    const auto split = [n](const std::vector<float>& xyz, std::vector<float>& x,
-                           std::vector<float>& y, std::vector<float>& z) {
-      x.resize(n);
-      y.resize(n);
-      z.resize(n);
-      for (std::size_t r = 0; r < n; ++r) {
-        x[r] = xyz[3 * r];
-        y[r] = xyz[3 * r + 1];
-        z[r] = xyz[3 * r + 2];
-      }
-    };
-    split(position.read_rows<float>(k, 1), f.x, f.y, f.z);
-    if (options.velocities) split(velocity.read_rows<float>(k, 1), f.vx, f.vy, f.vz);
+    detail::split_xyz(position.read_rows<float>(k, 1), n, f.x, f.y, f.z);
+    if (options.velocities) detail::split_xyz(velocity.read_rows<float>(k, 1), n, f.vx, f.vy, f.vz);
     f.species = species.read_rows<std::uint8_t>(k, 1);
     f.diameter = diameter.read_rows<float>(k, 1);
     return f;
@@ -149,48 +138,30 @@ struct DamagedSnapshots {
 
 SalvageReport salvage_snapshots(const std::filesystem::path& path) {
   detail::QuietErrors quiet;
-  SalvageReport report;
-  report.original = path.filename().string();
-  std::optional<DamagedSnapshots> old;
-  try {
-    old.emplace(H5File::open(path, detail::Open::kRead));
-    report.found = old->frames;
-  } catch (const FileUnavailable&) {
-    throw;  // held open elsewhere, or its permissions: not damaged, not ours to move
-  } catch (const FileFormatError& e) {
-    report.stopped = e.what();
-  }
-  const std::filesystem::path tmp = detail::salvage_name(path);
-  std::error_code ec;
-  std::filesystem::remove(tmp, ec);  // left by a salvage a crash cut short
-  if (old && old->frames > 0) {
-    try {
-      H5mdWriter copy(tmp, old->geometry, old->options, old->scene_toml);
-      for (std::size_t k = 0; k < old->frames; ++k) {
-        Frame f;
-        try {
-          f = old->frame(k);
-          if (k > 0 && f.step <= old->steps[k - 1])
-            throw FileFormatError(path, h5md_element("position/step"), "steps do not increase");
-        } catch (const FileFormatError& e) {
-          report.stopped = "frame " + std::to_string(k) + ": " + e.what();
-          break;
-        }
-        copy.write(f);
-        ++report.kept;
+  const auto open = [&] { return DamagedSnapshots(H5File::open(path, detail::Open::kRead)); };
+  const auto copy = [&](const DamagedSnapshots& old, const std::filesystem::path& tmp,
+                        SalvageReport& report) {
+    report.found = old.frames;
+    if (old.frames == 0) return;
+    H5mdWriter out(tmp, old.geometry, old.options, old.scene_toml);
+    for (std::size_t k = 0; k < old.frames; ++k) {
+      Frame f;
+      try {
+        f = old.frame(k);
+        if (k > 0 && f.step <= old.steps[k - 1])
+          throw FileFormatError(path, h5md_element("position/step"), "steps do not increase");
+      } catch (const FileFormatError& e) {
+        report.stopped = "frame " + std::to_string(k) + ": " + e.what();
+        break;
       }
-      copy.close();
-      if (report.kept > 0) old->restore_provenance(tmp);
-    } catch (const std::exception& e) {
-      // No room for a copy (or a write that failed): the damaged file is only set aside, as
-      // before salvage existed, and the run starts a new file.
-      std::filesystem::remove(tmp, ec);
-      report.kept = 0;
-      report.stopped = std::string("the copy failed: ") + e.what();
+      out.write(f);
+      ++report.kept;
     }
-  }
-  old.reset();  // closes the damaged file before it is moved
-  report.aside = detail::set_damaged_aside(path, report.kept > 0 ? &tmp : nullptr);
+    out.close();
+    if (report.kept > 0) old.restore_provenance(tmp);
+  };
+  SalvageReport report = detail::salvage_file<DamagedSnapshots>(path, open, copy);
+  std::error_code ec;
   std::filesystem::remove(std::filesystem::path(path.string() + ".xmf"), ec);
   return report;
 }

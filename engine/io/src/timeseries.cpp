@@ -9,6 +9,7 @@
 #include "grancyl/io/build_info.hpp"
 #include "grancyl/io/salvage.hpp"
 #include "h5_file.hpp"
+#include "salvage_file.hpp"
 
 namespace grancyl::io {
 
@@ -245,33 +246,17 @@ TimeSeries read_timeseries(const std::filesystem::path& path) {
 }
 
 SalvageReport salvage_timeseries(const std::filesystem::path& path) {
-  SalvageReport report;
-  report.original = path.filename().string();
-  TimeSeries old;
-  try {
-    old = read_timeseries(path);
+  const auto open = [&] { return read_timeseries(path); };
+  const auto copy = [](const TimeSeries& old, const std::filesystem::path& tmp,
+                       SalvageReport& report) {
     report.found = old.rows();
-  } catch (const FileUnavailable&) {
-    throw;  // held open elsewhere, or its permissions: not damaged, not ours to move
-  } catch (const FileFormatError& e) {
-    report.stopped = e.what();
-  }
-  const std::filesystem::path tmp = detail::salvage_name(path);
-  std::error_code ec;
-  std::filesystem::remove(tmp, ec);  // left by a salvage a crash cut short
-  if (old.rows() > 0) {
-    try {
-      TimeSeriesWriter copy(tmp, old.axial_slices, old.radial_bins);
-      for (std::size_t r = 0; r < old.rows(); ++r) copy.append(old.sample(r));
-      copy.close();
-      report.kept = old.rows();
-    } catch (const std::exception& e) {
-      std::filesystem::remove(tmp, ec);  // no room for a copy: only set aside
-      report.stopped = std::string("the copy failed: ") + e.what();
-    }
-  }
-  report.aside = detail::set_damaged_aside(path, report.kept > 0 ? &tmp : nullptr);
-  return report;
+    if (old.rows() == 0) return;
+    TimeSeriesWriter out(tmp, old.axial_slices, old.radial_bins);
+    for (std::size_t r = 0; r < old.rows(); ++r) out.append(old.sample(r));
+    out.close();
+    report.kept = old.rows();
+  };
+  return detail::salvage_file<TimeSeries>(path, open, copy);
 }
 
 }  // namespace grancyl::io
