@@ -145,8 +145,8 @@ struct H5mdWriter::Impl {
     return v;
   }
 
-  // Per-frame views for the XDMF sidecar (see xdmf.hpp).
-  // Those missing only: a writer killed among a frame's views leaves some of them made.
+  // Per-frame views for the XDMF sidecar (see xdmf.hpp), those missing only: a writer killed
+  // among a frame's views leaves some of them made.
   void add_views(std::size_t frame) {
     const hsize_t n = ids.size();
     for (const auto& e : viewed()) {

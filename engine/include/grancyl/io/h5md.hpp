@@ -87,7 +87,9 @@ class H5mdWriter {
   // (a restart from an older checkpoint) and appends after the rest, keeping the file's own
   // selection, velocities and compression; /parameters/scene_toml becomes `scene_toml`. A
   // missing file, one without frames yet, or any file when resume_step < 0 (a fresh start) is
-  // created as the constructor would. A file that cannot be reopened is moved to
+  // created as the constructor would. The last frames that are not all on disk (a writer killed
+  // in HDF5's flush) are dropped, at most 4, as recovery_note() says. A file that cannot be
+  // reopened is moved to
   // "<file>.damaged" (.damaged.2, ...; as the failed reopen left it) and the frames that still
   // read are copied into a new file at `file` (salvage_snapshots, grancyl/io/salvage.hpp), which
   // is then resumed, or a new one started if none read, as recovery_note() then says; a file
