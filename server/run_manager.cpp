@@ -12,12 +12,14 @@
 #include <fstream>
 #include <limits>
 #include <numbers>
+#include <utility>
 
 #include "errors.hpp"
 #include "grancyl/fill.hpp"
 #include "grancyl/scene_file.hpp"
 #include "ids.hpp"
 #include "run_entry.hpp"
+#include "run_outputs.hpp"
 
 namespace grancyl::server {
 namespace fs = std::filesystem;
@@ -374,6 +376,7 @@ RunView RunManager::checkpoint(const std::string& id, bool wait, Deadline deadli
 RunView RunManager::cancel(const std::string& id, Deadline deadline) {
   std::shared_ptr<RunDriver> d, release;
   bool active = false;
+  std::optional<std::string> damaged;
   {
     std::unique_lock lk(mu_);
     Entry& e = find(id);
@@ -382,6 +385,8 @@ RunView RunManager::cancel(const std::string& id, Deadline deadline) {
     if (!is_active(e.rec.state)) {
       remove_from_queue(id);
       release = std::move(e.driver);
+      // No worker builds this run's driver again, so its damaged output is salvaged here.
+      damaged = std::exchange(e.damaged_output, std::nullopt);
       set_state(e, RunState::kCancelled);
       log_event(e, EventType::kCancelled, "cancelled before running");
     } else {
@@ -391,6 +396,17 @@ RunView RunManager::cancel(const std::string& id, Deadline deadline) {
     }
   }
   release.reset();
+  // A run that waited in the queue to be resumed after a failed write: its damaged file is
+  // moved aside and what still reads of it copied, so the cancelled run's files read whole.
+  // Outside the lock: the copy can take seconds.
+  if (damaged) {
+    const fs::path dir = runs_dir_ / id;
+    if (auto aside = set_aside_damaged_output(dir, dir / *damaged, "the run was cancelled")) {
+      spdlog::warn("run {}: {}", id, *aside);
+      std::unique_lock lk(mu_);
+      log_event(find(id), EventType::kWarning, *aside);
+    }
+  }
   if (d) d->request_cancel();
   if (active) {
     std::unique_lock lk(mu_);

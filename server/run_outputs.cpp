@@ -40,7 +40,8 @@ void discard_outputs_without_checkpoint(const fs::path& dir) {
 // still read are copied into a new file at its name (io::salvage_snapshots / salvage_timeseries),
 // which the run then continues; checkpoints and the scene are never touched. Returns what was
 // done, or nullopt if `file` is not such an output or could not be moved.
-std::optional<std::string> set_aside_damaged_output(const fs::path& dir, const fs::path& file) {
+std::optional<std::string> set_aside_damaged_output(const fs::path& dir, const fs::path& file,
+                                                    std::string_view then) {
   const std::string name = file.filename().string();
   if (file.parent_path().lexically_normal() != dir.lexically_normal() ||
       (name != "snapshots.h5" && name != "timeseries.h5"))
@@ -53,7 +54,7 @@ std::optional<std::string> set_aside_damaged_output(const fs::path& dir, const f
     const io::SalvageReport s =
         snapshots ? io::salvage_snapshots(file) : io::salvage_timeseries(file);
     return name + " is damaged (most likely by a daemon that stopped mid-write); " +
-           s.describe(snapshots ? "frame" : "row") + "; the run goes on";
+           s.describe(snapshots ? "frame" : "row") + "; " + std::string(then);
   } catch (const std::exception& e) {
     spdlog::warn("{}: cannot set {} aside: {}", dir.string(), name, e.what());
     return std::nullopt;

@@ -6,6 +6,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "grancyl/io/engine_frame.hpp"
 
@@ -24,8 +25,10 @@ void discard_outputs_without_checkpoint(const std::filesystem::path& dir);
 // moved to "<file>.damaged" (or .damaged.2, ...) and what still reads of it is copied into a
 // new file at its name (io/salvage.hpp), which the run continues; checkpoints and the scene are
 // never touched. Returns what was done, or nullopt if `file` is not such an output.
+// `then` ends the returned message: what becomes of the run ("the run goes on").
 std::optional<std::string> set_aside_damaged_output(const std::filesystem::path& dir,
-                                                    const std::filesystem::path& file);
+                                                    const std::filesystem::path& file,
+                                                    std::string_view then = "the run goes on");
 
 // The output file ("snapshots.h5", "timeseries.h5") a RunDriver write error names, if the
 // error is the file's own (damage) rather than the environment's (space, permissions).

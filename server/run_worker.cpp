@@ -397,9 +397,10 @@ void RunManager::worker_loop() {
               d.reset();
               release.reset();
               // Kept until a worker builds the run's next driver, however that comes (this
-              // requeue, or ResumeRun after a pause); a cancel leaves the file as it is, and a
-              // daemon restart forgets it (the resume then sets the file aside if it cannot
-              // reopen it, or meets the damage at its next write and comes here again).
+              // requeue, or ResumeRun after a pause) or the run is cancelled (CancelRun sets
+              // the file aside then); a daemon restart forgets it (the resume then sets the file
+              // aside if it cannot reopen it, or meets the damage at its next write and comes here
+              // again).
               e.damaged_output = *name;
               ++e.damaged_retries;
               try {

@@ -729,6 +729,59 @@ TEST_F(FaultTest, DamagedOutputIsSetAsideAndTheRunGoesOn) {
   EXPECT_EQ(daemon_->terminate(), 0) << daemon_->log();
 }
 
+// A run whose output a failed write damaged waits in the queue to be resumed (another run has
+// the only worker) and is cancelled there: no worker builds its driver again, so CancelRun
+// sets the file aside and copies what still reads of it. Before, the cancelled run kept the
+// damaged file at its name.
+TEST_F(FaultTest, ACancelledRunsDamagedOutputIsSalvaged) {
+  FailingWrites fail(tmp_.path() / "fail-writes");
+  daemon_ = std::make_unique<grancyl::test::Daemon>(
+      data_dir(), std::vector<std::string>{"--max-concurrent-runs", "1", "--threads-per-run", "1"},
+      nullptr, fail.launcher());
+  stub_ = v1::Grancyl::NewStub(daemon_->channel());
+  submit("dmg", tiny_scene(50.0, 0.1, 1, "dmg", 0.05), true);
+  for (int i = 0; i < 2000 && (get("dmg").state() != v1::RUN_STATE_RUNNING ||
+                               get("dmg").latest_checkpoint().empty());
+       ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_FALSE(get("dmg").latest_checkpoint().empty());
+  submit("blocker", tiny_scene(50.0), true);  // queued behind dmg
+  fail.fail_next(EINVAL, "/runs/dmg/snapshots.h5");
+  // dmg's write fails, it goes back to the queue behind blocker, which takes the worker.
+  wait_for("blocker", {v1::RUN_STATE_RUNNING, v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED});
+  ASSERT_EQ(get("dmg").state(), v1::RUN_STATE_QUEUED) << describe(replayable(events("dmg")));
+  EXPECT_EQ(count_events(events("dmg"), v1::EVENT_KIND_WARNING, "is damaged"), 0);
+  const fs::path dir = data_dir() / "runs" / "dmg";
+  EXPECT_FALSE(fs::exists(dir / "snapshots.h5.damaged"));
+
+  v1::CancelRunRequest req;
+  req.set_run_id("dmg");
+  v1::RunInfo info;
+  auto ctx = context(60);
+  const grpc::Status st = stub_->CancelRun(ctx.get(), req, &info);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_EQ(info.state(), v1::RUN_STATE_CANCELLED);
+  const std::vector<v1::Event> evs = events("dmg");
+  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "snapshots.h5 is damaged"))
+      << describe(replayable(evs));
+  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "the run was cancelled"))
+      << describe(replayable(evs));
+  EXPECT_TRUE(fs::exists(dir / "snapshots.h5.damaged"));
+  // The copy at the run's name reads, and holds the frames written before the failed one:
+  // one per sample (snapshot_every = 1), steps increasing.
+  const Outcome got = outcome("dmg");
+  EXPECT_FALSE(got.snapshot_steps.empty());
+  EXPECT_TRUE(std::is_sorted(got.snapshot_steps.begin(), got.snapshot_steps.end()));
+  ASSERT_FALSE(got.series_steps.empty());
+  EXPECT_LE(got.snapshot_steps.back(), got.series_steps.back());
+
+  v1::CancelRunRequest other;
+  other.set_run_id("blocker");
+  auto ctx2 = context(60);
+  EXPECT_TRUE(stub_->CancelRun(ctx2.get(), other, &info).ok());
+  EXPECT_EQ(daemon_->terminate(), 0) << daemon_->log();
+}
+
 TEST_F(FaultTest, ADaemonThatCannotListenLeavesItsRunsAlone) {
   // A daemon killed with a run running, then started again on a port another program holds
   // (systemd restarting it every few seconds): each failed start once resumed the run,
