@@ -1,8 +1,8 @@
 // The particle-pair kernel itself (engine/src/pair_kernel_body.hpp and its AVX-512 twin), called
 // on hand-made blocks of pairs: every one of its 16 specialisations, on every instruction set
 // this CPU runs, against Eqs. (1)-(5) worked by hand for one pair. The whole-drum tests
-// (ReferenceKernel in test_simulation.cpp) see only the defaults at t = 0, where the slip
-// history is too small to reach its cap or its reset and the species coefficients coincide.
+// (ReferenceKernel in test_reference_kernel.cpp) start at t = 0, where the slip history is only
+// one step old and so far below the cap.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -158,6 +158,40 @@ TEST(PairKernel, SlipHistoryIsResetPastUResetAndCappedAtMuFn) {
       EXPECT_EQ(r.uy[0], 0.0) << label(isa, f);
       EXPECT_EQ(r.fx[0], 0.0) << label(isa, f);
       EXPECT_EQ(r.fy[0], 0.0) << label(isa, f);
+    }
+}
+
+// The default law, Eqs. (3) and (5) together: f_t = f_s + f_g, each capped at mu |f_n| on its
+// own (so up to 2 mu |f_n| in all), and a reset that drops f_g but keeps f_s; also at a u_reset
+// other than the paper's 0.1. f_n = 50, mu |f_n| = 5, gamma_s = 2 (small-small).
+TEST(PairKernel, FrictionAndGrownSlipTogetherEachCappedAtMuFn) {
+  for (const Isa& isa : runnable_isas())
+    for (int f = 0; f < 16; ++f) {
+      if (!(f & kHistory) || !(f & kFriction)) continue;
+      const auto kernel = isa.make(f);
+      // slip 1: f_s = 2; u = 0.05 + 0.005 = 0.055, k_g |u| = 27.5 capped at 5.
+      Result r = run(kernel, one_pair(1.0, 0.05));
+      EXPECT_NEAR(r.fy[0], -7.0, 1e-12) << label(isa, f);
+      EXPECT_NEAR(r.uy[0], 0.055, 1e-15) << label(isa, f);
+      // slip 4: f_s = min(8, 5) = 5 and f_g = 5: twice mu |f_n|.
+      r = run(kernel, one_pair(4.0, 0.05));
+      EXPECT_NEAR(r.fy[0], -10.0, 1e-12) << label(isa, f);
+      // u = 0.0996 + 0.005 > 0.1: reset; f_s = 2 stays.
+      r = run(kernel, one_pair(1.0, 0.0996));
+      EXPECT_EQ(r.uy[0], 0.0) << label(isa, f);
+      EXPECT_NEAR(r.fy[0], -2.0, 1e-12) << label(isa, f);
+      EXPECT_NEAR(r.fx[0], 50.0, 1e-12) << label(isa, f);
+      // u_reset 0.03: u = 0.028 + 0.005 = 0.033 is reset, 0.020 + 0.005 = 0.025 is kept.
+      Block low = one_pair(1.0, 0.028);
+      low.u_reset = 0.03;
+      r = run(kernel, low);
+      EXPECT_EQ(r.uy[0], 0.0) << label(isa, f);
+      EXPECT_NEAR(r.fy[0], -2.0, 1e-12) << label(isa, f);
+      low = one_pair(1.0, 0.020);
+      low.u_reset = 0.03;
+      r = run(kernel, low);
+      EXPECT_NEAR(r.uy[0], 0.025, 1e-15) << label(isa, f);
+      EXPECT_NEAR(r.fy[0], -7.0, 1e-12) << label(isa, f);
     }
 }
 
