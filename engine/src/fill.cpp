@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "grancyl/particles.hpp"
@@ -127,7 +128,11 @@ DerivedQuantities derive(const Scene& scene, std::optional<double> particle_mm) 
     const double k_t = std::max(f.k_g, f.wall_friction ? 0.5 * f.k_g_wall : 0.0);
     q.tangential_omega_dt = std::sqrt(7.0 * std::max(k_t, 0.0) / m_min) * scene.dt;
   }
-  q.froude = scene.drum.omega * scene.drum.omega * scene.drum.diameter / (2.0 * scene.gravity);
+  // Fr = Omega^2 D / 2g: 0 for a drum at rest, infinite without gravity.
+  const double spin = scene.drum.omega * scene.drum.omega * scene.drum.diameter;
+  q.froude = spin == 0           ? 0.0
+             : scene.gravity > 0 ? spin / (2.0 * scene.gravity)
+                                 : std::numeric_limits<double>::infinity();
   q.steps_per_revolution =
       scene.drum.omega != 0 ? 2.0 * std::numbers::pi / (std::abs(scene.drum.omega) * scene.dt) : 0;
   // The run steps until the phase reaches the plan: the first whole step at or past it (the

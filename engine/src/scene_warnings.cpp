@@ -54,7 +54,12 @@ std::vector<SceneWarning> scene_warnings(const Scene& scene, const DerivedQuanti
                 q.tangential_omega_dt, q.smallest_diameter,
                 std::numbers::pi / q.tangential_omega_dt)});
   }
-  if (q.froude > 0.2)
+  if (std::isinf(q.froude))
+    out.push_back({"gravity",
+                   "gravity = 0 with the drum turning: nothing pulls the bed down the "
+                   "slope, so it does not cascade and the paper's segregation cannot "
+                   "form (Froude number infinite)"});
+  else if (q.froude > 0.2)
     out.push_back({"drum.omega", format("Froude number %.3f > 0.2: outside the paper's regime "
                                         "(centrifuging)",
                                         q.froude)});

@@ -69,6 +69,12 @@ TEST(SceneWarnings, EachRiskNamesTheSettingToChange) {
   s = default_scene();
   s.drum.omega = 1.0;  // Fr = 3
   EXPECT_TRUE(has_warning(s, "drum.omega", "Froude"));
+  s.gravity = 0;  // Fr infinite: named as the missing gravity, not as a number
+  EXPECT_TRUE(has_warning(s, "gravity", "Froude number infinite"));
+  EXPECT_FALSE(has_warning(s, "drum.omega", "Froude"));
+  s.drum.omega = 0;  // nothing turns: Fr = 0, not 0/0
+  EXPECT_EQ(derive(s).froude, 0.0);
+  EXPECT_FALSE(has_warning(s, "gravity", "Froude"));
   s = default_scene();
   s.force.k_n = 200;  // base compressed by 14.5 * 5 / 200 = 36 %
   EXPECT_TRUE(has_warning(s, "forces.k_n", "soft for this bed"));
