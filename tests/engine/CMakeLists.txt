@@ -1,5 +1,5 @@
 # Engine unit and physics tests (lead). Helpers append self-contained blocks below.
-foreach(t test_contact_law test_observables test_simulation test_reference_kernel
+foreach(t test_contact_law test_observables test_simulation test_reference_kernel test_bounces
     test_neighbour_list test_wall_grains
     test_scene_warnings test_pair_kernel)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}.cpp)

@@ -10,6 +10,7 @@
 #include <memory>
 #include <numbers>
 #include <optional>
+#include <string>
 
 #include "grancyl/fill.hpp"
 #include "grancyl/observables.hpp"
@@ -81,27 +82,35 @@ TEST(RotatingWall, RollingGrainReachesNoSlip) {
   // Rolling without slip dissipates nothing in this model, so the grain then rocks about the
   // bottom like a pendulum, always rolling: check the slip, not the position. The rocking
   // needs a tangential force; f_g (static-friction-like) supplies it with almost no slip.
-  Scene s = particle_scene({grain(0, -14.0, 15, 1.0)});
-  s.gravity = 5;
-  s.drum.omega = 0.2;
-  Simulation sim(s);
-  const double R = 15.0, W = 0.2;
-  double worst_late = 0;
-  for (int k = 0; k < 20000; ++k) {
-    sim.step();
-    if (k < 15000) continue;
-    const auto& p = sim.particles();
-    const double rho = std::hypot(p.x[0], p.y[0]);
-    const double gap = R - rho, nx = p.x[0] / rho, ny = p.y[0] / rho;
-    // Contact point at gap/2 from the centre, radius R - gap/2 from the axis.
-    const double rc = R - 0.5 * gap;
-    const double wall_vx = -W * rc * ny, wall_vy = W * rc * nx;
-    const double surf_vx = p.vx[0] - p.wz[0] * (0.5 * gap) * ny;  // v + w x (a rho_hat)
-    const double surf_vy = p.vy[0] + p.wz[0] * (0.5 * gap) * nx;
-    const double slip_t = (surf_vx - wall_vx) * (-ny) + (surf_vy - wall_vy) * nx;
-    worst_late = std::max(worst_late, std::abs(slip_t));
+  // Both senses of rotation (Omega < 0 turns the wall the other way).
+  for (const double W : {0.2, -0.2}) {
+    SCOPED_TRACE("Omega = " + std::to_string(W));
+    Scene s = particle_scene({grain(0, -14.0, 15, 1.0)});
+    s.gravity = 5;
+    s.drum.omega = W;
+    Simulation sim(s);
+    const double R = 15.0;
+    double worst_late = 0, spin = 0;
+    for (int k = 0; k < 20000; ++k) {
+      sim.step();
+      if (k < 15000) continue;
+      const auto& p = sim.particles();
+      const double rho = std::hypot(p.x[0], p.y[0]);
+      const double gap = R - rho, nx = p.x[0] / rho, ny = p.y[0] / rho;
+      // Contact point at gap/2 from the centre, radius R - gap/2 from the axis.
+      const double rc = R - 0.5 * gap;
+      const double wall_vx = -W * rc * ny, wall_vy = W * rc * nx;
+      const double surf_vx = p.vx[0] - p.wz[0] * (0.5 * gap) * ny;  // v + w x (a rho_hat)
+      const double surf_vy = p.vy[0] + p.wz[0] * (0.5 * gap) * nx;
+      const double slip_t = (surf_vx - wall_vx) * (-ny) + (surf_vy - wall_vy) * nx;
+      worst_late = std::max(worst_late, std::abs(slip_t));
+      spin = p.wz[0];
+    }
+    EXPECT_LT(worst_late, 1e-3 * std::abs(W) * R);
+    // Rolling on the wall's inside at the bottom: the grain spins the way the wall turns,
+    // about (R - 1/2) / (1/2) = 29 times as fast (less while it rocks).
+    EXPECT_GT(spin * W, 10 * W * W);
   }
-  EXPECT_LT(worst_late, 1e-3 * W * R);
 }
 
 // Gravity of any strength along -y: a lone grain falls as y0 + v0 t - g t^2 / 2, which the
@@ -174,48 +183,57 @@ TEST(RotatingWall, NonRollingGrainIsCarriedAtWallSpeed) {
   // grain is carried round. This fails if the wall's tangential forces use the wrong wall
   // velocity (radius, sign, Omega); it starts without slip, so it cannot see friction missing
   // altogether: RollingGrainReachesNoSlip and BedIsCarriedUpTheRisingSide start with slip.
-  auto a = grain(0, -14.0, 15, 1.0);
-  const double R = 15.0, W = 0.5;
-  a.v = {W * 14.0, 0, 0};  // rigid co-rotation velocity Omega z x r at its centre
-  a.w = {0, 0, W};
-  Scene s = particle_scene({a});
-  s.drum.omega = W;
-  s.gravity = 0;
-  Simulation sim(s);
-  sim.run(20000);  // radial ringing from the initial zero overlap is damped by gamma_n
-  const auto& p = sim.particles();
-  const double rho = std::hypot(p.x[0], p.y[0]);
-  const double speed = std::hypot(p.vx[0], p.vy[0]);
-  // Centripetal force m Omega^2 rho comes from the wall spring. The initial radial ringing
-  // excites the one undamped mode left, rolling along the wall without slip, so the grain may
-  // creep relative to the wall by a little; it is carried round at the wall's speed.
-  EXPECT_NEAR(speed, W * rho, 5e-3 * W * rho);
-  EXPECT_NEAR(p.wz[0], W, 2e-2 * W);
-  EXPECT_GT(rho, R - 1.0);
-  const double angle = std::atan2(p.y[0], p.x[0]) - std::atan2(-14.0, 0.0);
-  const double turned = std::remainder(angle - W * sim.time(), 2 * std::numbers::pi);
-  EXPECT_NEAR(turned, 0.0, 0.02 * W * sim.time());
+  for (const double W : {0.5, -0.5}) {
+    SCOPED_TRACE("Omega = " + std::to_string(W));
+    auto a = grain(0, -14.0, 15, 1.0);
+    const double R = 15.0;
+    a.v = {W * 14.0, 0, 0};  // rigid co-rotation velocity Omega z x r at its centre
+    a.w = {0, 0, W};
+    Scene s = particle_scene({a});
+    s.drum.omega = W;
+    s.gravity = 0;
+    Simulation sim(s);
+    sim.run(20000);  // radial ringing from the initial zero overlap is damped by gamma_n
+    const auto& p = sim.particles();
+    const double rho = std::hypot(p.x[0], p.y[0]);
+    const double speed = std::hypot(p.vx[0], p.vy[0]);
+    // Centripetal force m Omega^2 rho comes from the wall spring. The initial radial ringing
+    // excites the one undamped mode left, rolling along the wall without slip, so the grain
+    // may creep relative to the wall by a little; it is carried round at the wall's speed.
+    EXPECT_NEAR(speed, std::abs(W) * rho, 5e-3 * std::abs(W) * rho);
+    EXPECT_NEAR(p.wz[0], W, 2e-2 * std::abs(W));
+    EXPECT_GT(rho, R - 1.0);
+    const double angle = std::atan2(p.y[0], p.x[0]) - std::atan2(-14.0, 0.0);
+    const double turned = std::remainder(angle - W * sim.time(), 2 * std::numbers::pi);
+    EXPECT_NEAR(turned, 0.0, 0.02 * std::abs(W) * sim.time());
+  }
 }
 
 TEST(RotatingWall, BedIsCarriedUpTheRisingSide) {
   // Omega about +z moves the wall bottom towards +x: the bed must climb the +x side and its
-  // free surface tilt up towards +x (a positive dynamic angle of repose).
-  Scene s = default_scene();
-  s.drum.diameter = 14;
-  s.drum.length = 8;
-  s.fill.n = 280;  // rho about 0.3
-  s.threads = 2;
-  Simulation sim(s);
-  sim.run(6000);  // settle and spin up: about one revolution
-  const auto& p = sim.particles();
-  double cx = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) cx += p.x[i];
-  cx /= static_cast<double>(p.size());
-  ConfigView c{p.x, p.y, p.z, p.diameter, p.species, 14, 8, 1.8};
-  const auto fit = fit_free_surface(c);
-  EXPECT_GT(cx, 0.5);
-  ASSERT_TRUE(fit.valid);
-  EXPECT_GT(fit.slope, 0.2);  // tan of the dynamic angle of repose
+  // free surface tilt up towards +x (a positive dynamic angle of repose); Omega < 0 the other
+  // way, the mirror image.
+  for (const double W : {0.2, -0.2}) {
+    SCOPED_TRACE("Omega = " + std::to_string(W));
+    Scene s = default_scene();
+    s.drum.diameter = 14;
+    s.drum.length = 8;
+    s.drum.omega = W;
+    s.fill.n = 280;  // rho about 0.3
+    s.threads = 2;
+    Simulation sim(s);
+    sim.run(6000);  // settle and spin up: about one revolution
+    const auto& p = sim.particles();
+    double cx = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) cx += p.x[i];
+    cx /= static_cast<double>(p.size());
+    ConfigView c{p.x, p.y, p.z, p.diameter, p.species, 14, 8, 1.8};
+    const auto fit = fit_free_surface(c);
+    const double sense = W > 0 ? 1.0 : -1.0;
+    EXPECT_GT(sense * cx, 0.5);
+    ASSERT_TRUE(fit.valid);
+    EXPECT_GT(sense * fit.slope, 0.2);  // tan of the dynamic angle of repose
+  }
 }
 
 TEST(ObliqueImpact, TransverseForceCappedAndTorqueFromContactPoint) {

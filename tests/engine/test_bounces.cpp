@@ -1,0 +1,115 @@
+// Normal impacts at stiffness and damping other than the paper's k_n = 1000, gamma_n = 5,
+// against the linear spring-dashpot closed form (grancyl::spring_dashpot): grain on grain
+// (m_eff = m/2), grain on an end cap and grain on the curved wall (m_eff = m, the drum being
+// rigid). The bounce is normal to the contact, so the tangential terms stay at zero and e and
+// t_c are those of Eqs. (1) and (2) alone.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <string>
+
+#include "grancyl/fill.hpp"
+#include "grancyl/simulation.hpp"
+#include "sim_helpers.hpp"
+
+using namespace grancyl;
+using grancyl::testing::grain;
+using grancyl::testing::index_of;
+using grancyl::testing::particle_scene;
+
+namespace {
+
+constexpr double kDt = 0.0002;
+
+struct Bounce {
+  double restitution = 0, duration = 0;
+};
+
+// Runs `s` for one time unit; `in_contact` says from the state whether the contact is on, and
+// `normal_speed` gives the approach speed along the contact normal (before: 1).
+Bounce bounce(Scene s, const std::function<bool(const Particles&)>& in_contact,
+              const std::function<double(const Particles&)>& normal_speed) {
+  s.dt = kDt;
+  Simulation sim(s);
+  int contact_steps = 0;
+  for (int k = 0; k < static_cast<int>(1.0 / kDt); ++k) {
+    sim.step();
+    contact_steps += in_contact(sim.particles()) ? 1 : 0;
+  }
+  return {-normal_speed(sim.particles()), contact_steps * kDt};
+}
+
+void set_contact_law(Scene& s, double k_n, double gamma_n) {
+  s.force.k_n = k_n;
+  s.force.gamma_n = gamma_n;
+}
+
+// Within whole steps for the duration (its start and end each fall between two steps) and,
+// for e, 1.5 dt / t_c: the damping impulse is sampled at half steps (HeadOnCollision in
+// test_simulation.cpp has the convergence in dt).
+void expect_closed_form(const Bounce& got, const SpringDashpot& exact) {
+  EXPECT_NEAR(got.duration, exact.duration, 2.0 * kDt);
+  EXPECT_NEAR(got.restitution, exact.restitution, 1.5 * kDt / exact.duration);
+}
+
+struct Law {
+  double k_n, gamma_n;
+};
+// Stiffer and more damped, soft and elastic, stiff with the paper's damping.
+constexpr Law kLaws[] = {{1e4, 20}, {300, 0}, {2000, 5}};
+
+std::string name(const Law& l) {
+  return "k_n " + std::to_string(l.k_n) + " gamma_n " + std::to_string(l.gamma_n);
+}
+
+}  // namespace
+
+TEST(Bounce, GrainOnGrainFollowsTheSpringDashpotAtOtherCoefficients) {
+  for (const Law& law : kLaws) {
+    SCOPED_TRACE(name(law));
+    auto a = grain(-0.55, 0, 15), b = grain(0.55, 0, 15);
+    a.v = {1, 0, 0};
+    b.v = {-1, 0, 0};
+    Scene s = particle_scene({a, b});
+    set_contact_law(s, law.k_n, law.gamma_n);
+    const Bounce got = bounce(
+        s, [](const Particles& p) { return std::abs(p.x[0] - p.x[1]) < 1.0; },
+        [](const Particles& p) {  // half the closing speed: each grain came in at 1
+          const std::size_t ia = index_of(p, 0), ib = index_of(p, 1);
+          return (p.vx[ia] - p.vx[ib]) / 2.0;
+        });
+    expect_closed_form(got, spring_dashpot(law.k_n, law.gamma_n, 0.5));
+  }
+}
+
+TEST(Bounce, GrainOnAnEndCapFollowsTheSpringDashpotAtOtherCoefficients) {
+  for (const Law& law : kLaws) {
+    SCOPED_TRACE(name(law));
+    // The cap acts while z < d: the grain starts 0.05 away, coming in at 1.
+    auto a = grain(0, 0, 1.05);
+    a.v = {0, 0, -1};
+    Scene s = particle_scene({a});
+    set_contact_law(s, law.k_n, law.gamma_n);
+    const Bounce got = bounce(
+        s, [](const Particles& p) { return p.z[0] < 1.0; },
+        [](const Particles& p) { return -p.vz[0]; });
+    expect_closed_form(got, spring_dashpot(law.k_n, law.gamma_n, 1.0));
+  }
+}
+
+TEST(Bounce, GrainOnTheCurvedWallFollowsTheSpringDashpotAtOtherCoefficients) {
+  for (const Law& law : kLaws) {
+    SCOPED_TRACE(name(law));
+    // The wall acts while R - rho < d (R = 15): radially in at 1 from 0.05 away, the drum at
+    // rest, so the slip is zero and only f_n acts.
+    auto a = grain(0, -13.95, 15);
+    a.v = {0, -1, 0};
+    Scene s = particle_scene({a});
+    set_contact_law(s, law.k_n, law.gamma_n);
+    const Bounce got = bounce(
+        s, [](const Particles& p) { return 15.0 - std::hypot(p.x[0], p.y[0]) < 1.0; },
+        [](const Particles& p) { return -p.vy[0]; });
+    expect_closed_form(got, spring_dashpot(law.k_n, law.gamma_n, 1.0));
+  }
+}
