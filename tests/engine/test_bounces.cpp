@@ -2,12 +2,16 @@
 // against the linear spring-dashpot closed form (grancyl::spring_dashpot): grain on grain
 // (m_eff = m/2), grain on an end cap and grain on the curved wall (m_eff = m, the drum being
 // rigid). The bounce is normal to the contact, so the tangential terms stay at zero and e and
-// t_c are those of Eqs. (1) and (2) alone.
+// t_c are those of Eqs. (1) and (2) alone. Last, elastic pairs that meet across the seam of a
+// periodic drum.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <functional>
+#include <numbers>
 #include <string>
+#include <vector>
 
 #include "grancyl/fill.hpp"
 #include "grancyl/simulation.hpp"
@@ -111,5 +115,64 @@ TEST(Bounce, GrainOnTheCurvedWallFollowsTheSpringDashpotAtOtherCoefficients) {
         s, [](const Particles& p) { return 15.0 - std::hypot(p.x[0], p.y[0]) < 1.0; },
         [](const Particles& p) { return -p.vy[0]; });
     expect_closed_form(got, spring_dashpot(law.k_n, law.gamma_n, 1.0));
+  }
+}
+
+// Head-on pairs that meet across the seam of an axially periodic drum (L = 20), and lone
+// grains that cross it, elastic everywhere (no damping, no tangential terms): each pair
+// swaps its velocities as equal masses do, the total energy, springs across the seam
+// included, is conserved up to the integrator's error, and the axial momentum to rounding
+// (nothing acts along z but the pairs).
+TEST(Bounce, AcrossThePeriodicSeamPairsSwapVelocitiesAndConserveEnergy) {
+  const double L = 20;
+  std::vector<ParticleSpec> ps;
+  for (int k = 0; k < 16; ++k) {
+    const double x = -7.5 + 5.0 * (k % 4), y = -7.5 + 5.0 * (k / 4);
+    const double offset = 0.00037 * k;  // impacts at different phases of the step grid
+    auto a = grain(x, y, L - 0.6 - offset), b = grain(x, y, 0.6 + offset);
+    a.v = {0, 0, 1};
+    b.v = {0, 0, -1};
+    ps.push_back(a);
+    ps.push_back(b);
+    auto c = grain(x + 2.0, y + 1.0, L - 1.0);  // crosses the seam alone at 2
+    c.v = {0, 0, 2.0};
+    ps.push_back(c);
+  }
+  Scene s = particle_scene(ps, 30, L);
+  s.drum.periodic = true;
+  s.dt = 0.001;
+  s.force.normal_damping = false;
+  s.force.sliding_friction = false;
+  s.force.tangential_spring = false;
+  s.force.wall_friction = false;
+  Simulation sim(s);
+  const double e0 = sim.kinetic_energy() + sim.potential_energy();
+  auto axial_momentum = [&] {
+    const auto& p = sim.particles();
+    double pz = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) pz += std::pow(p.diameter[i], 3) * p.vz[i];
+    return pz;
+  };
+  const double pz0 = axial_momentum();
+  double worst = 0;
+  for (int k = 0; k < 1500; ++k) {  // 1.5 time units: every pair meets and parts
+    sim.step();
+    worst = std::max(worst, std::abs(sim.kinetic_energy() + sim.potential_energy() - e0));
+  }
+  // Leapfrog carries an elastic contact's energy with an error of order (dt / t_c)^2, here
+  // 2.0e-4 (t_c = pi / sqrt(2 k_n) = 0.070, dt / t_c = 0.014), during the contact and after
+  // it: the speeds come out of it within a few times that of the speeds that went in.
+  const double tol = 3 * std::pow(s.dt * std::sqrt(2 * s.force.k_n) / std::numbers::pi, 2);
+  EXPECT_LT(worst / e0, tol);
+  EXPECT_NEAR(axial_momentum(), pz0, 1e-12 * static_cast<double>(ps.size()));
+  const auto& p = sim.particles();
+  for (std::uint32_t k = 0; k < 16; ++k) {
+    const std::size_t ia = index_of(p, 3 * k), ib = index_of(p, 3 * k + 1);
+    const std::size_t ic = index_of(p, 3 * k + 2);
+    EXPECT_NEAR(p.vz[ia], -1.0, tol) << "pair " << k;
+    EXPECT_NEAR(p.vz[ib], 1.0, tol) << "pair " << k;
+    EXPECT_EQ(p.vz[ic], 2.0) << "lone grain " << k;
+    EXPECT_GE(p.z[ic], 0.0);
+    EXPECT_LT(p.z[ic], L);
   }
 }
