@@ -250,14 +250,21 @@ TEST(ReferenceKernel, PeriodicDrumWithoutSpringsMatchesAllPairsAcrossTheSeam) {
   EXPECT_GT(c.seam, 10) << "too few contacts across the seam";
 }
 
-// The switches: springs without sliding friction or normal damping, and a wall without
-// tangential forces (normal only, as the caps).
+// The switches: springs without sliding friction or normal damping, at the wall too (the
+// wall's spring alone).
 TEST(ReferenceKernel, SpringsWithoutSlidingFrictionOrDampingMatchAllPairs) {
   Scene sp = pack_scene(false);
   ForceParams& f = sp.force;
   f.sliding_friction = false;
   f.normal_damping = false;
-  f.wall_friction = false;
+  const Counts c = expect_engine_matches_all_pairs(sp);
+  EXPECT_GT(c.caps, 10);
+}
+
+// A wall without tangential forces (normal only, as the caps), the pairs at the defaults.
+TEST(ReferenceKernel, AWallWithoutFrictionPushesOnlyAlongTheNormal) {
+  Scene sp = pack_scene(false);
+  sp.force.wall_friction = false;
   const Counts c = expect_engine_matches_all_pairs(sp);
   EXPECT_GT(c.caps, 10);
 }

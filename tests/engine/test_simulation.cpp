@@ -466,6 +466,30 @@ TEST(InitialState, LatticeHasNoOverlapsAndRequestedComposition) {
   }
 }
 
+// fill.initial_speed: every grain of a lattice fill starts at exactly that speed, in a random
+// direction (their mean velocity is as small as N random directions give: |<v>| ~ s / sqrt(N)).
+TEST(InitialState, EveryGrainStartsAtTheInitialSpeedInARandomDirection) {
+  Scene s = default_scene();
+  s.drum.diameter = 12;
+  s.drum.length = 10;
+  s.fill.n = 500;
+  s.fill.initial_speed = 0.37;
+  Simulation sim(s);
+  const auto& p = sim.particles();
+  double mx = 0, my = 0, mz = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    EXPECT_NEAR(std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]), 0.37, 1e-14)
+        << "grain " << p.id[i];
+    mx += p.vx[i], my += p.vy[i], mz += p.vz[i];
+  }
+  const double n = static_cast<double>(p.size());
+  // Each component of the mean has standard deviation s / sqrt(3 N) = 0.0096: 5 sigma.
+  const double bound = 5 * 0.37 / std::sqrt(3 * n);
+  EXPECT_LT(std::abs(mx / n), bound);
+  EXPECT_LT(std::abs(my / n), bound);
+  EXPECT_LT(std::abs(mz / n), bound);
+}
+
 TEST(InitialState, PresegregatedBlocksStartALevelBed) {
   // Each block as long as its share of its species' volume: grain volume per unit length the
   // same in every block. With equal lengths an odd count (3: two small blocks, one big) put
