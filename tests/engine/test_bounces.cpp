@@ -176,3 +176,36 @@ TEST(Bounce, AcrossThePeriodicSeamPairsSwapVelocitiesAndConserveEnergy) {
     EXPECT_LT(p.z[ic], L);
   }
 }
+
+// While a dense start grows (grow < 1), the curved wall and the end caps act on a grain at its
+// present diameter grow d: f_n = k_n (grow d - gap) along the normal (no damping, no
+// tangential terms here, so that is the whole force). One grain at the wall and one at each
+// cap, checked after one step from grow = 0.8 (the step grows them by dt / t_grow first).
+TEST(GrowthStage, TheWallAndTheCapsActAtTheGrownDiameter) {
+  const double R = 15, L = 30, d = 1.0;
+  auto w = grain(0, -(R - 0.75), 15, d);  // 0.75 from the wall: touching at 0.8 d
+  auto lo = grain(5, 0, 0.75, d), hi = grain(-5, 0, L - 0.75, d);
+  Scene s = particle_scene({w, lo, hi}, 2 * R, L);
+  s.force.normal_damping = false;
+  s.force.wall_friction = false;
+  SimulationState state = Simulation(s).save_state();
+  state.grow = 0.8;
+  Simulation sim(s, std::move(state));
+  sim.run(1);
+  const double grown = sim.save_state().grow;
+  ASSERT_GT(grown, 0.8);
+  ASSERT_LT(grown, 1.0);
+  const auto& p = sim.particles();
+  const double k_n = s.force.k_n, tol = 1e-12 * k_n;
+  const std::size_t iw = index_of(p, 0), ilo = index_of(p, 1), ihi = index_of(p, 2);
+  const double rho = std::hypot(p.x[iw], p.y[iw]);
+  const double fw = k_n * (grown * d - (R - rho));  // inward, along -r_hat
+  EXPECT_GT(fw, 0);
+  EXPECT_NEAR(p.fx[iw], -fw * p.x[iw] / rho, tol);
+  EXPECT_NEAR(p.fy[iw], -fw * p.y[iw] / rho, tol);
+  EXPECT_NEAR(p.fz[iw], 0.0, tol);
+  EXPECT_GT(grown * d - p.z[ilo], 0);
+  EXPECT_NEAR(p.fz[ilo], k_n * (grown * d - p.z[ilo]), tol);
+  EXPECT_NEAR(p.fz[ihi], -k_n * (grown * d - (L - p.z[ihi])), tol);
+  EXPECT_NEAR(p.fx[ilo], 0.0, tol);
+}
