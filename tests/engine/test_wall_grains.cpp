@@ -3,9 +3,11 @@
 // against its static closed form, and bitwise determinism across threads and restarts.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <numbers>
+#include <string>
 #include <vector>
 
 #include "grancyl/simulation.hpp"
@@ -55,40 +57,44 @@ TEST(WallLattice, FindsExactlyTheLatticeGrainsWithinReach) {
     h = h * 6364136223846793005ULL + 1442695040888963407ULL;
     return static_cast<double>(h >> 11) * 0x1.0p-53;
   };
-  for (bool periodic : {false, true}) {
-    const auto w = detail::WallLattice::make(15.0, 30.0, kSmallDiameter, periodic);
-    EXPECT_NEAR(w.R * w.dphi, kSmallDiameter, 0.02);  // arc spacing close to d_w
-    EXPECT_NEAR(w.dz, kSmallDiameter, 0.02);
-    int total = 0;
-    for (int t = 0; t < 400; ++t) {
-      const double rho = 15.0 - 2.2 * rnd(), phi = 2 * kPi * rnd();
-      const double z = periodic ? 30.0 * rnd() : 0.5 + 29.0 * rnd();
-      const double reach = 0.9 + 0.8 * rnd(), angle = 200.0 * (rnd() - 0.5);
-      const double x = rho * std::cos(phi), y = rho * std::sin(phi);
-      std::vector<Centre> found;
-      w.for_each_near(x, y, z, reach, angle,
-                      [&](double bx, double by, double bz, std::uint32_t site) {
-                        found.push_back({bx, by, bz});
-                        // The site names the lattice grain: ring and azimuth index give back its
-                        // centre.
-                        const double a = angle + static_cast<double>(site % w.n_phi) * w.dphi;
-                        EXPECT_NEAR(w.R * std::cos(a), bx, 1e-9);
-                        EXPECT_NEAR(w.R * std::sin(a), by, 1e-9);
-                        const double ring_z = (static_cast<double>(site / w.n_phi) + 0.5) * w.dz;
-                        EXPECT_NEAR(std::remainder(ring_z - bz, periodic ? 30.0 : 1e9), 0.0, 1e-9);
-                      });
-      const auto want = near_by_brute_force(w, x, y, z, reach, angle);
-      ASSERT_EQ(found.size(), want.size()) << "point " << t;
-      for (const auto& c : want) {
-        bool match = false;  // the incremental rotation agrees with cos/sin to rounding
-        for (const auto& f : found)
-          match = match || std::hypot(f.x - c.x, f.y - c.y, f.z - c.z) < 1e-9;
-        EXPECT_TRUE(match) << "point " << t;
+  // Lattice grains of the small grains' size, smaller and larger.
+  for (const double d_w : {kSmallDiameter, 0.6, 2.0})
+    for (bool periodic : {false, true}) {
+      SCOPED_TRACE("d_w " + std::to_string(d_w) + (periodic ? " periodic" : " capped"));
+      const auto w = detail::WallLattice::make(15.0, 30.0, d_w, periodic);
+      EXPECT_NEAR(w.R * w.dphi, d_w, 0.02 * d_w);  // arc spacing close to d_w
+      EXPECT_NEAR(w.dz, d_w, 0.02 * d_w);
+      int total = 0;
+      for (int t = 0; t < 400; ++t) {
+        const double rho = 15.0 - 2.2 * rnd(), phi = 2 * kPi * rnd();
+        const double z = periodic ? 30.0 * rnd() : 0.5 + 29.0 * rnd();
+        const double reach = (0.9 + 0.8 * rnd()) * std::max(1.0, d_w);
+        const double angle = 200.0 * (rnd() - 0.5);
+        const double x = rho * std::cos(phi), y = rho * std::sin(phi);
+        std::vector<Centre> found;
+        w.for_each_near(
+            x, y, z, reach, angle, [&](double bx, double by, double bz, std::uint32_t site) {
+              found.push_back({bx, by, bz});
+              // The site names the lattice grain: ring and azimuth index give back its
+              // centre.
+              const double a = angle + static_cast<double>(site % w.n_phi) * w.dphi;
+              EXPECT_NEAR(w.R * std::cos(a), bx, 1e-9);
+              EXPECT_NEAR(w.R * std::sin(a), by, 1e-9);
+              const double ring_z = (static_cast<double>(site / w.n_phi) + 0.5) * w.dz;
+              EXPECT_NEAR(std::remainder(ring_z - bz, periodic ? 30.0 : 1e9), 0.0, 1e-9);
+            });
+        const auto want = near_by_brute_force(w, x, y, z, reach, angle);
+        ASSERT_EQ(found.size(), want.size()) << "point " << t;
+        for (const auto& c : want) {
+          bool match = false;  // the incremental rotation agrees with cos/sin to rounding
+          for (const auto& f : found)
+            match = match || std::hypot(f.x - c.x, f.y - c.y, f.z - c.z) < 1e-9;
+          EXPECT_TRUE(match) << "point " << t;
+        }
+        total += static_cast<int>(want.size());
       }
-      total += static_cast<int>(want.size());
+      EXPECT_GT(total, 300);  // the sample did reach the wall
     }
-    EXPECT_GT(total, 300);  // the sample did reach the wall
-  }
 }
 
 namespace {
@@ -96,16 +102,23 @@ namespace {
 // A grain straight inside the lattice grain at azimuth 0 of ring l touches only that one
 // (its neighbours are more than d_w away sideways). Eqs. (1)-(5) written out, with the
 // lattice grain moving at Omega z x r_k and spinning at Omega; the forces at t = 0 saw one
-// step's slip u = v_s dt when the wall has its spring.
-void expect_one_contact_is_the_pair_law(double k_g_wall) {
-  SCOPED_TRACE(k_g_wall);
-  const double R = 15, d = 1.0, W = 0.3, dist = 1.0;
+// step's slip u = v_s dt when the wall has its spring. The wall's coefficients differ per
+// species, so a grain given the other species' (or the pair table's) is seen.
+void expect_one_contact_is_the_pair_law(double k_g_wall, double d_w = kSmallDiameter,
+                                        double d = 1.0, Species c = kSmall) {
+  SCOPED_TRACE("k_g_wall " + std::to_string(k_g_wall) + " d_w " + std::to_string(d_w) + " d " +
+               std::to_string(d) + " species " + std::to_string(c));
+  const double R = 15, W = 0.3;
   Scene s = lattice_scene({});
   s.drum.omega = W;
+  s.drum.wall_grain_diameter = d_w;
   s.force.k_g_wall = k_g_wall;
+  s.force.gamma_s_wall = {{3.0, 7.0}};
+  s.force.mu_wall = {{0.2, 0.4}};
   const auto lat = detail::WallLattice::make(R, s.drum.length, s.drum.wall_grain_diameter, false);
   const double zb = (13 + 0.5) * lat.dz;
-  auto a = grain(R - dist, 0.0, zb + 0.05, d);
+  const double dist = 0.97 * 0.5 * (d + lat.d_w);  // overlap 3 % of the contact distance
+  auto a = grain(R - dist, 0.0, zb + 0.05 * lat.d_w, d, c);
   a.v = {-0.4, 0.7, 0.2};
   a.w = {0.5, -1.0, 2.0};
   s.fill.particles = {a};
@@ -132,10 +145,9 @@ void expect_one_contact_is_the_pair_law(double k_g_wall) {
     vs2 += vs[c] * vs[c];
   }
   const double vsm = std::sqrt(vs2);
-  const double fs =
-      std::min(s.force.gamma_s_wall[kSmall] * vsm, s.force.mu_wall[kSmall] * std::abs(fn));
+  const double fs = std::min(s.force.gamma_s_wall[c] * vsm, s.force.mu_wall[c] * std::abs(fn));
   // f_g = -k_g u with u = v_s dt, its magnitude capped by mu |f_n| on its own.
-  const double cap = s.force.mu_wall[kSmall] * std::abs(fn);
+  const double cap = s.force.mu_wall[c] * std::abs(fn);
   const double fg = std::min(k_g_wall * s.dt * vsm, cap);
   ASSERT_LT(s.dt * vsm, s.force.u_reset);
   double f[3], ft[3];
@@ -169,6 +181,11 @@ void expect_one_contact_is_the_pair_law(double k_g_wall) {
 TEST(WallGrains, OneContactIsThePairLawWithAGrainMovingWithTheWall) {
   expect_one_contact_is_the_pair_law(0.0);
   expect_one_contact_is_the_pair_law(500.0);
+  // Lattice grains smaller and larger than the small grains, and a big grain.
+  expect_one_contact_is_the_pair_law(500.0, 0.6);
+  expect_one_contact_is_the_pair_law(500.0, 2.0);
+  expect_one_contact_is_the_pair_law(500.0, kSmallDiameter, 1.8, kBig);
+  expect_one_contact_is_the_pair_law(0.0, 2.0, 1.8, kBig);
 }
 
 TEST(WallGrains, AGrowingGrainsTorqueArmIsItsPresentRadius) {
