@@ -5,12 +5,14 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <numbers>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "grancyl/fill.hpp"
 #include "grancyl/observables.hpp"
@@ -234,6 +236,63 @@ TEST(RotatingWall, BedIsCarriedUpTheRisingSide) {
     ASSERT_TRUE(fit.valid);
     EXPECT_GT(sense * fit.slope, 0.2);  // tan of the dynamic angle of repose
   }
+}
+
+// Omega < 0 is the mirror image of Omega > 0 in the plane x = 0: a bed started from the
+// mirrored state (x -> -x, v_x -> -v_x, and the spin, an axial vector, (w_x, -w_y, -w_z)) in
+// a drum turning the other way stays the mirror image of the original, grain by grain. The
+// two runs sum the same forces in other orders (the cell lists are not mirror images), so they
+// part by rounding that the bed's collisions amplify (measured: 8e-13 after 200 steps, 2e-11
+// after these 400, 5e-9 after 1,000, 4e-4 after 2,000), so 1e-8 at 400 steps leaves a margin
+// of 500, and a wall of the wrong sense in either run (its speed here 1.8) would part them
+// by far more within a few steps.
+TEST(Symmetry, AReversedDrumIsTheMirrorImage) {
+  Scene s = default_scene();
+  s.drum.diameter = 12;
+  s.drum.length = 8;
+  s.fill.n = 300;
+  s.fill.initial_speed = 0.3;
+  Simulation start(s);
+  std::vector<ParticleSpec> ps, mirrored;
+  const auto& p0 = start.particles();
+  std::uint64_t h = 7;
+  auto rnd = [&h] {
+    h = h * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(h >> 11) * 0x1.0p-53 - 0.5;
+  };
+  for (std::size_t k = 0; k < p0.size(); ++k) {
+    ParticleSpec q;
+    q.r = {p0.x[k], p0.y[k] - 0.1, p0.z[k]};
+    q.v = {p0.vx[k], p0.vy[k], p0.vz[k]};
+    q.w = {rnd(), rnd(), rnd()};
+    q.diameter = p0.diameter[k];
+    q.species = static_cast<Species>(p0.species[k]);
+    ps.push_back(q);
+    q.r[0] = -q.r[0];
+    q.v[0] = -q.v[0];
+    q.w = {q.w[0], -q.w[1], -q.w[2]};
+    mirrored.push_back(q);
+  }
+  Scene a = particle_scene(ps, 12, 8), b = particle_scene(mirrored, 12, 8);
+  a.gravity = b.gravity = 5;
+  a.drum.omega = 0.3;
+  b.drum.omega = -0.3;
+  Simulation sa(a), sb(b);
+  sa.run(400);
+  sb.run(400);
+  const auto &pa = sa.particles(), &pb = sb.particles();
+  double worst = 0, moved = 0;
+  for (std::size_t k = 0; k < pa.size(); ++k) {
+    const std::size_t j = index_of(pb, pa.id[k]);
+    const double got[9] = {-pb.x[j], pb.y[j],  pb.z[j],   -pb.vx[j], pb.vy[j],
+                           pb.vz[j], pb.wx[j], -pb.wy[j], -pb.wz[j]};
+    const double want[9] = {pa.x[k],  pa.y[k],  pa.z[k],  pa.vx[k], pa.vy[k],
+                            pa.vz[k], pa.wx[k], pa.wy[k], pa.wz[k]};
+    for (int c = 0; c < 9; ++c) worst = std::max(worst, std::abs(got[c] - want[c]));
+    moved = std::max(moved, std::hypot(pa.x[k] - ps[pa.id[k]].r[0], pa.y[k] - ps[pa.id[k]].r[1]));
+  }
+  EXPECT_GT(moved, 0.05);  // the bed did move
+  EXPECT_LT(worst, 1e-8);
 }
 
 TEST(ObliqueImpact, TransverseForceCappedAndTorqueFromContactPoint) {
