@@ -237,17 +237,26 @@ TEST(ReferenceKernel, OtherCoefficientsAndAReversedDrumMatchAllPairs) {
 }
 
 // Axially periodic (no caps; pairs across the seam by minimum image), no tangential spring
-// anywhere (the kernel without history), one friction coefficient for every species pair (the
-// kernel without the species table), b = 1.4.
-TEST(ReferenceKernel, PeriodicDrumWithoutSpringsMatchesAllPairsAcrossTheSeam) {
+// between grains (the kernel without history) but one at the wall (k_g_wall > 0 with k_g = 0,
+// as M-kgwall), one friction coefficient for every species pair (the kernel without the
+// species table), b = 1.4.
+TEST(ReferenceKernel, PeriodicDrumWithTheWallsSpringOnlyMatchesAllPairsAcrossTheSeam) {
   Scene sp = pack_scene(true, 1.4);
   ForceParams& f = sp.force;
   f.k_g = 0;
-  f.k_g_wall = 0;
+  f.k_g_wall = 300;
   f.gamma_s = {{{3.0, 3.0}, {3.0, 3.0}}};
   f.mu = {{{0.2, 0.2}, {0.2, 0.2}}};
   const Counts c = expect_engine_matches_all_pairs(sp);
   EXPECT_GT(c.seam, 10) << "too few contacts across the seam";
+}
+
+// The pairs' spring without the wall's (k_g_wall = 0): the wall's f_s alone.
+TEST(ReferenceKernel, AWallWithoutItsSpringMatchesAllPairs) {
+  Scene sp = pack_scene(false);
+  sp.force.k_g_wall = 0;
+  const Counts c = expect_engine_matches_all_pairs(sp);
+  EXPECT_GT(c.caps, 10);
 }
 
 // The switches: springs without sliding friction or normal damping, at the wall too (the
