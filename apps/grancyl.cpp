@@ -277,7 +277,10 @@ int cmd_validate(const std::string& file, std::optional<double> mm) {
   if (q.tangential_omega_dt > 0)
     std::printf("  tangential spring    omega_t dt = %.3f (%.1f steps per half period)\n",
                 q.tangential_omega_dt, std::numbers::pi / q.tangential_omega_dt);
-  std::printf("  Froude number        %.4f\n", q.froude);
+  if (std::isinf(q.froude))
+    std::printf("  Froude number        infinite (gravity = 0)\n");
+  else
+    std::printf("  Froude number        %.4f\n", q.froude);
   if (scene.drum.wall == WallKind::kGrains) {
     std::printf(
         "  curved wall          lattice of fixed grains, d_w = %g, %lld around x %lld rings\n",

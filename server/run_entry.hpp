@@ -23,6 +23,8 @@ struct RunManager::Entry {
   bool constructing = false;          // a worker is building the driver
   bool pause_requested = false;       // a client asked for the pause in progress
   bool cancel_requested = false;
+  // CancelRun is setting the damaged output aside (outside the lock): other commands wait.
+  bool cancelling = false;
   bool checkpoint_requested = false;  // asked while the driver was being built
   std::optional<double> pending_omega;
   // The state when the driver let go (finished, paused, ...); after a daemon restart, read

@@ -72,6 +72,15 @@ const RunManager::Entry& RunManager::find(const std::string& id) const {
   return *it->second;
 }
 
+void RunManager::require(const Entry& e, Command c) {
+  if (auto why = check_command(e.rec.state, c))
+    throw ServiceError(ErrorCode::kFailedPrecondition, *why);
+  if (e.cancelling)
+    throw ServiceError(
+        ErrorCode::kFailedPrecondition,
+        "run " + e.rec.run_id + " is being cancelled: its damaged output is being set aside");
+}
+
 void RunManager::set_state(Entry& e, RunState s) {
   e.rec.state = s;
   if (is_terminal(s) && e.rec.finished_ms == 0) e.rec.finished_ms = now_ms();
@@ -260,8 +269,7 @@ RunView RunManager::start(const std::string& id) {
   {
     std::lock_guard lk(mu_);
     Entry& e = find(id);
-    if (auto why = check_command(e.rec.state, Command::kStart))
-      throw ServiceError(ErrorCode::kFailedPrecondition, *why);
+    require(e, Command::kStart);
     if (stopping_) throw ServiceError(ErrorCode::kUnavailable, "server is shutting down");
     enqueue(e);
   }
@@ -290,8 +298,7 @@ RunView RunManager::pause(const std::string& id, bool wait, Deadline deadline) {
   {
     std::unique_lock lk(mu_);
     Entry& e = find(id);
-    if (auto why = check_command(e.rec.state, Command::kPause))
-      throw ServiceError(ErrorCode::kFailedPrecondition, *why);
+    require(e, Command::kPause);
     if (e.rec.state == RunState::kQueued) {
       remove_from_queue(id);
       set_state(e, RunState::kPaused);
@@ -319,8 +326,7 @@ RunView RunManager::resume(const std::string& id) {
   {
     std::lock_guard lk(mu_);
     Entry& e = find(id);
-    if (auto why = check_command(e.rec.state, Command::kResume))
-      throw ServiceError(ErrorCode::kFailedPrecondition, *why);
+    require(e, Command::kResume);
     if (stopping_) throw ServiceError(ErrorCode::kUnavailable, "server is shutting down");
     e.pause_requested = false;
     enqueue(e);
@@ -334,8 +340,7 @@ RunView RunManager::checkpoint(const std::string& id, bool wait, Deadline deadli
   {
     std::lock_guard lk(mu_);
     Entry& e = find(id);
-    if (auto why = check_command(e.rec.state, Command::kCheckpoint))
-      throw ServiceError(ErrorCode::kFailedPrecondition, *why);
+    require(e, Command::kCheckpoint);
     before = e.requested_checkpoints;
     if (e.constructing || !e.driver)
       e.checkpoint_requested = true;
@@ -380,15 +385,22 @@ RunView RunManager::cancel(const std::string& id, Deadline deadline) {
   {
     std::unique_lock lk(mu_);
     Entry& e = find(id);
-    if (auto why = check_command(e.rec.state, Command::kCancel))
-      throw ServiceError(ErrorCode::kFailedPrecondition, *why);
+    require(e, Command::kCancel);
     if (!is_active(e.rec.state)) {
       remove_from_queue(id);
       release = std::move(e.driver);
-      // No worker builds this run's driver again, so its damaged output is salvaged here.
+      // No worker builds this run's driver again, so a damaged output that waited for one
+      // is set aside here, before the run is cancelled (so that its WARNING comes before the
+      // CANCELLED event that ends every watch). Paused meanwhile: a daemon that dies during
+      // the copy leaves the run waiting for the operator, not queued to run again.
       damaged = std::exchange(e.damaged_output, std::nullopt);
-      set_state(e, RunState::kCancelled);
-      log_event(e, EventType::kCancelled, "cancelled before running");
+      if (damaged) {
+        e.cancelling = true;
+        if (e.rec.state == RunState::kQueued) set_state(e, RunState::kPaused);
+      } else {
+        set_state(e, RunState::kCancelled);
+        log_event(e, EventType::kCancelled, "cancelled before running");
+      }
     } else {
       e.cancel_requested = true;
       active = true;
@@ -396,16 +408,23 @@ RunView RunManager::cancel(const std::string& id, Deadline deadline) {
     }
   }
   release.reset();
-  // A run that waited in the queue to be resumed after a failed write: its damaged file is
-  // moved aside and what still reads of it copied, so the cancelled run's files read whole.
-  // Outside the lock: the copy can take seconds.
   if (damaged) {
+    // Outside the lock: the copy can take seconds; the call answers once it is done.
     const fs::path dir = runs_dir_ / id;
-    if (auto aside = set_aside_damaged_output(dir, dir / *damaged, "the run was cancelled")) {
-      spdlog::warn("run {}: {}", id, *aside);
-      std::unique_lock lk(mu_);
-      log_event(find(id), EventType::kWarning, *aside);
-    }
+    std::string failure;
+    const auto aside =
+        set_aside_damaged_output(dir, dir / *damaged, "the run was cancelled", &failure);
+    std::unique_lock lk(mu_);
+    Entry& e = find(id);
+    const std::string note = aside
+                                 ? *aside
+                                 : *damaged + " is damaged and could not be set aside (" + failure +
+                                       "); the run was cancelled with the file as it is";
+    spdlog::warn("run {}: {}", id, note);
+    log_event(e, EventType::kWarning, note);
+    e.cancelling = false;
+    set_state(e, RunState::kCancelled);
+    log_event(e, EventType::kCancelled, "cancelled before running");
   }
   if (d) d->request_cancel();
   if (active) {
@@ -429,8 +448,7 @@ RunView RunManager::set_omega(const std::string& id, double omega) {
   {
     std::lock_guard lk(mu_);
     Entry& e = find(id);
-    if (auto why = check_command(e.rec.state, Command::kSteer))
-      throw ServiceError(ErrorCode::kFailedPrecondition, *why);
+    require(e, Command::kSteer);
     if (options_.max_particle_steps > 0) {
       // A slower drum needs more steps for the revolutions still to go.
       const double left = std::max(0.0, e.rec.revolutions_planned - e.rec.revolutions_done);

@@ -132,9 +132,11 @@ class RunManager {
   void prepare_replay(Entry& e, const RunDriver& d);  // mu_ held; after a driver is built
   int restarts_without_progress(const RunRecord& r) const;
   static constexpr int kMaxFruitlessRestarts = 5;
-  static constexpr std::size_t kRecentSamples = 512;              // kept in memory per run
-  void enqueue(Entry& e);                                         // mu_ held
-  void remove_from_queue(const std::string& id);                  // mu_ held
+  static constexpr std::size_t kRecentSamples = 512;  // kept in memory per run
+  void enqueue(Entry& e);                             // mu_ held
+  void remove_from_queue(const std::string& id);      // mu_ held
+  // Throws FAILED_PRECONDITION if `c` cannot be applied to the run now; mu_ held.
+  static void require(const Entry& e, Command c);
   void set_state(Entry& e, RunState s);                           // mu_ held; persists
   void log_event(Entry& e, EventType type, std::string message);  // mu_ held
   RunView view_locked(const Entry& e) const;                      // mu_ held

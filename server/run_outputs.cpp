@@ -41,12 +41,16 @@ void discard_outputs_without_checkpoint(const fs::path& dir) {
 // which the run then continues; checkpoints and the scene are never touched. Returns what was
 // done, or nullopt if `file` is not such an output or could not be moved.
 std::optional<std::string> set_aside_damaged_output(const fs::path& dir, const fs::path& file,
-                                                    std::string_view then) {
+                                                    std::string_view then, std::string* why_not) {
+  const auto refuse = [&](std::string why) -> std::optional<std::string> {
+    if (why_not) *why_not = std::move(why);
+    return std::nullopt;
+  };
   const std::string name = file.filename().string();
   if (file.parent_path().lexically_normal() != dir.lexically_normal() ||
       (name != "snapshots.h5" && name != "timeseries.h5"))
-    return std::nullopt;
-  if (std::error_code ec; !fs::exists(file, ec)) return std::nullopt;
+    return refuse(file.string() + " is not one of the run's output files");
+  if (std::error_code ec; !fs::exists(file, ec)) return refuse(file.string() + " does not exist");
   try {
     const bool snapshots = name == "snapshots.h5";
     spdlog::info("{}: {} is damaged; copying what still reads of it into a new file", dir.string(),
@@ -57,7 +61,7 @@ std::optional<std::string> set_aside_damaged_output(const fs::path& dir, const f
            s.describe(snapshots ? "frame" : "row") + "; " + std::string(then);
   } catch (const std::exception& e) {
     spdlog::warn("{}: cannot set {} aside: {}", dir.string(), name, e.what());
-    return std::nullopt;
+    return refuse(e.what());
   }
 }
 

@@ -25,10 +25,12 @@ void discard_outputs_without_checkpoint(const std::filesystem::path& dir);
 // moved to "<file>.damaged" (or .damaged.2, ...) and what still reads of it is copied into a
 // new file at its name (io/salvage.hpp), which the run continues; checkpoints and the scene are
 // never touched. Returns what was done, or nullopt if `file` is not such an output.
-// `then` ends the returned message: what becomes of the run ("the run goes on").
+// `then` ends the returned message: what becomes of the run ("the run goes on"). When nothing
+// was done, `why_not` (if given) says why.
 std::optional<std::string> set_aside_damaged_output(const std::filesystem::path& dir,
                                                     const std::filesystem::path& file,
-                                                    std::string_view then = "the run goes on");
+                                                    std::string_view then = "the run goes on",
+                                                    std::string* why_not = nullptr);
 
 // The output file ("snapshots.h5", "timeseries.h5") a RunDriver write error names, if the
 // error is the file's own (damage) rather than the environment's (space, permissions).

@@ -84,7 +84,8 @@ std::vector<SceneWarning> scene_warnings(const Scene& scene, const DerivedQuanti
 std::string blow_up_hint(const Scene& scene) {
   std::string hint;
   for (const auto& w : scene_warnings(scene, derive(scene))) {
-    if (w.field == "drum.omega") continue;
+    // The regime (Froude number, no gravity) does not make a run blow up.
+    if (w.field == "drum.omega" || w.field == "gravity") continue;
     hint += (hint.empty() ? "" : "; ") + w.line();
   }
   if (!hint.empty()) return hint;

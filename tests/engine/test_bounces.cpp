@@ -162,8 +162,12 @@ TEST(Bounce, AcrossThePeriodicSeamPairsSwapVelocitiesAndConserveEnergy) {
   // Leapfrog carries an elastic contact's energy with an error of order (dt / t_c)^2, here
   // 2.0e-4 (t_c = pi / sqrt(2 k_n) = 0.070, dt / t_c = 0.014), during the contact and after
   // it: the speeds come out of it within a few times that of the speeds that went in.
+  // Relative to the colliding pairs' energy (the lone grains' is carried exactly).
+  double e_pairs = 0;
+  for (std::size_t i = 0; i < ps.size(); ++i)
+    if (i % 3 != 2) e_pairs += 0.5 * std::pow(ps[i].diameter, 3) * ps[i].v[2] * ps[i].v[2];
   const double tol = 3 * std::pow(s.dt * std::sqrt(2 * s.force.k_n) / std::numbers::pi, 2);
-  EXPECT_LT(worst / e0, tol);
+  EXPECT_LT(worst / e_pairs, tol);
   EXPECT_NEAR(axial_momentum(), pz0, 1e-12 * static_cast<double>(ps.size()));
   const auto& p = sim.particles();
   for (std::uint32_t k = 0; k < 16; ++k) {

@@ -1,8 +1,8 @@
 // The particle-pair kernel itself (engine/src/pair_kernel_body.hpp and its AVX-512 twin), called
 // on hand-made blocks of pairs: every one of its 16 specialisations, on every instruction set
 // this CPU runs, against Eqs. (1)-(5) worked by hand for one pair. The whole-drum tests
-// (ReferenceKernel in test_reference_kernel.cpp) start at t = 0, where the slip history is only
-// one step old and so far below the cap.
+// (ReferenceKernel in test_reference_kernel.cpp) start at t = 0, where the slip history is
+// only one step old: no history carried from earlier steps, which these tests give the pair.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -2,9 +2,10 @@
 // from the paper's Eqs. (1)-(5), for a dense, randomly perturbed, spinning pack that touches the
 // wall and the caps of a turning drum: at the paper's coefficients, and at other values of
 // every coefficient with the drum turning the other way, in a periodic drum across its seam, and
-// with the contact law's switches off. Each case runs a different specialisation of the pair
-// kernel and of the wall, so a coefficient read from the wrong table, a hard-coded default or a
-// term left out by one specialisation shows here.
+// with the contact law's switches off. Between them the cases run every specialisation of the
+// image wall and three of the pair kernel's (friction, history and species table; friction
+// alone, periodic; history and table: test_pair_kernel.cpp runs all sixteen on single pairs),
+// so a coefficient read from the wrong table, a hard-coded default or a term left out shows.
 #include <gtest/gtest.h>
 
 #include <algorithm>

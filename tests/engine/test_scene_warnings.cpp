@@ -72,6 +72,9 @@ TEST(SceneWarnings, EachRiskNamesTheSettingToChange) {
   s.gravity = 0;  // Fr infinite: named as the missing gravity, not as a number
   EXPECT_TRUE(has_warning(s, "gravity", "Froude number infinite"));
   EXPECT_FALSE(has_warning(s, "drum.omega", "Froude"));
+  // A blow-up's hint names what makes runs blow up, not the regime.
+  EXPECT_EQ(blow_up_hint(s).find("gravity"), std::string::npos) << blow_up_hint(s);
+  EXPECT_NE(blow_up_hint(s).find("dt = "), std::string::npos) << blow_up_hint(s);
   s.drum.omega = 0;  // nothing turns: Fr = 0, not 0/0
   EXPECT_EQ(derive(s).froude, 0.0);
   EXPECT_FALSE(has_warning(s, "gravity", "Froude"));

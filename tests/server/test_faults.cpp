@@ -731,8 +731,8 @@ TEST_F(FaultTest, DamagedOutputIsSetAsideAndTheRunGoesOn) {
 
 // A run whose output a failed write damaged waits in the queue to be resumed (another run has
 // the only worker) and is cancelled there: no worker builds its driver again, so CancelRun
-// sets the file aside and copies what still reads of it. Before, the cancelled run kept the
-// damaged file at its name.
+// sets the file aside and copies what still reads of it, then cancels the run. Before, the
+// cancelled run kept the damaged file at its name.
 TEST_F(FaultTest, ACancelledRunsDamagedOutputIsSalvaged) {
   FailingWrites fail(tmp_.path() / "fail-writes");
   daemon_ = std::make_unique<grancyl::test::Daemon>(
@@ -762,10 +762,16 @@ TEST_F(FaultTest, ACancelledRunsDamagedOutputIsSalvaged) {
   ASSERT_TRUE(st.ok()) << st.error_message();
   EXPECT_EQ(info.state(), v1::RUN_STATE_CANCELLED);
   const std::vector<v1::Event> evs = events("dmg");
-  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "snapshots.h5 is damaged"))
-      << describe(replayable(evs));
-  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "the run was cancelled"))
-      << describe(replayable(evs));
+  std::string all;  // every event, warnings included (replayable() leaves them out)
+  for (const auto& ev : evs)
+    all += "  " + v1::EventKind_Name(ev.kind()) + " " + ev.message() + "\n";
+  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "snapshots.h5 is damaged")) << all;
+  // The warning comes before the CANCELLED event that ends a watch of the run, which is last.
+  ASSERT_FALSE(evs.empty());
+  EXPECT_EQ(evs.back().kind(), v1::EVENT_KIND_CANCELLED) << all;
+  ASSERT_GE(evs.size(), 2u);
+  EXPECT_EQ(evs[evs.size() - 2].kind(), v1::EVENT_KIND_WARNING) << all;
+  EXPECT_NE(evs[evs.size() - 2].message().find("the run was cancelled"), std::string::npos) << all;
   EXPECT_TRUE(fs::exists(dir / "snapshots.h5.damaged"));
   // The copy at the run's name reads, and holds the frames written before the failed one:
   // one per sample (snapshot_every = 1), steps increasing.
