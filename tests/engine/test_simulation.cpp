@@ -447,17 +447,27 @@ TEST(Determinism, PackingTheKernelRecordsWhileKickingGivesTheSameBits) {
 }
 
 TEST(Determinism, RestartFromSavedStateIsBitwiseIdentical) {
-  Simulation straight(small_drum(2));
-  straight.run(2000);
-  Simulation first(small_drum(2));
-  first.run(1000);
-  SimulationState saved = first.save_state();
-  ASSERT_FALSE(saved.contacts.empty());
-  Simulation resumed(small_drum(2), std::move(saved));
-  resumed.run(1000);
-  EXPECT_EQ(resumed.step_count(), straight.step_count());
-  EXPECT_TRUE(same_state(straight, resumed));
-  EXPECT_EQ(resumed.contact_history().size(), straight.contact_history().size());
+  // The capped drum, and a periodic one with the wall's spring alone (k_g = 0, k_g_wall 500:
+  // the wall slips are the only history), saved at a step between two list rebuilds.
+  Scene periodic = small_drum(2);
+  periodic.drum.periodic = true;
+  periodic.force.k_g = 0;
+  for (const Scene& s : {small_drum(2), periodic}) {
+    SCOPED_TRACE(s.drum.periodic ? "periodic, wall spring only" : "capped");
+    Simulation straight(s);
+    straight.run(2000);
+    Simulation first(s);
+    first.run(1003);
+    SimulationState saved = first.save_state();
+    if (s.force.k_g > 0) {
+      ASSERT_FALSE(saved.contacts.empty());
+    }
+    Simulation resumed(s, std::move(saved));
+    resumed.run(997);
+    EXPECT_EQ(resumed.step_count(), straight.step_count());
+    EXPECT_TRUE(same_state(straight, resumed));
+    EXPECT_EQ(resumed.contact_history().size(), straight.contact_history().size());
+  }
 }
 
 TEST(Stability, BlowUpIsDetectedAndNamesStepParticleAndOverlap) {
