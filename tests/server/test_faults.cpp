@@ -672,9 +672,10 @@ TEST_F(FaultTest, DamagedOutputIsSetAsideAndTheRunGoesOn) {
   expect_same(got, ref, "dmg");
   // Nothing lost: a failed write leaves the earlier frames and rows readable, and they were
   // copied into the new files, so these hold all of the uninterrupted run's.
-  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "frames copied into a new snapshots.h5"))
+  // ("its 3 frames copied", "its 1 frame copied" or "the first 2 of 3 copied", by timing.)
+  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "copied into a new snapshots.h5"))
       << describe(replayable(evs));
-  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "rows copied into a new timeseries.h5"))
+  EXPECT_TRUE(has_event(evs, v1::EVENT_KIND_WARNING, "copied into a new timeseries.h5"))
       << describe(replayable(evs));
   EXPECT_EQ(got.snapshot_steps, ref.snapshot_steps);
   EXPECT_EQ(got.series_steps, ref.series_steps);
