@@ -103,6 +103,16 @@ bool is_start_and_end_of(const std::vector<std::int64_t>& got,
 
 class FaultTest : public DaemonFixture {
  protected:
+  // grancyld with one worker and one thread per run, started through `launcher` (the
+  // FailingWrites shim, whose writes fail on demand).
+  void start_one_worker_daemon(const std::vector<std::string>& launcher) {
+    daemon_ = std::make_unique<grancyl::test::Daemon>(
+        data_dir(),
+        std::vector<std::string>{"--max-concurrent-runs", "1", "--threads-per-run", "1"}, nullptr,
+        launcher);
+    stub_ = v1::Grancyl::NewStub(daemon_->channel());
+  }
+
   Outcome outcome(const std::string& id) {
     Outcome o;
     o.info = get(id);
@@ -567,10 +577,7 @@ int count_events(const std::vector<v1::Event>& evs, v1::EventKind kind, const st
 // driver, which applied it after a later steer and turned the drum back to the older Omega.
 TEST_F(FaultTest, ASteerDuringAFailedStartIsNotAppliedLater) {
   FailingWrites fail(tmp_.path() / "fail-writes");
-  daemon_ = std::make_unique<grancyl::test::Daemon>(
-      data_dir(), std::vector<std::string>{"--max-concurrent-runs", "1", "--threads-per-run", "1"},
-      nullptr, fail.launcher());
-  stub_ = v1::Grancyl::NewStub(daemon_->channel());
+  start_one_worker_daemon(fail.launcher());
   // The time series is created while the driver is built: each write to it fails after 1.5 s.
   fail.fail_every(ENOSPC, "/runs/slow/timeseries.h5", 1500);
   submit("slow", tiny_scene(0.2, 1.0), true);  // Omega 0.5 in the scene
@@ -621,10 +628,7 @@ TEST_F(FaultTest, ASteerDuringAFailedStartIsNotAppliedLater) {
 // leaves the file alone.
 TEST_F(FaultTest, DamagedOutputIsSetAsideAndTheRunGoesOn) {
   FailingWrites fail(tmp_.path() / "fail-writes");
-  daemon_ = std::make_unique<grancyl::test::Daemon>(
-      data_dir(), std::vector<std::string>{"--max-concurrent-runs", "1", "--threads-per-run", "1"},
-      nullptr, fail.launcher());
-  stub_ = v1::Grancyl::NewStub(daemon_->channel());
+  start_one_worker_daemon(fail.launcher());
   const std::string scene = tiny_scene(6.0, 0.1, 1, "dmg", 0.05);
   submit("reference", scene, true);
   ASSERT_EQ(wait_for("reference", {v1::RUN_STATE_FINISHED}).state(), v1::RUN_STATE_FINISHED);
@@ -736,10 +740,7 @@ TEST_F(FaultTest, DamagedOutputIsSetAsideAndTheRunGoesOn) {
 // cancelled run kept the damaged file at its name.
 TEST_F(FaultTest, ACancelledRunsDamagedOutputIsSalvaged) {
   FailingWrites fail(tmp_.path() / "fail-writes");
-  daemon_ = std::make_unique<grancyl::test::Daemon>(
-      data_dir(), std::vector<std::string>{"--max-concurrent-runs", "1", "--threads-per-run", "1"},
-      nullptr, fail.launcher());
-  stub_ = v1::Grancyl::NewStub(daemon_->channel());
+  start_one_worker_daemon(fail.launcher());
   submit("dmg", tiny_scene(50.0, 0.1, 1, "dmg", 0.05), true);
   for (int i = 0; i < 2000 && (get("dmg").state() != v1::RUN_STATE_RUNNING ||
                                get("dmg").latest_checkpoint().empty());
