@@ -308,8 +308,11 @@ TEST_F(LoadTest, SlowConsumersAreThinnedNotBuffered) {
   start();
   // Frames are offered 10 a second to 100 viewers that read one every 2 s, and 100 sample
   // watchers read one sample every 2 s: the daemon must not queue what they do not read.
+  // 15 revolutions: at least 8 s of stepping on an idle machine, so each viewer reads several
+  // frames and hears of the ones dropped between them (with 6, a run of 3.7 s once let every
+  // viewer read only the 2 frames already in its socket, and no drop was reported).
   const std::string id = "slow";
-  std::string scene = load_scene(6.0, id);
+  std::string scene = load_scene(15.0, id);
   scene.replace(scene.find("sample_interval = 0.05"), 22, "sample_interval = 0.01");
   submit(id, scene, false);
   const long rss_idle = daemon_->rss_kib();
