@@ -39,6 +39,14 @@ add_test(NAME everything_takes_help
          COMMAND_EXPAND_LISTS)  # a program not built adds no (empty) argument
 set_tests_properties(everything_takes_help PROPERTIES LABELS unit TIMEOUT 300)
 
+# docs/validation.md's standing (each run's row from the report that simulated it furthest)
+# must be the one the reports beside it give: a report regenerated without --refresh-notes
+# would leave the main report showing older verdicts. Reads markdown only (no h5py).
+add_test(NAME validation.standing_is_current
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/validation/standing.py --check
+                 --report ${PROJECT_SOURCE_DIR}/docs/validation.md)
+set_tests_properties(validation.standing_is_current PROPERTIES LABELS unit TIMEOUT 60)
+
 # Style: every C/C++ file as the root .clang-format lays it out. Only with clang-format 14
 # (Debian 12's), the version the tree is formatted with: others lay out a few constructs
 # differently.

@@ -36,6 +36,7 @@ from outcomes import (SETTLE, band_history, checkpoint_sr, classify_bands, class
                       early_phase, early_verdict, seed_spread, separated_radial, verdict)
 from report import DEFAULT_TITLE, refresh_notes, repeat_table, write_report
 from runs import REPO, log, read_table1, read_timeseries, run_scene, wall_time
+from standing import ReportError, refresh_standing, standing
 
 
 DEFAULT_REPORT = os.path.join(REPO, "docs", "validation.md")
@@ -94,8 +95,10 @@ def main(argv=None):
                          "F, G are not in the work directory (default %(default)s: E, F, G's, "
                          "measured in docs/validation.md; nan: none, theta at its floor)")
     ap.add_argument("--refresh-notes", action="store_true",
-                    help="only replace the sitting notes in the existing report by --notes "
-                         "(runs nothing, reads no run directory)")
+                    help="only replace the sitting notes in the existing report by --notes and "
+                         "bring its standing (each run's row from the report that simulated it "
+                         "furthest, validation/standing.py) up to date (runs nothing, reads no "
+                         "run directory)")
     ap.add_argument("--allow-missing", action="store_true",
                     help="write the report (and its figures) even when some of --runs have no data "
                          "in the work directory; without it an existing report is left untouched")
@@ -104,10 +107,15 @@ def main(argv=None):
     if args.refresh_notes:
         report = args.report or DEFAULT_REPORT
         with open(args.notes or DEFAULT_NOTES) as f:
-            if refresh_notes(report, f.read()):
-                return 0
-        log(f"{report} has no notes markers: regenerate it from the run directories instead")
-        return 1
+            if not refresh_notes(report, f.read()):
+                log(f"{report} has no notes markers: regenerate it from the run directories instead")
+                return 1
+        try:
+            log(f"standing {'refreshed' if refresh_standing(report) else 'already current'}: {report}")
+        except ReportError as err:
+            log(f"standing not refreshed: {err}")
+            return 1
+        return 0
 
     build = args.build if os.path.isabs(args.build) else os.path.join(REPO, args.build)
     binary = os.path.join(build, "apps", "grancyl")
@@ -251,6 +259,8 @@ def main(argv=None):
     repeats = [row for grp in groups for row in repeat_table(data, grp, table)] if not args.tiny else \
         repeat_table(data, groups[0], {}, step=0.1, half=0.05)
     write_report(args.report, results, table, args.images, overlays, args, notes_text, repeats)
+    if os.path.abspath(args.report) == DEFAULT_REPORT:
+        refresh_standing(args.report)  # the main report carries every run's newest row
 
     ok = not failed and len(results) == len(plan)
     if args.tiny:
@@ -269,6 +279,24 @@ def main(argv=None):
             problems.append("report lacks its repeats table")
         if "the wall's torque budget" not in rep:
             problems.append("report lacks the wall's torque budget")
+        # The standing must read back what the report says of each run.
+        try:
+            rows = {row["id"]: row for row in standing([args.report], tiny_ok=True)}
+            for r in results:
+                row = rows.get(r["id"])
+                if row is None:
+                    problems.append(f"standing: no row for {r['id']}")
+                elif (row["simulated"], row["verdict_class"]) != (round(r["revs"], 1), r["verdict"]):
+                    problems.append(f"standing: {r['id']} read as {row['simulated']} revolutions, "
+                                    f"{row['verdict_class']!r}; the report has {r['revs']:.1f}, "
+                                    f"{r['verdict']!r}")
+            refresh_standing(args.report, [args.report], tiny_ok=True)
+            with open(args.report) as f:
+                rep2 = f.read()
+            if rep2.find("## Standing") < 0 or rep2.find("## Standing") > rep2.find("## Outcomes"):
+                problems.append("standing not written before the outcome table")
+        except ReportError as err:
+            problems.append(f"standing: {err}")
         for r in results:
             b = (r.get("ck") or {}).get("drive")
             # The rebuilt wall contacts must reproduce the checkpoint's own forces: they differ
