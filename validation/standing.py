@@ -121,14 +121,14 @@ def standing_section(rows, main_report=MAIN_REPORT):
          "table takes each run's row from the report that simulated it furthest (the newer one "
          "on a tie), so it holds every run's newest verdict. `validation/standing.py` makes it "
          "from the reports' text; `run_validation.py --refresh-notes` brings it up to date.\n",
-         "| run | revolutions (simulated / paper) | radial: grancyl | radial: paper "
+         "| run | revolutions (simulated / paper) | wall time | radial: grancyl | radial: paper "
          "| bands: grancyl | bands: paper | verdict | report (generated) |",
-         "|---|---|---|---|---|---|---|---|"]
+         "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         own = os.path.abspath(r["report"]) == os.path.abspath(main_report)
         src = "the outcome table below" if own else \
             f"[{os.path.basename(r['report'])}]({os.path.relpath(r['report'], here)})"
-        L.append(f"| {r['run']} | {r['revolutions']} | {r['radial']} | {r['radial_paper']} "
+        L.append(f"| {r['run']} | {r['revolutions']} | {r['wall']} | {r['radial']} | {r['radial_paper']} "
                  f"| {r['bands']} | {r['bands_paper']} | {r['verdict']} | {src} ({r['generated']}) |")
     L.append("")
     for title, keep in (("Table I runs", lambda r: r["id"] == r["ref"]),
