@@ -248,8 +248,10 @@ RunView RunManager::submit(std::string run_id, const Scene& scene, bool start,
   r.revolutions_planned = scene.revolutions;
   r.particle_count = n;
   r.omega = scene.drum.omega;
-  r.threads = scene.threads > 0 ? std::min(scene.threads, options_.threads_per_run)
-                                : options_.threads_per_run;
+  r.threads =
+      scene.threads > 0
+          ? static_cast<int>(std::min<std::int64_t>(scene.threads, options_.threads_per_run))
+          : options_.threads_per_run;
   if (!registry_.insert_run(r))
     throw ServiceError(ErrorCode::kAlreadyExists, "run '" + run_id + "' already exists");
   Entry& ref = *e;
@@ -436,18 +438,19 @@ RunView RunManager::cancel(const std::string& id, Deadline deadline) {
 }
 
 RunView RunManager::set_omega(const std::string& id, double omega) {
-  if (!std::isfinite(omega))
-    throw ServiceError(ErrorCode::kInvalidArgument,
-                       "omega = " + format_double(omega) + ": must be a finite number");
-  // As in a scene file: a drum at rest would never finish, sample or checkpoint (all are
-  // counted in revolutions).
-  if (omega == 0)
-    throw ServiceError(ErrorCode::kInvalidArgument,
-                       "omega = 0: must be non-zero (the run's length, samples and checkpoints "
-                       "are counted in revolutions; negative turns the drum the other way)");
   {
     std::lock_guard lk(mu_);
-    Entry& e = find(id);
+    Entry& e = find(id);  // an unknown run is NOT_FOUND whatever the Omega asked for
+    if (!std::isfinite(omega))
+      throw ServiceError(ErrorCode::kInvalidArgument,
+                         "omega = " + format_double(omega) + ": must be a finite number");
+    // As in a scene file: a drum at rest would never finish, sample or checkpoint (all are
+    // counted in revolutions).
+    if (omega == 0)
+      throw ServiceError(ErrorCode::kInvalidArgument,
+                         "omega = 0: must be non-zero (the run's length, samples and "
+                         "checkpoints are counted in revolutions; negative turns the drum the "
+                         "other way)");
     require(e, Command::kSteer);
     if (options_.max_particle_steps > 0) {
       // A slower drum needs more steps for the revolutions still to go.

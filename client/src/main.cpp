@@ -70,7 +70,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.footer(
       "Exit status: 0 ok, 2 usage error, 3 server error, 4 server unreachable, 130/143\n"
-      "interrupted (Ctrl-C/SIGTERM) before a stream was open.\n"
+      "interrupted (Ctrl-C/SIGTERM) where there is nothing to end cleanly: before a stream\n"
+      "is open, during fetch or plot, before snapshot's first frame (docs/client.md).\n"
       "Run `grancyl-client COMMAND --help` for a command's options.");
 
   gc::SubmitArgs submit;

@@ -21,8 +21,8 @@ BlockLengths presegregated_block_lengths(const FillParams& fill, double length, 
   const double phi_big = fill.big_fraction ? f * b3 / (f * b3 + 1 - f) : 0.5;
   BlockLengths len{length * (1 - phi_big) / small_blocks,
                    big_blocks > 0 ? length * phi_big / big_blocks : 0.0};
-  // Never shorter than the biggest grain (b d_s): the scene's bound on blocks (n b d_s <= L)
-  // leaves the other kind of block the rest.
+  // Never shorter than the biggest grain (d_max = max(1, b) d_s): the scene's bound on blocks
+  // (n d_max <= L) leaves the other kind of block the rest.
   const double d_max = kSmallDiameter * std::max(1.0, fill.b);
   if (big_blocks > 0 && len.big < d_max) {
     len.big = d_max;

@@ -161,9 +161,10 @@ bool assign_sites(const Scene& scene, const Lattice& lat, double d_big, double a
   // Alternating blocks, each as long as its share of its species' volume (a level bed).
   // Equal lengths once put all the big grains of an odd count into fewer blocks, a bed
   // twice as deep there.
-  const int big_blocks = std::max(1, scene.fill.blocks) / 2;
+  const int blocks = static_cast<int>(scene.fill.blocks);  // validated: at most L / d_max
+  const int big_blocks = std::max(1, blocks) / 2;
   const auto [small_len, big_len] =
-      presegregated_block_lengths(scene.fill, scene.drum.length, scene.fill.blocks);
+      presegregated_block_lengths(scene.fill, scene.drum.length, blocks);
   auto block_is_big = [&](int s) {
     // Block pairs (small, big) of length small_len + big_len from z = 0.
     const double z = lat.pos[s][2], pair = small_len + big_len;

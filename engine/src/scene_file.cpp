@@ -216,13 +216,6 @@ class TableReader {
   void read(std::string_view k, std::optional<std::int64_t>& out) const {
     if (const toml::node* n = find(k)) out = integer(k, *n);
   }
-  void read(std::string_view k, int& out) const {
-    const toml::node* n = find(k);
-    if (n == nullptr) return;
-    const std::int64_t v = integer(k, *n);
-    check_int(key(k), v, INT_MIN, INT_MAX);
-    out = static_cast<int>(v);
-  }
   void read(std::string_view k, bool& out) const {
     const toml::node* n = find(k);
     if (n == nullptr) return;

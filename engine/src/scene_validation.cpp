@@ -66,7 +66,8 @@ void check_real(const std::string& key, double v, Interval range, std::string_vi
   }
 }
 
-// Largest nominal particle diameter: big grains are b d_s at the top of their size range.
+// Largest nominal particle diameter, max(1, b) d_s: big grains are b d_s at the top of their
+// size range (smaller than the small ones when b < 1).
 double max_diameter(const FillParams& f) {
   return std::max(1.0, f.b) * kSmallDiameter;
 }
@@ -140,7 +141,8 @@ void validate_drum(const Scene& s) {
   const DrumParams& d = s.drum;
   const double big = max_diameter(s.fill);
   check_real("drum.diameter", d.diameter, {2 * big + 1, kInf, true, true},
-             "more than 2 b d_s + 1, so the largest particles fit inside the soft wall");
+             "more than 2 d_max + 1, d_max = max(1, b) d_s the largest nominal diameter, so the "
+             "largest particles fit inside the soft wall");
   if (d.periodic) {
     // The cell list must tile the period with the stencil never meeting a pair from both
     // sides (neighbour_list.hpp): about 3 interaction ranges d_max + skin.
@@ -153,7 +155,8 @@ void validate_drum(const Scene& s) {
                  "diameter, so that no pair meets across the seam twice)");
   } else {
     check_real("drum.length", d.length, {big + 1, kInf, true, true},
-               "more than b d_s + 1, so the largest particles fit between the soft end caps");
+               "more than d_max + 1, d_max = max(1, b) d_s the largest nominal diameter, so the "
+               "largest particles fit between the soft end caps");
   }
   validate_grid_size(s);
   check_real("drum.omega", d.omega, kAnyFinite);
@@ -229,11 +232,11 @@ void validate_fill(const Scene& s) {
     const auto max_blocks = static_cast<std::int64_t>(s.drum.length / max_diameter(f));
     if (max_blocks < 2)
       reject("fill.blocks", std::to_string(f.blocks),
-             "a presegregated start needs at least 2 blocks, each at least b d_s long, and "
+             "a presegregated start needs at least 2 blocks, each at least max(1, b) d_s long, and "
              "drum.length = " +
                  format_number(s.drum.length) + " holds fewer");
     check_int("fill.blocks", f.blocks, 2, max_blocks,
-              "at least one small and one big block, each at least b d_s long");
+              "at least one small and one big block, each at least max(1, b) d_s long");
   } else {
     check_int("fill.blocks", f.blocks, 1, INT_MAX);
   }

@@ -586,10 +586,15 @@ TEST(SceneFileRoundTrip, AuthorIsWrittenOnlyWhenSet) {
 }
 
 TEST(SceneFileErrors, DrumTooSmall) {
-  // 2 b d_s + 1 = 5.04 for b = 1.8.
+  // 2 d_max + 1 = 5.04 for b = 1.8 (d_max = b d_s).
   expect_rejected(with_n("drum.diameter = 5"), "drum.diameter",
-                  {"allowed range (5.04", "2 b d_s + 1"});
-  expect_rejected(with_n("drum.length = 0"), "drum.length", {"b d_s + 1"});
+                  {"allowed range (5.04", "2 d_max + 1", "max(1, b) d_s"});
+  expect_rejected(with_n("drum.length = 0"), "drum.length", {"d_max + 1"});
+  // b < 1: the small grains are the largest, d_max = d_s, so 2 d_s + 1 = 3.245 (2 b d_s + 1
+  // would be 2.12) and L > d_s + 1 = 2.122.
+  expect_rejected(with_n("fill.b = 0.5\ndrum.diameter = 3"), "drum.diameter",
+                  {"allowed range (3.2449", "2 d_max + 1"});
+  expect_rejected(with_n("fill.b = 0.5\ndrum.length = 2"), "drum.length", {"(2.1224"});
   expect_rejected(with_n("drum.length = -10"), "drum.length");
   expect_rejected(with_n("drum.periodic = true\ndrum.length = 4"), "drum.length",
                   {"periodic", "skin"});
@@ -773,6 +778,27 @@ TEST(SceneFileErrors, PresegregatedStartNeedsASmallAndABigBlock) {
                   "fill.blocks", {"at least 2 blocks", "drum.length = 3.5"});
   // A mixed start ignores blocks; any count of at least 1 is accepted.
   EXPECT_NO_THROW(parse_scene(with_n("fill.blocks = 1")));
+  // b < 1: each block must hold a small grain (d_s = 1.122), not b d_s: L = 12 holds 10.
+  expect_rejected(
+      "fill.initial = \"presegregated\"\nfill.n = 100\nfill.b = 0.5\n"
+      "drum.length = 12\nfill.blocks = 11",
+      "fill.blocks", {"allowed range [2, 10]", "max(1, b) d_s"});
+}
+
+TEST(SceneFileErrors, IntegersPastInt32NameTheFieldsOwnRange) {
+  // Read as 64-bit, so the message is the field's range, not int32's.
+  expect_rejected(with_n("threads = 5000000000"), "threads",
+                  {"threads = 5000000000: allowed range [0, 4096]"});
+  expect_rejected(with_n("output.checkpoints_kept = 3000000000"), "output.checkpoints_kept",
+                  {"= 3000000000: allowed range [1, 1000]"});
+  expect_rejected(with_n("output.snapshot_every = 2147483648"), "output.snapshot_every",
+                  {"= 2147483648: allowed range [0, 2147483647]"});
+  expect_rejected(with_n("output.snapshot_every = -9000000000"), "output.snapshot_every",
+                  {"= -9000000000: allowed range [0, 2147483647]"});
+  expect_rejected("fill.initial = \"presegregated\"\nfill.n = 1000\nfill.blocks = 4294967298",
+                  "fill.blocks", {"= 4294967298: allowed range [2, 59]"});
+  expect_rejected(with_n("fill.blocks = 4294967298"), "fill.blocks",
+                  {"allowed range [1, 2147483647]"});
 }
 
 TEST(SceneFileErrors, TooManyListedParticlesForTheDrum) {

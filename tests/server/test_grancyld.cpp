@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -327,6 +328,22 @@ TEST_F(GrancyldTest, InvalidRequestsMapToStatusCodes) {
     auto ctx2 = context();
     EXPECT_EQ(stub_->GetRun(ctx2.get(), req, &info).error_code(),
               grpc::StatusCode::INVALID_ARGUMENT);
+    // Steering an unknown run is NOT_FOUND whatever the Omega (0 and NaN were once judged
+    // first, INVALID_ARGUMENT); a known run with those is INVALID_ARGUMENT, not a state error.
+    for (double omega : {0.3, 0.0, std::nan("")}) {
+      v1::SetOmegaRequest steer;
+      steer.set_run_id("no-such-run");
+      steer.set_omega(omega);
+      auto ctx3 = context();
+      EXPECT_EQ(stub_->SetOmega(ctx3.get(), steer, &info).error_code(), grpc::StatusCode::NOT_FOUND)
+          << omega;
+      if (omega == 0.3) continue;
+      steer.set_run_id("states");
+      auto ctx4 = context();
+      EXPECT_EQ(stub_->SetOmega(ctx4.get(), steer, &info).error_code(),
+                grpc::StatusCode::INVALID_ARGUMENT)
+          << omega;
+    }
   }
   {  // Cancel, then everything but reading is illegal.
     v1::CancelRunRequest req;

@@ -96,7 +96,9 @@ struct FillParams {
   double b = 1.8;                      // big/small size ratio
   std::optional<double> big_fraction;  // number fraction; default equal volumes 1/(1+b^3)
   InitialState initial = InitialState::kMixed;
-  int blocks = 2;              // presegregated: number of alternating axial blocks
+  // The integer settings are 64-bit as read, so that an out-of-range value reaches the
+  // validation and its message names the field's own range.
+  std::int64_t blocks = 2;     // presegregated: number of alternating axial blocks
   double initial_speed = 0.1;  // magnitude of the random initial velocities
   std::uint64_t seed = 1;
   std::vector<ParticleSpec> particles;  // InitialState::kParticleList
@@ -112,9 +114,9 @@ struct OutputParams {
   double axial_bin = 2.5;             // S_a slice width (paper: about 2.5)
   double radial_bin = 1.0;            // depth bin of the radial profile
   double checkpoint_interval = 50.0;  // revolutions between checkpoints
-  int checkpoints_kept = 3;
-  int snapshot_every = 0;  // write a snapshot every k-th sample (0: none)
-  std::string author;      // /h5md/author@name of the snapshots (empty: the user running it)
+  std::int64_t checkpoints_kept = 3;
+  std::int64_t snapshot_every = 0;  // write a snapshot every k-th sample (0: none)
+  std::string author;  // /h5md/author@name of the snapshots (empty: the user running it)
 };
 
 struct Scene {
@@ -127,7 +129,7 @@ struct Scene {
   double gravity = 5.0;       // g, along -y
   double dt = 0.005;          // leapfrog step
   double revolutions = 20.0;  // run length n_R
-  int threads = 0;            // 0: all available
+  std::int64_t threads = 0;   // 0: all available
 };
 
 // Defaults of the paper's Table I top row.
