@@ -77,11 +77,16 @@ BAND_SETTLED_FRACTION = 0.5  # the paper's rule (run B): no pattern change "duri
 
 SA_DRIFT = 0.05  # settled bands: S_a steady within this over the latter half of the held count
 BAND_MIN_REVS = 200.0  # the paper's bands take hundreds of revolutions to form
-# Runs whose bands the paper says came only "eventually", with no time given: R ("eventually
-# three axial bands") and S ("eventually two weakly developed axial bands appear (the outcome of
-# this long run is less clear than usual since a final state had yet to develop)"). A settled
-# count, none included, is compared with theirs only at the paper's run length.
-LATE_BANDS = frozenset({"R", "S"})
+# Runs whose bands the paper says came only "eventually", with no time given: B ("the initial
+# 17 bands are eventually reduced to 11"), C ("this run eventually develops axial
+# segregation"), E and J ("the run pairs are E and J that eventually produce 6 and 3 bands"), R
+# ("eventually three axial bands") and S ("eventually two weakly developed axial bands appear
+# (the outcome of this long run is less clear than usual since a final state had yet to
+# develop)"). A settled count, none included, is compared with theirs only at LONG_ENOUGH of the
+# paper's run length: R held 5 bands for 330 revolutions before they merged into its 3.
+LATE_BANDS = frozenset({"B", "C", "E", "J", "R", "S"})
+LONG_ENOUGH = 0.9  # fraction of the paper's revolutions at which outcomes are compared as final
+LONG_ENOUGH_PCT = round(100 * LONG_ENOUGH)  # for the report
 LATE_BANDS_TEXT = ", ".join(sorted(LATE_BANDS))  # for the report
 
 
@@ -329,7 +334,7 @@ def verdict(run_id, ref, radial, bands, revs, pre_note=None, ck=None):
     paper_revs = float(ref["revolutions"])
     mine_r = {"none": "-"}.get(radial["outcome"], radial["outcome"])
     notes = []
-    long_enough = revs >= 0.9 * paper_revs
+    long_enough = revs >= LONG_ENOUGH * paper_revs
     if pre_note:
         notes.append(pre_note)
     sliding = bool(ck) and ck["bed_turn"] < SLIDING
@@ -391,9 +396,14 @@ def verdict(run_id, ref, radial, bands, revs, pre_note=None, ck=None):
     elif paper_r == "I":
         # Paper: weak normal radial segregation early, inverted once axial bands appear.
         interior = ck["interior_sr"] if ck else float("nan")
-        no_core = np.isfinite(interior) and interior > -radial["theta"]
-        if mine_r == "I" and bands[2] >= 2 and not no_core:
+        known = bool(np.isfinite(interior))
+        no_core = known and interior > -radial["theta"]
+        if mine_r == "I" and bands[2] >= 2 and known and not no_core:
             r_ok = True
+        elif mine_r == "I" and bands[2] >= 2 and not known:
+            r_ok = None
+            notes.append("bands with an inverted whole-drum S_r; no checkpoint to tell whether "
+                         "there is a big-grain core inside (the wall layer alone inverts it)")
         elif radial["sign"] == "-" and bands[2] < 2 and revs >= 5 and no_core:
             r_ok = None
             notes.append(wall_layer_note(ck))
@@ -409,8 +419,9 @@ def verdict(run_id, ref, radial, bands, revs, pre_note=None, ck=None):
                          "inversion is open")
         elif long_enough or (bands[2] >= 2 and revs >= 2 * max(bands[1], 1)):
             r_ok = False
-            notes.append("radial: not inverted although bands have formed"
-                         if bands[2] >= 2 else f"radial: {mine_r} instead of I")
+            notes.append("radial: not inverted although bands have formed" if bands[2] >= 2 else
+                         "radial: inverted, but no bands formed (the paper's inversion comes with "
+                         "its bands)" if mine_r == "I" else f"radial: {mine_r} instead of I")
         else:
             r_ok = None
     else:
@@ -513,6 +524,10 @@ def early_verdict(ref, rad, revs, ck=None):
             return "disagrees", (f"no core either way: whole-drum S_r negative through the wall layer, "
                                  f"without it {ck['interior_sr']:+.3f} at revolution {ck['revs']:.0f} "
                                  "(the paper: weakly normal first)")
+        if early_ck:
+            return "disagrees", (f"inverted inside as well: without the wall layer S_r "
+                                 f"{ck['interior_sr']:+.3f} at revolution {ck['revs']:.0f} (the "
+                                 "paper: weakly normal first)")
         if ck and np.isfinite(ck["interior_sr"]):
             return "undecided", (f"whole-drum S_r negative at once; the newest checkpoint, at revolution "
                                  f"{ck['revs']:.0f} (after the early window), has S_r "

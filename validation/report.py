@@ -27,6 +27,10 @@ DEFAULT_TITLE = "Validation against Table I of Rapaport (2007)"
 # brought up to date without the run directories the rest of the report was made from.
 NOTES_BEGIN = "<!-- begin validation/notes.md -->"
 NOTES_END = "<!-- end validation/notes.md -->"
+# The rules (HOW_CLASSIFIED) sit between these, so that a report kept as generated on an older
+# date can carry today's rules, which its standing (validation/standing.py) applies.
+RULES_BEGIN = "<!-- begin how outcomes were classified -->"
+RULES_END = "<!-- end how outcomes were classified -->"
 
 
 EDGE_TOL = 0.5  # revolutions (one sample): an early extreme this close to the window's ends is at its edge
@@ -194,7 +198,7 @@ def write_report(path, results, table, images_dir, overlays, args, notes_text, r
         L.append(f"### Run {r['id']}\n")
         for name, p in r["plots"].items():
             L.append(f"![{r['id']} {name}]({rel(p)})\n")
-    L.append(HOW_CLASSIFIED.format(**vars(outcomes)))
+    L.extend([RULES_BEGIN, HOW_CLASSIFIED.format(**vars(outcomes)), RULES_END + "\n"])
     with open(path, "w") as f:
         f.write("\n".join(L))
     log(f"report written: {path}")
@@ -210,6 +214,27 @@ def refresh_notes(path, notes_text):
     with open(path, "w") as f:
         f.write(rep[:b] + NOTES_BEGIN + "\n" + notes_text.rstrip() + "\n\n" + rep[e:])
     log(f"notes refreshed: {path}")
+    return True
+
+
+def refresh_rules(path):
+    """Replace the rules section of an existing report by today's HOW_CLASSIFIED (a report
+    without the markers: from its heading to the end). True when the file changed."""
+    with open(path) as f:
+        rep = f.read()
+    section = RULES_BEGIN + "\n" + HOW_CLASSIFIED.format(**vars(outcomes)) + "\n" + RULES_END + "\n"
+    b, e = rep.find(RULES_BEGIN), rep.find(RULES_END)
+    if b >= 0 and e > b:
+        new = rep[:b] + section + rep[e + len(RULES_END):].lstrip("\n")
+    else:
+        at = rep.find("\n## How outcomes were classified")
+        if at < 0:
+            return False
+        new = rep[:at + 1] + section
+    if new == rep:
+        return False
+    with open(path, "w") as f:
+        f.write(new)
     return True
 
 
@@ -282,8 +307,9 @@ All quantities come from each run's `timeseries.h5` (`docs/timeseries.md`); S_r 
   S_r| < θ throughout; P (permanent) if the end value > θ and at least {DECAY_FRACTION:g} × the
   highest smoothed value; T (transient) if the smoothed S_r once exceeded θ and the end value
   has fallen below {DECAY_FRACTION:g} × that highest value (it may still be above θ); otherwise
-  none (the end value within ±θ after an excursion that was not a positive peak, e.g. an early
-  negative extreme that came back). Only P waits: in the paper transients last up to ~200
+  none: the end value is within ±θ after an excursion that was not a positive peak (e.g. an
+  early negative extreme that came back), or after a positive peak too weak to call (above θ but
+  below θ / {DECAY_FRACTION:g}, with the end value still at least {DECAY_FRACTION:g} × it). Only P waits: in the paper transients last up to ~200
   revolutions (run B), grancyl's E lost its core only at revolution 286, and runs M, N invert
   only when the axial bands appear, so a run classified P before {TRANSIENT_REVS:g}
   revolutions is reported "positive so far (P or T)"; T, I and none are reported as they stand.
@@ -293,11 +319,13 @@ All quantities come from each run's `timeseries.h5` (`docs/timeseries.md`); S_r 
   {AXIALLY_SEPARATED_PCT:g} % of the grains at the newest checkpoint are in slices (width 2.5)
   where each species is at least {MIXED_MIN_PCT:g} % of the grain volume, the radial outcome is
   "none" and the sign of its early extreme counts as 0; the S_r inside those mixed slices is
-  reported beside it. Where the paper has "none" for such a run, this agrees at ≥ 90 % of the
+  reported beside it. Where the paper has "none" for such a run, this agrees at ≥ {LONG_ENOUGH_PCT:g} % of the
   paper's revolutions, or earlier once its bands have settled (below) with the halves still
   apart: a core would need mixed slices.
 - **Bands.** `/timeseries/bands` (the engine's count, big-rich and small-rich bands together,
-  threshold ±0.15 about the mean big fraction, `docs/observables.md`). Banding has begun at the
+  threshold ±0.15 about the mean big fraction, `docs/observables.md`). Table I's entries are
+  read as initial and final counts: "7->5" is 7 then 5, "6" is 6 throughout, "2 (partial)" is
+  2, "-" is 0 (no bands). Banding has begun at the
   first of {BAND_SUSTAIN:d} consecutive samples with ≥ 2 bands; the initial count is the median
   of those samples. The final count is the median of the last {BAND_FINAL_SAMPLES:d} samples
   (below 2: none). Bands in the paper take hundreds of revolutions; before {BAND_MIN_REVS:g}
@@ -316,9 +344,13 @@ All quantities come from each run's `timeseries.h5` (`docs/timeseries.md`); S_r 
   its count is then compared with Table I's final count as for a full-length run. Where the paper
   has a change (7→5) and the settled count is outside the tolerance (below) of its final count
   but within that of its initial one, the verdict stays open: the paper does not say when its
-  change came. A final count of 0 that has held is reported as "no bands in N revolutions".
-  Runs whose bands the paper says came only "eventually" ({LATE_BANDS_TEXT}: its
-  text gives no time) are compared only at ≥ 90 % of the paper's revolutions.
+  change came. A final count of 0 that has held is reported as "none in N revolutions".
+  Runs whose bands the paper's text says came only "eventually" ({LATE_BANDS_TEXT}: it
+  gives no time) are compared only at ≥ {LONG_ENOUGH_PCT:g} % of the paper's revolutions: a
+  settled count can still change (R held 5 bands for some 330 revolutions before they merged
+  into Table I's 3). The band column also lists, in order, the counts that each held for at
+  least {BAND_HOLD_REVS:g} revolutions ("counts held ≥ {BAND_HOLD_REVS:g} revs: 3→5→3") when
+  there were more than two.
 - **Wall layer.** A grain touches the curved wall at a centre distance d_i (docs/model.md), so
   big centres stay d_b − d_s farther from the wall than small ones (about 0.8 at b = 1.8, 0.5
   at 1.5, 0.3 at 1.3) and the grains next to the
@@ -337,7 +369,8 @@ All quantities come from each run's `timeseries.h5` (`docs/timeseries.md`); S_r 
   checkpoint (1: carried along, 0: the wall slides under a resting bed). Below {SLIDING:g} the
   bed slides and hardly flows; such a run disagrees wherever the paper reports radial
   segregation (P, T or I; its M and N also formed bands, its O a normal core), in the early
-  phase as well.
+  phase as well (except presegregated or still separated runs, whose early phase is judged
+  first: below).
 - **Early phase.** Sign of the early peak (above) against the paper's text: normal for Table
   I's P and T runs and for M and N (weakly, before their bands), none for its "none" runs; a
   presegregated run agrees with any paper outcome (the paper's early peak is that of mixed
@@ -346,12 +379,17 @@ All quantities come from each run's `timeseries.h5` (`docs/timeseries.md`); S_r 
   itself falls anywhere on the plateau); runs shorter than {EARLY_MIN_REVS:g} revolutions are
   "too short". For M and N the interior S_r of a checkpoint inside the early window (at most
   one revolution past it) decides: above θ weakly normal, agrees; within ±θ no core either way,
-  disagrees; with only a later checkpoint, undecided.
+  disagrees; below −θ inverted inside as well, disagrees; with only a later checkpoint,
+  undecided.
 - **Verdict.** The radial part agrees when the decided outcome equals Table I's; for the
-  paper's "none", when there was no clear early peak and no P, T or I, at ≥ 90 % of the
+  paper's "none", when there was no clear early peak and no P, T or I, at ≥ {LONG_ENOUGH_PCT:g} % of the
   paper's revolutions (presegregated runs: above); for the paper's I, when the end value is
-  inverted with bands formed and a big-grain core inside (interior S_r ≤ −θ). The band part
-  agrees when, at ≥ 90 % of the paper's revolutions or once settled, the final count is within
+  inverted with bands formed and a big-grain core inside (interior S_r ≤ −θ; with no
+  checkpoint to measure it, open). A decided outcome equal to the paper's agrees at any length;
+  an undecided or different one leaves the radial part open until ≥ {LONG_ENOUGH_PCT:g} % of the
+  paper's revolutions (a P can still decay, a T still form), except for the contradictions
+  listed under *disagrees*. The band part
+  agrees when, at ≥ {LONG_ENOUGH_PCT:g} % of the paper's revolutions or once settled, the final count is within
   max(1, round(n/4)) of the paper's final n (Python's rounding: 6 gives 2, 5 gives 1).
   *agrees*: both parts agree; *agrees so far (radial); not yet run long enough (bands)*: the
   radial part agrees, the bands are undecided. *disagrees* as soon as something is already
@@ -359,12 +397,13 @@ All quantities come from each run's `timeseries.h5` (`docs/timeseries.md`); S_r 
   or a P, T or I outcome, where the paper reports no radial segregation (P, Q, T, V); no early
   positive peak after 20 revolutions where the paper has P or T (its peaks come at 10–20
   revolutions; not for presegregated starts); an inverted S_r where it has P or T; a decided
-  outcome other than the paper's;
+  outcome other than the paper's at ≥ {LONG_ENOUGH_PCT:g} % of its revolutions;
   for its I, an S_r inverted from the start before any bands with a big-grain core inside (the
-  paper: weakly normal first), or no inversion although bands have formed (at the paper's
+  paper: weakly normal first), an inversion with no bands at its length, or no inversion although bands have formed (at the paper's
   length, or after twice the revolutions the bands took to appear); a settled or full-length
   band count outside the tolerance; bands after {BAND_MIN_REVS:g} revolutions where the paper has
-  none (except a presegregated start's own two halves). Otherwise *not yet run long enough*. For M and N the paper's early phase is *weakly
+  none (a presegregated start's are left open while its count is unsettled; settled, or at the
+  paper's length, they are compared as any count: 2 against none disagrees). Otherwise *not yet run long enough*. For M and N the paper's early phase is *weakly
   positive*, so a positive early S_r does not yet disagree.
 """
 

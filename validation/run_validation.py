@@ -34,7 +34,7 @@ from figures import (FINAL_VIEW_REVS, band_plot, client_plots, early_plot, final
                      overlay_plots)
 from outcomes import (SETTLE, band_history, checkpoint_sr, classify_bands, classify_radial,
                       early_phase, early_verdict, seed_spread, separated_radial, verdict)
-from report import DEFAULT_TITLE, refresh_notes, repeat_table, write_report
+from report import DEFAULT_TITLE, refresh_notes, refresh_rules, repeat_table, write_report
 from runs import REPO, log, read_table1, read_timeseries, run_scene, wall_time
 from standing import ReportError, refresh_standing, standing
 
@@ -96,9 +96,10 @@ def main(argv=None):
                          "measured in docs/validation.md; nan: none, theta at its floor)")
     ap.add_argument("--refresh-notes", action="store_true",
                     help="only replace the sitting notes in the existing report by --notes and "
-                         "bring its standing (each run's row from the report that simulated it "
-                         "furthest, validation/standing.py) up to date (runs nothing, reads no "
-                         "run directory)")
+                         "bring its rules (how outcomes were classified) and its standing (each "
+                         "run's row from the report that simulated it furthest, under those rules: "
+                         "validation/standing.py) up to date (runs nothing, reads no run "
+                         "directory)")
     ap.add_argument("--allow-missing", action="store_true",
                     help="write the report (and its figures) even when some of --runs have no data "
                          "in the work directory; without it an existing report is left untouched")
@@ -110,6 +111,8 @@ def main(argv=None):
             if not refresh_notes(report, f.read()):
                 log(f"{report} has no notes markers: regenerate it from the run directories instead")
                 return 1
+        # The standing applies today's rules, so the report states them.
+        log(f"rules {'refreshed' if refresh_rules(report) else 'already current'}: {report}")
         try:
             log(f"standing {'refreshed' if refresh_standing(report) else 'already current'}: {report}")
         except ReportError as err:

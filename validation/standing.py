@@ -20,6 +20,8 @@ import os
 import re
 import sys
 
+from outcomes import LATE_BANDS, LATE_BANDS_TEXT, LONG_ENOUGH, LONG_ENOUGH_PCT
+
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DOCS = os.path.join(REPO, "docs")
 MAIN_REPORT = os.path.join(DOCS, "validation.md")
@@ -96,8 +98,27 @@ def read_report(path, tiny_ok=False):
     return rows
 
 
+SO_FAR = "agrees so far (radial); not yet run long enough (bands)"
+
+
+def under_todays_rules(row):
+    """A row from a report made before the rule for bands the paper says came only "eventually"
+    (outcomes.LATE_BANDS: compared only at LONG_ENOUGH of the paper's revolutions) may say
+    "agrees" from a settled count; under the rule its bands are open. Its radial part agreed,
+    so the row's verdict becomes SO_FAR, with the old one kept beside it."""
+    paper = float(row["revolutions"].split("/")[1])
+    if (row["ref"] in LATE_BANDS and row["verdict_class"] == "agrees"
+            and row["simulated"] < LONG_ENOUGH * paper):
+        row = dict(row, verdict_class=SO_FAR,
+                   verdict=f"{SO_FAR}; its report (older than the rule) said: {row['verdict']}; "
+                   f"the paper's text says {row['ref']}'s bands came only \"eventually\", so they "
+                   f"are compared at ≥ {LONG_ENOUGH_PCT:g} % of its {paper:.0f} revolutions")
+    return row
+
+
 def standing(paths, tiny_ok=False):
-    """Each run's row from the report that simulated it furthest (the newer report on a tie)."""
+    """Each run's row from the report that simulated it furthest (the newer report on a tie),
+    under today's rules (under_todays_rules)."""
     best = {}
     for path in paths:
         for row in read_report(path, tiny_ok) or []:
@@ -105,7 +126,8 @@ def standing(paths, tiny_ok=False):
             if old is None or (row["simulated"], row["generated"]) > (old["simulated"], old["generated"]):
                 best[row["run"]] = row
     # Table I's runs in order, each followed by its variants.
-    return sorted(best.values(), key=lambda r: (r["ref"], r["id"] != r["ref"], r["id"]))
+    return sorted((under_todays_rules(r) for r in best.values()),
+                  key=lambda r: (r["ref"], r["id"] != r["ref"], r["id"]))
 
 
 def report_paths(docs=DOCS):
@@ -119,8 +141,12 @@ def standing_section(rows, main_report=MAIN_REPORT):
          "The outcome table below (Outcomes) was generated from the run directories of its own "
          "date. Runs that later sittings continued, or added, are reported elsewhere; this "
          "table takes each run's row from the report that simulated it furthest (the newer one "
-         "on a tie), so it holds every run's newest verdict. `validation/standing.py` makes it "
-         "from the reports' text; `run_validation.py --refresh-notes` brings it up to date.\n",
+         "on a tie), so it holds every run's newest verdict, under today's rules (How outcomes were "
+         "classified, at the end): a row of an older report that agreed on bands the paper says "
+         f"came only \"eventually\" ({LATE_BANDS_TEXT}) before {LONG_ENOUGH_PCT:g} % of its "
+         "revolutions is shown as open on bands, its old verdict beside it. "
+         "`validation/standing.py` makes it from the reports' text; `run_validation.py "
+         "--refresh-notes` brings it up to date.\n",
          "| run | revolutions (simulated / paper) | wall time | radial: grancyl | radial: paper "
          "| bands: grancyl | bands: paper | verdict | report (generated) |",
          "|---|---|---|---|---|---|---|---|---|"]
