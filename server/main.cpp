@@ -62,12 +62,16 @@ void write_port_file(const std::filesystem::path& file, int port) {
 
 int serve(const ServerConfig& cfg, sigset_t& signals) {
   namespace gs = grancyl::server;
-  std::filesystem::create_directories(cfg.data_dir / "runs");
-  DataDirLock lock(cfg.data_dir);
-  gs::RunRegistry registry(cfg.data_dir / "registry.sqlite3");
+  // Absolute from here on: the engine names its files by the paths it is given, and the
+  // artifact names in events and RunInfo are taken relative to the run directory (a relative
+  // data_dir, the default, gave "grancyl-data/runs/ID/checkpoints/..." instead).
+  const std::filesystem::path data_dir = std::filesystem::absolute(cfg.data_dir);
+  std::filesystem::create_directories(data_dir / "runs");
+  DataDirLock lock(data_dir);
+  gs::RunRegistry registry(data_dir / "registry.sqlite3");
 
   gs::ManagerOptions mo;
-  mo.data_dir = cfg.data_dir;
+  mo.data_dir = data_dir;
   mo.max_concurrent_runs = cfg.max_concurrent_runs;
   mo.threads_per_run = cfg.threads_per_run;
   mo.max_queued_runs = cfg.max_queued_runs;
@@ -93,7 +97,7 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
   gs::RunManager manager(registry, mo);
 
   gs::ServiceOptions so;
-  so.runs_dir = cfg.data_dir / "runs";
+  so.runs_dir = data_dir / "runs";
   so.max_streams = cfg.max_streams;
   so.max_streams_per_client = cfg.max_streams_per_client;
   so.max_frames_per_second = cfg.max_snapshot_fps;
@@ -167,7 +171,7 @@ int serve(const ServerConfig& cfg, sigset_t& signals) {
   spdlog::info(
       "grancyld listening on {} (port {}, {}{}), data in {}, {} concurrent run(s) x {} thread(s)",
       listening, port, cfg.tls_cert.empty() ? "plaintext" : "TLS",
-      cfg.tls_client_ca.empty() ? "" : " with client certificates", cfg.data_dir.string(),
+      cfg.tls_client_ca.empty() ? "" : " with client certificates", data_dir.string(),
       cfg.max_concurrent_runs, cfg.threads_per_run);
   if (auth)
     spdlog::info("bearer tokens required ({} accepted); health checks need none", auth->size());

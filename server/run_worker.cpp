@@ -325,6 +325,9 @@ void RunManager::worker_loop() {
         continue;
       }
       e.driver = d;
+      // Running again: an error that paused or stopped it is history (the event log keeps it),
+      // so RunInfo.last_error no longer shows it on a run that goes on or finishes.
+      e.rec.last_error.clear();
       e.rec.particle_count = static_cast<std::int64_t>(d->particle_count());
       for (const std::string& why : set_aside) {
         log_event(e, EventType::kWarning, why);

@@ -702,6 +702,7 @@ TEST_F(FaultTest, DamagedOutputIsSetAsideAndTheRunGoesOn) {
   done = wait_for("full", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED, v1::RUN_STATE_PAUSED});
   ASSERT_EQ(done.state(), v1::RUN_STATE_FINISHED) << done.last_error();
   EXPECT_EQ(done.final_state_digest(), ref.info.final_state_digest());
+  EXPECT_EQ(done.last_error(), "");  // the full disk is the event log's now, not the run's state
 
   // 3. Three set-asides per daemon start and run: the fourth damaged write pauses the run.
   submit("again", scene, true);

@@ -4,6 +4,7 @@
 #include <google/protobuf/descriptor_database.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -1000,6 +1001,48 @@ TEST_F(GrancyldTest, AWaitThatRunsOutOfTimeSaysSo) {
 // A steer made after the newest checkpoint outlives a crash: the restarted run turns at the
 // steered Omega, not at the one the checkpoint holds (which an earlier steer had set), and a
 // steer the checkpoint already holds is not applied (nor logged) again.
+// The default --data-dir is relative (grancyl-data): the artifact names in events and RunInfo
+// must still be the run directory's own ("checkpoints/ckpt-...h5"), which FetchArtifact takes.
+// They once carried the data directory's path ("data/runs/ID/checkpoints/...").
+TEST_F(GrancyldTest, ARelativeDataDirectoryStillGivesArtifactNames) {
+  // Under the test's working directory, as a user's "grancyl-data" is (a path up through ".."
+  // happened to give the right names); the daemon runs in this process's directory.
+  const std::filesystem::path rel = "grancyld-relative-" + std::to_string(::getpid());
+  std::filesystem::remove_all(rel);
+  struct Cleanup {  // the daemon stops before its directory goes
+    std::filesystem::path dir;
+    std::unique_ptr<grancyl::test::Daemon>& daemon;
+    ~Cleanup() {
+      daemon.reset();
+      std::error_code ec;
+      std::filesystem::remove_all(dir, ec);
+    }
+  } cleanup{rel, daemon_};
+  daemon_ = std::make_unique<grancyl::test::Daemon>(
+      rel, std::vector<std::string>{"--max-concurrent-runs", "1", "--threads-per-run", "1"});
+  stub_ = v1::Grancyl::NewStub(daemon_->channel());
+  submit("rel", tiny_scene(0.3), true);
+  const v1::RunInfo info = wait_for("rel", {v1::RUN_STATE_FINISHED, v1::RUN_STATE_FAILED});
+  ASSERT_EQ(info.state(), v1::RUN_STATE_FINISHED) << info.last_error();
+  EXPECT_TRUE(info.latest_checkpoint().starts_with("checkpoints/ckpt-"))
+      << info.latest_checkpoint();
+  int checkpoints = 0;
+  for (const auto& e : events("rel"))
+    if (e.kind() == v1::EVENT_KIND_CHECKPOINT) {
+      ++checkpoints;
+      EXPECT_TRUE(e.message().starts_with("checkpoints/ckpt-")) << e.message();
+    }
+  EXPECT_GE(checkpoints, 2);
+  v1::ListArtifactsRequest req;
+  req.set_run_id("rel");
+  v1::ListArtifactsResponse arts;
+  auto ctx = context();
+  ASSERT_TRUE(stub_->ListArtifacts(ctx.get(), req, &arts).ok());
+  bool listed = false;
+  for (const auto& a : arts.artifacts()) listed = listed || a.name() == info.latest_checkpoint();
+  EXPECT_TRUE(listed) << info.latest_checkpoint() << " is not among the run's artifacts";
+}
+
 TEST_F(GrancyldTest, ASteerAfterTheLastCheckpointSurvivesACrash) {
   const std::vector<std::string> args = {"--max-concurrent-runs", "1", "--threads-per-run", "1"};
   start_daemon(args);

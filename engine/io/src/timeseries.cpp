@@ -119,7 +119,8 @@ TimeSeriesWriter::TimeSeriesWriter(const std::filesystem::path& path, int axial_
   } catch (const FileFormatError& e) {
     // Nothing in it reads (salvage_timeseries would copy nothing): kept aside, never replaced.
     const std::filesystem::path aside = detail::set_damaged_aside(path);
-    note = std::string(e.what()) + "; moved to " + aside.string() + ", starting a new file";
+    note = std::string(e.what()) + "; moved to " + aside.filename().string() +
+           " beside it, starting a new file";
   }
   std::filesystem::path tmp = path;
   tmp += ".tmp";
