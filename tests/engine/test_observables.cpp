@@ -95,15 +95,20 @@ TEST(RadialSegregation, PerfectCoreIsPositiveAndMixedIsZero) {
 }
 
 TEST(RadialSegregation, MeasuredFromEachSpeciesOwnCentre) {
-  // Both species in identical clouds, but the big cloud shifted: no radial segregation.
+  // Both species on radius-3 rings, the big ring shifted by (4, 2): no radial segregation.
+  // Unequal counts (60 small, 20 big), so that measuring both from the common centre, 1/4 of
+  // the way from the small ring's centre to the big one's, would not cancel: it gives
+  // msd_b - msd_s = 20 (0.75^2 - 0.25^2) = 10, S_r = 10 / 12.75 (equal counts cancel there too).
   Config c;
   for (int k = 0; k < 60; ++k) {
     const double a = 2 * std::numbers::pi * k / 60;
     c.add(3 * std::cos(a), -8 + 3 * std::sin(a), 5, false);
+  }
+  for (int k = 0; k < 20; ++k) {
+    const double a = 2 * std::numbers::pi * k / 20;
     c.add(4 + 3 * std::cos(a), -6 + 3 * std::sin(a), 5, true);
   }
-  // Each msd = 9 (radius-3 rings); all particles: 9 + 5 (centres 2.24 from their mean) = 14.
-  // (9 - 9) / 14 = 0: a displaced species is not a radial core.
+  // Each msd = 9 about its own centre: (9 - 9) / msd_all = 0, a displaced species is no core.
   EXPECT_NEAR(radial_segregation(c.view()), 0.0, 1e-12);
 }
 

@@ -59,7 +59,9 @@ TEST(HeadOnCollision, DifferentMassesUseReducedMass) {
   const std::size_t ia = index_of(p, 0), ib = index_of(p, 1);
   const double m1 = 1.0, m2 = std::pow(1.8, 3);
   const auto exact = spring_dashpot(1000, 5, m1 * m2 / (m1 + m2));
-  EXPECT_NEAR((p.vx[ib] - p.vx[ia]) / 2.0, exact.restitution, 0.02);
+  // Within the bound the equal-mass test uses (1.5 dt / t_c = 0.008): m_eff = m_small instead
+  // of the reduced mass would give 0.780 against 0.763.
+  EXPECT_NEAR((p.vx[ib] - p.vx[ia]) / 2.0, exact.restitution, 1.5 * s.dt / exact.duration);
   // Momentum is conserved exactly by the pair force (Newton's third law).
   EXPECT_NEAR(m1 * p.vx[ia] + m2 * p.vx[ib], m1 * 1 - m2 * 1, 1e-10);
 }
@@ -507,14 +509,24 @@ TEST(Stability, BedSettlesWithBoundedEnergyAndNoEscape) {
   }
 }
 
-TEST(Fill, RhoMapsToTableIParticleCounts) {
-  // Table I run E: rho = 0.30, D = 30, L = 120 -> N = 18,800 (rounded to 100 in the paper).
+TEST(Fill, RhoMapsToNThroughTheEffectiveVolume) {
+  // docs/model.md: N = round(rho V_eff / v_nom), V_eff = pi (D - 1)^2 (L - 1) / 4 (L for L - 1
+  // in a periodic drum), v_nom = (pi / 6) d_s^3 ((1 - f) + f b^3), f = 1 / (1 + b^3) for equal
+  // volumes. Run E (rho 0.30, D 30, L 120, b 1.8): 18,653, 0.8 % below Table I's 18,800.
   Scene s = default_scene();
   s.fill.n.reset();
   s.fill.rho = 0.30;
-  const double n = static_cast<double>(resolved_particle_count(s));
-  EXPECT_NEAR(n, 18800, 0.02 * 18800);
-  EXPECT_NEAR(fill_density(s, 18800), 0.30, 0.006);
+  const double pi = std::numbers::pi, b3 = 1.8 * 1.8 * 1.8, f = 1 / (1 + b3);
+  const double v_nom = pi / 6 * std::pow(kSmallDiameter, 3) * ((1 - f) + f * b3);
+  EXPECT_EQ(resolved_particle_count(s), std::llround(0.30 * pi * 29 * 29 * 119 / 4 / v_nom));
+  EXPECT_EQ(resolved_particle_count(s), 18653);
+  EXPECT_NEAR(fill_density(s, 18653), 0.30, 0.30 / 18653);  // the inverse, to one grain
+  s.drum.periodic = true;                                   // no end caps: the whole length
+  EXPECT_EQ(resolved_particle_count(s), std::llround(0.30 * pi * 29 * 29 * 120 / 4 / v_nom));
+  s.drum.periodic = false;
+  s.fill.big_fraction = 0.25;  // a number fraction of its own
+  const double v_q = pi / 6 * std::pow(kSmallDiameter, 3) * (0.75 + 0.25 * b3);
+  EXPECT_EQ(resolved_particle_count(s), std::llround(0.30 * pi * 29 * 29 * 119 / 4 / v_q));
 }
 
 TEST(InitialState, LatticeHasNoOverlapsAndRequestedComposition) {
@@ -680,8 +692,12 @@ TEST(InitialState, MixedStartIsMixedAtEveryHeightEvenForSmallSizeRatio) {
         big += by_height[k].second;
         ++count;
       }
-      // Binomial spread for 300 grains is about 0.027; allow 4 sigma plus lattice layering.
-      EXPECT_NEAR(static_cast<double>(big) / count, f, 0.12) << "b = " << b << ", third " << third;
+      // A random draw of species: binomial sigma = sqrt(f (1 - f) / 300), 0.020 at b = 1.8
+      // (f 0.146) to 0.027 at b = 1.3 (f 0.31); 4 sigma. A layered start (bigs in the lower
+      // or upper third) is off by more than f / 2.
+      const double sigma = std::sqrt(f * (1 - f) / count);
+      EXPECT_NEAR(static_cast<double>(big) / count, f, 4 * sigma)
+          << "b = " << b << ", third " << third;
     }
     EXPECT_LT(sim.neighbour_stats().contacts_per_particle, 1e-9);
   }
