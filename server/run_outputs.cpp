@@ -17,7 +17,7 @@ namespace fs = std::filesystem;
 std::shared_ptr<const Frame> frame_from_checkpoint(const fs::path& file) {
   const SimulationState st = io::read_checkpoint_unchecked(file);
   return std::make_shared<Frame>(
-      io::make_frame(st.particles, st.step, st.time, st.phase / (2 * std::numbers::pi)));
+      io::make_frame(st.particles, st.step, st.time, st.phase / (2 * std::numbers::pi), st.grow));
 }
 
 // A run without a checkpoint starts again from step 0. Whatever an earlier attempt that was

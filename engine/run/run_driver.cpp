@@ -172,7 +172,8 @@ void RunDriver::Impl::take_sample() {
   last_sample_step = s.step;
   throughput.store(s.particle_steps_per_second);
   series->append(s);
-  auto f = std::make_shared<Frame>(io::make_frame(p, s.step, s.time, s.revolutions));
+  auto f = std::make_shared<Frame>(
+      io::make_frame(p, s.step, s.time, s.revolutions, sim->diameter_scale()));
   ++sample_count;
   if (snapshots && sample_count % scene.output.snapshot_every == 0) {
     snapshots->write(*f);

@@ -123,6 +123,9 @@ double Simulation::time() const {
 double Simulation::revolutions() const {
   return impl_->phase / (2.0 * std::numbers::pi);
 }
+double Simulation::diameter_scale() const {
+  return impl_->grow;
+}
 double Simulation::omega() const {
   return impl_->omega;
 }

@@ -365,6 +365,45 @@ TEST(RunDriver, FreshStartOverAnAbortedAttemptsSnapshotsStartsTheFileAgain) {
   fs::remove_all(dir);
 }
 
+TEST(RunDriver, AFrameTakenWhileTheGrainsGrowShowsTheirGrownDiameters) {
+  // A dense fill starts its grains small on the lattice and grows them (docs/model.md): the
+  // step-0 frame must show the diameters contacts act at, so that a reader sees no overlap.
+  // With the full diameters it showed pairs overlapping by up to 13 % of their diameter.
+  const auto dir = fresh_dir("growing");
+  Scene s = tiny();
+  s.drum.diameter = 14;
+  s.drum.length = 12;
+  s.fill.n = 600;
+  s.revolutions = 0.01;
+  s.output.sample_interval = 0.01;
+  s.output.snapshot_every = 1;
+  const double scale = Simulation(s).diameter_scale();
+  ASSERT_LT(scale, 0.95);  // the scene grows
+  {
+    RunDriver d(s, dir);
+    ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  }
+  const io::SnapshotFrame f = io::H5mdReader(dir / "snapshots.h5").frame(0);
+  const Simulation fresh(s);  // the same start, full-size diameters in particles()
+  const auto& p = fresh.particles();
+  ASSERT_EQ(f.diameter.size(), p.size());
+  double worst = 0;  // largest overlap over the pair's contact diameter, all pairs
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const std::size_t at =
+        static_cast<std::size_t>(std::find(f.id.begin(), f.id.end(), p.id[i]) - f.id.begin());
+    ASSERT_LT(at, f.id.size());
+    EXPECT_NEAR(f.diameter[at], scale * p.diameter[i], 1e-6 * p.diameter[i]);  // float32
+  }
+  for (std::size_t i = 0; i < f.x.size(); ++i)
+    for (std::size_t j = i + 1; j < f.x.size(); ++j) {
+      const double dx = f.x[i] - f.x[j], dy = f.y[i] - f.y[j], dz = f.z[i] - f.z[j];
+      const double contact = 0.5 * (f.diameter[i] + f.diameter[j]);
+      worst = std::max(worst, 1 - std::sqrt(dx * dx + dy * dy + dz * dz) / contact);
+    }
+  EXPECT_LT(worst, 0.01);
+  fs::remove_all(dir);
+}
+
 TEST(RunDriver, SnapshotsNameTheScenesAuthor) {
   const auto dir = fresh_dir("author");
   Scene s = tiny();

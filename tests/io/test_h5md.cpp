@@ -453,15 +453,32 @@ TEST(H5md, MakeFrameCopiesTheEngineArrays) {
   p.x = {1, 2};
   p.y = {3, 4};
   p.z = {5, 6};
-  p.vx = p.vy = p.vz = {0.5, 0.25};
+  p.vx = {0.5, 0.25};
+  p.vy = {-0.5, -0.25};
+  p.vz = {0.125, 0.0625};
   p.diameter = {1.1, 2.2};
   p.species = {0, 1};
   p.id = {1, 0};
   const Frame f = io::make_frame(p, 7, 1.5, 0.1);
   EXPECT_EQ(f.step, 7);
+  EXPECT_EQ(f.time, 1.5);
+  EXPECT_EQ(f.revolutions, 0.1);
   EXPECT_EQ(f.id, p.id);
-  EXPECT_EQ(f.z[1], 6.0f);
-  EXPECT_EQ(f.diameter[1], 2.2f);
+  EXPECT_EQ(f.species, p.species);
+  const auto as_float = [](const std::vector<double>& v) {
+    return std::vector<float>(v.begin(), v.end());
+  };
+  EXPECT_EQ(f.x, as_float(p.x));
+  EXPECT_EQ(f.y, as_float(p.y));
+  EXPECT_EQ(f.z, as_float(p.z));
+  EXPECT_EQ(f.vx, as_float(p.vx));
+  EXPECT_EQ(f.vy, as_float(p.vy));
+  EXPECT_EQ(f.vz, as_float(p.vz));
+  EXPECT_EQ(f.diameter, as_float(p.diameter));
+  // During the growth stage the frame shows the diameters contacts act at.
+  const Frame g = io::make_frame(p, 7, 1.5, 0.1, 0.5);
+  EXPECT_EQ(g.diameter, (std::vector<float>{0.55f, 1.1f}));
+  EXPECT_EQ(g.x, f.x);
 }
 
 }  // namespace

@@ -95,6 +95,10 @@ bool is_start_and_end_of(const std::vector<std::int64_t>& got,
                          const std::vector<std::int64_t>& ref) {
   if (std::adjacent_find(got.begin(), got.end(), std::greater_equal<>()) != got.end())
     return false;  // a frame or row twice, or out of order
+  // The run finished, so its own frames or rows run to the end: a prefix alone (even an
+  // empty one) is a file the resumed run never wrote to.
+  if (ref.empty() || got.empty()) return got.empty() && ref.empty();
+  if (got.back() != ref.back()) return false;
   const auto start = std::mismatch(got.begin(), got.end(), ref.begin(), ref.end()).first;
   const auto rest = static_cast<std::size_t>(got.end() - start);
   return rest <= ref.size() &&

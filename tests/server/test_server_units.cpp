@@ -193,8 +193,15 @@ TEST(FrameFilter, FractionIsStableAndProportional) {
   int kept = 0;
   for (std::uint32_t id = 0; id < 100000; ++id) kept += gs::keep_by_fraction(id, 0.25);
   EXPECT_NEAR(kept / 100000.0, 0.25, 0.01);
+  // Proportional within any run of ids too (a hash of the id, not id < fraction N): every
+  // block of 1,000 ids keeps 0.25 within 4 binomial sigma (0.055).
+  for (std::uint32_t block = 0; block < 100; ++block) {
+    int in_block = 0;
+    for (std::uint32_t id = 1000 * block; id < 1000 * (block + 1); ++id)
+      in_block += gs::keep_by_fraction(id, 0.25);
+    EXPECT_NEAR(in_block / 1000.0, 0.25, 0.055) << "ids from " << 1000 * block;
+  }
   for (std::uint32_t id = 0; id < 1000; ++id) {
-    EXPECT_EQ(gs::keep_by_fraction(id, 0.3), gs::keep_by_fraction(id, 0.3));
     if (gs::keep_by_fraction(id, 0.1)) {
       EXPECT_TRUE(gs::keep_by_fraction(id, 0.3));  // nested
     }
@@ -209,13 +216,21 @@ TEST(FrameFilter, SelectionAndVisibility) {
   gs::FrameSelection sel;
   EXPECT_EQ(gs::select_particles(f, sel, {}).size(), n);
   sel.species = {1};
-  for (auto i : gs::select_particles(f, sel, {})) EXPECT_EQ(f.species[i], 1);
+  const auto bigs = gs::select_particles(f, sel, {});
+  for (auto i : bigs) EXPECT_EQ(f.species[i], 1);
+  EXPECT_EQ(bigs.size(),
+            static_cast<std::size_t>(std::count(f.species.begin(), f.species.end(), 1)));
+  EXPECT_GT(bigs.size(), 0u);
   sel = {};
   sel.slab = std::make_pair(3.0, 5.0);
-  for (auto i : gs::select_particles(f, sel, {})) {
+  const auto in_slab = gs::select_particles(f, sel, {});
+  for (auto i : in_slab) {
     EXPECT_GE(f.z[i], 3.0f);
     EXPECT_LE(f.z[i], 5.0f);
   }
+  EXPECT_EQ(in_slab.size(), static_cast<std::size_t>(std::count_if(
+                                f.z.begin(), f.z.end(), [](float z) { return z >= 3 && z <= 5; })));
+  EXPECT_GT(in_slab.size(), 0u);
   sel = {};
   sel.ids = {f.id[5], f.id[0]};
   EXPECT_EQ(gs::select_particles(f, sel, {}), (std::vector<std::uint32_t>{0, 5}));
@@ -634,11 +649,15 @@ TEST(Recovery, ARunThatKeepsTakingTheDaemonDownIsPaused) {
 TEST(Recovery, ARunThatGotFurtherBetweenRestartsIsResumed) {
   // The newest restart found it at an earlier step (300): that one was not the same crash.
   TmpDir tmp;
+  // Requeued (or already taken by a worker), not paused, failed or cancelled.
+  const auto requeued = [](gs::RunState s) {
+    return s == gs::RunState::kQueued || s == gs::RunState::kRunning;
+  };
   prepare_crashing_run(tmp.path / "registry.sqlite3", 5, 300);
-  EXPECT_NE(state_after_recovery(tmp.path), gs::RunState::kPaused);
+  EXPECT_TRUE(requeued(state_after_recovery(tmp.path)));
   TmpDir few;  // four fruitless restarts are not yet enough
   prepare_crashing_run(few.path / "registry.sqlite3", 4, 400);
-  EXPECT_NE(state_after_recovery(few.path), gs::RunState::kPaused);
+  EXPECT_TRUE(requeued(state_after_recovery(few.path)));
 }
 
 TEST(Recovery, SamplesOfTheAttemptThatDiedAreForgotten) {

@@ -85,6 +85,9 @@ class Simulation {
   std::int64_t step_count() const;
   double time() const;
   double revolutions() const;  // n_R = integral of |Omega| dt / 2 pi (turns, either way)
+  // The initial growth stage's diameter scale (1 once the grains are full size): contacts act
+  // at this times particles().diameter.
+  double diameter_scale() const;
   double omega() const;
   void set_omega(double omega);  // steer the drum speed between steps
   const Scene& scene() const;

@@ -4,7 +4,8 @@
 
 namespace grancyl::io {
 
-Frame make_frame(const Particles& p, std::int64_t step, double time, double revolutions) {
+Frame make_frame(const Particles& p, std::int64_t step, double time, double revolutions,
+                 double diameter_scale) {
   Frame f;
   f.step = step;
   f.time = time;
@@ -18,7 +19,9 @@ Frame make_frame(const Particles& p, std::int64_t step, double time, double revo
   f.vx = narrow(p.vx);
   f.vy = narrow(p.vy);
   f.vz = narrow(p.vz);
-  f.diameter = narrow(p.diameter);
+  f.diameter.resize(p.diameter.size());
+  for (std::size_t i = 0; i < p.diameter.size(); ++i)
+    f.diameter[i] = static_cast<float>(diameter_scale * p.diameter[i]);
   return f;
 }
 

@@ -10,6 +10,9 @@
 
 namespace grancyl::io {
 
-Frame make_frame(const Particles& p, std::int64_t step, double time, double revolutions);
+// diameter_scale: the growth stage's scale (SimulationState::grow), so that a frame taken while
+// the grains grow shows the diameters their contacts act at.
+Frame make_frame(const Particles& p, std::int64_t step, double time, double revolutions,
+                 double diameter_scale = 1.0);
 
 }  // namespace grancyl::io
