@@ -119,6 +119,7 @@ DerivedQuantities derive(const Scene& scene, std::optional<double> particle_mm) 
   q.collision_time = sd.duration;
   q.restitution = sd.restitution;
   q.dt_over_collision_time = scene.dt / q.collision_time;
+  q.damping_dt = gamma_n * scene.dt / (0.5 * m_min);
   // A stuck contact's slip u oscillates under f_g = -k_g u. Each grain (I = m d^2 / 10, force
   // at d/2 from its centre) gives the slip an inverse mass 1/m + (d/2)^2 / I = 3.5/m: a pair
   // 7/m, a grain on the rigid wall 3.5/m. So omega_t = sqrt(7 k_t / m) with k_t the larger of

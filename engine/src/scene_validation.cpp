@@ -166,9 +166,17 @@ void validate_drum(const Scene& s) {
            "drum the other way)");
   if (d.wall == WallKind::kGrains) {
     // The lattice's holes let through a sphere of about (sqrt 2 - 1) d_w: keep that below the
-    // smallest grain of a Table I fill (d_s - 0.2 = 0.92).
+    // smallest grain (d_s - 0.2 = 0.92 in a Table I fill; b (d_s - 0.2) when b < 1).
     check_real("drum.wall_grain_diameter", d.wall_grain_diameter, {0.2, 2.0, false, false},
                "so that no grain fits through the lattice's holes (about 0.41 d_w wide)");
+    const double d_min = smallest_diameter(s);
+    const double hole = (std::numbers::sqrt2 - 1) * d.wall_grain_diameter;
+    if (hole >= d_min)
+      reject("drum.wall_grain_diameter", format_number(d.wall_grain_diameter),
+             "allowed range [0.2, " + format_number(d_min / (std::numbers::sqrt2 - 1)) +
+                 ") for this fill: the lattice's holes, about 0.41 d_w wide, must stay below "
+                 "its smallest grain, d = " +
+                 format_number(d_min));
   }
 }
 

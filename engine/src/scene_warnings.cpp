@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <numbers>
 
+#include "grancyl/particles.hpp"
+
 namespace grancyl {
 
 namespace {
@@ -54,6 +56,15 @@ std::vector<SceneWarning> scene_warnings(const Scene& scene, const DerivedQuanti
                 q.tangential_omega_dt, q.smallest_diameter,
                 std::numbers::pi / q.tangential_omega_dt)});
   }
+  if (q.damping_dt > kDampingDt)
+    out.push_back(
+        {"forces.gamma_n",
+         format("gamma_n = %g with dt = %g: the lightest pair's damping step gamma_n dt / m_eff "
+                "= %.2f, where leapfrog's explicit damping is unstable at 2 (and the collision "
+                "time, infinite past critical damping at gamma_n = %.3g, cannot show it); lower "
+                "dt or gamma_n",
+                scene.force.gamma_n, scene.dt, q.damping_dt,
+                2 * std::sqrt(k_n * 0.5 * mass_of_diameter(q.smallest_diameter)))});
   if (std::isinf(q.froude))
     out.push_back({"gravity",
                    "gravity = 0 with the drum turning: nothing pulls the bed down the "

@@ -425,6 +425,12 @@ TEST(SceneFileErrors, LatticeWall) {
                   {"only used with drum.wall = \"grains\""});
   // The wall's spring (k_g_wall, following k_g = 500) works on the lattice too.
   EXPECT_EQ(parse_scene(with_n("drum.wall = \"grains\""), "w.toml").force.k_g_wall, 500.0);
+  // b < 1: the smallest grains are b (d_s - 0.2) = 0.553 at b = 0.6, so holes of 0.41 d_w must
+  // stay below that: d_w < 0.553 / (sqrt 2 - 1) = 1.336 (2.0 let 19 grains through).
+  const std::string small = "drum.wall = \"grains\"\nfill.b = 0.6\ndrum.wall_grain_diameter = ";
+  expect_rejected(with_n(small + "2.0"), "drum.wall_grain_diameter",
+                  {"allowed range [0.2, 1.336", "smallest grain, d = 0.553"});
+  EXPECT_NO_THROW(parse_scene(with_n(small + "1.3")));
 }
 
 TEST(SceneFileRoundTrip, ParticleList) {

@@ -206,6 +206,45 @@ TEST(DerivedTiming, TheTangentialSpringIsResolvedToo) {
   EXPECT_FALSE(has_warning(s, "forces.k_g_wall", "tangential spring"));
 }
 
+// Explicit damping: v changes by -gamma_n v dt / m_eff a step, unstable past 2 whatever k_n.
+// The defaults: 5 x 0.005 / (m / 2) = 0.064, m the lightest grain's (d = d_s - 0.2).
+TEST(DerivedTiming, StrongNormalDampingIsResolvedToo) {
+  Scene s = default_scene();
+  const double m = std::pow(kSmallDiameter - kDiameterSpread, 3);
+  EXPECT_NEAR(derive(s).damping_dt, 5 * 0.005 / (0.5 * m), 1e-12);
+  EXPECT_FALSE(has_warning(s, "forces.gamma_n", "damping"));
+  s.force.gamma_n = 100;  // overdamped (critical at 2 sqrt(1000 m / 2) = 39.6): t_c infinite
+  EXPECT_TRUE(std::isinf(derive(s).collision_time));
+  EXPECT_NEAR(derive(s).damping_dt, 100 * 0.005 / (0.5 * m), 1e-12);
+  EXPECT_TRUE(has_warning(s, "forces.gamma_n", "= 1.27, where leapfrog's explicit damping"));
+  EXPECT_TRUE(has_warning(s, "forces.gamma_n", "critical damping at gamma_n = 39.6"));
+  s.dt = 0.002;  // 0.51: resolved
+  EXPECT_FALSE(has_warning(s, "forces.gamma_n", "damping"));
+  s.dt = 0.005;
+  s.force.normal_damping = false;
+  EXPECT_EQ(derive(s).damping_dt, 0);
+  EXPECT_FALSE(has_warning(s, "forces.gamma_n", "damping"));
+}
+
+TEST(SceneWarnings, ABlowUpFromStrongDampingNamesTheDamping) {
+  // gamma_n = 200 at dt = 0.005: damping step 2.55 for the lightest pair, past leapfrog's
+  // limit of 2, so colliding grains gain speed from the damping and the bed blows up.
+  Scene s = default_scene();
+  s.drum.diameter = 14;
+  s.drum.length = 12;
+  s.fill.n = 600;
+  s.force.gamma_n = 200;
+  s.threads = 1;
+  Simulation sim(s);
+  try {
+    sim.run(2000);
+    FAIL() << "no blow-up at gamma_n = 200";
+  } catch (const SimulationError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("forces.gamma_n: gamma_n = 200"), std::string::npos) << what;
+  }
+}
+
 // The paper's units: g = 5 MD units is 9.81 m/s^2 (rounded to 10^4 mm/s^2), so
 // T_MD = sqrt(g_MD L_MD / 10^4) s. At g = 5 that is the paper's 1e-2 sqrt(5 L_MD) (3 mm: 0.0387 s,
 // Omega = 0.1 is "25 rpm"); at g = 2.5 the same grains give 0.0274 s and 34.9 rpm.

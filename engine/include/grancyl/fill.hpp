@@ -47,6 +47,10 @@ struct DerivedQuantities {
   // omega_t dt of a stuck contact's slip oscillation under k_g (or k_g_wall) between the
   // lightest grains; 0 without the tangential spring. Leapfrog is unstable above 2.
   double tangential_omega_dt = 0;
+  // gamma_n dt / m_eff of that lightest pair (m_eff = m / 2): the damping's own step. Leapfrog's
+  // explicit damping is unstable above 2, whatever k_n (past critical damping, 2 sqrt(k_n
+  // m_eff), the collision-time check no longer sees it); 0 without normal damping.
+  double damping_dt = 0;
   double froude = 0;  // Fr = Omega^2 D / 2g
   double steps_per_revolution = 0;
   double total_steps = 0;  // ceil(steps per revolution x revolutions); the run may take one more

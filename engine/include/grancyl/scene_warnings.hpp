@@ -21,6 +21,10 @@ inline constexpr double kSoftCompression = 0.25;
 // omega_t dt (DerivedQuantities::tangential_omega_dt) above which the tangential spring is
 // reported as under-resolved: about 6 steps per half period, the defaults' 0.33 giving 9.4.
 inline constexpr double kTangentialOmegaDt = 0.5;
+// gamma_n dt / m_eff (DerivedQuantities::damping_dt) above which the normal damping is reported
+// as under-resolved: half its instability limit of 2 (measured: gamma_n 150 runs, 170 blows up
+// at the lightest pair's m_eff 0.39 and dt 0.005, a limit of 1.9-2.2).
+inline constexpr double kDampingDt = 1.0;
 
 struct SceneWarning {
   std::string field;  // the setting to change, as in a scene file ("dt", "forces.k_n")
