@@ -11,6 +11,7 @@
 #include "grancyl/io/checkpoint.hpp"
 #include "grancyl/io/h5md.hpp"
 #include "grancyl/io/timeseries.hpp"
+#include "grancyl/run/initial_file.hpp"
 #include "grancyl/run/run_driver.hpp"
 
 using namespace grancyl;
@@ -271,12 +272,53 @@ TEST(RunDriver, StartsFromAnotherRunsCheckpointFile) {
     s.fill.from_file = rot.list().back().string();
   }
   const auto src = final_state(a, tiny());
+  // Every grain as the checkpoint holds it: position, velocity, spin, diameter, species.
+  const Scene loaded = scene_with_particles_from_file(s);
+  const Particles& p = src.particles;
+  ASSERT_EQ(loaded.fill.particles.size(), p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const ParticleSpec& q = loaded.fill.particles[i];
+    EXPECT_EQ(q.r, (std::array<double, 3>{p.x[i], p.y[i], p.z[i]})) << i;
+    EXPECT_EQ(q.v, (std::array<double, 3>{p.vx[i], p.vy[i], p.vz[i]})) << i;
+    EXPECT_EQ(q.w, (std::array<double, 3>{p.wx[i], p.wy[i], p.wz[i]})) << i;
+    EXPECT_EQ(q.diameter, p.diameter[i]) << i;
+    EXPECT_EQ(static_cast<int>(q.species), static_cast<int>(p.species[i])) << i;
+  }
+  EXPECT_GT(std::count(p.species.begin(), p.species.end(), 1), 0);  // both species present
   RunDriver d(s, b);
   ASSERT_EQ(d.particle_count(), src.particles.size());
   EXPECT_EQ(d.run(), RunOutcome::kFinished);
   ASSERT_TRUE(d.latest_frame());
   fs::remove_all(a);
   fs::remove_all(b);
+}
+
+TEST(RunDriver, StartsFromAnotherRunsSnapshotsLastFrame) {
+  const auto a = fresh_dir("snap-source");
+  Scene src = tiny();
+  src.output.snapshot_every = 2;
+  {
+    RunDriver d(src, a);
+    ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  }
+  const io::H5mdReader snaps(a / "snapshots.h5");
+  ASSERT_GE(snaps.info().frames, 2u);
+  const io::SnapshotFrame last = snaps.frame(snaps.info().frames - 1);
+  Scene s = tiny();
+  s.fill.n.reset();
+  s.fill.initial = InitialState::kFromFile;
+  s.fill.from_file = (a / "snapshots.h5").string();
+  const Scene loaded = scene_with_particles_from_file(s);
+  ASSERT_EQ(loaded.fill.particles.size(), last.x.size());
+  for (std::size_t i = 0; i < last.x.size(); ++i) {  // the newest frame, not the first
+    const ParticleSpec& q = loaded.fill.particles[i];
+    EXPECT_EQ(q.r, (std::array<double, 3>{last.x[i], last.y[i], last.z[i]})) << i;
+    EXPECT_EQ(q.v, (std::array<double, 3>{last.vx[i], last.vy[i], last.vz[i]})) << i;
+    EXPECT_EQ(q.diameter, last.diameter[i]) << i;
+    EXPECT_EQ(static_cast<int>(q.species), static_cast<int>(last.species[i])) << i;
+  }
+  EXPECT_NE(snaps.frame(0).x, last.x);  // the frames differ, so the choice is seen
+  fs::remove_all(a);
 }
 
 TEST(RunDriver, BlowUpStopsWithErrorAndLeavesLastCheckpoint) {

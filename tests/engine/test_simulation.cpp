@@ -16,6 +16,7 @@
 
 #include "grancyl/fill.hpp"
 #include "grancyl/observables.hpp"
+#include "grancyl/scene_warnings.hpp"
 #include "grancyl/simulation.hpp"
 #include "sim_helpers.hpp"
 
@@ -483,8 +484,23 @@ TEST(Stability, BlowUpIsDetectedAndNamesStepParticleAndOverlap) {
     FAIL() << "no blow-up detected";
   } catch (const SimulationError& e) {
     EXPECT_GT(e.step(), 0);
-    EXPECT_NE(std::string(e.what()).find("step"), std::string::npos);
-    EXPECT_NE(std::string(e.what()).find("particle"), std::string::npos);
+    const std::string what = e.what();
+    EXPECT_NE(what.find("blow-up at step " + std::to_string(e.step())), std::string::npos) << what;
+    EXPECT_NE(what.find("particle " + std::to_string(e.particle_id()) + " overlaps"),
+              std::string::npos)
+        << what;
+    // The overlap, as a length and as a fraction of the contact diameter d_c: past the 50 %
+    // bound, and the two consistent (d_c between the smallest grain at the growth stage's
+    // smallest scale, 0.35 x 0.92, and b d_s = 2.02).
+    const auto by = what.find(" by "), pct = what.find("% of the contact diameter");
+    ASSERT_NE(by, std::string::npos) << what;
+    ASSERT_NE(pct, std::string::npos) << what;
+    EXPECT_NEAR(std::stod(what.substr(by + 4)), e.overlap(), 1e-5 * e.overlap()) << what;
+    const double fraction = std::stod(what.substr(what.find('(', by) + 1)) / 100;
+    EXPECT_GT(fraction, kBlowUpOverlap) << what;
+    const double d_c = e.overlap() / fraction;
+    EXPECT_GT(d_c, 0.35 * (kSmallDiameter - kDiameterSpread) - 1e-9) << what;
+    EXPECT_LT(d_c, 1.8 * kSmallDiameter + 1e-9) << what;
     // ... and its likely cause: dt is 0.02 against t_c = 0.0063 at k_n = 10^5.
     EXPECT_NE(std::string(e.what()).find("dt: dt = 0.02 is more than t_c / 10"), std::string::npos)
         << e.what();

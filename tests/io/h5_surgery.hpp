@@ -31,6 +31,11 @@ inline void set_int_attribute(const std::filesystem::path& p, const char* obj, c
   H5Aclose(a);
 }
 
+inline void delete_attribute(const std::filesystem::path& p, const char* obj, const char* name) {
+  Rw f(p);
+  H5Adelete_by_name(f.id(), obj, name, H5P_DEFAULT);
+}
+
 inline void delete_link(const std::filesystem::path& p, const char* path) {
   Rw f(p);
   H5Ldelete(f.id(), path, H5P_DEFAULT);

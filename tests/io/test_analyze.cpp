@@ -11,6 +11,7 @@
 #include "grancyl/io/timeseries.hpp"
 #include "grancyl/observables.hpp"
 #include "grancyl/scene_file.hpp"
+#include "h5_surgery.hpp"
 #include "io_test_helpers.hpp"
 #include "sample_data.hpp"
 
@@ -122,6 +123,40 @@ TEST(Analyze, SubsetsAndMissingSizeRatioAreReported) {
   const auto r = io::analyze_snapshot_file(dir / "s.h5md");
   ASSERT_FALSE(r.warnings.empty());
   EXPECT_NE(r.warnings[0].find("subset"), std::string::npos);
+}
+
+// A file without /parameters@size_ratio (another writer's): b is the ratio of the species'
+// mean diameters (both size distributions are one shape scaled by b), and S_a weights with
+// it; without species every grain is small and S_a, S_r read 0.
+TEST(Analyze, AMissingSizeRatioComesFromTheMeanDiameters) {
+  ScratchDir dir;
+  Frame f = banded_bed(6.0, 1);
+  for (std::size_t i = 0; i < f.diameter.size(); ++i)
+    f.diameter[i] = f.species[i] == kBig ? 1.5f : 1.0f;
+  {
+    io::H5mdWriter w(dir / "s.h5md", iotest::sample_scene());  // writes size_ratio = 2
+    w.write(f);
+  }
+  iotest::delete_attribute(dir / "s.h5md", "/parameters", "size_ratio");
+  const auto r = io::analyze_snapshot_file(dir / "s.h5md");
+  EXPECT_NEAR(r.b, 1.5, 1e-6);  // not the file's 2 (gone), nor the 1.8 assumed without sizes
+  bool said = false;
+  for (const auto& w : r.warnings)
+    said = said || w.find("from mean diameters") != std::string::npos;
+  EXPECT_TRUE(said);
+  ASSERT_EQ(r.rows.size(), 1u);
+  EXPECT_NEAR(r.rows[0].s_a, direct(f, 14, 12, 1.5).s_a, 1e-12);
+  EXPECT_GT(std::abs(r.rows[0].s_a - direct(f, 14, 12, 2.0).s_a), 1e-3);  // b matters here
+
+  iotest::delete_link(dir / "s.h5md", "/particles/all/species");
+  const auto none = io::analyze_snapshot_file(dir / "s.h5md");
+  bool no_species = false;
+  for (const auto& w : none.warnings)
+    no_species = no_species || w.find("no species in the file") != std::string::npos;
+  EXPECT_TRUE(no_species);
+  ASSERT_EQ(none.rows.size(), 1u);
+  EXPECT_EQ(none.rows[0].s_a, 0);
+  EXPECT_EQ(none.rows[0].s_r, 0);
 }
 
 TEST(Analyze, CheckpointGivesOneRow) {
