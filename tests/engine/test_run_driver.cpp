@@ -324,8 +324,12 @@ TEST(RunDriver, StartsFromAnotherRunsSnapshotsLastFrame) {
 TEST(RunDriver, BlowUpStopsWithErrorAndLeavesLastCheckpoint) {
   const auto dir = fresh_dir("blowup");
   Scene s = tiny();
-  s.dt = 0.05;  // far too large for k_n = 1000
+  s.dt = 0.04;  // far too large for k_n = 1000: blows up a dozen steps in
   s.fill.initial_speed = 3.0;
+  // Checkpoints come at samples: one every 0.01 revolution (about 3 steps), so some are
+  // written before the blow-up.
+  s.output.sample_interval = 0.01;
+  s.output.checkpoint_interval = 0.01;
   std::string error;
   std::int64_t error_step = -1;
   RunObserver obs;
@@ -348,6 +352,24 @@ TEST(RunDriver, BlowUpStopsWithErrorAndLeavesLastCheckpoint) {
     EXPECT_TRUE(std::isfinite(ts.s_a[r]));
     EXPECT_TRUE(std::isfinite(ts.kinetic_energy[r]));
   }
+  // The last checkpoint before the blow-up is left, readable, from before it, with a finite
+  // state: a resume (with a smaller dt, say) can start from it.
+  io::CheckpointRotation rot(dir / "checkpoints", s.output.checkpoints_kept);
+  const auto last = rot.newest_readable(s);
+  ASSERT_TRUE(last.has_value()) << "no checkpoint left by the failed run";
+  EXPECT_GT(last->state.step, 0);
+  EXPECT_LE(last->state.step, error_step);  // the state the failing step started from, at most
+  const Particles& q = last->state.particles;
+  double worst = 0;  // its deepest pair overlap, below the blow-up bound
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    ASSERT_TRUE(std::isfinite(q.x[i]) && std::isfinite(q.vx[i]));
+    for (std::size_t j = i + 1; j < q.size(); ++j) {
+      const double dx = q.x[i] - q.x[j], dy = q.y[i] - q.y[j], dz = q.z[i] - q.z[j];
+      const double contact = 0.5 * last->state.grow * (q.diameter[i] + q.diameter[j]);
+      worst = std::max(worst, 1 - std::sqrt(dx * dx + dy * dy + dz * dz) / contact);
+    }
+  }
+  EXPECT_LT(worst, 0.5);
   fs::remove_all(dir);
 }
 
