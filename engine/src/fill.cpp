@@ -90,9 +90,11 @@ double smallest_diameter(const Scene& scene) {
       if (std::isfinite(p.diameter) && p.diameter > 0) d = std::min(d, p.diameter);
     if (std::isfinite(d)) return d;
   }
-  // A generated fill: the smaller species (b < 1 makes the "big" one smaller) at the bottom
-  // of its size range.
-  return std::min(1.0, scene.fill.b) * (kSmallDiameter - kDiameterSpread);
+  // A generated fill: the smaller species it holds (b < 1 makes the "big" one smaller; a fill of
+  // one species has only that one) at the bottom of its size range.
+  const double f = big_number_fraction(scene.fill), b = scene.fill.b;
+  const double scale = f <= 0 ? 1.0 : f >= 1 ? b : std::min(1.0, b);
+  return scale * (kSmallDiameter - kDiameterSpread);
 }
 
 DerivedQuantities derive(const Scene& scene, std::optional<double> particle_mm) {
@@ -142,9 +144,12 @@ DerivedQuantities derive(const Scene& scene, std::optional<double> particle_mm) 
   const double bore = scene.drum.diameter - 1.0;
   q.bed_depth = segment_depth(bore, fill_density(scene, q.n) / kBedPacking);
   q.base_compression = q.bed_depth * scene.gravity / scene.force.k_n;
-  const double d_small = std::min(kSmallDiameter, scene.fill.b * kSmallDiameter);
-  q.weight_compression =
-      std::max(q.mass_small, q.mass_big) * scene.gravity / scene.force.k_n / d_small;
+  // The heavier and the smaller of the species the run holds (one alone: that one).
+  const bool small_present = q.n_small > 0 || q.n_big == 0, big_present = q.n_big > 0;
+  const double heavy = std::max(small_present ? q.mass_small : 0.0, big_present ? q.mass_big : 0.0);
+  const double d_small = std::min(small_present ? kSmallDiameter : INFINITY,
+                                  big_present ? scene.fill.b * kSmallDiameter : INFINITY);
+  q.weight_compression = heavy * scene.gravity / scene.force.k_n / d_small;
   if (scene.drum.wall == WallKind::kGrains) {
     const auto w = detail::WallLattice::make(0.5 * scene.drum.diameter, scene.drum.length,
                                              scene.drum.wall_grain_diameter, scene.drum.periodic);

@@ -53,9 +53,30 @@ TEST(DerivedCompression, MatchesItsClosedForms) {
   // smaller diameter b d_s.
   s.fill.b = 0.5;
   EXPECT_NEAR(derive(s).weight_compression, std::pow(d_s, 3) * 5.0 / 1000.0 / (0.5 * d_s), 1e-15);
+  // One species alone: its own weight and diameter (b = 4 with no big grains warned of the
+  // big grains' 40 % once).
+  s.fill.b = 4;
+  s.fill.big_fraction = 0;
+  EXPECT_NEAR(derive(s).weight_compression, std::pow(d_s, 3) * 5.0 / 1000.0 / d_s, 1e-15);
+  EXPECT_FALSE(has_warning(s, "forces.k_n", "heavier grains"));
+  s.fill.big_fraction = 1;
+  EXPECT_NEAR(derive(s).weight_compression, std::pow(4 * d_s, 3) * 5.0 / 1000.0 / (4 * d_s), 1e-12);
+  s.fill.big_fraction.reset();
   s.gravity = 0;
   EXPECT_EQ(derive(s).base_compression, 0);
   EXPECT_EQ(derive(s).weight_compression, 0);
+}
+
+TEST(DerivedTiming, AOneSpeciesFillTimesItsOwnGrains) {
+  // big_fraction = 1: no small grain, so the lightest pair is two big ones, b (d_s - 0.2).
+  Scene s = default_scene();
+  s.fill.big_fraction = 1;
+  EXPECT_NEAR(derive(s).smallest_diameter, 1.8 * (kSmallDiameter - kDiameterSpread), 1e-15);
+  s.fill.big_fraction = 0;
+  s.fill.b = 0.5;  // no "big" (here smaller) grain: the small ones
+  EXPECT_NEAR(derive(s).smallest_diameter, kSmallDiameter - kDiameterSpread, 1e-15);
+  s.fill.big_fraction.reset();
+  EXPECT_NEAR(derive(s).smallest_diameter, 0.5 * (kSmallDiameter - kDiameterSpread), 1e-15);
 }
 
 TEST(SceneWarnings, TheTableIDefaultsWarnOfNothing) {
