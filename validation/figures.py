@@ -1,11 +1,13 @@
 """Pictures for the validation report: grancyl-client's per-run plots and rendered final views,
 and matplotlib overlays (optional: without matplotlib these are skipped)."""
 
+import math
 import os
 import shutil
 import subprocess
 import tempfile
 
+import h5py
 import numpy as np
 
 from outcomes import EARLY_WINDOW, SMOOTH, running_mean
@@ -99,14 +101,23 @@ def final_views(binary, client, run_dir, run_id, images_dir):
         if r.returncode != 0 or not os.path.exists(snap):
             log(f"{run_id}: no final views ({r.stdout.strip()[-300:]})")
             return {}
-        label = f"{run_id} at step {int(cks[-1][5:-3])}" if cks[-1][5:-3].isdigit() else run_id
+        # The one-frame file's clock is the restart's (step 0, revolution 0): the picture gives
+        # the checkpoint's own revolution and step instead (--no-clock).
+        label = run_id
+        try:
+            with h5py.File(ck, "r") as h:
+                rev = float(h["state/phase"][()]) / (2 * math.pi)
+                label = f"{run_id} at rev {rev:.1f} step {int(h['state/step'][()])}"
+        except (OSError, KeyError):
+            pass
         views = {"final-oblique": ["--view", "oblique"],
                  "final-top-big": ["--view", "top", "--species", "big", "--trim-ends", "0.1"],
                  "final-top-small": ["--view", "top", "--species", "small", "--trim-ends", "0.1"]}
         res = {}
         for name, opts in views.items():
             dst = os.path.join(images_dir, f"{run_id}-{name}.png")
-            r = subprocess.run([client, "render", snap, "-o", dst, "--size", "900x340", "--supersample", "1", "--run-id", label] + opts,
+            r = subprocess.run([client, "render", snap, "-o", dst, "--size", "900x340", "--supersample", "1",
+                                "--run-id", label, "--no-clock"] + opts,
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
             if r.returncode == 0 and os.path.exists(dst):
                 res[name] = dst

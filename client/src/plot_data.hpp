@@ -31,6 +31,9 @@ SurfaceProfile average_profiles(const std::vector<SurfaceProfile>& profiles);
 
 // Columns padded with -1 to the longest one (radial profiles vary with the bed depth).
 std::vector<std::vector<double>> padded(const std::vector<std::vector<double>>& columns);
+// How many of the radial profile's bins the radial space-time plot shows: down to the deepest
+// that holds grains (>= 0) in at least a tenth of the columns.
+std::size_t radial_bins_in_use(const std::vector<std::vector<double>>& columns);
 
 // Writes axial_spacetime.png, radial_spacetime.png, segregation.png and (with a surface)
 // surface_profile.png into `dir`; returns the files written. Pictures without data are

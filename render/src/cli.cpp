@@ -224,6 +224,9 @@ void define_render_options(CLI::App& cmd, RenderArgs& a) {
   cmd.add_option("--run-id", a.run_id, "run id in the legend (default: the scene's name)");
   cmd.add_option("--note", a.notes, "an extra legend line (repeatable)");
   cmd.add_flag("--no-legend", a.no_legend, "no legend text");
+  cmd.add_flag("--no-clock", a.no_clock,
+               "no REV/STEP/T legend line, for a frame whose clock is not its run's (a restart "
+               "from a checkpoint starts at 0): say the time with --run-id or --note");
   cmd.add_flag("--no-outline", a.no_outline, "no cylinder outline");
   cmd.add_option("--threads", a.threads, "threads (0: all the OpenMP default allows)")
       ->check(CLI::NonNegativeNumber)
@@ -297,10 +300,16 @@ int run_render(const RenderArgs& a, const std::string& program) {
     o.outline = !a.no_outline;
     o.legend = !a.no_legend;
     o.legend_lines = a.notes;
+    // Which colour is which species, in the picture itself.
+    if (a.colour == "species")
+      o.legend_lines.insert(o.legend_lines.begin(), a.palette == "red-blue"
+                                                        ? "BLUE BIG  RED SMALL"
+                                                        : "SILVER BIG  GOLD SMALL");
     o.threads = a.threads;
 
     FrameStyle style;
     style.run_id = a.run_id.empty() ? run_id_of(reader, a.file) : a.run_id;
+    style.show_time = !a.no_clock;
     if (a.colour != "species") style.scalar = *parse_scalar_field(a.colour);
 
     if (selecting(a)) {

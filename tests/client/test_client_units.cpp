@@ -359,6 +359,17 @@ TEST(ClientPlots, AverageAndPadding) {
   EXPECT_EQ(p[0], (std::vector<double>{0.5, -1, -1}));
 }
 
+TEST(PlotData, TheRadialPlotStopsAtTheBedsDepth) {
+  // 20 samples 3 bins deep, and a loose start whose first sample reaches 6 bins: bins 4-6 hold
+  // grains in 1 of 21 columns (under a tenth), so the plot shows 3.
+  std::vector<std::vector<double>> cols(20, {0.4, 0.5, 0.2, -1, -1, -1});
+  cols.insert(cols.begin(), {0.5, 0.5, 0.5, 0.5, 0.5, 0.5});
+  EXPECT_EQ(gc::radial_bins_in_use(cols), 3u);
+  cols[5][3] = cols[6][3] = 0.1;  // 3 of 21 columns reach bin 4: shown
+  EXPECT_EQ(gc::radial_bins_in_use(cols), 4u);
+  EXPECT_EQ(gc::radial_bins_in_use({{-1, -1}}), 1u);  // nothing: one bin, never none
+}
+
 namespace {
 
 bool decodes_as_png(const fs::path& file, int& width, int& height) {

@@ -51,6 +51,7 @@ struct RenderArgs {
   std::string run_id;              // legend; default: the scene name in the file
   std::vector<std::string> notes;  // extra legend lines
   bool no_legend = false, no_outline = false;
+  bool no_clock = false;  // no "REV STEP T" legend line (a frame whose clock is not its run's)
   int threads = 0;
   bool info = false;  // print the file's summary and frames, render nothing
   bool quiet = false;
