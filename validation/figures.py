@@ -168,18 +168,24 @@ def overlay_plots(data, images_dir, prefix):
         log("matplotlib not available: no overlay plots")
         return {}
     out = {}
+    # Many runs: 20 colours, then the same colours dashed, dotted, ...; the legend beside the
+    # axes (inside it covered the curves and ran off the figure with some 25 runs).
+    colours = plt.cm.tab20(np.linspace(0, 1, 20))
+    styles = ["-", "--", ":", "-."]
     for key, label in (("s_r", "S_r"), ("s_a", "S_a")):
-        fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
-        for run_id, d in data.items():
-            ax.plot(d["revolutions"], d[key], lw=0.8, label=run_id)
+        fig, ax = plt.subplots(figsize=(9, 4.5), dpi=100)
+        for k, (run_id, d) in enumerate(data.items()):
+            ax.plot(d["revolutions"], d[key], lw=0.8, label=run_id, color=colours[k % 20],
+                    ls=styles[(k // 20) % len(styles)])
         ax.axhline(0, color="k", lw=0.5)
         ax.set_xlabel("revolutions n_R")
         ax.set_ylabel(label)
-        ax.legend(fontsize=8)
+        ax.set_xlim(left=0)
+        ax.legend(fontsize=7, ncol=1 + len(data) // 16, loc="upper left", bbox_to_anchor=(1.01, 1),
+                  borderaxespad=0)
         ax.set_title(f"{label}(t), all validation runs")
-        fig.tight_layout()
         path = os.path.join(images_dir, f"{prefix}{key}.png")
-        fig.savefig(path)
+        fig.savefig(path, bbox_inches="tight")
         plt.close(fig)
         out[key] = path
     return out
@@ -194,9 +200,9 @@ def early_plot(data, images_dir):
     panels = [(title, ids) for title, ids in panels if ids]
     if not panels:
         return None
-    cols = 2
+    cols = min(2, len(panels))  # one panel alone fills the figure
     rows = (len(panels) + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(10, 2.8 * rows), dpi=100, sharex=True, squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(5 * cols + 1, 2.8 * rows + 0.6), dpi=100, sharex=True, squeeze=False)
     for ax, (title, ids) in zip(axes.flat, panels):
         for rid in ids:
             t, s_r = data[rid]["revolutions"], data[rid]["s_r"]
