@@ -215,7 +215,7 @@ void define_render_options(CLI::App& cmd, RenderArgs& a) {
       ->capture_default_str();
   cmd.add_option("--palette", a.palette,
                  "species colours: paper (gold small, silver big) or "
-                 "red-blue (red small, blue big)")
+                 "red-blue (red big, blue small, as in the plots)")
       ->check(CLI::IsMember({"paper", "red-blue"}))
       ->capture_default_str();
   cmd.add_option("--range", a.range,
@@ -303,7 +303,7 @@ int run_render(const RenderArgs& a, const std::string& program) {
     // Which colour is which species, in the picture itself.
     if (a.colour == "species")
       o.legend_lines.insert(o.legend_lines.begin(), a.palette == "red-blue"
-                                                        ? "BLUE BIG  RED SMALL"
+                                                        ? "RED BIG  BLUE SMALL"
                                                         : "SILVER BIG  GOLD SMALL");
     o.threads = a.threads;
 

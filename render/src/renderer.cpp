@@ -163,8 +163,8 @@ std::optional<View> parse_view(std::string_view name) {
 
 std::array<Rgb, 2> palette_colours(Palette p) {
   switch (p) {
-    case Palette::kRedBlue:
-      return {Rgb{206, 48, 40}, Rgb{52, 100, 222}};
+    case Palette::kRedBlue:  // as the plots: red big(-rich), blue small(-rich)
+      return {Rgb{52, 100, 222}, Rgb{206, 48, 40}};
     case Palette::kPaper:
       break;
   }

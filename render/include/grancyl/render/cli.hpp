@@ -46,7 +46,7 @@ struct RenderArgs {
   std::filesystem::path save_ids;  // write the selected ids here
   // Colours and legend.
   std::string colour = "species";  // species | speed | vz | z0
-  std::string palette = "paper";   // paper (gold small, silver big) | red-blue
+  std::string palette = "paper";   // paper (gold small, silver big) | red-blue (red big)
   std::string range;               // scalar range "min:max"
   std::string run_id;              // legend; default: the scene name in the file
   std::vector<std::string> notes;  // extra legend lines
