@@ -36,13 +36,20 @@ def find_client(build):
 
 
 def client_plots(client, ts_file, run_id, images_dir):
-    """grancyl-client plot --file: copies its PNGs as images_dir/<run>-<name>.png."""
+    """grancyl-client plot --file: copies its PNGs as images_dir/<run>-<name>.png. With the
+    run's snapshots.h5 beside it, the surface profile of its last 10 frames too (Fig. 15)."""
     if not client:
         return {}
     tmp = tempfile.mkdtemp(prefix="grancyl-plot-")
     try:
-        r = subprocess.run([client, "plot", "--file", ts_file, "--out", tmp],
+        snaps = os.path.join(os.path.dirname(ts_file), "snapshots.h5")
+        extra = ["--snapshot", snaps] if os.path.exists(snaps) else []
+        r = subprocess.run([client, "plot", "--file", ts_file, "--out", tmp] + extra,
                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
+        if r.returncode != 0 and extra:  # the snapshots unreadable: the time series' plots alone
+            log(f"{run_id}: no surface profile ({r.stdout.strip()[-200:]})")
+            r = subprocess.run([client, "plot", "--file", ts_file, "--out", tmp],
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
         if r.returncode != 0:
             log(f"grancyl-client plot failed for {run_id} ({r.returncode}): {r.stdout.strip()}")
             return {}
