@@ -9,6 +9,7 @@ import os
 import h5py
 import numpy as np
 
+from paper_text import LATE_BANDS, LATE_BANDS_TEXT, LONG_ENOUGH, LONG_ENOUGH_PCT  # noqa: F401
 from runs import paper_bands
 
 
@@ -77,17 +78,7 @@ BAND_SETTLED_FRACTION = 0.5  # the paper's rule (run B): no pattern change "duri
 
 SA_DRIFT = 0.05  # settled bands: S_a steady within this over the latter half of the held count
 BAND_MIN_REVS = 200.0  # the paper's bands take hundreds of revolutions to form
-# Runs whose bands the paper says came only "eventually", with no time given: B ("the initial
-# 17 bands are eventually reduced to 11"), C ("this run eventually develops axial
-# segregation"), E and J ("the run pairs are E and J that eventually produce 6 and 3 bands"), R
-# ("eventually three axial bands") and S ("eventually two weakly developed axial bands appear
-# (the outcome of this long run is less clear than usual since a final state had yet to
-# develop)"). A settled count, none included, is compared with theirs only at LONG_ENOUGH of the
-# paper's run length: R held 5 bands for 330 revolutions before they merged into its 3.
-LATE_BANDS = frozenset({"B", "C", "E", "J", "R", "S"})
-LONG_ENOUGH = 0.9  # fraction of the paper's revolutions at which outcomes are compared as final
-LONG_ENOUGH_PCT = round(100 * LONG_ENOUGH)  # for the report
-LATE_BANDS_TEXT = ", ".join(sorted(LATE_BANDS))  # for the report
+# LATE_BANDS, LONG_ENOUGH: paper_text.py (the runs whose bands came only "eventually").
 
 
 EARLY_MIN_REVS = 10.0  # the paper's early peaks come "after some 10-20 revolutions"

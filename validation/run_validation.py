@@ -111,6 +111,8 @@ def main(argv=None):
             if not refresh_notes(report, f.read()):
                 log(f"{report} has no notes markers: regenerate it from the run directories instead")
                 return 1
+        if os.path.abspath(report) != DEFAULT_REPORT:
+            return 0  # the standing and today's rules belong to the main report alone
         # The standing applies today's rules, so the report states them.
         log(f"rules {'refreshed' if refresh_rules(report) else 'already current'}: {report}")
         try:
@@ -263,7 +265,11 @@ def main(argv=None):
         repeat_table(data, groups[0], {}, step=0.1, half=0.05)
     write_report(args.report, results, table, args.images, overlays, args, notes_text, repeats)
     if os.path.abspath(args.report) == DEFAULT_REPORT:
-        refresh_standing(args.report)  # the main report carries every run's newest row
+        try:
+            refresh_standing(args.report)  # the main report carries every run's newest row
+        except ReportError as err:
+            log(f"standing not refreshed: {err}")
+            failed.append("standing")
 
     ok = not failed and len(results) == len(plan)
     if args.tiny:

@@ -20,7 +20,7 @@ import os
 import re
 import sys
 
-from outcomes import LATE_BANDS, LATE_BANDS_TEXT, LONG_ENOUGH, LONG_ENOUGH_PCT
+from paper_text import LATE_BANDS, LATE_BANDS_TEXT, LONG_ENOUGH, LONG_ENOUGH_PCT
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DOCS = os.path.join(REPO, "docs")
@@ -122,9 +122,9 @@ def standing(paths, tiny_ok=False):
     best = {}
     for path in paths:
         for row in read_report(path, tiny_ok) or []:
-            old = best.get(row["run"])
+            old = best.get(row["id"])
             if old is None or (row["simulated"], row["generated"]) > (old["simulated"], old["generated"]):
-                best[row["run"]] = row
+                best[row["id"]] = row
     # Table I's runs in order, each followed by its variants.
     return sorted((under_todays_rules(r) for r in best.values()),
                   key=lambda r: (r["ref"], r["id"] != r["ref"], r["id"]))
@@ -141,10 +141,12 @@ def standing_section(rows, main_report=MAIN_REPORT):
          "The outcome table below (Outcomes) was generated from the run directories of its own "
          "date. Runs that later sittings continued, or added, are reported elsewhere; this "
          "table takes each run's row from the report that simulated it furthest (the newer one "
-         "on a tie), so it holds every run's newest verdict, under today's rules (How outcomes were "
-         "classified, at the end): a row of an older report that agreed on bands the paper says "
-         f"came only \"eventually\" ({LATE_BANDS_TEXT}) before {LONG_ENOUGH_PCT:g} % of its "
-         "revolutions is shown as open on bands, its old verdict beside it. "
+         "on a tie), so it holds every run's newest verdict. Each row keeps its report's verdict, "
+         "classified by the rules of that report's date, except for today's rule on bands the "
+         f"paper says came only \"eventually\" ({LATE_BANDS_TEXT}): a row that agreed on them "
+         f"before {LONG_ENOUGH_PCT:g} % of the paper's revolutions is shown as open on bands, its "
+         "old verdict beside it (the outcome table below, of 2026-12-13, still says \"agrees\" "
+         "for E). How outcomes were classified, at the end, gives today's rules. "
          "`validation/standing.py` makes it from the reports' text; `run_validation.py "
          "--refresh-notes` brings it up to date.\n",
          "| run | revolutions (simulated / paper) | wall time | radial: grancyl | radial: paper "

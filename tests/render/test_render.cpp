@@ -426,4 +426,8 @@ TEST(ColourMap, EndsAndNames) {
   EXPECT_EQ(gr::parse_view("slice"), gr::View::kSlice);
   EXPECT_FALSE(gr::parse_view("sideways"));
   EXPECT_EQ(gr::parse_palette("red-blue"), gr::Palette::kRedBlue);
+  // Red big, blue small, as the space-time and surface plots colour them (species 1 is big).
+  const auto rb = gr::palette_colours(gr::Palette::kRedBlue);
+  EXPECT_GT(rb[1].r, rb[1].b);
+  EXPECT_GT(rb[0].b, rb[0].r);
 }

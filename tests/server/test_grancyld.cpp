@@ -998,17 +998,16 @@ TEST_F(GrancyldTest, AWaitThatRunsOutOfTimeSaysSo) {
   EXPECT_EQ(wait_for("slow", {v1::RUN_STATE_PAUSED}).state(), v1::RUN_STATE_PAUSED);
 }
 
-// A steer made after the newest checkpoint outlives a crash: the restarted run turns at the
-// steered Omega, not at the one the checkpoint holds (which an earlier steer had set), and a
-// steer the checkpoint already holds is not applied (nor logged) again.
 // The default --data-dir is relative (grancyl-data): the artifact names in events and RunInfo
 // must still be the run directory's own ("checkpoints/ckpt-...h5"), which FetchArtifact takes.
 // They once carried the data directory's path ("data/runs/ID/checkpoints/...").
 TEST_F(GrancyldTest, ARelativeDataDirectoryStillGivesArtifactNames) {
   // Under the test's working directory, as a user's "grancyl-data" is (a path up through ".."
   // happened to give the right names); the daemon runs in this process's directory.
-  const std::filesystem::path rel = "grancyld-relative-" + std::to_string(::getpid());
-  std::filesystem::remove_all(rel);
+  // The daemon's port file and log go beside the data directory, so inside `top` too.
+  const std::filesystem::path top = "grancyld-relative-" + std::to_string(::getpid());
+  const std::filesystem::path rel = top / "data";
+  std::filesystem::remove_all(top);
   struct Cleanup {  // the daemon stops before its directory goes
     std::filesystem::path dir;
     std::unique_ptr<grancyl::test::Daemon>& daemon;
@@ -1017,7 +1016,7 @@ TEST_F(GrancyldTest, ARelativeDataDirectoryStillGivesArtifactNames) {
       std::error_code ec;
       std::filesystem::remove_all(dir, ec);
     }
-  } cleanup{rel, daemon_};
+  } cleanup{top, daemon_};
   daemon_ = std::make_unique<grancyl::test::Daemon>(
       rel, std::vector<std::string>{"--max-concurrent-runs", "1", "--threads-per-run", "1"});
   stub_ = v1::Grancyl::NewStub(daemon_->channel());
@@ -1043,6 +1042,9 @@ TEST_F(GrancyldTest, ARelativeDataDirectoryStillGivesArtifactNames) {
   EXPECT_TRUE(listed) << info.latest_checkpoint() << " is not among the run's artifacts";
 }
 
+// A steer made after the newest checkpoint outlives a crash: the restarted run turns at the
+// steered Omega, not at the one the checkpoint holds (which an earlier steer had set), and a
+// steer the checkpoint already holds is not applied (nor logged) again.
 TEST_F(GrancyldTest, ASteerAfterTheLastCheckpointSurvivesACrash) {
   const std::vector<std::string> args = {"--max-concurrent-runs", "1", "--threads-per-run", "1"};
   start_daemon(args);
