@@ -91,9 +91,13 @@ double smallest_diameter(const Scene& scene) {
     if (std::isfinite(d)) return d;
   }
   // A generated fill: the smaller species it holds (b < 1 makes the "big" one smaller; a fill of
-  // one species has only that one) at the bottom of its size range.
+  // one species has only that one) at the bottom of its size range. The species are counted as
+  // the lattice fill counts them (round(f N) big); from a file, by the fraction alone.
   const double f = big_number_fraction(scene.fill), b = scene.fill.b;
-  const double scale = f <= 0 ? 1.0 : f >= 1 ? b : std::min(1.0, b);
+  const std::int64_t n = resolved_particle_count(scene);
+  const bool big = n > 0 ? std::llround(f * static_cast<double>(n)) > 0 : f > 0;
+  const bool small = n > 0 ? std::llround(f * static_cast<double>(n)) < n : f < 1;
+  const double scale = !big ? 1.0 : !small ? b : std::min(1.0, b);
   return scale * (kSmallDiameter - kDiameterSpread);
 }
 

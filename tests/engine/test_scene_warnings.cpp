@@ -77,6 +77,9 @@ TEST(DerivedTiming, AOneSpeciesFillTimesItsOwnGrains) {
   EXPECT_NEAR(derive(s).smallest_diameter, kSmallDiameter - kDiameterSpread, 1e-15);
   s.fill.big_fraction.reset();
   EXPECT_NEAR(derive(s).smallest_diameter, 0.5 * (kSmallDiameter - kDiameterSpread), 1e-15);
+  s.fill.big_fraction = 0.001;  // 0.1 of 100 grains rounds to none
+  s.fill.n = 100;
+  EXPECT_NEAR(derive(s).smallest_diameter, kSmallDiameter - kDiameterSpread, 1e-15);
 }
 
 TEST(SceneWarnings, TheTableIDefaultsWarnOfNothing) {
