@@ -13,6 +13,7 @@ from figures import pyplot
 from outcomes import (BAND_HOLD_REVS, EARLY_AT, EARLY_RISE_PCT, EARLY_WINDOW, SETTLE, SLIDING,
                       TRANSIENT_REVS, WALL_LAYER, classify_bands, differs_from_e)
 from runs import RADIAL_NAMES, REPO, log
+from standing import write_marked_section
 
 
 PAPER_PSPS = 47000 * 23000 / 3600  # the paper's quoted speed: 23,000 steps/h for 47,000 particles
@@ -220,22 +221,13 @@ def refresh_notes(path, notes_text):
 def refresh_rules(path):
     """Replace the rules section of an existing report by today's HOW_CLASSIFIED (a report
     without the markers: from its heading to the end). True when the file changed."""
-    with open(path) as f:
-        rep = f.read()
     section = RULES_BEGIN + "\n" + HOW_CLASSIFIED.format(**vars(outcomes)) + "\n" + RULES_END + "\n"
-    b, e = rep.find(RULES_BEGIN), rep.find(RULES_END)
-    if b >= 0 and e > b:
-        new = rep[:b] + section + rep[e + len(RULES_END):].lstrip("\n")
-    else:
+
+    def from_heading(rep):
         at = rep.find("\n## How outcomes were classified")
-        if at < 0:
-            return False
-        new = rep[:at + 1] + section
-    if new == rep:
-        return False
-    with open(path, "w") as f:
-        f.write(new)
-    return True
+        return rep[:at + 1] + section if at >= 0 else None
+
+    return write_marked_section(path, RULES_BEGIN, RULES_END, section, from_heading)
 
 
 def edge_mark(rad, revs):

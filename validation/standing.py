@@ -172,27 +172,35 @@ def standing_section(rows, main_report=MAIN_REPORT):
     return "\n".join(L) + "\n"
 
 
+def write_marked_section(path, begin, end, section, place):
+    """Replace what lies between the markers begin and end in the file at path by section
+    (which carries the markers itself); a file without them gets place(text), the new text, or
+    is left alone when that is None. True when the file changed."""
+    with open(path) as f:
+        rep = f.read()
+    b, e = rep.find(begin), rep.find(end)
+    new = rep[:b] + section + rep[e + len(end):].lstrip("\n") if b >= 0 and e > b else place(rep)
+    if new is None or new == rep:
+        return False
+    with open(path, "w") as f:
+        f.write(new)
+    return True
+
+
 def refresh_standing(main_report=MAIN_REPORT, paths=None, tiny_ok=False):
     """Write the standing of paths (default: every validation*.md beside main_report) into
     main_report, before its outcome table the first time. Returns True when the file changed."""
     rows = standing(report_paths(os.path.dirname(os.path.abspath(main_report))) if paths is None
                     else paths, tiny_ok)
     section = standing_section(rows, main_report)
-    with open(main_report) as f:
-        rep = f.read()
-    b, e = rep.find(STANDING_BEGIN), rep.find(STANDING_END)
-    if b >= 0 and e > b:
-        new = rep[:b] + section + rep[e + len(STANDING_END):].lstrip("\n")
-    else:
+
+    def before_outcomes(rep):
         at = rep.find("## Outcomes")
         if at < 0:
             raise ReportError(f"{main_report}: no '## Outcomes' section to put the standing before")
-        new = rep[:at] + section + "\n" + rep[at:]
-    if new == rep:
-        return False
-    with open(main_report, "w") as f:
-        f.write(new)
-    return True
+        return rep[:at] + section + "\n" + rep[at:]
+
+    return write_marked_section(main_report, STANDING_BEGIN, STANDING_END, section, before_outcomes)
 
 
 def current_section(main_report=MAIN_REPORT):
