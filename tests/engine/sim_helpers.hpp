@@ -12,6 +12,17 @@
 
 namespace grancyl::testing {
 
+// D = 14, L = 12, N = 600 on one thread: a lattice fill too dense for full-size grains, so it
+// starts them small and grows them (docs/model.md).
+inline Scene growing_drum() {
+  Scene s = default_scene();
+  s.drum.diameter = 14;
+  s.drum.length = 12;
+  s.fill.n = 600;
+  s.threads = 1;
+  return s;
+}
+
 // A drum with explicit particles, gravity and rotation off unless set.
 inline Scene particle_scene(std::vector<ParticleSpec> particles, double D = 30, double L = 30) {
   Scene s = default_scene();

@@ -13,6 +13,7 @@
 #include "grancyl/io/timeseries.hpp"
 #include "grancyl/run/initial_file.hpp"
 #include "grancyl/run/run_driver.hpp"
+#include "sim_helpers.hpp"
 
 using namespace grancyl;
 namespace fs = std::filesystem;
@@ -434,10 +435,8 @@ TEST(RunDriver, AFrameTakenWhileTheGrainsGrowShowsTheirGrownDiameters) {
   // step-0 frame must show the diameters contacts act at, so that a reader sees no overlap.
   // With the full diameters it showed pairs overlapping by up to 13 % of their diameter.
   const auto dir = fresh_dir("growing");
-  Scene s = tiny();
-  s.drum.diameter = 14;
-  s.drum.length = 12;
-  s.fill.n = 600;
+  Scene s = grancyl::testing::growing_drum();
+  s.drum.omega = 0.5;  // as tiny()'s
   s.revolutions = 0.01;
   s.output.sample_interval = 0.01;
   s.output.snapshot_every = 1;

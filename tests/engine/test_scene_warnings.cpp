@@ -10,6 +10,7 @@
 #include "grancyl/fill.hpp"
 #include "grancyl/scene_warnings.hpp"
 #include "grancyl/simulation.hpp"
+#include "sim_helpers.hpp"
 
 using namespace grancyl;
 
@@ -253,12 +254,8 @@ TEST(DerivedTiming, StrongNormalDampingIsResolvedToo) {
 TEST(SceneWarnings, ABlowUpFromStrongDampingNamesTheDamping) {
   // gamma_n = 200 at dt = 0.005: damping step 2.55 for the lightest pair, past leapfrog's
   // limit of 2, so colliding grains gain speed from the damping and the bed blows up.
-  Scene s = default_scene();
-  s.drum.diameter = 14;
-  s.drum.length = 12;
-  s.fill.n = 600;
+  Scene s = grancyl::testing::growing_drum();
   s.force.gamma_n = 200;
-  s.threads = 1;
   Simulation sim(s);
   try {
     sim.run(2000);
