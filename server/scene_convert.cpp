@@ -256,15 +256,6 @@ Scene scene_from_request(const v1::SubmitRunRequest& req, const std::filesystem:
                       ": allowed range [D / " + std::to_string(kMaxProfileBins) +
                       ", D / 2] (at most " + std::to_string(kMaxProfileBins) +
                       " radial bins on this server)");
-  // The number of steps must be representable (revolutions up to 1e308 pass the scene checks).
-  {
-    const double steps =
-        scene.revolutions * 2 * std::numbers::pi / (std::abs(scene.drum.omega) * scene.dt);
-    if (!(steps < 4.0e18))
-      throw invalid("revolutions",
-                    "revolutions = " + format_number(scene.revolutions) +
-                        ": the run would take more than 4e18 steps at this omega and dt");
-  }
   // A file to start from must be an artifact of a run on this server.
   if (!scene.fill.from_file.empty()) {
     const std::string ref = scene.fill.from_file;

@@ -4,6 +4,7 @@
 
 #include "grancyl/io/checkpoint.hpp"
 #include "grancyl/io/h5md.hpp"
+#include "grancyl/scene_file.hpp"
 
 namespace grancyl {
 
@@ -16,6 +17,23 @@ bool looks_like_checkpoint(const std::filesystem::path& file) {
   } catch (const std::exception&) {
     return false;
   }
+}
+
+// The file's grains must fit this scene's drum as a [[particles]] list must (inside the wall
+// and the caps, no pair overlapping into a blow-up): a file from a larger drum otherwise failed
+// at step 0 as "left the drum", with a hint about dt.
+Scene checked(Scene out, const std::filesystem::path& file) {
+  try {
+    Scene as_list = out;  // as the [[particles]] list it has become
+    as_list.fill.from_file.clear();
+    validate_scene(as_list);
+  } catch (const SceneError& e) {
+    throw SceneError("fill.from_file", "fill.from_file = \"" + file.string() +
+                                           "\": its grains do not fit this scene (particles[i] "
+                                           "is the file's row i): " +
+                                           e.what());
+  }
+  return out;
 }
 
 }  // namespace
@@ -40,7 +58,7 @@ Scene scene_with_particles_from_file(const Scene& scene) {
       q.species = static_cast<Species>(p.species[i]);
       out.fill.particles.push_back(q);
     }
-    return out;
+    return checked(std::move(out), file);
   }
   io::H5mdReader reader(file);
   if (reader.info().frames == 0)
@@ -57,7 +75,7 @@ Scene scene_with_particles_from_file(const Scene& scene) {
     q.species = static_cast<Species>(f.species[i]);
     out.fill.particles.push_back(q);
   }
-  return out;
+  return checked(std::move(out), file);
 }
 
 }  // namespace grancyl

@@ -26,7 +26,9 @@ OutputSizes estimate_output_sizes(const Scene& scene, std::int64_t n) {
       std::ceil(scene.revolutions * 2 * std::numbers::pi / std::abs(scene.drum.omega * scene.dt));
   const double samples = 1 + std::min(intervals, steps);
   o.samples = static_cast<std::int64_t>(std::min(samples, 9e18));
-  if (out.snapshot_every > 0) o.snapshot_frames = o.samples / out.snapshot_every;
+  // Frames at samples 0, k, 2k, ...: ceil(samples / k).
+  if (out.snapshot_every > 0)
+    o.snapshot_frames = (o.samples + out.snapshot_every - 1) / out.snapshot_every;
   const double grains = static_cast<double>(std::max<std::int64_t>(n, 0));
   const auto rows = static_cast<double>(o.samples), frames = static_cast<double>(o.snapshot_frames);
   // Per row: step (int64), six doubles (time, revolutions, S_a, S_r, kinetic energy,

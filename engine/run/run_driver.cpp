@@ -128,8 +128,12 @@ void RunDriver::Impl::open_outputs() {
     sample_count =
         static_cast<std::int64_t>(std::floor(sim->revolutions() * kTwoPi / sample_phase)) + 1;
   }
+  io::ProfileGeometry geometry;  // slices of L / n (axial_slice_count), bins of radial_bin
+  geometry.drum_length = scene.drum.length;
+  geometry.slice_width = scene.drum.length / slices;
+  geometry.bin_depth = scene.output.radial_bin;
   series = std::make_unique<io::TimeSeriesWriter>(dir / "timeseries.h5", slices,
-                                                  radial_bin_count(scene), resume_step);
+                                                  radial_bin_count(scene), resume_step, geometry);
   if (!series->recovery_note().empty()) emit(EventKind::kWarning, series->recovery_note());
   if (scene.output.snapshot_every > 0) {
     io::H5mdOptions opt;
@@ -174,8 +178,10 @@ void RunDriver::Impl::take_sample() {
   series->append(s);
   auto f = std::make_shared<Frame>(
       io::make_frame(p, s.step, s.time, s.revolutions, sim->diameter_scale()));
-  ++sample_count;
-  if (snapshots && sample_count % scene.output.snapshot_every == 0) {
+  // Frames at samples 0, k, 2k, ... (k = snapshot_every): the start, then every k-th sample, so
+  // that a run whose length is a multiple of k samples ends on a frame too.
+  const std::int64_t index = sample_count++;
+  if (snapshots && index % scene.output.snapshot_every == 0) {
     snapshots->write(*f);
     emit(EventKind::kSnapshot, (dir / "snapshots.h5").string());
   }

@@ -107,6 +107,26 @@ std::string did_you_mean(std::string_view key, KeyList allowed) {
   return best.empty() ? std::string() : " (did you mean \"" + std::string(best) + "\"?)";
 }
 
+// A key written in the wrong table ("omega" at the top level, "dt" in [drum]) is named with
+// the table it belongs in; `path` is the table it was found in ("" for the top level).
+std::string belongs_elsewhere(std::string_view key, std::string_view path) {
+  struct Table {
+    std::string_view name;
+    KeyList keys;
+  };
+  const Table tables[] = {
+      {"", kTopKeys},         {"drum", kDrumKeys},           {"fill", kFillKeys},
+      {"forces", kForceKeys}, {"neighbour", kNeighbourKeys}, {"output", kOutputKeys}};
+  for (const Table& t : tables) {
+    if (t.name == path || std::find(t.keys.begin(), t.keys.end(), key) == t.keys.end()) continue;
+    if (t.name.empty())
+      return " (it belongs at the top level, before any [table]: " + std::string(key) + ")";
+    return " (it belongs in [" + std::string(t.name) + "]: " + std::string(t.name) + "." +
+           std::string(key) + ")";
+  }
+  return {};
+}
+
 std::string_view type_name(const toml::node& n) {
   switch (n.type()) {
     case toml::node_type::string:
@@ -162,11 +182,17 @@ double node_to_real(const std::string& key, const toml::node& n) {
 std::array<double, 3> node_to_vec3(const std::string& key, const toml::node& n) {
   constexpr std::string_view kWant = "an array of 3 numbers [x, y, z]";
   const auto* arr = n.as_array();
-  if (arr == nullptr || arr->size() != 3) wrong_type(key, n, kWant);
+  if (arr == nullptr) wrong_type(key, n, kWant);
+  if (arr->size() != 3)
+    reject(key, show(n),
+           "must be " + std::string(kWant) + ", not an array of " + std::to_string(arr->size()));
   std::array<double, 3> out{};
   for (std::size_t i = 0; i < 3; ++i) {
     const std::optional<double> v = as_number(*arr->get(i));
-    if (!v) wrong_type(key, n, kWant);
+    if (!v)
+      reject(key, show(n),
+             "must be " + std::string(kWant) + "; component " + std::to_string(i + 1) + " is " +
+                 std::string(type_name(*arr->get(i))));
     if (!std::isfinite(*v)) reject(key, show(n), "components must be finite numbers");
     out[i] = *v;
   }
@@ -189,8 +215,10 @@ class TableReader {
     for (const auto& [k, node] : table_) {
       const std::string_view name = k.str();
       if (std::find(allowed.begin(), allowed.end(), name) != allowed.end()) continue;
-      reject_key(key(name), "unknown key" + did_you_mean(name, allowed) + "; allowed keys " +
-                                label_ + ": " + join(allowed));
+      std::string hint = belongs_elsewhere(name, path_);
+      if (hint.empty()) hint = did_you_mean(name, allowed);
+      reject_key(key(name),
+                 "unknown key" + hint + "; allowed keys " + label_ + ": " + join(allowed));
     }
   }
 

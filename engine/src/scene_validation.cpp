@@ -8,10 +8,13 @@
 #include <limits>
 #include <numbers>
 #include <string>
+#include <unordered_map>
+#include <vector>
 
 #include "grancyl/fill.hpp"
 #include "grancyl/observables.hpp"
 #include "grancyl/scene_file.hpp"
+#include "grancyl/scene_warnings.hpp"
 #include "neighbour_list.hpp"
 #include "scene_text.hpp"
 
@@ -121,17 +124,29 @@ void validate_grid_size(const Scene& s) {
   };
   // Name the longer dimension, unless no length would fit this diameter.
   const double min_layers = d.periodic ? 2 * detail::NeighbourList::kReach + 2 : 1;
+  // The smallest diameter the drum checks allow (validate_drum): below it no D fits.
+  const double d_least = 2 * max_diameter(s.fill) + 1;
+  const auto l_max_at = [&](double diameter) {
+    const double a = std::ceil(diameter / cell);
+    return largest(std::floor(detail::kMaxGridCells / (a * a)) * cell,
+                   [&](double v) { return detail::grid_fits(diameter, v, d.periodic, cutoff); });
+  };
   if (layers < min_layers || d.diameter > d.length) {
     const double d_max =
         largest(std::floor(std::sqrt(detail::kMaxGridCells / along)) * cell,
                 [&](double v) { return detail::grid_fits(v, d.length, d.periodic, cutoff); });
-    reject("drum.diameter", format_number(d.diameter),
-           "with drum.length = " + format_number(d.length) + " " + why +
-               "; allowed range for this length: at most " + format_number(d_max));
+    if (d_max > d_least)
+      reject("drum.diameter", format_number(d.diameter),
+             "with drum.length = " + format_number(d.length) + " " + why +
+                 "; allowed range for this length: at most " + format_number(d_max));
+    // No allowed diameter fits this length: the length must shrink.
+    reject("drum.length", format_number(d.length),
+           "with drum.diameter = " + format_number(d.diameter) + " " + why +
+               "; no drum.diameter fits this length: at the smallest diameter, " +
+               format_approx(d_least) + ", drum.length may be at most " +
+               format_approx(l_max_at(d_least)));
   }
-  const double l_max = largest(layers * cell, [&](double v) {
-    return detail::grid_fits(d.diameter, v, d.periodic, cutoff);
-  });
+  const double l_max = l_max_at(d.diameter);
   reject("drum.length", format_number(d.length),
          "with drum.diameter = " + format_number(d.diameter) + " " + why +
              "; allowed range for this diameter: at most " + format_number(l_max));
@@ -263,6 +278,15 @@ void validate_particle(const Scene& s, const ParticleSpec& p, std::size_t i) {
   if (!vec_ok(p.v)) reject(path + ".v", format_vec3(p.v), "components must be finite numbers");
   if (!vec_ok(p.w)) reject(path + ".w", format_vec3(p.w), "components must be finite numbers");
   check_real(path + ".diameter", p.diameter, kPositive);
+  // A grain wider than the drum fits nowhere: name its diameter, not its position.
+  if (!(p.diameter < s.drum.diameter))
+    reject(path + ".diameter", format_number(p.diameter),
+           "allowed range (0, " + format_number(s.drum.diameter) +
+               ") (below D = drum.diameter, or it fits nowhere in the drum)");
+  if (!s.drum.periodic && !(p.diameter < s.drum.length))
+    reject(path + ".diameter", format_number(p.diameter),
+           "allowed range (0, " + format_number(s.drum.length) +
+               ") (below L = drum.length, or it fits nowhere between the end caps)");
   if (p.species != kSmall && p.species != kBig)
     reject(path + ".species", std::to_string(int(p.species)), "must be \"small\" or \"big\"");
 
@@ -281,6 +305,58 @@ void validate_particle(const Scene& s, const ParticleSpec& p, std::size_t i) {
                format_approx(z_hi) + ")");
 }
 
+// Pairs that overlap by kBlowUpOverlap of their contact diameter or more: the run would abort
+// as a blow-up at its first step. Cells of the largest diameter, so that a pair in contact is
+// in the same or a neighbouring cell; z by minimum image in a periodic drum.
+void validate_particle_overlaps(const Scene& s) {
+  const auto& list = s.fill.particles;
+  if (list.size() < 2) return;
+  double d_max = 0;
+  for (const ParticleSpec& p : list) d_max = std::max(d_max, p.diameter);
+  const double L = s.drum.length;
+  const auto cell_of = [&](double v) { return static_cast<std::int64_t>(std::floor(v / d_max)); };
+  // A periodic drum is at least 3 (d_max + skin) long (validate_drum), so nz >= 3 there and
+  // the three z neighbours are distinct cells.
+  const std::int64_t nz = s.drum.periodic ? std::max<std::int64_t>(1, cell_of(L)) : 0;
+  const auto wrap_z = [&](std::int64_t k) { return nz > 0 ? ((k % nz) + nz) % nz : k; };
+  const auto key = [](std::int64_t x, std::int64_t y, std::int64_t z) {
+    return (x & 0x1fffff) | ((y & 0x1fffff) << 21) | ((z & 0x1fffff) << 42);
+  };
+  const auto z_cell = [&](double z) {
+    return nz > 0 ? std::min(nz - 1, cell_of(z - L * std::floor(z / L))) : cell_of(z);
+  };
+  std::unordered_map<std::int64_t, std::vector<std::size_t>> cells;
+  for (std::size_t i = 0; i < list.size(); ++i)
+    cells[key(cell_of(list[i].r[0]), cell_of(list[i].r[1]), z_cell(list[i].r[2]))].push_back(i);
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const ParticleSpec& a = list[i];
+    const std::int64_t cx = cell_of(a.r[0]), cy = cell_of(a.r[1]), cz = z_cell(a.r[2]);
+    for (std::int64_t dx = -1; dx <= 1; ++dx)
+      for (std::int64_t dy = -1; dy <= 1; ++dy)
+        for (std::int64_t dz = -1; dz <= 1; ++dz) {
+          const auto it = cells.find(key(cx + dx, cy + dy, wrap_z(cz + dz)));
+          if (it == cells.end()) continue;
+          for (std::size_t j : it->second) {
+            if (j <= i) continue;
+            const ParticleSpec& b = list[j];
+            double ddz = a.r[2] - b.r[2];
+            if (s.drum.periodic) ddz -= L * std::nearbyint(ddz / L);
+            const double dist =
+                std::sqrt(std::pow(a.r[0] - b.r[0], 2) + std::pow(a.r[1] - b.r[1], 2) + ddz * ddz);
+            const double contact = 0.5 * (a.diameter + b.diameter);
+            if (contact - dist >= kBlowUpOverlap * contact)
+              reject_key("particles[" + std::to_string(j) + "].r",
+                         format_vec3(b.r) + " overlaps particles[" + std::to_string(i) + "] at " +
+                             format_vec3(a.r) + " by " +
+                             format_approx(100 * (contact - dist) / contact) +
+                             "% of their contact diameter; allowed: less than " +
+                             format_approx(100 * kBlowUpOverlap) +
+                             "% (deeper is a blow-up at the first step)");
+          }
+        }
+  }
+}
+
 void validate_particles(const Scene& s) {
   const auto& list = s.fill.particles;
   if (list.size() > static_cast<std::size_t>(kMaxParticles))
@@ -296,6 +372,7 @@ void validate_particles(const Scene& s) {
     reject_key("particles", "the particles cannot fit: their volume " + format_approx(solid) +
                                 " exceeds 0.62 of the effective drum volume (" +
                                 format_approx(capacity) + ")");
+  validate_particle_overlaps(s);
 }
 
 void validate_pair_matrix(const std::string& prefix, const std::array<std::array<double, 2>, 2>& m,
@@ -324,6 +401,26 @@ void validate_forces(const ForceParams& f) {
   check_real("forces.mu_wall_big", f.mu_wall[kBig], kFrictionRange);
 }
 
+// The step count 2 pi n_R / (|Omega| dt) must fit the int64 step counter with room to spare.
+// A plausible run length with a vanishing Omega is Omega's fault; otherwise the length's.
+void validate_step_count(const Scene& s) {
+  constexpr double kMaxSteps = 4e18;
+  constexpr double kPlausibleRevolutions = 1e6;
+  const double per_revolution = 2 * std::numbers::pi / (std::abs(s.drum.omega) * s.dt);
+  if (s.revolutions * per_revolution < kMaxSteps) return;
+  const std::string at = " steps at dt = " + format_number(s.dt);
+  if (s.revolutions <= kPlausibleRevolutions)
+    reject("drum.omega", format_number(s.drum.omega),
+           "one revolution would take " + format_approx(per_revolution) + at +
+               " and the run more than 4e18 in all; allowed: |omega| above " +
+               format_approx(2 * std::numbers::pi * s.revolutions / (kMaxSteps * s.dt)) +
+               " for revolutions = " + format_number(s.revolutions));
+  reject("revolutions", format_number(s.revolutions),
+         "the run would take " + format_approx(s.revolutions * per_revolution) + at +
+             ", more than 4e18; allowed range (0, " + format_approx(kMaxSteps / per_revolution) +
+             ") at this omega and dt");
+}
+
 void validate_output(const Scene& s) {
   const OutputParams& o = s.output;
   check_real("output.sample_interval", o.sample_interval, kPositive);
@@ -337,10 +434,16 @@ void validate_output(const Scene& s) {
   // bound itself rounding can give one more.
   if (axial_slice_count(s.drum.length, o.axial_bin) > kMaxProfileBins)
     reject("output.axial_bin", format_number(o.axial_bin),
-           "gives more than 100000 axial slices; allowed range: a little above L / 100000");
+           "gives more than 100000 axial slices; allowed range (" +
+               format_number(s.drum.length / kMaxProfileBins) + ", " +
+               format_number(s.drum.length) +
+               "] (L / 100000 up to L: at L / 100000 itself rounding gives one slice more)");
   if (std::ceil(s.drum.diameter / o.radial_bin) > kMaxProfileBins)
     reject("output.radial_bin", format_number(o.radial_bin),
-           "gives more than 100000 radial bins; allowed range: a little above D / 100000");
+           "gives more than 100000 radial bins; allowed range (" +
+               format_number(s.drum.diameter / kMaxProfileBins) + ", " +
+               format_number(s.drum.diameter / 2) +
+               "] (D / 100000 up to D / 2: at D / 100000 itself rounding gives one bin more)");
   check_real("output.checkpoint_interval", o.checkpoint_interval, kPositive);
   check_int("output.checkpoints_kept", o.checkpoints_kept, 1, kMaxCheckpointsKept);
   check_int("output.snapshot_every", o.snapshot_every, 0, INT_MAX, "0: no snapshots");
@@ -360,6 +463,7 @@ void validate_scene(const Scene& s) {
   check_real("fill.b", s.fill.b, {0, 4, true, false});
   check_real("neighbour.skin", s.neighbour.skin, {0.05, 2, true, false});
   validate_drum(s);
+  validate_step_count(s);
   validate_fill(s);
   validate_particles(s);
   validate_forces(s.force);

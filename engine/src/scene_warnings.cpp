@@ -26,7 +26,7 @@ void unused_fill_settings(const FillParams& f, std::vector<SceneWarning>& out) {
   if (source == nullptr) return;
   const FillParams defaults;
   auto unused = [&](const char* field, const char* what) {
-    out.push_back({field, format("not used: %s gives the grains' %s", source, what)});
+    out.push_back({field, format("not used: %s gives the grains' %s", source, what), false});
   };
   if (f.seed != defaults.seed) unused("fill.seed", "positions and velocities");
   if (f.initial_speed != defaults.initial_speed) unused("fill.initial_speed", "velocities");
@@ -69,11 +69,14 @@ std::vector<SceneWarning> scene_warnings(const Scene& scene, const DerivedQuanti
     out.push_back({"gravity",
                    "gravity = 0 with the drum turning: nothing pulls the bed down the "
                    "slope, so it does not cascade and the paper's segregation cannot "
-                   "form (Froude number infinite)"});
+                   "form (Froude number infinite)",
+                   false});
   else if (q.froude > 0.2)
-    out.push_back({"drum.omega", format("Froude number %.3f > 0.2: outside the paper's regime "
-                                        "(centrifuging)",
-                                        q.froude)});
+    out.push_back({"drum.omega",
+                   format("Froude number %.3f > 0.2: outside the paper's regime "
+                          "(centrifuging)",
+                          q.froude),
+                   false});
   if (q.base_compression > kSoftCompression)
     out.push_back({"forces.k_n",
                    format("k_n = %g is soft for this bed: its base is compressed by about %.0f%% "
@@ -88,17 +91,29 @@ std::vector<SceneWarning> scene_warnings(const Scene& scene, const DerivedQuanti
                           "(m g / k_n) and a contact deeper than %.0f%% aborts the run; raise "
                           "forces.k_n (lowering dt with it) or bring fill.b closer to 1",
                           k_n, scene.fill.b, 100 * q.weight_compression, 100 * kBlowUpOverlap)});
+  if (q.n > 0 && (q.n_big == 0 || q.n_small == 0)) {
+    // S_a (Eq. 6) and S_r (Eq. 7) compare the two species: with one alone they read 0.
+    const bool list = scene.fill.initial == InitialState::kParticleList;
+    const char* field = list                      ? "particles"
+                        : scene.fill.big_fraction ? "fill.big_fraction"
+                                                  : "fill.n";
+    out.push_back(
+        {field,
+         format("the fill has no %s grains (%lld of N = %lld are big%s): S_a and S_r "
+                "compare the two species, so they read 0 throughout and no bands can form",
+                q.n_big == 0 ? "big" : "small", static_cast<long long>(q.n_big),
+                static_cast<long long>(q.n),
+                list ? "" : format(", big fraction %.4g", q.big_fraction).c_str()),
+         false});
+  }
   unused_fill_settings(scene.fill, out);
   return out;
 }
 
 std::string blow_up_hint(const Scene& scene) {
   std::string hint;
-  for (const auto& w : scene_warnings(scene, derive(scene))) {
-    // The regime (Froude number, no gravity) does not make a run blow up.
-    if (w.field == "drum.omega" || w.field == "gravity") continue;
-    hint += (hint.empty() ? "" : "; ") + w.line();
-  }
+  for (const auto& w : scene_warnings(scene, derive(scene)))
+    if (w.can_blow_up) hint += (hint.empty() ? "" : "; ") + w.line();
   if (!hint.empty()) return hint;
   return format(
       "dt = %g may be too large for k_n = %g, or grains met too fast (see `grancyl "

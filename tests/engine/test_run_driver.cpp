@@ -13,6 +13,7 @@
 #include "grancyl/io/timeseries.hpp"
 #include "grancyl/run/initial_file.hpp"
 #include "grancyl/run/run_driver.hpp"
+#include "grancyl/scene_file.hpp"
 #include "sim_helpers.hpp"
 
 using namespace grancyl;
@@ -322,6 +323,40 @@ TEST(RunDriver, StartsFromAnotherRunsSnapshotsLastFrame) {
   fs::remove_all(a);
 }
 
+TEST(RunDriver, AFileWhoseGrainsDoNotFitTheDrumIsRefusedNamingTheFile) {
+  // A snapshot of a D = 10 drum loaded into a D = 6 one: `grancyl validate` said "valid" and
+  // the run failed at step 0 with "left the drum ... dt is probably too large".
+  const auto a = fresh_dir("snap-larger-drum");
+  Scene src = tiny();
+  src.revolutions = 0.1;
+  src.output.snapshot_every = 1;
+  {
+    RunDriver d(src, a);
+    ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  }
+  Scene s = tiny();
+  s.fill.n.reset();
+  s.fill.initial = InitialState::kFromFile;
+  for (const char* file : {"snapshots.h5", "checkpoints"}) {
+    s.fill.from_file = std::string(file) == "checkpoints"
+                           ? io::CheckpointRotation(a / "checkpoints", 2).list().back().string()
+                           : (a / file).string();
+    s.drum.diameter = 10;
+    EXPECT_NO_THROW(scene_with_particles_from_file(s)) << file;  // its own drum: fits
+    s.drum.diameter = 6;
+    try {
+      scene_with_particles_from_file(s);
+      ADD_FAILURE() << "accepted " << file;
+    } catch (const SceneError& e) {
+      EXPECT_EQ(e.key(), "fill.from_file") << e.what();
+      const std::string what = e.what();
+      EXPECT_NE(what.find("its grains do not fit this scene"), std::string::npos) << what;
+      EXPECT_NE(what.find("outside the drum"), std::string::npos) << what;
+    }
+  }
+  fs::remove_all(a);
+}
+
 TEST(RunDriver, BlowUpStopsWithErrorAndLeavesLastCheckpoint) {
   const auto dir = fresh_dir("blowup");
   Scene s = tiny();
@@ -382,6 +417,42 @@ TEST(RunDriver, ClockwiseDrumCountsRevolutionsToo) {
   RunDriver d(s, dir);
   EXPECT_EQ(d.run(), RunOutcome::kFinished);
   EXPECT_NEAR(d.revolutions_done(), 0.2, 0.01);
+  fs::remove_all(dir);
+}
+
+TEST(RunDriver, AResumeWithOtherProfileSlicesIsRefusedNamingTheKey) {
+  // The time series' columns keep one meaning: a resume with output.axial_bin edited to another
+  // slicing stops before stepping, naming the key, and the file keeps its rows and geometry.
+  const auto dir = fresh_dir("edited-bins");
+  Scene s = tiny();
+  s.revolutions = 0.1;
+  {
+    RunDriver d(s, dir);
+    ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  }
+  const auto before = io::read_timeseries(dir / "timeseries.h5");
+  EXPECT_EQ(before.geometry.drum_length, s.drum.length);
+  EXPECT_EQ(before.geometry.slice_width, s.drum.length / before.axial_slices);
+  EXPECT_EQ(before.geometry.bin_depth, s.output.radial_bin);
+  Scene edited = s;
+  edited.revolutions = 0.2;
+  edited.output.axial_bin = s.output.axial_bin / 2;
+  try {
+    RunDriver d(edited, dir);
+    d.run();
+    ADD_FAILURE() << "resumed with other slices";
+  } catch (const io::OutputMismatch& e) {
+    EXPECT_EQ(e.key(), "output.axial_bin");
+  }
+  const auto after = io::read_timeseries(dir / "timeseries.h5");
+  EXPECT_EQ(after.rows(), before.rows());
+  EXPECT_EQ(after.axial_slices, before.axial_slices);
+  // With the scene's own slices it goes on.
+  Scene more = s;
+  more.revolutions = 0.2;
+  RunDriver d(more, dir);
+  EXPECT_EQ(d.run(), RunOutcome::kFinished);
+  EXPECT_GT(io::read_timeseries(dir / "timeseries.h5").rows(), before.rows());
   fs::remove_all(dir);
 }
 
@@ -510,7 +581,11 @@ TEST(RunDriver, SnapshotCadenceGoesOnAfterTheTimeSeriesIsLost) {
     ASSERT_EQ(d.run(), RunOutcome::kFinished);
   }
   const auto want = snapshot_steps(straight);
-  EXPECT_EQ(want.size(), 5u);  // samples 1, 3, 5, 7, 9 of 0..10 (0.1 revolutions apart)
+  EXPECT_EQ(want.size(), 6u);  // samples 0, 2, 4, 6, 8, 10 of 0..10 (0.1 revolutions apart)
+  const io::H5mdReader straight_snaps(straight / "snapshots.h5");
+  EXPECT_EQ(straight_snaps.frame(0).step, 0);  // the start is a frame, and so is the end:
+  // Every 0.2 revolutions, at the first step past each (a step is 4e-4 revolutions).
+  EXPECT_NEAR(straight_snaps.frame(5).revolutions, 1.0, 5e-4);
   EXPECT_EQ(snapshot_steps(dir), want);
   fs::remove_all(straight);
   fs::remove_all(dir);
@@ -539,7 +614,9 @@ TEST(RunDriver, SnapshotCadenceGoesOnAfterTheTimeSeriesIsLost) {
       with_rows = snapshot_steps(d);
     fs::remove_all(d);
   }
-  EXPECT_EQ(with_rows.size(), 3u);  // samples 2 and 4 of the first plan, 6 of the second
+  // Samples 0, 1, 2, 3 (revolutions 0, 0.1, 0.2 and the plan's end 0.25) of the first plan and
+  // 4, 5, 6 (0.3, 0.4, 0.5) of the second: frames at 0, 2, 4 and 6.
+  EXPECT_EQ(with_rows.size(), 4u);
 }
 
 TEST(RunDriver, UnreadableCheckpointsAreNeverStartedOverOrOutranked) {

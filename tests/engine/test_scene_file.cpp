@@ -441,7 +441,9 @@ TEST(SceneFileRoundTrip, ParticleList) {
   std::uniform_real_distribution<double> u(-1, 1);
   for (int i = 0; i < 200; ++i) {
     ParticleSpec p;
-    p.r = {8 * u(rng), 8 * u(rng), 60 + 50 * u(rng)};
+    // On a grid 1.5 apart, jittered: random positions would overlap (validation refuses it).
+    p.r = {-3 + 1.5 * (i % 5) + 0.2 * u(rng), -3 + 1.5 * (i / 5 % 5) + 0.2 * u(rng),
+           10 + 1.5 * (i / 25) + 0.2 * u(rng)};
     p.v = {u(rng), u(rng), u(rng)};
     p.w = {u(rng), u(rng), 1e-20 * u(rng)};
     p.diameter = 1.0 + 0.1 * u(rng);
@@ -494,6 +496,14 @@ TEST(SceneFileErrors, UnknownKeys) {
   expect_rejected("[[particles]]\nr = [0.0, 0.0, 5.0]\ncolour = \"red\"", "particles[0].colour",
                   {"allowed keys in [[particles]]: r, v, w, diameter, species"});
   expect_rejected(with_n("[output]\nsample_every = 1"), "output.sample_every", {"sample_interval"});
+  // A key of another table is named with the table it belongs in (not "did you mean dt" for n).
+  expect_rejected(with_n("omega = 0.2"), "omega", {"(it belongs in [drum]: drum.omega)"});
+  expect_rejected("n = 100", "n", {"(it belongs in [fill]: fill.n)"});
+  expect_rejected(with_n("sample_interval = 1.0"), "sample_interval",
+                  {"(it belongs in [output]: output.sample_interval)"});
+  expect_rejected(with_n("[drum]\ndt = 0.005"), "drum.dt",
+                  {"(it belongs at the top level, before any [table]: dt)"});
+  expect_rejected(with_n("fill.k_n = 10.0"), "fill.k_n", {"[forces]: forces.k_n"});
 }
 
 TEST(SceneFileErrors, WrongTypes) {
@@ -508,7 +518,10 @@ TEST(SceneFileErrors, WrongTypes) {
   expect_rejected("particles = [1, 2]", "particles[0]", {"must be a table"});
   expect_rejected("[[particles]]\nr = [0.0, 0.0]", "particles[0].r",
                   {"an array of 3 numbers [x, y, z]"});
-  expect_rejected("[[particles]]\nr = [0.0, \"a\", 1.0]", "particles[0].r", {"array of 3 numbers"});
+  expect_rejected("[[particles]]\nr = [0.0, \"a\", 1.0]", "particles[0].r",
+                  {"array of 3 numbers [x, y, z]; component 2 is a string"});
+  expect_rejected("[[particles]]\nr = [0.0, 0.0, 5.0]\nv = [1, 2, 3, 4]", "particles[0].v",
+                  {"not an array of 4"});
   expect_rejected(with_n("fill.initial = 1"), "fill.initial", {"must be a string"});
   expect_rejected(with_n("fill.seed = 1.5"), "fill.seed", {"must be a non-negative integer"});
   expect_rejected(with_n("fill.seed = \"12x\""), "fill.seed", {"decimal integer"});
@@ -670,6 +683,61 @@ TEST(SceneFileErrors, DrumTooLargeForTheCellList) {
   EXPECT_NO_THROW(parse_scene(short_drum + "drum.diameter = " + exactly(d_max)));
   expect_rejected(short_drum + "drum.diameter = " + exactly(d_max * 1.01), "drum.diameter",
                   {"drum.length = 10"});
+  // D and L both huge: no diameter the drum checks allow (above 2 d_max + 1 = 5.04) fits this
+  // length, so the length is named, with the most it may be at that smallest diameter (the
+  // message once gave "at most 1.21" for the diameter, below its own minimum).
+  const std::string both = with_n("drum.diameter = 1e9\ndrum.length = 1e9\n");
+  try {
+    parse_scene(both);
+    ADD_FAILURE() << "accepted";
+  } catch (const SceneError& e) {
+    EXPECT_EQ(e.key(), "drum.length") << e.what();
+    const std::string what = e.what();
+    const auto at = what.find("drum.length may be at most ");
+    ASSERT_NE(at, std::string::npos) << what;
+    const double l_max = std::stod(what.substr(at + 27));
+    EXPECT_NO_THROW(
+        parse_scene(with_n("drum.diameter = 5.05\ndrum.length = " + exactly(0.999 * l_max) +
+                           "\noutput.axial_bin = " + exactly(l_max / 1000))));
+    EXPECT_THROW(parse_scene(with_n("drum.diameter = 5.05\ndrum.length = " + exactly(1.01 * l_max) +
+                                    "\noutput.axial_bin = " + exactly(l_max / 1000))),
+                 SceneError);
+  }
+}
+
+TEST(SceneFileErrors, ARunOfMoreStepsThanTheCounterHoldsNamesItsCause) {
+  // 2 pi n_R / (|Omega| dt) steps must stay below 4e18. A vanishing Omega is named as Omega,
+  // with the least |Omega| for the run's length; a huge run length as revolutions. grancyl run
+  // once stepped forever at revolution 0.000 with Omega = 1e-300.
+  expect_rejected(with_n("drum.omega = 1e-300\nrevolutions = 0.1"), "drum.omega",
+                  {"one revolution would take 1.25664e+303 steps at dt = 0.005",
+                   "allowed: |omega| above 3.14159e-17 for revolutions = 0.1"});
+  EXPECT_NO_THROW(parse_scene(with_n("drum.omega = -3.2e-17\nrevolutions = 0.1")));
+  expect_rejected(with_n("revolutions = 1e17"), "revolutions",
+                  {"more than 4e18", "allowed range (0, 6.3662e+14)"});
+  EXPECT_NO_THROW(parse_scene(with_n("revolutions = 6e14")));
+}
+
+TEST(SceneFileErrors, ABinSoFineItGivesOneSliceTooManySaysTheNumbers) {
+  // At the bound itself (L / 100000), rounding can give 100001 slices: the message gives the
+  // range as numbers (it said "a little above L / 100000").
+  int refused = 0;
+  for (const double D : {7.0, 14.0, 30.0, 60.0}) {
+    const std::string text =
+        with_n("drum.diameter = " + exactly(D) + "\noutput.radial_bin = " + exactly(D / 100'000));
+    try {
+      parse_scene(text);
+    } catch (const SceneError& e) {
+      ++refused;
+      EXPECT_EQ(e.key(), "output.radial_bin");
+      const std::string what = e.what();
+      const auto at = what.find("allowed range (");
+      ASSERT_NE(at, std::string::npos) << what;
+      EXPECT_DOUBLE_EQ(std::stod(what.substr(at + 15)), D / 100'000) << what;
+      EXPECT_NE(what.find(", " + exactly(D / 2).substr(0, 2)), std::string::npos) << what;
+    }
+  }
+  EXPECT_GT(refused, 0);  // AnAcceptedBinNeverGivesMoreThanTheBoundsBins: 7, 14, 30, 60 are
 }
 
 TEST(SceneFileErrors, WhatAPeriodicDrumAcceptsTheCellListCanBuild) {
@@ -737,6 +805,40 @@ TEST(SceneFileErrors, CountSource) {
   expect_rejected("fill.rho = 0.3\nfill.from_file = \"x.ckpt\"", "fill.rho", {"not used"});
 }
 
+TEST(SceneFileErrors, OverlappingParticlesAreRefusedBeforeTheRun) {
+  // Two grains overlapping by half their contact diameter or more abort the run as a blow-up
+  // at its first step; validation passed them, and the blow-up's hint sent the user back to
+  // `grancyl validate`.
+  const auto at = [](double x, double z, double d = 1.0) {
+    return "[[particles]]\nr = [" + std::to_string(x) + ", 0.0, " + std::to_string(z) +
+           "]\ndiameter = " + std::to_string(d) + "\n";
+  };
+  expect_rejected(at(0, 5) + at(2, 5) + at(0, 5), "particles[2].r",
+                  {"overlaps particles[0]", "100% of their contact diameter", "less than 50%"});
+  expect_rejected(at(0, 5) + at(0, 5.49), "particles[1].r", {"51% of their contact"});
+  EXPECT_NO_THROW(parse_scene(at(0, 5) + at(0, 5.51)));  // 49 %: a hard start, not a blow-up
+  // Unequal sizes: the contact diameter is their mean, 1.5; 0.7 apart is 53 % deep.
+  expect_rejected(at(0, 5, 1.0) + at(0.7, 5, 2.0), "particles[1].r", {"53.3333%"});
+  // Across a periodic drum's seam, by the minimum image (0.2 and L - 0.2: 0.4 apart).
+  const std::string ring = "drum.periodic = true\n";
+  expect_rejected(ring + at(0, 0.2) + at(3, 60) + at(0, 119.8), "particles[2].r",
+                  {"overlaps particles[0]"});
+  EXPECT_NO_THROW(parse_scene(at(0, 1.0) + at(0, 119.0)));  // capped: 118 apart
+  // Neighbouring cells in every direction, negative coordinates included.
+  for (const auto& [dx, dy, dz] : std::vector<std::array<double, 3>>{{0.3, 0.0, 0.0},
+                                                                     {-0.3, 0.0, 0.0},
+                                                                     {0.0, 0.3, 0.0},
+                                                                     {0.0, -0.3, 0.0},
+                                                                     {0.0, 0.0, 0.3},
+                                                                     {0.0, 0.0, -0.3},
+                                                                     {0.2, -0.2, 0.2}}) {
+    const std::string b = "[[particles]]\nr = [" + std::to_string(-4.95 + dx) + ", " +
+                          std::to_string(-0.05 + dy) + ", " + std::to_string(5.0 + dz) + "]\n";
+    expect_rejected("[[particles]]\nr = [-4.95, -0.05, 5.0]\n" + b, "particles[1].r",
+                    {"overlaps particles[0]"});
+  }
+}
+
 TEST(SceneFileErrors, BadParticleList) {
   const std::string ok = "[[particles]]\nr = [0.0, 0.0, 5.0]\n";
   expect_rejected(ok + "[[particles]]\nr = [14.5, 0.0, 5.0]\ndiameter = 1.2", "particles[1].r",
@@ -754,8 +856,15 @@ TEST(SceneFileErrors, BadParticleList) {
   EXPECT_NO_THROW(parse_scene("drum.periodic = true\n[[particles]]\nr = [0.0, 0.0, -1.0]"));
   expect_rejected("[[particles]]\nr = [0.0, 0.0, 5.0]\ndiameter = 0", "particles[0].diameter",
                   {"(0, inf)"});
-  expect_rejected("[[particles]]\nr = [0.0, 0.0, 5.0]\ndiameter = 40", "particles[0].r",
-                  {"outside the drum"});
+  // A grain wider than the drum fits nowhere: its diameter is named, not its position (which
+  // read "must be below D/2 - d/2 = -5").
+  expect_rejected("[[particles]]\nr = [0.0, 0.0, 5.0]\ndiameter = 40", "particles[0].diameter",
+                  {"allowed range (0, 30)"});
+  expect_rejected("drum.length = 12.0\n[[particles]]\nr = [0.0, 0.0, 5.0]\ndiameter = 13",
+                  "particles[0].diameter", {"allowed range (0, 12)", "end caps"});
+  EXPECT_NO_THROW(
+      parse_scene("drum.periodic = true\ndrum.length = 70.0\n[[particles]]\nr = [0.0, 0.0, 5.0]\n"
+                  "diameter = 20"));  // no caps: only D bounds it
   expect_rejected("[[particles]]\nv = [0.0, 0.0, 5.0]", "particles[0].r", {"required"});
   expect_rejected("fill.n = 5\n" + ok, "fill.n", {"not used with fill.initial = \"particles\""});
   expect_rejected("fill.initial = \"mixed\"\nfill.n = 5\n" + ok, "particles",

@@ -139,6 +139,29 @@ TEST(SceneWarnings, LatticeSettingsAParticleListIgnoresAreNamed) {
   EXPECT_FALSE(has_warning(s, "fill.blocks", "not used"));
 }
 
+TEST(SceneWarnings, AFillOfOneSpeciesSaysTheMeasuresReadZero) {
+  Scene s = default_scene();
+  s.fill.n = 20;
+  s.fill.b = 4.0;  // 20 / (1 + 64) = 0.31 big grains round to none
+  EXPECT_TRUE(
+      has_warning(s, "fill.n", "no big grains (0 of N = 20 are big, big fraction 0.01538)"));
+  EXPECT_TRUE(has_warning(s, "fill.n", "S_a and S_r compare the two species"));
+  // A blow-up's hint leaves it out: it is not a cause.
+  EXPECT_EQ(blow_up_hint(s).find("no big grains"), std::string::npos) << blow_up_hint(s);
+  s.fill.b = 1.8;
+  s.fill.big_fraction = 1.0;
+  EXPECT_TRUE(has_warning(s, "fill.big_fraction", "no small grains (20 of N = 20 are big"));
+  s.fill.big_fraction = 0.5;
+  EXPECT_FALSE(has_warning(s, "fill.big_fraction", "grains ("));
+  s.fill.initial = InitialState::kParticleList;
+  s.fill.n.reset();
+  s.fill.big_fraction.reset();
+  s.fill.particles.resize(3);
+  EXPECT_TRUE(has_warning(s, "particles", "no big grains (0 of N = 3 are big)"));
+  s.fill.particles[1].species = kBig;
+  EXPECT_FALSE(has_warning(s, "particles", "no big grains"));
+}
+
 TEST(DerivedCounts, AParticleListCountsItsOwnBigGrains) {
   Scene s = default_scene();
   s.fill.initial = InitialState::kParticleList;

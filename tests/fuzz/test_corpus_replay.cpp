@@ -267,14 +267,13 @@ TEST_F(FileCorpus, TimeSeries) {
 // (Several are refused by grancyld's own checks instead: a run too long to count, profile
 // bins too fine. Omega = 0 is the scene file's own error now, range-omega-zero.toml with it.)
 // (range-radial-bin-tiny.toml, radial_bin = 1e-300, was one until the scene checks bounded
-// the profiles at 100000 bins: it is refused now, as the server always refused it.)
-const std::set<std::string> kOddButValid = {"syntax-bom-and-crlf.toml",
-                                            "particles-too-dense.toml",
-                                            "range-huge-revolutions.toml",
-                                            "range-omega-huge.toml",
-                                            "range-sample-interval-tiny.toml",
-                                            "range-subnormal-revolutions.toml",
-                                            "schema-name-huge.toml"};
+// the profiles at 100000 bins: it is refused now, as the server always refused it. So are
+// range-huge-revolutions.toml, more than 4e18 steps, and particles-too-dense.toml, 400 grains
+// at one point, since the scene checks refuse runs the step counter cannot hold and pairs
+// overlapping into a blow-up.)
+const std::set<std::string> kOddButValid = {
+    "syntax-bom-and-crlf.toml", "range-omega-huge.toml", "range-sample-interval-tiny.toml",
+    "range-subnormal-revolutions.toml", "schema-name-huge.toml"};
 
 TEST(SceneCorpus, EveryFileIsASceneOrASceneError) {
   int accepted = 0, refused = 0;

@@ -91,6 +91,16 @@ inline haddr_t chunk_address(const std::filesystem::path& p, const char* path, h
   return addr;
 }
 
+// File offset of a contiguous dataset's data (HADDR_UNDEF for a chunked or compact one).
+inline haddr_t dataset_address(const std::filesystem::path& p, const char* path) {
+  hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t d = H5Dopen2(f, path, H5P_DEFAULT);
+  const haddr_t addr = H5Dget_offset(d);
+  H5Dclose(d);
+  H5Fclose(f);
+  return addr;
+}
+
 inline void flip_byte(const std::filesystem::path& p, haddr_t at) {
   std::FILE* f = std::fopen(p.c_str(), "r+b");
   std::fseek(f, static_cast<long>(at), SEEK_SET);

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <sstream>
 
 #include "grancyl/io/analyze.hpp"
@@ -288,6 +289,40 @@ TEST(Analyze, NonFiniteCoordinatesAndTinyBinsAreClearErrors) {
   o.slice_width.reset();
   o.depth_bin = 1e-8;
   EXPECT_THROW(io::analyze_snapshot_file(dir / "ok.h5md", o), std::invalid_argument);
+}
+
+TEST(Analyze, BinsOutsideTheScenesRangesAreNamedWithTheirValues) {
+  // Once "AnalysisOptions.depth_bin = 0.000000 gives more than 100000 bins ...", and a slice
+  // wider than the drum, which the scene file refuses (axial_bin <= L), was taken.
+  ScratchDir dir;
+  {
+    io::H5mdWriter w(dir / "ok.h5md", iotest::sample_scene());  // D 14, L 12
+    w.write(banded_bed(4.0, 3));
+  }
+  const auto error_of = [&](std::optional<double> slice, std::optional<double> depth) {
+    io::AnalysisOptions o;
+    o.slice_width = slice;
+    o.depth_bin = depth;
+    try {
+      io::analyze_snapshot_file(dir / "ok.h5md", o);
+    } catch (const io::BinError& e) {
+      EXPECT_EQ(e.axial, slice.has_value());
+      EXPECT_EQ(e.value, slice ? *slice : *depth);
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(error_of(std::nullopt, 1e-9),
+            "radial bin 1e-09: gives more than 100000 bins across D = 14; allowed range "
+            "[0.00014, 7]");
+  EXPECT_EQ(error_of(100.0, std::nullopt),
+            "axial bin 100: wider than the drum (L = 12); allowed range [0.00012, 12]");
+  EXPECT_EQ(error_of(std::nullopt, 7.5),
+            "radial bin 7.5: more than half the drum's diameter (D = 14); allowed range "
+            "[0.00014, 7]");
+  EXPECT_EQ(error_of(0.0, std::nullopt), "axial bin 0: must be a length > 0");
+  EXPECT_EQ(error_of(12.0, std::nullopt), "accepted");  // the upper bounds themselves
+  EXPECT_EQ(error_of(std::nullopt, 7.0), "accepted");
 }
 
 TEST(Analyze, ForeignFilesAreClearErrors) {

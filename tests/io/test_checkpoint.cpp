@@ -287,6 +287,31 @@ TEST(Checkpoint, FlippedBitIsDetectedByTheChecksum) {
   EXPECT_EQ(e.object(), "/particles/vx");
 }
 
+TEST(Checkpoint, AFlippedBitInAScalarOrTheSceneTextIsDetectedByTheDigest) {
+  // Scalar datasets cannot be chunked, so HDF5 gives them no checksum: a flipped bit in the
+  // phase once restarted the run 125 steps off, one in Omega as a steer "at the resume".
+  ScratchDir dir;
+  const Scene scene = small_scene();
+  const SimulationState state = random_state(200, 10, 1);
+  for (const char* name : {"/state/phase", "/state/omega", "/state/step", "/state/time",
+                           "/state/grow", "/run/samples_taken", "/scene/toml"}) {
+    const auto file = dir / "a.h5";
+    io::write_checkpoint(file, state, scene, "name = \"x\"\n", std::int64_t{7});
+    expect_same_state(state, io::read_checkpoint(file, scene));  // intact: reads
+    const haddr_t at = iotest::dataset_address(file, name);
+    ASSERT_NE(at, HADDR_UNDEF) << name;
+    iotest::flip_byte(file, at + (std::string(name) == "/scene/toml" ? 2 : 6));
+    auto e = expect_throw<FileFormatError>([&] { io::read_checkpoint(file, scene); });
+    EXPECT_EQ(e.object(), "/@scalars_fnv1a") << name;
+    e = expect_throw<FileFormatError>([&] { io::read_checkpoint_info(file); });
+    EXPECT_EQ(e.object(), "/@scalars_fnv1a") << name;
+  }
+  // A file without the digest (written before it) reads as before.
+  io::write_checkpoint(dir / "old.h5", state, scene, "", std::int64_t{7});
+  iotest::delete_attribute(dir / "old.h5", "/", "scalars_fnv1a");
+  expect_same_state(state, io::read_checkpoint(dir / "old.h5", scene));
+}
+
 TEST(Checkpoint, FailedWriteLeavesThePreviousFileAlone) {
   ScratchDir dir;
   const Scene scene = small_scene();

@@ -64,11 +64,17 @@ TEST(H5md, FramesReadBackInIdOrder) {
   EXPECT_EQ(file.info.selection, "all");
   EXPECT_EQ(file.info.scene_toml, "name = \"x\"\n");
   EXPECT_EQ(file.info.creator, "grancyl " + std::string(io::version()));
-  // Without options.author the author is the account running the writer: its passwd entry,
+  // Without options.author the author is the account running the writer: its passwd entry's
+  // full name (GECOS up to the first comma; H5MD asks for a real name), else its login name,
   // else $USER (a container's uid may have no entry).
   const passwd* me = getpwuid(geteuid());
   const char* user = std::getenv("USER");
-  EXPECT_EQ(file.info.author, me ? me->pw_name : user && *user ? user : "grancyl");
+  std::string want = user && *user ? user : "grancyl";
+  if (me) {
+    const std::string gecos = me->pw_gecos ? me->pw_gecos : "";
+    want = gecos.empty() || gecos[0] == ',' ? me->pw_name : gecos.substr(0, gecos.find(','));
+  }
+  EXPECT_EQ(file.info.author, want);
   for (int f = 0; f < frames; ++f) {
     const auto& fr = file.frames[static_cast<std::size_t>(f)];
     EXPECT_EQ(fr.step, 100 * (f + 1));

@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "grancyl/io/timeseries.hpp"
@@ -63,6 +64,79 @@ TEST(TimeSeries, RowsReadBackWithFixedProfileWidths) {
   }
 }
 
+io::ProfileGeometry geometry(double length, int slices, double depth) {
+  io::ProfileGeometry g;
+  g.drum_length = length;
+  g.slice_width = length / slices;
+  g.bin_depth = depth;
+  return g;
+}
+
+TEST(TimeSeries, TheProfilesSayWhatTheirColumnsCover) {
+  ScratchDir dir;
+  {
+    TimeSeriesWriter w(dir / "ts.h5", 5, 4, std::nullopt, geometry(12.0, 5, 0.75));
+    w.append(synthetic_sample(0));
+  }
+  const auto ts = read_timeseries(dir / "ts.h5");
+  EXPECT_EQ(ts.geometry.drum_length, 12.0);
+  EXPECT_EQ(ts.geometry.slice_width, 2.4);
+  EXPECT_EQ(ts.geometry.bin_depth, 0.75);
+  // A file that does not say (an older build's) reads as not known.
+  { TimeSeriesWriter w(dir / "old.h5", 5, 4); }
+  EXPECT_TRUE(std::isnan(read_timeseries(dir / "old.h5").geometry.slice_width));
+}
+
+TEST(TimeSeries, AResumeKeepsTheFilesSlicesOrRefusesNamingTheKey) {
+  // An output.axial_bin or radial_bin edited between two parts of a run: rows of the new
+  // slicing appended to the old ones could not be told apart (they were once re-cut to the new
+  // width, silently mixing two geometries in one dataset).
+  ScratchDir dir;
+  const auto file = dir / "ts.h5";
+  const auto write = [&] {
+    std::filesystem::remove(file);
+    TimeSeriesWriter w(file, 5, 4, std::nullopt, geometry(12.0, 5, 1.0));
+    for (int k = 0; k < 3; ++k) w.append(synthetic_sample(k));
+  };
+  const auto refused = [&](int slices, int bins, const io::ProfileGeometry& g,
+                           const std::string& key) {
+    write();
+    try {
+      TimeSeriesWriter w(file, slices, bins, std::int64_t{3000}, g);
+      ADD_FAILURE() << "accepted " << slices << " x " << bins;
+    } catch (const io::OutputMismatch& e) {
+      EXPECT_EQ(e.key(), key);
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(read_timeseries(file).rows(), 3u);  // the file is left as it was
+  };
+  refused(3, 4, geometry(12.0, 3, 1.0), "output.axial_bin");    // other widths
+  refused(5, 4, geometry(12.5, 5, 1.0), "output.axial_bin");    // the same count, wider
+  refused(5, 4, geometry(12.0, 5, 1.05), "output.radial_bin");  // ceil(D / h) unchanged
+  refused(5, 6, geometry(12.0, 5, 1.0), "output.radial_bin");
+  // A fresh start over an old attempt (no row kept) takes the new slices.
+  write();
+  {
+    TimeSeriesWriter w(file, 3, 4, std::int64_t{-1}, geometry(12.0, 3, 1.0));
+    EXPECT_EQ(w.rows(), 0u);
+  }
+  EXPECT_EQ(read_timeseries(file).axial_slices, 3);
+  // The same geometry goes on.
+  write();
+  {
+    TimeSeriesWriter w(file, 5, 4, std::int64_t{3000}, geometry(12.0, 5, 1.0));
+    EXPECT_EQ(w.rows(), 3u);
+  }
+  // A file of an older build (no geometry) with the same widths goes on, and says it now.
+  std::filesystem::remove(file);
+  {
+    TimeSeriesWriter w(file, 5, 4);
+    w.append(synthetic_sample(0));
+  }
+  { TimeSeriesWriter w(file, 5, 4, std::int64_t{3000}, geometry(12.0, 5, 1.0)); }
+  EXPECT_EQ(read_timeseries(file).geometry.slice_width, 2.4);
+}
+
 TEST(TimeSeries, ResumeDropsRowsAfterTheCheckpointStep) {
   ScratchDir dir;
   {
@@ -82,16 +156,6 @@ TEST(TimeSeries, ResumeDropsRowsAfterTheCheckpointStep) {
   EXPECT_EQ(ts.step, (std::vector<std::int64_t>{1000, 2000, 3000, 4000}));
   EXPECT_EQ(ts.s_a[3], 42);
   EXPECT_EQ(ts.s_a[1], 0.1);
-
-  // New widths (output.axial_bin changed between runs): kept rows are re-cut.
-  { TimeSeriesWriter w(dir / "ts.h5", 2, 6, std::int64_t{2000}); }
-  ts = read_timeseries(dir / "ts.h5");
-  ASSERT_EQ(ts.rows(), 2u);
-  EXPECT_EQ(ts.axial_slices, 2);
-  EXPECT_EQ(ts.radial_bins, 6);
-  const auto want = synthetic_sample(1).axial_profile;
-  EXPECT_EQ(ts.sample(1).axial_profile, (std::vector<double>{want[0], want[1]}));
-  EXPECT_EQ(ts.sample(1).radial_profile[5], kEmptyBin);
 
   // Resuming where there is no file yet just starts one.
   TimeSeriesWriter fresh(dir / "none.h5", 5, 4, std::int64_t{10});

@@ -115,7 +115,7 @@ struct OutputParams {
   double radial_bin = 1.0;            // depth bin of the radial profile
   double checkpoint_interval = 50.0;  // revolutions between checkpoints
   std::int64_t checkpoints_kept = 3;
-  std::int64_t snapshot_every = 0;  // write a snapshot every k-th sample (0: none)
+  std::int64_t snapshot_every = 0;  // a snapshot at samples 0, k, 2k, ... (k = this; 0: none)
   std::string author;  // /h5md/author@name of the snapshots (empty: the user running it)
 };
 

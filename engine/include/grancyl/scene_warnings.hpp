@@ -29,6 +29,9 @@ inline constexpr double kDampingDt = 1.0;
 struct SceneWarning {
   std::string field;  // the setting to change, as in a scene file ("dt", "forces.k_n")
   std::string text;
+  // Whether the setting can make a run blow up (a blow-up's message names those): not so for
+  // the regime (Froude number, no gravity), a fill of one species or an unused setting.
+  bool can_blow_up = true;
   std::string line() const { return field + ": " + text; }  // as printed and logged
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <ostream>
 #include <stdexcept>
@@ -16,6 +17,23 @@
 #include "h5_file.hpp"
 
 namespace grancyl::io {
+
+namespace {
+
+std::string g_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+}  // namespace
+
+BinError::BinError(bool axial_, double value_, const std::string& reason_)
+    : std::invalid_argument(std::string(axial_ ? "axial" : "radial") + " bin " + g_text(value_) +
+                            ": " + reason_),
+      axial(axial_),
+      value(value_),
+      reason(reason_) {}
 
 namespace {
 
@@ -44,6 +62,30 @@ AnalysisRow analyze(const Config& c, const AnalysisResult& r, const AnalysisOpti
   return row;
 }
 
+// The scene check's ranges (docs/scene-file.md): axial [L / 100000, L], radial
+// [D / 100000, D / 2], so at most 100000 slices or depth bins. A bin given is held to all of
+// it; one from the file's scene or the defaults only to the bin count (the scene check held
+// the scene's, and a default wider than a short drum is no one's mistake).
+void check_bin(bool axial, double bin, double extent, bool given, const std::string& from) {
+  std::string reason;
+  const std::string extent_text = std::string(axial ? "L" : "D") + " = " + g_text(extent);
+  const double lo = extent / 100'000, hi = axial ? extent : extent / 2;
+  const std::string range = "; allowed range [" + g_text(lo) + ", " + g_text(hi) + "]";
+  if (!(std::isfinite(bin) && bin > 0)) {
+    reason = "must be a length > 0";
+  } else if (extent > 0 && bin < lo) {
+    reason = std::string("gives more than 100000 ") + (axial ? "slices" : "bins") + " across " +
+             extent_text + range;
+  } else if (extent > 0 && given && bin > hi) {
+    reason = (axial ? "wider than the drum (" : "more than half the drum's diameter (") +
+             extent_text + ")" + range;
+  }
+  if (reason.empty()) return;
+  if (given) throw BinError(axial, bin, reason);
+  throw std::invalid_argument(std::string(axial ? "axial" : "radial") + " bin " + g_text(bin) +
+                              " (" + from + ") " + reason);
+}
+
 // The bins: the options', else those of the scene the file stores, else the defaults.
 void choose_bins(AnalysisResult& r, const std::string& scene_toml, const AnalysisOptions& o) {
   r.bins_from = "default";
@@ -58,24 +100,11 @@ void choose_bins(AnalysisResult& r, const std::string& scene_toml, const Analysi
                            "): default bins used");
     }
   }
-  for (const auto& [bin, name] :
-       {std::pair{o.slice_width, "slice_width"}, std::pair{o.depth_bin, "depth_bin"}}) {
-    if (bin && !(std::isfinite(*bin) && *bin > 0))
-      throw std::invalid_argument(std::string("AnalysisOptions.") + name + " must be > 0, got " +
-                                  std::to_string(*bin));
-  }
   if (o.slice_width || o.depth_bin) r.bins_from = "option";
   if (o.slice_width) r.slice_width = *o.slice_width;
   if (o.depth_bin) r.depth_bin = *o.depth_bin;
-  // The scene check's bound (docs/scene-file.md): at most 100000 slices or depth bins.
-  for (const auto& [bin, extent, name] : {std::tuple{r.slice_width, r.drum_length, "slice_width"},
-                                          std::tuple{r.depth_bin, r.drum_diameter, "depth_bin"}}) {
-    if (extent > 0 && bin < extent / 100'000)
-      throw std::invalid_argument(std::string("AnalysisOptions.") + name + " = " +
-                                  std::to_string(bin) + " gives more than 100000 bins across " +
-                                  std::to_string(extent) + "; allowed range [" +
-                                  std::to_string(extent / 100'000) + ", inf)");
-  }
+  check_bin(true, r.slice_width, r.drum_length, o.slice_width.has_value(), r.bins_from);
+  check_bin(false, r.depth_bin, r.drum_diameter, o.depth_bin.has_value(), r.bins_from);
 }
 
 // A frame with a non-finite coordinate or diameter has no defined slice or depth.

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "durable_write.hpp"
+#include "fnv1a.hpp"
 #include "grancyl/io/build_info.hpp"
 #include "h5_file.hpp"
 
@@ -72,6 +73,37 @@ void check_sizes(const std::filesystem::path& file, const SimulationState& s) {
   if (s.ref_x.size() != s.ref_y.size() || s.ref_x.size() != s.ref_z.size()) bad("ref_x/y/z");
 }
 
+// A scalar dataset cannot be chunked, so HDF5 gives the step, the time, Omega, the phase, the
+// wall angle, the growth and the sample count no Fletcher-32 checksum as it does the arrays;
+// the scene texts neither. Their digest, an attribute checked at every open, makes a flipped
+// bit in them a read error too, not a restart at another phase or Omega.
+constexpr const char* kScalarDigest = "scalars_fnv1a";
+
+std::string scalar_digest(const H5File& f) {
+  detail::Fnv1a h;
+  // Optional values (absent in older files) mix a presence byte; a missing required one is
+  // the FileFormatError read_scalar gives, naming it.
+  const auto value = [&](const char* name, auto zero, bool optional) {
+    const unsigned char present = !optional || f.has(name) ? 1 : 0;
+    h.mix(&present, 1);
+    if (!present) return;
+    const auto v = f.read_scalar<decltype(zero)>(name, true);
+    h.mix(&v, sizeof v);
+  };
+  value("/run/samples_taken", std::int64_t{0}, true);
+  value("/state/step", std::int64_t{0}, false);
+  for (const char* name : {"/state/time", "/state/omega", "/state/phase", "/state/grow"})
+    value(name, 0.0, false);
+  value("/state/wall_angle", 0.0, true);
+  for (const char* name : {"/scene/toml", "/scene/physics"}) {
+    const std::string text = f.read_string(name);
+    const std::uint64_t n = text.size();
+    h.mix(&n, sizeof n);
+    h.mix(text.data(), text.size());
+  }
+  return h.hex();
+}
+
 void write_file(H5File& f, const SimulationState& s, const Scene& scene,
                 std::string_view scene_toml, std::optional<std::int64_t> samples_taken) {
   const int version = kCheckpointFormatVersion;
@@ -131,6 +163,8 @@ void write_file(H5File& f, const SimulationState& s, const Scene& scene,
   put(f, "/wall_contacts/id", w_id);
   put(f, "/wall_contacts/site", w_site);
   f.write<double>("/wall_contacts/u", std::span<const double>(w_u), {cw, 3}, kArray);
+  // Of the values as HDF5 holds them, read back through the reader's own path.
+  f.write_string_attribute("/", kScalarDigest, {scalar_digest(f)}, true);
 }
 
 H5File open_checkpoint(const std::filesystem::path& file) {
@@ -138,6 +172,12 @@ H5File open_checkpoint(const std::filesystem::path& file) {
   if (!f.has_attribute("/", "format") || f.read_string_attribute1("/", "format") != kFormatName) {
     f.fail_format("/", "not a grancyl checkpoint (no format = \"grancyl-checkpoint\" attribute)");
   }
+  // Files written before the digest have none: they read as before.
+  if (f.has_attribute("/", kScalarDigest) &&
+      f.read_string_attribute1("/", kScalarDigest) != scalar_digest(f))
+    f.fail_format("/@" + std::string(kScalarDigest),
+                  "the step, time, Omega, phase, wall angle, growth, sample count or scene text "
+                  "differ from their stored digest (the file is damaged)");
   return f;
 }
 

@@ -20,6 +20,17 @@ FileFormatError::FileFormatError(const std::filesystem::path& file, const std::s
 WriteError::WriteError(const std::filesystem::path& file, const std::string& problem)
     : std::runtime_error(describe(file, "", problem)), file_(file) {}
 
+OutputMismatch::OutputMismatch(const std::filesystem::path& file, const std::string& key,
+                               const std::string& stored, const std::string& expected)
+    : std::runtime_error(describe(
+          file, "",
+          "written with " + key + " " + stored + ", but the scene now gives " + expected +
+              "; one file holds one geometry, so the run cannot go on with this scene: set " + key +
+              " back, or run it into a new directory (fill.from_file can start that "
+              "from this run's newest checkpoint)")),
+      file_(file),
+      key_(key) {}
+
 CheckpointMismatch::CheckpointMismatch(const std::filesystem::path& file, const std::string& key,
                                        const std::string& stored, const std::string& expected)
     : std::runtime_error(describe(file, "",

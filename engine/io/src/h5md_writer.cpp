@@ -32,9 +32,13 @@ std::string user_running_this() {
   std::array<char, 4096> buf{};
   passwd entry{};
   passwd* found = nullptr;
-  if (getpwuid_r(geteuid(), &entry, buf.data(), buf.size(), &found) == 0 && found &&
-      found->pw_name && *found->pw_name)
-    return found->pw_name;
+  if (getpwuid_r(geteuid(), &entry, buf.data(), buf.size(), &found) == 0 && found) {
+    // H5MD's author is a real name: the GECOS field's first part, where there is one.
+    const std::string gecos = found->pw_gecos ? found->pw_gecos : "";
+    const std::string full = gecos.substr(0, gecos.find(','));
+    if (!full.empty()) return full;
+    if (found->pw_name && *found->pw_name) return found->pw_name;
+  }
   if (const char* user = std::getenv("USER"); user && *user) return user;
   return "grancyl";
 }

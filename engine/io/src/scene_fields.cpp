@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <map>
 
+#include "fnv1a.hpp"
+
 namespace grancyl::io {
 
 namespace {
@@ -21,23 +23,16 @@ std::string flag(bool b) {
 
 // FNV-1a over the exact bits of the list: equal hash text means (practically) equal lists.
 std::string particle_list_digest(const std::vector<ParticleSpec>& ps) {
-  std::uint64_t h = 1469598103934665603ull;
-  auto mix = [&h](const void* p, std::size_t n) {
-    const auto* b = static_cast<const unsigned char*>(p);
-    for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
-  };
+  detail::Fnv1a h;
   for (const auto& p : ps) {
-    mix(p.r.data(), sizeof p.r);
-    mix(p.v.data(), sizeof p.v);
-    mix(p.w.data(), sizeof p.w);
-    mix(&p.diameter, sizeof p.diameter);
+    h.mix(p.r.data(), sizeof p.r);
+    h.mix(p.v.data(), sizeof p.v);
+    h.mix(p.w.data(), sizeof p.w);
+    h.mix(&p.diameter, sizeof p.diameter);
     const auto s = static_cast<std::uint8_t>(p.species);
-    mix(&s, 1);
+    h.mix(&s, 1);
   }
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%zu particles, fnv1a %016llx", ps.size(),
-                static_cast<unsigned long long>(h));
-  return buf;
+  return std::to_string(ps.size()) + " particles, fnv1a " + h.hex();
 }
 
 }  // namespace

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <array>
+#include <charconv>
+#include <cmath>
+#include <limits>
 #include <span>
 #include <system_error>
 
@@ -42,7 +45,8 @@ struct TimeSeriesWriter::Impl {
   std::array<Appendable, 6> doubles;  // kDoubles order
   std::string note;
 
-  Impl(H5File f, std::size_t s, std::size_t b) : file(std::move(f)), slices(s), bins(b) {
+  Impl(H5File f, std::size_t s, std::size_t b, const ProfileGeometry& g)
+      : file(std::move(f)), slices(s), bins(b) {
     const int version = kFormatVersion;
     file.write_string_attribute("/", "format", {kFormatName}, true);
     file.write_attribute<int>("/", "format_version", std::span<const int>(&version, 1), true);
@@ -57,6 +61,12 @@ struct TimeSeriesWriter::Impl {
         Appendable::create(file, "/profiles/axial", H5T_NATIVE_DOUBLE, {slices}, kProfileChunk, 0);
     radial =
         Appendable::create(file, "/profiles/radial", H5T_NATIVE_DOUBLE, {bins}, kProfileChunk, 0);
+    const auto attribute = [&](const char* object, const char* name, double v) {
+      if (std::isfinite(v)) file.write_attribute<double>(object, name, std::span(&v, 1), true);
+    };
+    attribute("/profiles/axial", "drum_length", g.drum_length);
+    attribute("/profiles/axial", "slice_width", g.slice_width);
+    attribute("/profiles/radial", "bin_depth", g.bin_depth);
   }
 
   void append(const Sample& s) {
@@ -96,14 +106,56 @@ struct TimeSeriesWriter::Impl {
   }
 };
 
+namespace {
+
+std::string shortest(double v) {
+  char buf[32];
+  return std::string(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
+}
+
+// Different where both are known (NaN: a file of an older build, which stored no geometry).
+bool differs(double stored, double wanted) {
+  return std::isfinite(stored) && std::isfinite(wanted) && stored != wanted;
+}
+
+// A resumed file must keep its columns' meaning: refuse another slicing of the axis or of the
+// depth rather than append rows that cannot be told apart from the old ones.
+void check_same_geometry(const std::filesystem::path& path, const TimeSeries& old,
+                         std::size_t slices, std::size_t bins, const ProfileGeometry& g) {
+  const auto axial = [](std::size_t n, double w) {
+    return std::to_string(n) + " slices" + (std::isfinite(w) ? " " + shortest(w) + " wide" : "");
+  };
+  if (static_cast<std::size_t>(old.axial_slices) != slices ||
+      differs(old.geometry.slice_width, g.slice_width) ||
+      differs(old.geometry.drum_length, g.drum_length))
+    throw OutputMismatch(
+        path, "output.axial_bin",
+        "(" + axial(static_cast<std::size_t>(old.axial_slices), old.geometry.slice_width) + ")",
+        axial(slices, g.slice_width));
+  const auto radial = [](std::size_t n, double h) {
+    return std::to_string(n) + " depth bins" +
+           (std::isfinite(h) ? " " + shortest(h) + " deep" : "");
+  };
+  if (static_cast<std::size_t>(old.radial_bins) != bins ||
+      differs(old.geometry.bin_depth, g.bin_depth))
+    throw OutputMismatch(
+        path, "output.radial_bin",
+        "(" + radial(static_cast<std::size_t>(old.radial_bins), old.geometry.bin_depth) + ")",
+        radial(bins, g.bin_depth));
+}
+
+}  // namespace
+
 TimeSeriesWriter::TimeSeriesWriter(const std::filesystem::path& path, int axial_slices,
-                                   int radial_bins, std::optional<std::int64_t> resume_step) {
+                                   int radial_bins, std::optional<std::int64_t> resume_step,
+                                   const ProfileGeometry& geometry) {
   detail::QuietErrors quiet;
   const auto slices = static_cast<std::size_t>(std::max(axial_slices, 0));
   const auto bins = static_cast<std::size_t>(std::max(radial_bins, 0));
   std::error_code ec;
   if (!resume_step || !std::filesystem::exists(path, ec)) {
-    impl_ = std::make_unique<Impl>(H5File::create(path, detail::Create::kSwmr), slices, bins);
+    impl_ =
+        std::make_unique<Impl>(H5File::create(path, detail::Create::kSwmr), slices, bins, geometry);
     impl_->file.flush();
     impl_->start_swmr();
     return;
@@ -122,10 +174,16 @@ TimeSeriesWriter::TimeSeriesWriter(const std::filesystem::path& path, int axial_
     note = std::string(e.what()) + "; moved to " + aside.filename().string() +
            " beside it, starting a new file";
   }
+  // Only rows that stay must agree (a fresh start over an old attempt keeps none).
+  if (note.empty() && old.rows() > 0 && old.step[0] <= *resume_step)
+    check_same_geometry(path, old, slices, bins, geometry);
+  // A file of an older build stored no geometry; the same widths over the same drum are the
+  // same slices, so its rows get the geometry now given.
   std::filesystem::path tmp = path;
   tmp += ".tmp";
   try {
-    impl_ = std::make_unique<Impl>(H5File::create(tmp, detail::Create::kSwmr), slices, bins);
+    impl_ =
+        std::make_unique<Impl>(H5File::create(tmp, detail::Create::kSwmr), slices, bins, geometry);
     impl_->note = note;
     for (std::size_t r = 0; r < old.rows() && old.step[r] <= *resume_step; ++r) {
       impl_->append(old.sample(r));
@@ -235,6 +293,16 @@ TimeSeries read_timeseries(const std::filesystem::path& path) {
   TimeSeries ts;
   ts.axial_slices = static_cast<int>(axial.row_shape()[0]);
   ts.radial_bins = static_cast<int>(radial.row_shape()[0]);
+  const auto attribute = [&](const char* object, const char* name) {
+    if (!f.has_attribute(object, name)) return std::numeric_limits<double>::quiet_NaN();
+    const auto v = f.read_attribute<double>(object, name);
+    if (v.size() != 1 || !(v[0] > 0) || !std::isfinite(v[0]))
+      f.fail_format(std::string(object) + "@" + name, "expected one positive length");
+    return v[0];
+  };
+  ts.geometry.drum_length = attribute("/profiles/axial", "drum_length");
+  ts.geometry.slice_width = attribute("/profiles/axial", "slice_width");
+  ts.geometry.bin_depth = attribute("/profiles/radial", "bin_depth");
   ts.step = step.read_rows<std::int64_t>(0, rows);
   const std::array<std::vector<double>*, 6> out{
       &ts.time, &ts.revolutions,    &ts.s_a,
@@ -252,7 +320,7 @@ SalvageReport salvage_timeseries(const std::filesystem::path& path) {
                        SalvageReport& report) {
     report.found = old.rows();
     if (old.rows() == 0) return;
-    TimeSeriesWriter out(tmp, old.axial_slices, old.radial_bins);
+    TimeSeriesWriter out(tmp, old.axial_slices, old.radial_bins, std::nullopt, old.geometry);
     for (std::size_t r = 0; r < old.rows(); ++r) out.append(old.sample(r));
     out.close();
     report.kept = old.rows();

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <iosfwd>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,16 @@ struct AnalysisOptions {
   std::optional<double> slice_width;  // S_a slice width and axial profile bin (paper: about 2.5)
   std::optional<double> depth_bin;    // radial profile bin
   int min_band_slices = 2;            // count_bands merging threshold
+};
+
+// A bin the options give that is not a positive length or does not fit the drum (the scene
+// file's ranges: axial [L / 100000, L], radial [D / 100000, D / 2]). what() is
+// "axial bin VALUE: REASON".
+struct BinError : std::invalid_argument {
+  BinError(bool axial, double value, const std::string& reason);
+  bool axial;          // slice_width (else depth_bin)
+  double value;        // the bin given
+  std::string reason;  // e.g. "wider than the drum (L = 8); allowed range [8e-05, 8]"
 };
 
 struct AnalysisRow {
@@ -44,8 +55,9 @@ struct AnalysisResult {
   std::vector<std::string> warnings;  // e.g. a partial selection, a guessed size ratio
 };
 
-// Throws FileFormatError for an unreadable or foreign file, std::invalid_argument for a bin
-// that is not a positive length.
+// Throws FileFormatError for an unreadable or foreign file, BinError for a bin in options
+// out of range (std::invalid_argument for one from the file or the defaults that does not
+// fit the drum).
 AnalysisResult analyze_snapshot_file(const std::filesystem::path& file,
                                      const AnalysisOptions& options = {});
 

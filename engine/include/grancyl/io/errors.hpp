@@ -58,6 +58,21 @@ class CheckpointMismatch : public std::runtime_error {
   std::string key_, stored_, expected_;
 };
 
+// A run's output that a resume cannot append to without changing what its columns mean: the
+// scene's profile geometry (output.axial_bin, output.radial_bin) is not the file's. Appending
+// would put rows of two geometries in one dataset with nothing to tell them apart.
+class OutputMismatch : public std::runtime_error {
+ public:
+  OutputMismatch(const std::filesystem::path& file, const std::string& key,
+                 const std::string& stored, const std::string& expected);
+  const std::filesystem::path& file() const { return file_; }
+  const std::string& key() const { return key_; }  // the scene key, e.g. "output.axial_bin"
+
+ private:
+  std::filesystem::path file_;
+  std::string key_;
+};
+
 // Checkpoint files are present but none can be read (damaged, or unreadable for now:
 // permissions, a lock). Starting afresh would cut the run's time series and snapshots, so a
 // run refuses to; restoring a checkpoint (or its permissions) lets it resume.

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -18,6 +19,16 @@ namespace grancyl::io {
 // to pad a profile shorter than the file's width.
 inline constexpr double kEmptyBin = -1.0;
 
+// What the profile columns cover, stored as attributes of /profiles/axial (drum_length,
+// slice_width) and /profiles/radial (bin_depth): axial slice q is [q w, (q + 1) w) along the
+// drum's length L (w = L / slices), radial bin k the depths [k h, (k + 1) h) below the fitted
+// free surface. NaN: not known (files written before grancyl stored them).
+struct ProfileGeometry {
+  double drum_length = std::numeric_limits<double>::quiet_NaN();  // L
+  double slice_width = std::numeric_limits<double>::quiet_NaN();  // w
+  double bin_depth = std::numeric_limits<double>::quiet_NaN();    // h (output.radial_bin)
+};
+
 class TimeSeriesWriter {
  public:
   // Profiles are stored axial_slices and radial_bins wide: longer profiles are cut, shorter
@@ -26,11 +37,13 @@ class TimeSeriesWriter {
   //
   // Without resume_step the file is created anew. With it (a resumed run) the rows of an
   // existing file with step <= *resume_step are kept and later ones dropped, so a restart from
-  // an older checkpoint does not duplicate rows; kept profiles are re-cut to the new widths.
-  // An existing file that cannot be read is moved to "<file>.damaged" and a new one started
-  // (see recovery_note()).
+  // an older checkpoint does not duplicate rows. A file whose profiles have other widths, or
+  // another stored geometry, than the ones given throws OutputMismatch (its rows would mean
+  // something else than the new ones). An existing file that cannot be read is moved to
+  // "<file>.damaged" and a new one started (see recovery_note()).
   TimeSeriesWriter(const std::filesystem::path& file, int axial_slices, int radial_bins,
-                   std::optional<std::int64_t> resume_step = std::nullopt);
+                   std::optional<std::int64_t> resume_step = std::nullopt,
+                   const ProfileGeometry& geometry = {});
   ~TimeSeriesWriter();
   TimeSeriesWriter(TimeSeriesWriter&&) noexcept;
   TimeSeriesWriter& operator=(TimeSeriesWriter&&) noexcept;
@@ -49,6 +62,7 @@ class TimeSeriesWriter {
 
 struct TimeSeries {
   int axial_slices = 0, radial_bins = 0;
+  ProfileGeometry geometry;  // NaN where the file does not say
   std::vector<std::int64_t> step;
   std::vector<double> time, revolutions, s_a, s_r, kinetic_energy, particle_steps_per_second;
   std::vector<std::int32_t> bands;

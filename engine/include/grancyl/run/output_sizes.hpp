@@ -18,17 +18,18 @@ namespace grancyl {
 int radial_bin_count(const Scene& scene);
 
 struct OutputSizes {
-  std::int64_t samples = 0;          // timeseries.h5 rows: one at t = 0, one per sample_interval
-                                     // (at most one a step), and one at the end when it falls
-                                     // between two
-  std::int64_t snapshot_frames = 0;  // snapshots.h5 frames: every snapshot_every-th sample
-  double timeseries_bytes = 0;       // the data of its datasets
-  double snapshot_bytes = 0;         // the same, before compression (deflate 1 takes about a
-                                     // quarter off)
-  double metadata_bytes = 0;         // HDF5's metadata of both and the XDMF sidecar, measured
-  double checkpoint_bytes = 0;       // one checkpoint (its contact count varies: a guess)
-  int checkpoints_kept = 0;          // on disk at the end: output.checkpoints_kept, or fewer
-                                     // when the run writes fewer
+  std::int64_t samples = 0;  // timeseries.h5 rows: one at t = 0, one per sample_interval
+                             // (at most one a step), and one at the end when it falls
+                             // between two
+  std::int64_t snapshot_frames =
+      0;                        // snapshots.h5 frames: samples 0, k, 2k, ... (k = snapshot_every)
+  double timeseries_bytes = 0;  // the data of its datasets
+  double snapshot_bytes = 0;    // the same, before compression (deflate 1 takes about a
+                                // quarter off)
+  double metadata_bytes = 0;    // HDF5's metadata of both and the XDMF sidecar, measured
+  double checkpoint_bytes = 0;  // one checkpoint (its contact count varies: a guess)
+  int checkpoints_kept = 0;     // on disk at the end: output.checkpoints_kept, or fewer
+                                // when the run writes fewer
   // The run directory at the end: the files above and the checkpoints kept.
   double at_rest_bytes() const {
     return timeseries_bytes + snapshot_bytes + metadata_bytes + checkpoints_kept * checkpoint_bytes;
