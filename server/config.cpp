@@ -4,6 +4,8 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <thread>
 
@@ -34,15 +36,32 @@ constexpr const char* kKeys[] = {"listen",
                                  "token_file"};
 
 template <class T>
-T get(const toml::node& n, const std::string& key, const char* want) {
+T get(const toml::node& n, const std::filesystem::path& file, const std::string& key,
+      const char* want) {
   if (auto v = n.value_exact<T>()) return *v;
-  throw ConfigError("config: " + key + " must be " + want);
+  throw ConfigError(file.string() + ": " + key + " must be " + want);
+}
+
+// The shortest text that reads back as v ("0.5", "120").
+std::string number_text(double v) {
+  char buf[64];
+  for (int digits = 6; digits <= 17; ++digits) {
+    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+
+std::string flag_of(std::string key) {
+  std::replace(key.begin(), key.end(), '_', '-');
+  return "--" + key;
 }
 
 }  // namespace
 
-void apply_config_file(const std::filesystem::path& file, const std::set<std::string>& keep,
-                       ServerConfig& cfg) {
+std::set<std::string> apply_config_file(const std::filesystem::path& file,
+                                        const std::set<std::string>& keep, ServerConfig& cfg) {
+  std::set<std::string> applied;
   toml::table root;
   try {
     root = toml::parse_file(file.string());
@@ -56,19 +75,22 @@ void apply_config_file(const std::filesystem::path& file, const std::set<std::st
     if (std::find(std::begin(kKeys), std::end(kKeys), key) == std::end(kKeys))
       throw ConfigError(file.string() + ": unknown key '" + key + "'");
     if (keep.count(key)) continue;
+    applied.insert(key);
     auto int_of = [&](const char* want) {
-      const auto v = get<std::int64_t>(node, key, want);
-      if (v < INT32_MIN || v > INT32_MAX) throw ConfigError("config: " + key + " is out of range");
+      const auto v = get<std::int64_t>(node, file, key, want);
+      if (v < INT32_MIN || v > INT32_MAX)
+        throw ConfigError(file.string() + ": " + key + " = " + std::to_string(v) +
+                          ": allowed range [-2147483648, 2147483647]");
       return static_cast<int>(v);
     };
     if (key == "listen")
-      cfg.listen = get<std::string>(node, key, "a string");
+      cfg.listen = get<std::string>(node, file, key, "a string");
     else if (key == "data_dir")
-      cfg.data_dir = get<std::string>(node, key, "a string");
+      cfg.data_dir = get<std::string>(node, file, key, "a string");
     else if (key == "port_file")
-      cfg.port_file = get<std::string>(node, key, "a string");
+      cfg.port_file = get<std::string>(node, file, key, "a string");
     else if (key == "log_level")
-      cfg.log_level = get<std::string>(node, key, "a string");
+      cfg.log_level = get<std::string>(node, file, key, "a string");
     else if (key == "max_concurrent_runs")
       cfg.max_concurrent_runs = int_of("an integer");
     else if (key == "threads_per_run")
@@ -78,11 +100,11 @@ void apply_config_file(const std::filesystem::path& file, const std::set<std::st
     else if (key == "max_streams")
       cfg.max_streams = int_of("an integer");
     else if (key == "max_particles")
-      cfg.max_particles = get<std::int64_t>(node, key, "an integer");
+      cfg.max_particles = get<std::int64_t>(node, file, key, "an integer");
     else if (key == "max_streams_per_client")
       cfg.max_streams_per_client = int_of("an integer");
     else if (key == "max_particle_steps")
-      cfg.max_particle_steps = get<std::int64_t>(node, key, "an integer");
+      cfg.max_particle_steps = get<std::int64_t>(node, file, key, "an integer");
     else if (key == "max_active_runs")
       cfg.max_active_runs = int_of("an integer");
     else if (key == "max_receive_message_bytes")
@@ -90,68 +112,111 @@ void apply_config_file(const std::filesystem::path& file, const std::set<std::st
     else if (key == "max_send_message_bytes")
       cfg.max_send_message_bytes = int_of("an integer");
     else if (key == "tls_cert")
-      cfg.tls_cert = get<std::string>(node, key, "a string");
+      cfg.tls_cert = get<std::string>(node, file, key, "a string");
     else if (key == "tls_key")
-      cfg.tls_key = get<std::string>(node, key, "a string");
+      cfg.tls_key = get<std::string>(node, file, key, "a string");
     else if (key == "tls_client_ca")
-      cfg.tls_client_ca = get<std::string>(node, key, "a string");
+      cfg.tls_client_ca = get<std::string>(node, file, key, "a string");
     else if (key == "token_file")
-      cfg.token_file = get<std::string>(node, key, "a string");
+      cfg.token_file = get<std::string>(node, file, key, "a string");
     else if (key == "shutdown_timeout" || key == "max_snapshot_fps" ||
              key == "stream_stall_timeout" || key == "keepalive") {
       const auto v = node.value<double>();
-      if (!v) throw ConfigError("config: " + key + " must be a number");
+      if (!v) throw ConfigError(file.string() + ": " + key + " must be a number");
       (key == "shutdown_timeout"       ? cfg.shutdown_timeout
        : key == "max_snapshot_fps"     ? cfg.max_snapshot_fps
        : key == "stream_stall_timeout" ? cfg.stream_stall_timeout
                                        : cfg.keepalive) = *v;
     }
   }
+  return applied;
 }
 
-void finalize_config(ServerConfig& cfg) {
+void finalize_config(ServerConfig& cfg, const ConfigOrigin& origin) {
+  // A setting as the user gave it: "FILE: key = value" from the config file, else
+  // "--flag value" (a flag, or the default).
+  const auto from_file = [&](const std::string& key) { return origin.from_file.count(key) > 0; };
+  const auto given = [&](const std::string& key, const std::string& value) {
+    if (from_file(key)) return origin.file.string() + ": " + key + " = " + value;
+    return flag_of(key) + " " + value;
+  };
+  const auto text = [&](const std::string& key, const std::string& value) {
+    return given(key, from_file(key)  ? "\"" + value + "\""
+                      : value.empty() ? std::string("''")
+                                      : value);
+  };
+  const auto number = [&](const std::string& key, double value) {
+    return given(key, number_text(value));
+  };
+  const auto integer = [&](const std::string& key, std::int64_t value) {
+    return given(key, std::to_string(value));
+  };
+  // Another setting named in the style of `like`'s origin.
+  const auto name = [&](const std::string& key, const std::string& like) {
+    return from_file(like) ? key : flag_of(key);
+  };
   auto check = [](bool ok, const std::string& what) {
     if (!ok) throw ConfigError(what);
   };
   check(!cfg.listen.empty() && cfg.listen.find(':') != std::string::npos,
-        "listen must be host:port, e.g. 127.0.0.1:50051");
+        text("listen", cfg.listen) + ": must be host:port, e.g. 127.0.0.1:50051");
   {
     // gRPC takes a numeric port modulo 65536 (99999 binds 34463): refuse one past 65535.
     // Anything else (a service name, unix:, unix-abstract:, ...) is gRPC's to judge.
     const std::string port = cfg.listen.substr(cfg.listen.rfind(':') + 1);
     const bool digits = !port.empty() && port.find_first_not_of("0123456789") == std::string::npos;
     check(!digits || (port.size() <= 5 && std::stoi(port) <= 65535),
-          "listen: the port must be a number in [0, 65535] (0: any free one), not '" + port + "'");
+          text("listen", cfg.listen) +
+              ": the port must be a number in [0, 65535] (0: any free one), not '" + port + "'");
   }
-  check(!cfg.data_dir.empty(), "data_dir must not be empty");
+  check(!cfg.data_dir.empty(), text("data_dir", cfg.data_dir.string()) + ": must not be empty");
   check(cfg.max_concurrent_runs >= 1 && cfg.max_concurrent_runs <= 1024,
-        "max_concurrent_runs: allowed range [1, 1024]");
+        integer("max_concurrent_runs", cfg.max_concurrent_runs) + ": allowed range [1, 1024]");
   check(cfg.threads_per_run >= 0 && cfg.threads_per_run <= 4096,
-        "threads_per_run: allowed range [0, 4096]");
-  check(cfg.max_queued_runs >= 0, "max_queued_runs must be >= 0");
-  check(cfg.max_particles >= 0, "max_particles must be >= 0 (0: no limit)");
-  check(cfg.max_streams >= 1, "max_streams must be >= 1");
-  check(cfg.shutdown_timeout > 0, "shutdown_timeout must be > 0");
-  check(cfg.max_streams_per_client >= 0, "max_streams_per_client must be >= 0 (0: no limit)");
-  check(cfg.max_particle_steps >= 0, "max_particle_steps must be >= 0 (0: no limit)");
-  check(cfg.max_active_runs >= 0, "max_active_runs must be >= 0 (0: no limit)");
+        integer("threads_per_run", cfg.threads_per_run) +
+            ": allowed range [0, 4096] (0: cores / concurrent runs)");
+  check(cfg.max_queued_runs >= 0,
+        integer("max_queued_runs", cfg.max_queued_runs) + ": must be >= 0 (0: no limit)");
+  check(cfg.max_particles >= 0,
+        integer("max_particles", cfg.max_particles) + ": must be >= 0 (0: no limit)");
+  check(cfg.max_streams >= 1, integer("max_streams", cfg.max_streams) + ": must be >= 1");
+  check(cfg.shutdown_timeout > 0,
+        number("shutdown_timeout", cfg.shutdown_timeout) + ": must be > 0 [s]");
+  check(cfg.max_streams_per_client >= 0,
+        integer("max_streams_per_client", cfg.max_streams_per_client) +
+            ": must be >= 0 (0: no limit)");
+  check(cfg.max_particle_steps >= 0,
+        integer("max_particle_steps", cfg.max_particle_steps) + ": must be >= 0 (0: no limit)");
+  check(cfg.max_active_runs >= 0,
+        integer("max_active_runs", cfg.max_active_runs) + ": must be >= 0 (0: no limit)");
   check(cfg.max_receive_message_bytes >= 4096,
-        "max_receive_message_bytes: allowed range [4096, 2147483647]");
+        integer("max_receive_message_bytes", cfg.max_receive_message_bytes) +
+            ": allowed range [4096, 2147483647]");
   check(cfg.max_send_message_bytes >= 65536,
-        "max_send_message_bytes: allowed range [65536, 2147483647]");
-  check(cfg.stream_stall_timeout >= 0, "stream_stall_timeout must be >= 0 (0: never)");
+        integer("max_send_message_bytes", cfg.max_send_message_bytes) +
+            ": allowed range [65536, 2147483647]");
+  check(cfg.stream_stall_timeout >= 0,
+        number("stream_stall_timeout", cfg.stream_stall_timeout) + ": must be >= 0 (0: never)");
   check(cfg.keepalive == 0 || (cfg.keepalive >= 10 && cfg.keepalive <= 86400),
-        "keepalive: allowed range [10, 86400] s, or 0 for no pings");
+        number("keepalive", cfg.keepalive) + ": allowed range [10, 86400] s, or 0 for no pings");
   check(cfg.max_snapshot_fps > 0 && cfg.max_snapshot_fps <= 1000,
-        "max_snapshot_fps: allowed range (0, 1000]");
-  check(cfg.tls_cert.empty() == cfg.tls_key.empty(),
-        "tls_cert and tls_key go together: give both (TLS) or neither (plaintext)");
+        number("max_snapshot_fps", cfg.max_snapshot_fps) + ": allowed range (0, 1000]");
+  if (cfg.tls_cert.empty() != cfg.tls_key.empty()) {
+    const std::string set = cfg.tls_cert.empty() ? "tls_key" : "tls_cert";
+    const std::string missing = cfg.tls_cert.empty() ? "tls_cert" : "tls_key";
+    throw ConfigError(text(set, (cfg.tls_cert.empty() ? cfg.tls_key : cfg.tls_cert).string()) +
+                      ": needs " + name(missing, set) +
+                      " too: give both (TLS) or neither (plaintext)");
+  }
   check(cfg.tls_client_ca.empty() || !cfg.tls_cert.empty(),
-        "tls_client_ca needs tls_cert and tls_key (client certificates are checked over TLS)");
+        text("tls_client_ca", cfg.tls_client_ca.string()) + ": needs " +
+            name("tls_cert", "tls_client_ca") + " and " + name("tls_key", "tls_client_ca") +
+            " (client certificates are checked over TLS)");
   static constexpr const char* kLevels[] = {"trace", "debug",    "info", "warn",
                                             "error", "critical", "off"};
   check(std::find(std::begin(kLevels), std::end(kLevels), cfg.log_level) != std::end(kLevels),
-        "log_level must be one of trace, debug, info, warn, error, critical, off");
+        text("log_level", cfg.log_level) +
+            ": must be one of trace, debug, info, warn, error, critical, off");
   if (cfg.threads_per_run == 0) {
     const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     cfg.threads_per_run = std::max(1, cores / cfg.max_concurrent_runs);
@@ -177,7 +242,8 @@ CommandLine parse_command_line(int argc, char** argv) {
   app.add_option("--threads-per-run", cfg.threads_per_run,
                  "engine threads per run (0: cores / concurrent runs)")
       ->capture_default_str();
-  app.add_option("--max-queued-runs", cfg.max_queued_runs, "queued runs before RESOURCE_EXHAUSTED")
+  app.add_option("--max-queued-runs", cfg.max_queued_runs,
+                 "queued runs before RESOURCE_EXHAUSTED (0: no limit)")
       ->capture_default_str();
   app.add_option("--max-particles", cfg.max_particles,
                  "largest scene accepted, particles (0: no limit)")
@@ -226,7 +292,7 @@ CommandLine parse_command_line(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return {std::nullopt, app.exit(e)};
+    return {std::nullopt, app.exit(e), {}};
   }
   cfg.data_dir = data_dir;
   cfg.port_file = port_file;
@@ -235,22 +301,21 @@ CommandLine parse_command_line(int argc, char** argv) {
   cfg.tls_client_ca = tls_client_ca;
   cfg.token_file = token_file;
   try {
+    ConfigOrigin origin;
     if (!config_file.empty()) {
       // Flags given on the command line win over the file.
       std::set<std::string> keep;
-      for (const char* key : kKeys) {
-        std::string flag = std::string("--") + key;
-        std::replace(flag.begin(), flag.end(), '_', '-');
-        if (app.count(flag) > 0) keep.insert(key);
-      }
-      apply_config_file(config_file, keep, cfg);
+      for (const char* key : kKeys)
+        if (app.count(flag_of(key)) > 0) keep.insert(key);
+      origin.file = config_file;
+      origin.from_file = apply_config_file(config_file, keep, cfg);
     }
-    finalize_config(cfg);
+    finalize_config(cfg, origin);
   } catch (const ConfigError& e) {
     std::cerr << "grancyld: " << e.what() << "\n";
-    return {std::nullopt, 2};
+    return {std::nullopt, 2, e.what()};
   }
-  return {cfg, 0};
+  return {cfg, 0, {}};
 }
 
 }  // namespace grancyl::server

@@ -42,17 +42,26 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Applies the keys of a TOML config file that are not in `keep` (options given as flags).
-// Throws ConfigError on syntax errors, unknown keys and wrong types.
-void apply_config_file(const std::filesystem::path& file, const std::set<std::string>& keep,
-                       ServerConfig& cfg);
+// Applies the keys of a TOML config file that are not in `keep` (options given as flags) and
+// returns the keys it applied. Throws ConfigError on syntax errors, unknown keys and wrong
+// types.
+std::set<std::string> apply_config_file(const std::filesystem::path& file,
+                                        const std::set<std::string>& keep, ServerConfig& cfg);
+
+// Where the settings came from, so that an error names a setting as it was given:
+// "--max-concurrent-runs 0" for a flag, "FILE: max_concurrent_runs = 0" for a config key.
+struct ConfigOrigin {
+  std::filesystem::path file;       // the --config file, if any
+  std::set<std::string> from_file;  // keys (with '_') that file set
+};
 
 // Range checks and derived defaults (threads_per_run 0 -> cores / max_concurrent_runs).
-void finalize_config(ServerConfig& cfg);
+void finalize_config(ServerConfig& cfg, const ConfigOrigin& origin = {});
 
 struct CommandLine {
   std::optional<ServerConfig> config;  // empty: exit with exit_code (after --help or an error)
   int exit_code = 0;
+  std::string error;  // a bad setting's message, as printed (without the "grancyld: " prefix)
 };
 CommandLine parse_command_line(int argc, char** argv);
 

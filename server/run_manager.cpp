@@ -17,6 +17,7 @@
 #include "errors.hpp"
 #include "grancyl/fill.hpp"
 #include "grancyl/scene_file.hpp"
+#include "grancyl/scene_warnings.hpp"
 #include "ids.hpp"
 #include "run_entry.hpp"
 #include "run_outputs.hpp"
@@ -25,6 +26,10 @@ namespace grancyl::server {
 namespace fs = std::filesystem;
 
 namespace {
+
+// The most steps a run may take (as SubmitRun's check of revolutions, scene_convert.cpp): the
+// step counter must hold them.
+constexpr double kMaxRunSteps = 4.0e18;
 
 // Planned steps of a scene: revolutions / (|omega| dt / 2 pi), rounded up.
 long double planned_steps(double revolutions, double omega, double dt) {
@@ -107,8 +112,14 @@ void RunManager::log_event(Entry& e, EventType type, std::string message) {
   change_cv_.notify_all();
 }
 
+bool RunManager::queue_full() const {
+  // 0: no limit, as for the other limits.
+  return options_.max_queued_runs > 0 &&
+         static_cast<int>(queue_.size()) >= options_.max_queued_runs;
+}
+
 void RunManager::enqueue(Entry& e) {
-  if (static_cast<int>(queue_.size()) >= options_.max_queued_runs)
+  if (queue_full())
     throw ServiceError(ErrorCode::kResourceExhausted, "run queue is full (" +
                                                           std::to_string(options_.max_queued_runs) +
                                                           " runs waiting; see --max-queued-runs)");
@@ -210,7 +221,7 @@ RunView RunManager::submit(std::string run_id, const Scene& scene, bool start,
   } else if (runs_.count(run_id) > 0) {
     throw ServiceError(ErrorCode::kAlreadyExists, "run '" + run_id + "' already exists");
   }
-  if (start && static_cast<int>(queue_.size()) >= options_.max_queued_runs)
+  if (start && queue_full())
     throw ServiceError(ErrorCode::kResourceExhausted, "run queue is full (" +
                                                           std::to_string(options_.max_queued_runs) +
                                                           " runs waiting; see --max-queued-runs)");
@@ -452,9 +463,36 @@ RunView RunManager::set_omega(const std::string& id, double omega) {
                          "checkpoints are counted in revolutions; negative turns the drum the "
                          "other way)");
     require(e, Command::kSteer);
+    // As a submitted scene's drum.omega: the steps still to go must fit the step counter, and
+    // the run's scene must validate with the new Omega.
+    Scene steered = e.scene;
+    steered.drum.omega = omega;
+    const double left = std::max(0.0, e.rec.revolutions_planned - e.rec.revolutions_done);
+    if (!(static_cast<long double>(e.rec.step) + planned_steps(left, omega, e.scene.dt) <
+          kMaxRunSteps)) {
+      // The bound, rounded up to 3 digits (and a little above it), so that the value printed
+      // passes.
+      const double bound = 1.001 * left * 2 * std::numbers::pi /
+                           ((kMaxRunSteps - static_cast<double>(e.rec.step)) * e.scene.dt);
+      const double unit = std::pow(10.0, std::floor(std::log10(bound)) - 2);
+      char range[64];
+      std::snprintf(range, sizeof range, "%.3g", std::ceil(bound / unit) * unit);
+      throw ServiceError(ErrorCode::kInvalidArgument,
+                         "omega = " + format_double(omega) + ": allowed range |omega| >= " + range +
+                             " (the " + format_double(left) +
+                             " revolutions still to go must take fewer than 4e18 steps at dt " +
+                             format_double(e.scene.dt) + ")");
+    }
+    try {
+      validate_scene(steered);
+    } catch (const SceneError& err) {
+      throw ServiceError(ErrorCode::kInvalidArgument, "omega = " + format_double(omega) +
+                                                          ": the run's scene does not validate "
+                                                          "with it: " +
+                                                          err.what());
+    }
     if (options_.max_particle_steps > 0) {
       // A slower drum needs more steps for the revolutions still to go.
-      const double left = std::max(0.0, e.rec.revolutions_planned - e.rec.revolutions_done);
       const long double work =
           (static_cast<long double>(e.rec.step) + planned_steps(left, omega, e.scene.dt)) *
           static_cast<long double>(std::max<std::int64_t>(1, e.rec.particle_count));
@@ -466,9 +504,18 @@ RunView RunManager::set_omega(const std::string& id, double omega) {
                                std::to_string(options_.max_particle_steps) +
                                " (--max-particle-steps)");
     }
+    // Warnings that this Omega brings (a Froude number past the paper's), as SubmitRun logs
+    // a scene's: those the scene at the Omega it turns at now does not give already.
+    Scene current = e.scene;
+    current.drum.omega = e.rec.omega;
+    std::vector<std::string> before;
+    for (const auto& w : scene_warnings(current, derive(current))) before.push_back(w.line());
     e.rec.omega = omega;
     registry_.update_run(e.rec);
     log_event(e, EventType::kSteered, "omega = " + format_double(omega));
+    for (const auto& w : scene_warnings(steered, derive(steered)))
+      if (std::find(before.begin(), before.end(), w.line()) == before.end())
+        log_event(e, EventType::kWarning, w.line());
     // A run without a driver starts (or resumes) at rec.omega; one whose driver is being
     // built took its scene before this steer, and gets it once the driver exists. Handed on
     // under the lock, so that steers reach the driver in the order rec.omega took them.

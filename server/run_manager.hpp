@@ -31,7 +31,7 @@ struct ManagerOptions {
   std::filesystem::path data_dir;       // runs live in <data_dir>/runs/<run-id>/
   int max_concurrent_runs = 1;          // worker threads
   int threads_per_run = 1;              // engine threads per run (upper bound)
-  int max_queued_runs = 64;             // RESOURCE_EXHAUSTED beyond this
+  int max_queued_runs = 64;             // RESOURCE_EXHAUSTED beyond this; 0: no limit
   std::int64_t max_particles = 0;       // per run; 0: no limit
   std::int64_t max_particle_steps = 0;  // N x planned steps per run; 0: no limit
   int max_active_runs = 0;              // runs not in a terminal state; 0: no limit
@@ -134,6 +134,7 @@ class RunManager {
   static constexpr int kMaxFruitlessRestarts = 5;
   static constexpr std::size_t kRecentSamples = 512;  // kept in memory per run
   void enqueue(Entry& e);                             // mu_ held
+  bool queue_full() const;                            // mu_ held; max_queued_runs reached
   void remove_from_queue(const std::string& id);      // mu_ held
   // Throws FAILED_PRECONDITION if `c` cannot be applied to the run now; mu_ held.
   static void require(const Entry& e, Command c);

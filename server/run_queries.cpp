@@ -53,8 +53,12 @@ RunView RunManager::view(const std::string& id) const {
       dt = find(id).scene.dt;
     }
     const double rev_per_s = steps_per_s * dt * std::abs(r.omega) / (2 * std::numbers::pi);
-    if (rev_per_s > 0)
-      v.eta_seconds = std::max(0.0, r.revolutions_planned - r.revolutions_done) / rev_per_s;
+    // Beyond a century (a drum steered almost to rest) the figure says nothing and would
+    // overflow a client's integer seconds: unknown instead.
+    constexpr double kMaxEtaSeconds = 100 * 365.25 * 86400;
+    const double eta =
+        rev_per_s > 0 ? std::max(0.0, r.revolutions_planned - r.revolutions_done) / rev_per_s : -1;
+    if (eta >= 0 && eta <= kMaxEtaSeconds) v.eta_seconds = eta;
   }
   return v;
 }

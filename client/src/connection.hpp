@@ -5,17 +5,26 @@
 #include <grpcpp/grpcpp.h>
 
 #include <memory>
+#include <optional>
+#include <string>
 #include <string_view>
 
 #include "global_options.hpp"
 #include "grancyl/v1/grancyl.grpc.pb.h"
+#include "status_mapping.hpp"
 
 namespace grancyl::client {
 
+// Why `address` is no --server address, or nullopt: HOST:PORT with a port in [1, 65535]
+// ([ADDR]:PORT for IPv6), or a gRPC target with a scheme (unix:PATH, dns:///HOST:PORT, ...),
+// which gRPC judges itself.
+std::optional<std::string> server_address_problem(std::string_view address);
+
 class Connection {
  public:
-  // Throws ClientError(kUsage) if a TLS file cannot be read, or --tls-cert / --tls-key come
-  // without --tls-ca or without each other.
+  // Throws ClientError(kUsage) if --server is not an address, a TLS file cannot be read or
+  // holds no PEM certificate (key), or --tls-cert / --tls-key come without --tls-ca or
+  // without each other.
   explicit Connection(const GlobalOptions& options);
 
   grancyl::v1::Grancyl::Stub& stub() { return *stub_; }
@@ -36,6 +45,8 @@ class Connection {
   bool connected() const;
 
  private:
+  Transport transport() const { return {!options_.tls_ca.empty(), !options_.tls_cert.empty()}; }
+
   GlobalOptions options_;
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<grancyl::v1::Grancyl::Stub> stub_;

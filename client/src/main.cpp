@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 
@@ -32,6 +33,10 @@ void on_run(CLI::App* cmd, std::function<int()>& action, gc::GlobalOptions& g, F
 }  // namespace
 
 int main(int argc, char** argv) {
+  // gRPC's own log lines (a root certificate it cannot load, a failed handshake) would come
+  // before the one line that says what to do; GRPC_VERBOSITY=ERROR (or DEBUG) shows them.
+  // Read at gRPC's initialisation, which the first channel does.
+  ::setenv("GRPC_VERBOSITY", "NONE", 0);
   gc::install_interrupt_handling();
   gc::GlobalOptions g;
   std::function<int()> action;

@@ -68,6 +68,8 @@ bool is_terminal(v1::RunState state) {
 
 std::string format_duration(double seconds) {
   if (!(seconds >= 0) || !std::isfinite(seconds)) return "-";
+  // Past a century (a drum steered almost to rest) llround would overflow.
+  if (seconds > 100 * 365.25 * 86400) return ">100y";
   const auto total = static_cast<long long>(std::llround(seconds));
   const long long d = total / 86400, h = total / 3600 % 24, m = total / 60 % 60, s = total % 60;
   char buf[64];
@@ -151,7 +153,11 @@ std::vector<std::string> run_details(const v1::RunInfo& r) {
   add("revolutions", progress_text(r) + " (" + percent_text(r) + ")");
   add("step", std::to_string(r.step()));
   add("particles", std::to_string(r.particle_count()));
-  add("omega", fixed(r.omega(), 4) + " rad/MD time");
+  // A drum steered almost to rest is not "0.0000".
+  const bool tiny = r.omega() != 0 && std::abs(r.omega()) < 1e-3;
+  char omega[64];
+  std::snprintf(omega, sizeof omega, "%.4g", r.omega());
+  add("omega", (tiny ? std::string(omega) : fixed(r.omega(), 4)) + " rad/MD time");
   add("threads", std::to_string(r.threads()));
   add("throughput", format_si(r.particle_steps_per_second()) + " particle-steps/s");
   add("eta", r.state() == v1::RUN_STATE_RUNNING ? format_duration(r.eta_seconds()) : "-");

@@ -19,7 +19,7 @@ std::string event_kind_name(grancyl::v1::EventKind kind);
 std::optional<grancyl::v1::RunState> parse_state(const std::string& name);
 bool is_terminal(grancyl::v1::RunState state);
 
-// "1h02m", "3m05s", "42s"; "-" for a negative (unknown) duration.
+// "1h02m", "3m05s", "42s"; "-" for a negative (unknown) duration, ">100y" past a century.
 std::string format_duration(double seconds);
 // "3.21M" style with an SI prefix, three significant digits.
 std::string format_si(double value);

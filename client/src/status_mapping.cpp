@@ -1,5 +1,8 @@
 #include "status_mapping.hpp"
 
+#include <algorithm>
+#include <cctype>
+
 namespace grancyl::client {
 
 ExitCode exit_code_for(grpc::StatusCode code, bool connected) {
@@ -8,9 +11,48 @@ ExitCode exit_code_for(grpc::StatusCode code, bool connected) {
   return ExitCode::kServer;
 }
 
-std::string unreachable_message(std::string_view address) {
-  return "cannot reach grancyld at " + std::string(address) +
-         ": is it running? start it with `grancyld --data-dir DIR`";
+std::string unreachable_message(std::string_view address, std::string_view details,
+                                Transport transport) {
+  std::string text(details);
+  std::transform(text.begin(), text.end(), text.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const auto says = [&](std::string_view what) { return text.find(what) != std::string::npos; };
+  const std::string at = "cannot reach grancyld at " + std::string(address);
+  // gRPC's resolver: "DNS resolution failed for ADDRESS: unparseable host:port", or the
+  // resolver's own reason (no such name, no DNS server).
+  if (says("dns resolution failed"))
+    return says("unparseable")
+               ? at + ": not a HOST:PORT address; check --server (e.g. 127.0.0.1:50051)"
+               : at + ": the host name does not resolve; check --server";
+  if (transport.tls) {
+    // The handshake's OpenSSL reason, as gRPC passes it on.
+    if (says("wrong version number"))
+      return at +
+             " over TLS: the server may not use TLS (leave out --tls-ca for a plaintext "
+             "grancyld)";
+    if (says("certificate verify failed"))
+      return at + ": its TLS certificate is not signed by the CA in --tls-ca; check --tls-ca";
+    if (says("peer name"))
+      return at +
+             ": its TLS certificate is not for this host name; check --tls-server-name "
+             "(or the --server host)";
+    if (says("ssl") || says("handshake") || says("tls"))
+      return at + ": the TLS handshake failed; check --tls-ca" +
+             (transport.client_cert ? ", --tls-cert and --tls-key"
+                                    : " and whether the server requires a client certificate "
+                                      "(--tls-cert, --tls-key)");
+  }
+  // A server that closes the connection before HTTP/2 starts: a TLS server met in plaintext,
+  // or a mutual-TLS server met without a client certificate.
+  if (says("socket closed") || says("connection reset")) {
+    if (!transport.tls)
+      return at + ": the server closed the connection; it may require TLS: check --tls-ca";
+    if (!transport.client_cert)
+      return at +
+             ": the server closed the TLS connection; it may require a client "
+             "certificate: check --tls-cert and --tls-key";
+  }
+  return at + ": is it running? start it with `grancyld --data-dir DIR`";
 }
 
 std::string status_code_name(grpc::StatusCode code) {
@@ -99,14 +141,14 @@ std::string server_error_message(std::string_view action, const grpc::Status& st
 }
 
 ClientError error_for(const grpc::Status& status, std::string_view action, std::string_view address,
-                      bool connected) {
+                      bool connected, Transport transport) {
   const ExitCode code = exit_code_for(status.error_code(), connected);
   if (code == ExitCode::kUnreachable) {
     // A server that answered UNAVAILABLE itself (shutting down) says so; say it on.
     if (connected && !status.error_message().empty())
       return {code, "grancyld at " + std::string(address) +
                         " is unavailable: " + status.error_message() + "; try again later"};
-    return {code, unreachable_message(address)};
+    return {code, unreachable_message(address, status.error_message(), transport)};
   }
   return {code, server_error_message(action, status)};
 }

@@ -14,8 +14,18 @@ namespace grancyl::client {
 // (`connected` false), a server error otherwise, like every other code.
 ExitCode exit_code_for(grpc::StatusCode code, bool connected);
 
-// "cannot reach grancyld at ADDRESS: is it running? start it with `grancyld --data-dir DIR`"
-std::string unreachable_message(std::string_view address);
+// How the client dialled: what a failed connection's reason is read against.
+struct Transport {
+  bool tls = false;          // --tls-ca given
+  bool client_cert = false;  // --tls-cert given
+};
+
+// "cannot reach grancyld at ADDRESS: " and why, from gRPC's `details` (the UNAVAILABLE
+// status message): a host name that does not resolve, an address gRPC cannot parse, a TLS
+// mismatch or a failed certificate check; otherwise "is it running? start it with
+// `grancyld --data-dir DIR`".
+std::string unreachable_message(std::string_view address, std::string_view details = {},
+                                Transport transport = {});
 
 // `action` says what was being done ("pause run r1"); the result names the gRPC code, the
 // server's message and, for some codes, a hint ("list runs with `grancyl-client list`").
@@ -23,7 +33,7 @@ std::string server_error_message(std::string_view action, const grpc::Status& st
 
 // ClientError for a failed status (not for an OK one).
 ClientError error_for(const grpc::Status& status, std::string_view action, std::string_view address,
-                      bool connected);
+                      bool connected, Transport transport = {});
 
 std::string status_code_name(grpc::StatusCode code);
 

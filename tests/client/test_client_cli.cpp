@@ -1,7 +1,10 @@
 // The grancyl-client binary without a server: usage errors (exit 2), help (exit 0) and a
 // closed port (exit 4 with a one-line message that says what to do).
 #include <gtest/gtest.h>
+#include <netdb.h>
 
+#include <chrono>
+#include <cstdio>
 #include <fstream>
 
 #include "closed_port.hpp"
@@ -113,6 +116,45 @@ TEST(ClientCli, ClosedPortExits4WithAHint) {
         << args[0];
     EXPECT_TRUE(r.out.empty()) << args[0];
   }
+}
+
+// A --server that is no address and a TLS file that is not PEM are usage errors found before
+// connecting (they were "cannot reach grancyld ... is it running?", exit 4, after gRPC's own
+// log lines), each named with its option.
+TEST(ClientCli, BadAddressesAndNonPemFilesAreUsageErrors) {
+  for (const char* address : {"garbage", "[::1", "127.0.0.1:99999", "127.0.0.1:"}) {
+    const auto r = client({"--server", address, "--timeout", "2", "list"});
+    EXPECT_EQ(r.exit_code, 2) << address << "\n" << r.err;
+    EXPECT_EQ(r.err.rfind(std::string("grancyl-client: --server ") + address + ": ", 0), 0u)
+        << r.err;
+    EXPECT_NE(r.err.find("HOST:PORT"), std::string::npos) << r.err;
+  }
+  const std::string not_pem = ::testing::TempDir() + "grancyl_client_not_pem.txt";
+  std::ofstream(not_pem) << "just a host name\n";
+  const auto r =
+      client({"--server", closed_port_address(), "--timeout", "2", "--tls-ca", not_pem, "list"});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(r.err, "grancyl-client: --tls-ca " + not_pem +
+                       ": not a PEM file (no \"-----BEGIN CERTIFICATE-----\" line): give a PEM "
+                       "file with the server's CA certificate\n");
+  std::remove(not_pem.c_str());
+}
+
+// A host name that does not resolve is said to be one (exit 4), without gRPC's log lines.
+TEST(ClientCli, UnresolvableHostSaysSo) {
+  // Only where DNS answers "no such name" at once (without a resolver gRPC's would time out).
+  const auto t0 = std::chrono::steady_clock::now();
+  addrinfo* found = nullptr;
+  const int rc = getaddrinfo("nohost.invalid", "5", nullptr, &found);
+  if (found) freeaddrinfo(found);
+  if (rc != EAI_NONAME || std::chrono::steady_clock::now() - t0 > std::chrono::seconds(2))
+    GTEST_SKIP() << "no quick DNS answer for nohost.invalid here (getaddrinfo: " << gai_strerror(rc)
+                 << ")";
+  const auto r = client({"--server", "nohost.invalid:5", "--timeout", "10", "list"});
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  EXPECT_EQ(r.err,
+            "grancyl-client: cannot reach grancyld at nohost.invalid:5: the host name does not "
+            "resolve; check --server\n");
 }
 
 TEST(ClientCli, GlobalOptionsAfterTheCommand) {

@@ -102,6 +102,25 @@ TEST(ClientHealth, NoServerIsUnreachable) {
   EXPECT_EQ(r.exit_code, 4) << r.err;
 }
 
+// TLS against a plaintext daemon says so, in one line without gRPC's own log lines (an
+// "ssl_transport_security.cc" handshake error came first), for a call and for a stream.
+TEST_F(ClientSecurity, TlsAgainstPlaintextSaysSo) {
+  if (!pki_.ok) GTEST_SKIP() << pki_.error;
+  start({});
+  const std::string expected = "grancyl-client: cannot reach grancyld at " + address_ +
+                               " over TLS: the server may not use TLS (leave out --tls-ca for a "
+                               "plaintext grancyld)\n";
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"list"}, {"events", "r1", "--follow"}}) {
+    std::vector<std::string> full{kClient, "--server", address_,        "--timeout",
+                                  "2",     "--tls-ca", pki_.ca.string()};
+    full.insert(full.end(), args.begin(), args.end());
+    const ProcessResult r = run_process(full, std::chrono::seconds(60));
+    EXPECT_EQ(r.exit_code, 4) << args[0] << "\n" << r.err;
+    EXPECT_EQ(r.err, expected) << args[0];
+  }
+}
+
 TEST_F(ClientSecurity, TlsAndTokens) {
   if (!pki_.ok) GTEST_SKIP() << pki_.error;
   start({"--tls-cert", pki_.server_cert.string(), "--tls-key", pki_.server_key.string(),
@@ -124,14 +143,18 @@ TEST_F(ClientSecurity, TlsAndTokens) {
   r = client({"--tls-ca", ca, "--token", "not-the-token", "list"});
   EXPECT_EQ(r.exit_code, 3);
   EXPECT_NE(r.err.find("UNAUTHENTICATED"), std::string::npos) << r.err;
-  // Plaintext, or TLS with a CA that did not sign the server's certificate: no connection.
+  // Plaintext, or TLS with a CA that did not sign the server's certificate: no connection,
+  // and the message says which (not "is it running?").
   r = client({"--token", kToken, "list"});
   EXPECT_EQ(r.exit_code, 4) << r.err;
+  EXPECT_NE(r.err.find("it may require TLS: check --tls-ca"), std::string::npos) << r.err;
   r = client({"--tls-ca", pki_.other_ca.string(), "--token", kToken, "list"});
   EXPECT_EQ(r.exit_code, 4) << r.err;
+  EXPECT_NE(r.err.find("not signed by the CA in --tls-ca"), std::string::npos) << r.err;
   // A name the certificate does not hold fails the check; one it holds passes.
   r = client({"--tls-ca", ca, "--tls-server-name", "elsewhere.example", "--token", kToken, "list"});
   EXPECT_EQ(r.exit_code, 4) << r.err;
+  EXPECT_NE(r.err.find("check --tls-server-name"), std::string::npos) << r.err;
   r = client({"--tls-ca", ca, "--tls-server-name", "localhost", "--token", kToken, "list"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   // A stream with the token (submit --wait follows the run).
@@ -156,6 +179,7 @@ TEST_F(ClientSecurity, ClientCertificates) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
   r = client({"--tls-ca", ca, "list"});
   EXPECT_EQ(r.exit_code, 4) << r.err;
+  EXPECT_NE(r.err.find("client certificate"), std::string::npos) << r.err;
   // Usage errors: a certificate without its key, or without TLS.
   r = client({"--tls-ca", ca, "--tls-cert", pki_.client_cert.string(), "list"});
   EXPECT_EQ(r.exit_code, 2) << r.err;

@@ -3,11 +3,13 @@
 #include <gtest/gtest.h>
 #include <png.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 
+#include "connection.hpp"
 #include "exit_codes.hpp"
 #include "fetch_plan.hpp"
 #include "frame_decode.hpp"
@@ -76,6 +78,74 @@ TEST(ClientStatus, MessagesSayWhatToDo) {
   EXPECT_EQ(std::string(down.what()).find('\n'), std::string::npos);
 }
 
+// The reasons gRPC 1.51 gives for a channel that never connected (its UNAVAILABLE messages),
+// each said in words with the option to check; a refused connection keeps the plain hint.
+TEST(ClientStatus, UnreachableSaysWhy) {
+  const auto why = [](const char* details, gc::Transport t = {}) {
+    return gc::unreachable_message("h:5", details, t);
+  };
+  const gc::Transport tls{true, false}, mtls{true, true};
+  EXPECT_EQ(why("failed to connect to all addresses; last error: UNKNOWN: ipv4:127.0.0.1:5: "
+                "Failed to connect to remote host: Connection refused"),
+            "cannot reach grancyld at h:5: is it running? start it with `grancyld --data-dir DIR`");
+  EXPECT_EQ(why("DNS resolution failed for h:5: C-ares status is not ARES_SUCCESS qtype=A name=h "
+                "is_balancer=0: Domain name not found"),
+            "cannot reach grancyld at h:5: the host name does not resolve; check --server");
+  EXPECT_EQ(why("DNS resolution failed for [::1: unparseable host:port"),
+            "cannot reach grancyld at h:5: not a HOST:PORT address; check --server (e.g. "
+            "127.0.0.1:50051)");
+  const char* plaintext_server =
+      "failed to connect to all addresses; last error: UNKNOWN: ipv4:127.0.0.1:5: Ssl handshake "
+      "failed: SSL_ERROR_SSL: error:0A00010B:SSL routines::wrong version number";
+  EXPECT_EQ(why(plaintext_server, tls),
+            "cannot reach grancyld at h:5 over TLS: the server may not use TLS (leave out "
+            "--tls-ca for a plaintext grancyld)");
+  const char* closed =
+      "failed to connect to all addresses; last error: UNAVAILABLE: ipv4:127.0.0.1:5: Socket "
+      "closed";
+  EXPECT_EQ(why(closed),
+            "cannot reach grancyld at h:5: the server closed the connection; it may "
+            "require TLS: check --tls-ca");
+  EXPECT_NE(why(closed, tls)
+                .find("it may require a client certificate: check --tls-cert and "
+                      "--tls-key"),
+            std::string::npos);
+  EXPECT_NE(why("... Ssl handshake failed: SSL_ERROR_SSL: error:0A000086:SSL "
+                "routines::certificate verify failed",
+                tls)
+                .find("not signed by the CA in --tls-ca"),
+            std::string::npos);
+  EXPECT_NE(why("... Peer name elsewhere.example is not in peer certificate", tls)
+                .find("check --tls-server-name"),
+            std::string::npos);
+  EXPECT_NE(why("... Ssl handshake failed: SSL_ERROR_SSL: something else", mtls)
+                .find("the TLS handshake failed; check --tls-ca, --tls-cert and --tls-key"),
+            std::string::npos);
+  // Through error_for, as a failed call reports it.
+  const auto e = gc::error_for(grpc::Status(grpc::StatusCode::UNAVAILABLE, plaintext_server),
+                               "list runs", "h:5", false, tls);
+  EXPECT_EQ(e.code(), gc::ExitCode::kUnreachable);
+  EXPECT_NE(std::string(e.what()).find("the server may not use TLS"), std::string::npos);
+}
+
+TEST(ClientConnection, ServerAddresses) {
+  for (const char* ok :
+       {"127.0.0.1:50051", "localhost:1", "grancyl.example.org:65535", "[::1]:50051",
+        "[fe80::1%eth0]:7", "unix:/run/grancyl.sock", "dns:///h:50051", "ipv4:127.0.0.1:5"})
+    EXPECT_FALSE(gc::server_address_problem(ok)) << ok;
+  const auto problem = [](const char* a) { return gc::server_address_problem(a).value_or(""); };
+  EXPECT_EQ(problem("garbage"),
+            "no port: give HOST:PORT, e.g. 127.0.0.1:50051 ([::1]:50051 for "
+            "IPv6)");
+  EXPECT_NE(problem("[::1").find("not an address"), std::string::npos);
+  EXPECT_NE(problem("::1:50051").find("IPv6 address goes in brackets"), std::string::npos);
+  EXPECT_NE(problem(":50051").find("not a host name"), std::string::npos);
+  EXPECT_NE(problem("ho st:5").find("not a host name"), std::string::npos);
+  for (const char* port : {"h:", "h:0", "h:99999", "h:http", "h:-1"})
+    EXPECT_NE(problem(port).find("the port must be a number in [1, 65535]"), std::string::npos)
+        << port;
+}
+
 TEST(ClientFormat, StatesAndDurations) {
   EXPECT_EQ(gc::state_name(v1::RUN_STATE_RUNNING), "running");
   EXPECT_EQ(gc::event_kind_name(v1::EVENT_KIND_CHECKPOINT), "checkpoint");
@@ -90,6 +160,15 @@ TEST(ClientFormat, StatesAndDurations) {
   EXPECT_EQ(gc::format_duration(3720), "1h02m");
   EXPECT_EQ(gc::format_duration(90000), "1d01h");
   EXPECT_EQ(gc::format_duration(-1), "-");
+  // A drum steered almost to rest: no integer overflow into a negative ETA.
+  EXPECT_EQ(gc::format_duration(1e300), ">100y");
+  EXPECT_EQ(gc::format_duration(9.3e18), ">100y");
+  v1::RunInfo slow;
+  slow.set_omega(1.58e-16);
+  const auto details = gc::run_details(slow);
+  EXPECT_NE(std::find(details.begin(), details.end(),
+                      std::string("omega:              1.58e-16 rad/MD time")),
+            details.end());
   EXPECT_EQ(gc::format_si(3210000), "3.21M");
   EXPECT_EQ(gc::format_si(512), "512");
   EXPECT_EQ(gc::format_si(12345), "12.3k");

@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "grancyld_fixture.hpp"
 
@@ -123,6 +125,100 @@ TEST_F(LimitsTest, ConcurrentQueuedAndActiveRuns) {
   auto ctx = context(30);
   ASSERT_TRUE(stub_->CancelRun(ctx.get(), req, &info).ok());
   EXPECT_EQ(wait_for("b", {v1::RUN_STATE_FINISHED}).state(), v1::RUN_STATE_FINISHED);
+}
+
+grpc::Status set_omega(v1::Grancyl::Stub& stub, const std::string& id, double omega,
+                       v1::RunInfo* info = nullptr) {
+  v1::SetOmegaRequest req;
+  req.set_run_id(id);
+  req.set_omega(omega);
+  v1::RunInfo local;
+  auto ctx = context();
+  return stub.SetOmega(ctx.get(), req, info ? info : &local);
+}
+
+grpc::Status cancel(v1::Grancyl::Stub& stub, const std::string& id) {
+  v1::CancelRunRequest req;
+  req.set_run_id(id);
+  v1::RunInfo info;
+  auto ctx = context(30);
+  return stub.CancelRun(ctx.get(), req, &info);
+}
+
+// 0 is no limit, as for the other limits (it refused every start: "0 runs waiting").
+TEST_F(LimitsTest, ZeroMaxQueuedRunsIsNoLimit) {
+  start_daemon({"--max-concurrent-runs", "1", "--threads-per-run", "1", "--max-queued-runs", "0"});
+  submit("a", tiny_scene(30.0), true);  // holds the only worker
+  wait_for("a", {v1::RUN_STATE_RUNNING});
+  for (const char* id : {"b", "c", "d"})
+    EXPECT_EQ(submit(id, tiny_scene(0.1), true).state(), v1::RUN_STATE_QUEUED) << id;
+  EXPECT_TRUE(try_submit("e", tiny_scene(0.1), false).ok());
+  {
+    v1::StartRunRequest req;
+    req.set_run_id("e");
+    v1::RunInfo info;
+    auto ctx = context();
+    const grpc::Status st = stub_->StartRun(ctx.get(), req, &info);
+    EXPECT_TRUE(st.ok()) << st.error_message();
+    EXPECT_EQ(info.state(), v1::RUN_STATE_QUEUED);
+  }
+  for (const char* id : {"e", "d", "c", "b", "a"}) EXPECT_TRUE(cancel(*stub_, id).ok()) << id;
+}
+
+// A steered Omega is checked as a submitted scene's drum.omega: one so slow that the steps
+// left overflow is refused naming omega and its range (1e-300 was accepted, and GetRun then
+// showed a negative ETA); the warnings a new Omega brings go to the event log.
+TEST_F(LimitsTest, SteerIsCheckedAsASubmittedOmega) {
+  start_daemon();
+  submit("s", tiny_scene(0.5), false);  // Froude 0.25: warned at submission already
+  grpc::Status st = set_omega(*stub_, "s", 1e-300);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  // 0.5 revolutions at dt 0.005 in fewer than 4e18 steps: |omega| > 1.5708e-16.
+  EXPECT_EQ(st.error_message(),
+            "omega = 1e-300: allowed range |omega| >= 1.58e-16 (the 0.5 revolutions still to go "
+            "must take fewer than 4e18 steps at dt 0.005)");
+  EXPECT_EQ(get("s").omega(), 0.5);
+  EXPECT_EQ(set_omega(*stub_, "s", -1.57e-16).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_TRUE(set_omega(*stub_, "s", -1.58e-16).ok());  // the bound printed passes
+
+  const auto warnings_after = [&](std::int64_t seq) {
+    std::vector<std::string> out;
+    for (const auto& e : events("s"))
+      if (e.seq() > seq && e.kind() == v1::EVENT_KIND_WARNING) out.push_back(e.message());
+    return out;
+  };
+  v1::RunInfo info;
+  std::int64_t seq = get("s").last_event_seq();
+  ASSERT_TRUE(set_omega(*stub_, "s", 100, &info).ok());  // Froude 10^4: centrifuging
+  std::vector<std::string> w = warnings_after(seq);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_EQ(w[0].rfind("drum.omega: Froude number 10000.000 > 0.2", 0), 0u) << w[0];
+  seq = info.last_event_seq();
+  ASSERT_TRUE(set_omega(*stub_, "s", 0.1).ok());  // Froude 0.01: nothing to warn of
+  EXPECT_TRUE(warnings_after(seq).empty());
+  EXPECT_TRUE(cancel(*stub_, "s").ok());
+}
+
+// A drum steered almost to rest finishes in no useful time: its ETA is unknown (-1), not a
+// number past what a client's integer seconds hold.
+TEST_F(LimitsTest, EtaOfANearlyStoppedDrumIsUnknown) {
+  start_daemon();
+  submit("slow", tiny_scene(50.0), true);
+  wait_for("slow", {v1::RUN_STATE_RUNNING});
+  for (int i = 0; i < 1000 && get("slow").samples() < 2; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  // 1.3e14 steps a revolution, 50 to go: millennia at any throughput.
+  ASSERT_TRUE(set_omega(*stub_, "slow", 1e-11).ok());
+  v1::RunInfo info = get("slow");
+  for (int i = 0; i < 500 && !(info.omega() == 1e-11 && info.particle_steps_per_second() > 0);
+       ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    info = get("slow");
+  }
+  ASSERT_GT(info.particle_steps_per_second(), 0);
+  EXPECT_EQ(info.state(), v1::RUN_STATE_RUNNING);
+  EXPECT_EQ(info.eta_seconds(), -1);
+  EXPECT_TRUE(cancel(*stub_, "slow").ok());
 }
 
 // Opens WatchEvents streams on a run that never ends; each is open on the server once its

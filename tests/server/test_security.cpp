@@ -244,7 +244,7 @@ TEST_F(SecurityTest, BadAccessConfigurationStopsTheDaemon) {
     return grancyl::test::run_grancyld_to_exit(args, log, 30);
   };
   EXPECT_EQ(run({"--tls-cert", "x.pem"}), 2);
-  EXPECT_NE(log.find("tls_cert and tls_key"), std::string::npos) << log;
+  EXPECT_NE(log.find("--tls-cert x.pem: needs --tls-key too"), std::string::npos) << log;
   EXPECT_EQ(run({"--tls-client-ca", "ca.pem"}), 2);
   EXPECT_EQ(run({"--token-file", (tmp_.path() / "missing").string()}), 1);
   EXPECT_NE(log.find("cannot read --token-file"), std::string::npos) << log;

@@ -584,6 +584,51 @@ TEST(Config, DefaultsFileAndFlags) {
   EXPECT_EQ(help.exit_code, 0);
 }
 
+// A bad setting is named as it was given, with its value: the flag, or the file and key.
+TEST(Config, ErrorsNameTheSettingAsGivenAndItsValue) {
+  gs::CommandLine c = parse({"--max-concurrent-runs", "0"});
+  EXPECT_FALSE(c.config.has_value());
+  EXPECT_EQ(c.exit_code, 2);
+  EXPECT_EQ(c.error, "--max-concurrent-runs 0: allowed range [1, 1024]");
+  EXPECT_EQ(parse({"--keepalive", "1"}).error,
+            "--keepalive 1: allowed range [10, 86400] s, or 0 for no pings");
+  EXPECT_EQ(parse({"--max-snapshot-fps", "0.5e4"}).error,
+            "--max-snapshot-fps 5000: allowed range (0, 1000]");
+  EXPECT_EQ(parse({"--tls-cert", "c.pem"}).error,
+            "--tls-cert c.pem: needs --tls-key too: give both (TLS) or neither (plaintext)");
+  TmpDir tmp;
+  const fs::path file = tmp.path / "grancyld.toml";
+  write(file, "max_concurrent_runs = 0\n");
+  EXPECT_EQ(parse({"--config", file.string()}).error,
+            file.string() + ": max_concurrent_runs = 0: allowed range [1, 1024]");
+  // A flag that overrides the file is named as the flag.
+  EXPECT_EQ(parse({"--config", file.string(), "--max-concurrent-runs", "2000"}).error,
+            "--max-concurrent-runs 2000: allowed range [1, 1024]");
+  write(file, "log_level = \"loud\"\n");
+  EXPECT_EQ(parse({"--config", file.string()}).error,
+            file.string() +
+                ": log_level = \"loud\": must be one of trace, debug, info, warn, error, "
+                "critical, off");
+  EXPECT_TRUE(parse({"--config", file.string(), "--log-level", "info"}).config.has_value());
+  write(file, "tls_key = \"k.pem\"\n");
+  EXPECT_EQ(parse({"--config", file.string()}).error,
+            file.string() +
+                ": tls_key = \"k.pem\": needs tls_cert too: give both (TLS) or neither "
+                "(plaintext)");
+}
+
+// 0 is no limit for --max-queued-runs too, as for the other limits: the daemon accepts it.
+TEST(Config, ZeroMaxQueuedRunsIsAccepted) {
+  const gs::CommandLine c = parse({"--max-queued-runs", "0"});
+  ASSERT_TRUE(c.config.has_value()) << c.error;
+  EXPECT_EQ(c.config->max_queued_runs, 0);
+  TmpDir tmp;
+  const fs::path file = tmp.path / "grancyld.toml";
+  write(file, "max_queued_runs = -1\n");
+  EXPECT_EQ(parse({"--config", file.string()}).error,
+            file.string() + ": max_queued_runs = -1: must be >= 0 (0: no limit)");
+}
+
 namespace {
 
 // A registry as a daemon leaves it after `fruitless` restarts that each found the run running
