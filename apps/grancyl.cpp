@@ -319,13 +319,56 @@ int cmd_validate(const std::string& file, std::optional<double> mm) {
 
 int cmd_analyze(const std::string& file, const std::string& profiles,
                 const io::AnalysisOptions& options) {
-  const auto result = io::analyze_snapshot_file(file, options);
+  io::AnalysisResult result;
+  try {
+    result = io::analyze_snapshot_file(file, options);
+  } catch (const io::BinError& e) {  // a usage error: the option, its value, the range
+    std::fprintf(stderr, "error: %s %g: %s\n", e.axial ? "--axial-bin" : "--radial-bin", e.value,
+                 e.reason.c_str());
+    return 2;
+  }
   for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   if (profiles.empty())
     io::write_analysis_table(std::cout, result);
   else
     io::write_profiles_table(std::cout, result, profiles == "radial");
   return 0;
+}
+
+// A finite number > 0 (CLI11 prints "--OPTION: " and the text); desc is what --help shows.
+CLI::Validator positive(const std::string& what, const std::string& desc) {
+  return CLI::Validator(
+      [what](std::string& v) {
+        double x = 0;
+        try {
+          std::size_t used = 0;
+          x = std::stod(v, &used);
+          if (used != v.size()) x = 0;
+        } catch (const std::exception&) {
+        }
+        return std::isfinite(x) && x > 0 ? std::string()
+                                         : "must be a finite " + what + " > 0, got " + v;
+      },
+      desc);
+}
+
+// A misspelt command or option is left over as an extra word, for which CLI11 would only say
+// that a subcommand is required: name the word and the commands (as grancyl-client does).
+bool report_unknown_command(const CLI::App& app) {
+  if (!app.get_subcommands().empty() || app.remaining().empty()) return false;
+  const std::string word = app.remaining().front();
+  if (word.starts_with("-")) {
+    std::fprintf(stderr, "grancyl: unknown option '%s' (grancyl --help lists them)\n",
+                 word.c_str());
+    return true;
+  }
+  std::string names;
+  for (const CLI::App* sub : app.get_subcommands({}))
+    names += (names.empty() ? "" : ", ") + sub->get_name();
+  std::fprintf(stderr, "grancyl: unknown command '%s'; the commands: %s%s\n", word.c_str(),
+               names.c_str(),
+               word == "help" ? " (help: grancyl --help, or grancyl COMMAND --help)" : "");
+  return true;
 }
 
 }  // namespace
@@ -348,37 +391,38 @@ int main(int argc, char** argv) {
   int threads = 0;
   auto* run = app.add_subcommand("run", "run a scene in-process, one line per sample");
   run->add_option("scene", scene_file, "scene file (TOML)")->required()->check(CLI::ExistingFile);
-  run->add_option("--revolutions", revolutions, "override the run length (revolutions)");
+  run->add_option("--revolutions", revolutions,
+                  "run length in revolutions (default: the scene's revolutions)");
   run->add_option("--out", out,
-                  "output directory (checkpoints, time series, snapshots, events.log)");
-  run->add_option("--threads", threads, "worker threads (0: all cores)")
+                  "output directory: checkpoints, time series, snapshots, events.log "
+                  "(default: grancyl-out)");
+  run->add_option("--threads", threads,
+                  "worker threads (default, and 0: the scene's threads, whose own 0 is all "
+                  "cores)")
       ->check(CLI::Range(0, 4096));
   auto* val = app.add_subcommand("validate", "check a scene file and print derived quantities");
   val->add_option("scene", scene_file, "scene file (TOML)")->required()->check(CLI::ExistingFile);
-  val->add_option("--particle-mm", mm, "small-particle size in mm, for physical units");
+  val->add_option("--particle-mm", mm,
+                  "small-particle size in mm, for physical units (default: none, no physical "
+                  "units)")
+      ->check(positive("size in mm", "MM > 0"));
   auto* ana = app.add_subcommand("analyze", "recompute S_a, S_r, bands and profiles from a file");
   ana->add_option("file", analyze_file, "H5MD snapshot or checkpoint file")
       ->required()
       ->check(CLI::ExistingFile);
-  ana->add_option("--profiles", profiles, "print the axial or radial space-time profile instead")
+  ana->add_option("--profiles", profiles,
+                  "print the axial or radial space-time profile instead (default: none, the "
+                  "S_a, S_r and bands table)")
       ->check(CLI::IsMember({"axial", "radial"}));
   io::AnalysisOptions bins;
-  const CLI::Validator positive_length(
-      [](std::string& v) {
-        double x = 0;
-        try {
-          x = std::stod(v);
-        } catch (const std::exception&) {
-        }
-        return std::isfinite(x) && x > 0 ? std::string() : "must be a length > 0, got " + v;
-      },
-      "LENGTH > 0");
+  const CLI::Validator positive_length = positive("length", "LENGTH > 0");
   ana->add_option("--axial-bin", bins.slice_width,
-                  "S_a slice width and axial profile bin (default: the run's output.axial_bin, "
-                  "else 2.5)")
+                  "S_a slice width and axial profile bin, at most L (default: the run's "
+                  "output.axial_bin, else 2.5)")
       ->check(positive_length);
   ana->add_option("--radial-bin", bins.depth_bin,
-                  "radial profile depth bin (default: the run's output.radial_bin, else 1.0)")
+                  "radial profile depth bin, at most D/2 (default: the run's output.radial_bin, "
+                  "else 1.0)")
       ->check(positive_length);
   app.footer(
       "Ctrl-C, SIGTERM and SIGHUP pause a run with a checkpoint, and the process then ends as\n"
@@ -391,6 +435,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
+    if (report_unknown_command(app)) return 2;
     const int rc = app.exit(e);  // prints the help or the error
     return rc == 0 ? 0 : 2;      // CLI11's own codes (105 for a missing file) are not ours
   }

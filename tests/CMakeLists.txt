@@ -14,7 +14,8 @@ if(TARGET grancyl)
           fresh_run_replaces_old_outputs:fresh_run_replaces_outputs
           stop_signals_pause_the_run:stop_signals_pause_the_run
           run_writes_an_event_log:run_writes_an_event_log
-          run_warns_of_a_full_disk:run_warns_of_a_full_disk)
+          run_warns_of_a_full_disk:run_warns_of_a_full_disk
+          usage_errors_name_the_option:usage_errors_name_the_option)
     string(REPLACE ":" ";" parts ${app_test})
     list(GET parts 0 name)
     list(GET parts 1 script)

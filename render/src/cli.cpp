@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -136,6 +137,44 @@ std::size_t frame_index(long k, std::size_t frames, const std::string& what) {
   return static_cast<std::size_t>(i);
 }
 
+// Option checks that read: CLI11 prints "--zoom: must be a number > 0, got 0", where its
+// PositiveNumber said "Value 0 not in range 0.000000 to" and DBL_MAX in 309 digits (and let
+// nan through). This one: a finite number in [lo, hi], open at lo when lo_open.
+CLI::Validator number_in(double lo, bool lo_open, double hi, const std::string& what) {
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        bool ok = false;
+        try {
+          std::size_t used = 0;
+          const double v = std::stod(text, &used);
+          ok = used == text.size() && std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi;
+        } catch (const std::exception&) {
+        }
+        return ok ? std::string() : "must be " + what + ", got " + text;
+      },
+      what);
+}
+
+CLI::Validator positive_number() {
+  return number_in(0, true, std::numeric_limits<double>::max(), "a number > 0");
+}
+
+// A whole number in [lo, hi].
+CLI::Validator integer_in(long long lo, long long hi, const std::string& what) {
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        bool ok = false;
+        try {
+          std::size_t used = 0;
+          const long long v = std::stoll(text, &used);
+          ok = used == text.size() && v >= lo && v <= hi;
+        } catch (const std::exception&) {
+        }
+        return ok ? std::string() : "must be " + what + ", got " + text;
+      },
+      what);
+}
+
 void print_info(const io::H5mdReader& reader, const std::filesystem::path& file) {
   const io::SnapshotInfo& i = reader.info();
   std::printf("file        %s\n", file.c_str());
@@ -163,7 +202,7 @@ void define_render_options(CLI::App& cmd, RenderArgs& a) {
                  "frame to draw (index; negative counts from the end; "
                  "default: the last)");
   cmd.add_option("--every", a.every, "draw every k-th frame as a numbered sequence")
-      ->check(CLI::PositiveNumber);
+      ->check(integer_in(1, std::numeric_limits<long long>::max(), "a whole number >= 1"));
   cmd.add_option("--first", a.first, "with --every: first frame index")->capture_default_str();
   cmd.add_option("--last", a.last,
                  "with --every: last frame index (inclusive; negative "
@@ -175,7 +214,7 @@ void define_render_options(CLI::App& cmd, RenderArgs& a) {
       ->capture_default_str();
   cmd.add_option("--size", a.size, "image size WxH in pixels")->capture_default_str();
   cmd.add_option("--supersample", a.supersample, "samples per pixel each way (1 = none)")
-      ->check(CLI::Range(1, 4))
+      ->check(integer_in(1, 4, "a whole number in [1, 4]"))
       ->capture_default_str();
   cmd.add_option("--from", a.from, "oblique: direction towards the camera, x,y,z")
       ->expected(3)
@@ -187,7 +226,8 @@ void define_render_options(CLI::App& cmd, RenderArgs& a) {
   cmd.add_option("--slice-width", a.slice_width, "slice: thickness (number or fraction of L)")
       ->capture_default_str();
   cmd.add_option("--zoom", a.zoom, "magnification about the image centre")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number())
+      ->capture_default_str();
   cmd.add_option("--slope", a.slope, "top/bottom: surface slope dy/dx instead of the fit")
       ->each([&a](const std::string&) { a.have_slope = true; });
   cmd.add_option("--species", a.species, "draw only small or big particles")
@@ -198,7 +238,8 @@ void define_render_options(CLI::App& cmd, RenderArgs& a) {
   cmd.add_option("--trim-ends", a.trim_ends,
                  "remove end slices of this fraction of L "
                  "(the paper's 0.1)")
-      ->check(CLI::Range(0.0, 0.5));
+      ->check(number_in(0, false, 0.5, "a fraction in [0, 0.5]"))
+      ->capture_default_str();
   cmd.add_option("--ids", a.ids, "draw only these particle ids: 3,17,100-199");
   cmd.add_option("--ids-file", a.ids_file, "draw only the ids listed in this file");
   cmd.add_option("--select-frame", a.select_frame,
@@ -229,7 +270,7 @@ void define_render_options(CLI::App& cmd, RenderArgs& a) {
                "from a checkpoint starts at 0): say the time with --run-id or --note");
   cmd.add_flag("--no-outline", a.no_outline, "no cylinder outline");
   cmd.add_option("--threads", a.threads, "threads (0: all the OpenMP default allows)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(integer_in(0, std::numeric_limits<int>::max(), "a whole number >= 0"))
       ->capture_default_str();
   cmd.add_flag("--info", a.info, "print the file's summary and frame list; draw nothing");
   cmd.add_flag("-q,--quiet", a.quiet, "do not print the files written");

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "grancyl/io/h5md.hpp"
@@ -222,6 +223,50 @@ TEST(Cli, SingleFrameSeriesAndErrors) {
   EXPECT_EQ(run_cli({file, "-o", (dir / "new" / "dir" / "x.png").string(), "-q"}), 0);
   EXPECT_EQ(run_cli({file, "-o", (dir / "one.png" / "x.png").string()}), 1);
   EXPECT_EQ(run_cli({file, "--info"}), 0);
+}
+
+TEST(Cli, OutOfRangeValuesAreSaidReadably) {
+  // CLI11's PositiveNumber once answered --zoom 0 with "Value 0 not in range 0.000000 to"
+  // and DBL_MAX in 309 digits, and let --zoom nan through.
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--zoom", "0"}, "--zoom: must be a number > 0, got 0"},
+      {{"--zoom", "nan"}, "--zoom: must be a number > 0, got nan"},
+      {{"--zoom", "-2"}, "--zoom: must be a number > 0, got -2"},
+      {{"--every", "0"}, "--every: must be a whole number >= 1, got 0"},
+      {{"--every", "-1"}, "--every: must be a whole number >= 1, got -1"},
+      {{"--threads", "-1"}, "--threads: must be a whole number >= 0, got -1"},
+      {{"--trim-ends", "0.6"}, "--trim-ends: must be a fraction in [0, 0.5], got 0.6"},
+      {{"--supersample", "5"}, "--supersample: must be a whole number in [1, 4], got 5"},
+  };
+  for (const auto& [options, want] : cases) {
+    gr::RenderArgs a;
+    CLI::App app{"render", "grancyl-render"};
+    gr::define_render_options(app, a);
+    std::vector<std::string> args = {"grancyl-render", "snap.h5md", "-o", "x.png"};
+    args.insert(args.end(), options.begin(), options.end());
+    std::vector<char*> argv;
+    for (auto& s : args) argv.push_back(s.data());
+    try {
+      app.parse(static_cast<int>(argv.size()), argv.data());
+      ADD_FAILURE() << options[0] << " " << options[1] << " was accepted";
+    } catch (const CLI::ValidationError& e) {
+      EXPECT_EQ(std::string(e.what()), want);
+    }
+    EXPECT_EQ(run_cli({"snap.h5md", "-o", "x.png", options[0], options[1]}), 2);
+  }
+  // The values that are in range still parse.
+  gr::RenderArgs a;
+  CLI::App app{"render", "grancyl-render"};
+  gr::define_render_options(app, a);
+  std::vector<std::string> args = {"grancyl-render", "snap.h5md", "--zoom",        "0.5",
+                                   "--every",        "3",         "--trim-ends",   "0",
+                                   "--threads",      "0",         "--supersample", "4"};
+  std::vector<char*> argv;
+  for (auto& s : args) argv.push_back(s.data());
+  ASSERT_NO_THROW(app.parse(static_cast<int>(argv.size()), argv.data()));
+  EXPECT_EQ(a.zoom, 0.5);
+  EXPECT_EQ(a.every, 3u);
+  EXPECT_EQ(a.supersample, 4);
 }
 
 TEST(Cli, SubcommandForAParentProgram) {
