@@ -3,6 +3,7 @@
 #include "plot_file_source.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -74,7 +75,11 @@ PlotData plot_data_from_file(const std::string& timeseries_file, const std::stri
   }
   const fs::path parent = fs::path(timeseries_file).parent_path();
   if (!parent.empty() && parent.filename() != ".") d.title = parent.filename().string();
-  if (const auto g = geometry_beside(timeseries_file)) {
+  if (std::isfinite(ts.geometry.drum_length) && std::isfinite(ts.geometry.bin_depth)) {
+    // The file says what its columns cover (files of builds since 2026-12-22).
+    d.drum_length = ts.geometry.drum_length;
+    d.radial_bin = ts.geometry.bin_depth;
+  } else if (const auto g = geometry_beside(timeseries_file)) {
     d.drum_length = g->drum_length;
     d.radial_bin = g->radial_bin;
   } else {

@@ -9,6 +9,13 @@ if(TARGET grancyl_client_core)
   target_link_libraries(test_client_units PRIVATE grancyl_client_core grancyl_engine PNG::PNG
                         GTest::gtest_main)
   gtest_discover_tests(test_client_units PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+  if(TARGET grancyl_formats)
+    # `plot --file` reads time series the formats library writes.
+    add_executable(test_client_plot_file test_client_plot_file.cpp)
+    target_link_libraries(test_client_plot_file PRIVATE grancyl_client_core grancyl_formats
+                          GTest::gtest_main)
+    gtest_discover_tests(test_client_plot_file PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+  endif()
 
   add_executable(test_client_connection test_client_connection.cpp)
   target_link_libraries(test_client_connection PRIVATE grancyl_client_core GTest::gtest_main)
