@@ -463,8 +463,10 @@ RunView RunManager::set_omega(const std::string& id, double omega) {
                          "checkpoints are counted in revolutions; negative turns the drum the "
                          "other way)");
     require(e, Command::kSteer);
-    // As a submitted scene's drum.omega: the steps still to go must fit the step counter, and
-    // the run's scene must validate with the new Omega.
+    // As a submitted scene's drum.omega (finite and non-zero, above): the steps still to go
+    // must fit the step counter. (Not validate_scene on the whole run: its step check counts
+    // every revolution at the new Omega, those done included, and it would check a particle
+    // list again at every steer.)
     Scene steered = e.scene;
     steered.drum.omega = omega;
     const double left = std::max(0.0, e.rec.revolutions_planned - e.rec.revolutions_done);
@@ -482,14 +484,6 @@ RunView RunManager::set_omega(const std::string& id, double omega) {
                              " (the " + format_double(left) +
                              " revolutions still to go must take fewer than 4e18 steps at dt " +
                              format_double(e.scene.dt) + ")");
-    }
-    try {
-      validate_scene(steered);
-    } catch (const SceneError& err) {
-      throw ServiceError(ErrorCode::kInvalidArgument, "omega = " + format_double(omega) +
-                                                          ": the run's scene does not validate "
-                                                          "with it: " +
-                                                          err.what());
     }
     if (options_.max_particle_steps > 0) {
       // A slower drum needs more steps for the revolutions still to go.

@@ -10,29 +10,21 @@ namespace grancyl {
 
 namespace {
 
-bool looks_like_checkpoint(const std::filesystem::path& file) {
-  try {
-    (void)io::read_checkpoint_info(file);
-    return true;
-  } catch (const std::exception&) {
-    return false;
-  }
-}
-
 // The file's grains must fit this scene's drum as a [[particles]] list must (inside the wall
 // and the caps, no pair overlapping into a blow-up): a file from a larger drum otherwise failed
 // at step 0 as "left the drum", with a hint about dt.
 Scene checked(Scene out, const std::filesystem::path& file) {
+  std::string from_file;  // checked as the [[particles]] list it has become, without a copy
+  std::swap(from_file, out.fill.from_file);
   try {
-    Scene as_list = out;  // as the [[particles]] list it has become
-    as_list.fill.from_file.clear();
-    validate_scene(as_list);
+    validate_scene(out);
   } catch (const SceneError& e) {
     throw SceneError("fill.from_file", "fill.from_file = \"" + file.string() +
                                            "\": its grains do not fit this scene (particles[i] "
                                            "is the file's row i): " +
                                            e.what());
   }
+  std::swap(from_file, out.fill.from_file);
   return out;
 }
 
@@ -45,9 +37,10 @@ Scene scene_with_particles_from_file(const Scene& scene) {
   Scene out = scene;
   out.fill.initial = InitialState::kParticleList;
   out.fill.particles.clear();
-  if (looks_like_checkpoint(file)) {
-    const Scene stored = io::read_checkpoint_scene(file);
-    const SimulationState st = io::read_checkpoint(file, stored);
+  if (io::is_checkpoint_file(file)) {
+    // The state only: the run that wrote it need not pass today's scene checks (an Omega
+    // steered to a value since refused), and its scene is compared with nothing here.
+    const SimulationState st = io::read_checkpoint_unchecked(file);
     const auto& p = st.particles;
     for (std::size_t i = 0; i < p.size(); ++i) {
       ParticleSpec q;

@@ -44,6 +44,7 @@ struct RunDriver::Impl {
   bool checkpoint_on_pause = true;
   int threads = 0;
   std::int64_t sample_count = 0;
+  std::int64_t snapshot_phase = 0;  // frames at samples phase + j k (k = snapshot_every)
   // Step and sample count of the last checkpoint written: the end of a run does not write (and
   // log) the same checkpoint again when an interval one has just been written there.
   std::int64_t checkpointed_step = -1, checkpointed_samples = -1;
@@ -136,6 +137,18 @@ void RunDriver::Impl::open_outputs() {
                                                   radial_bin_count(scene), resume_step, geometry);
   if (!series->recovery_note().empty()) emit(EventKind::kWarning, series->recovery_note());
   if (scene.output.snapshot_every > 0) {
+    // Builds before 2026-12-22 took frames at the k-th, 2k-th, ... sample (0-based k - 1,
+    // 2k - 1), not at 0, k, 2k: a run of theirs keeps its spacing when this build resumes it,
+    // rather than leave a gap and shift mid-file. Such a file's first frame is past step 0.
+    if (resumed && fs::exists(dir / "snapshots.h5")) {
+      try {
+        const io::H5mdReader old(dir / "snapshots.h5");
+        if (old.info().frames > 0 && old.frame(0).step > 0)
+          snapshot_phase = scene.output.snapshot_every - 1;
+      } catch (const std::exception&) {
+        // Unreadable: the writer's resume sets it aside and says so.
+      }
+    }
     io::H5mdOptions opt;
     opt.deflate = 1;
     opt.author = scene.output.author;
@@ -181,7 +194,7 @@ void RunDriver::Impl::take_sample() {
   // Frames at samples 0, k, 2k, ... (k = snapshot_every): the start, then every k-th sample, so
   // that a run whose length is a multiple of k samples ends on a frame too.
   const std::int64_t index = sample_count++;
-  if (snapshots && index % scene.output.snapshot_every == 0) {
+  if (snapshots && (index - snapshot_phase) % scene.output.snapshot_every == 0) {
     snapshots->write(*f);
     emit(EventKind::kSnapshot, (dir / "snapshots.h5").string());
   }
@@ -245,10 +258,6 @@ RunDriver::RunDriver(const Scene& scene, fs::path run_dir, RunObserver observer,
         "give the drum a non-zero angular velocity");
   fs::create_directories(m.dir);
   m.scene_toml = scene_to_toml(scene);
-  {
-    std::ofstream out(m.dir / "scene.toml");
-    out << m.scene_toml;
-  }
   m.rotation = std::make_unique<io::CheckpointRotation>(m.dir / "checkpoints",
                                                         scene.output.checkpoints_kept);
   const auto present = m.rotation->list();
@@ -314,6 +323,12 @@ RunDriver::RunDriver(const Scene& scene, fs::path run_dir, RunObserver observer,
   m.step = m.sim->step_count();
   m.revolutions = m.sim->revolutions();
   m.open_outputs();
+  // Only a scene the run goes on with replaces scene.toml: a resume refused above (another
+  // physics setting, other profile slices) leaves the directory's own.
+  {
+    std::ofstream out(m.dir / "scene.toml");
+    out << m.scene_toml;
+  }
   // Resumed as the checkpoint left it (same Omega): that checkpoint stands for this step, as
   // in a run that never stopped, and the end of the run does not write it again.
   if (m.resumed && !omega_changed) {

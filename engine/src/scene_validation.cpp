@@ -8,7 +8,6 @@
 #include <limits>
 #include <numbers>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include "grancyl/fill.hpp"
@@ -306,52 +305,70 @@ void validate_particle(const Scene& s, const ParticleSpec& p, std::size_t i) {
 }
 
 // Pairs that overlap by kBlowUpOverlap of their contact diameter or more: the run would abort
-// as a blow-up at its first step. Cells of the largest diameter, so that a pair in contact is
-// in the same or a neighbouring cell; z by minimum image in a periodic drum.
+// as a blow-up at its first step; z by minimum image in a periodic drum. Such a pair is at most
+// (d_i + d_j) / 4 apart, so each grain looks for the grains no larger than itself within half
+// its diameter, in cells of edge h: half the smallest diameter, but at least d_max / 64, so
+// that the largest grain searches at most 65^3 cells and a grain of the smallest size 27. The
+// cells are sorted indices, not a grid: lists can be sparse, and a from_file start large.
 void validate_particle_overlaps(const Scene& s) {
   const auto& list = s.fill.particles;
   if (list.size() < 2) return;
-  double d_max = 0;
-  for (const ParticleSpec& p : list) d_max = std::max(d_max, p.diameter);
+  double d_min = list[0].diameter, d_max = d_min;
+  for (const ParticleSpec& p : list) {
+    d_min = std::min(d_min, p.diameter);
+    d_max = std::max(d_max, p.diameter);
+  }
+  const double h = 0.5 * std::max(d_min, d_max / 32);
   const double L = s.drum.length;
-  const auto cell_of = [&](double v) { return static_cast<std::int64_t>(std::floor(v / d_max)); };
-  // A periodic drum is at least 3 (d_max + skin) long (validate_drum), so nz >= 3 there and
-  // the three z neighbours are distinct cells.
+  constexpr double kCellRange = 1 << 20;  // cell indices clamped to 21 bits (no overflow)
+  const auto cell_of = [&](double v) {
+    return static_cast<std::int64_t>(std::clamp(std::floor(v / h), -kCellRange, kCellRange));
+  };
   const std::int64_t nz = s.drum.periodic ? std::max<std::int64_t>(1, cell_of(L)) : 0;
   const auto wrap_z = [&](std::int64_t k) { return nz > 0 ? ((k % nz) + nz) % nz : k; };
-  const auto key = [](std::int64_t x, std::int64_t y, std::int64_t z) {
-    return (x & 0x1fffff) | ((y & 0x1fffff) << 21) | ((z & 0x1fffff) << 42);
-  };
   const auto z_cell = [&](double z) {
     return nz > 0 ? std::min(nz - 1, cell_of(z - L * std::floor(z / L))) : cell_of(z);
   };
-  std::unordered_map<std::int64_t, std::vector<std::size_t>> cells;
+  // Far cells may share a key (21 bits a coordinate): they are only checked needlessly.
+  const auto key = [](std::int64_t x, std::int64_t y, std::int64_t z) {
+    return static_cast<std::uint64_t>(x & 0x1fffff) |
+           (static_cast<std::uint64_t>(y & 0x1fffff) << 21) |
+           (static_cast<std::uint64_t>(z & 0x1fffff) << 42);
+  };
+  std::vector<std::pair<std::uint64_t, std::size_t>> by_cell(list.size());
   for (std::size_t i = 0; i < list.size(); ++i)
-    cells[key(cell_of(list[i].r[0]), cell_of(list[i].r[1]), z_cell(list[i].r[2]))].push_back(i);
+    by_cell[i] = {key(cell_of(list[i].r[0]), cell_of(list[i].r[1]), z_cell(list[i].r[2])), i};
+  std::sort(by_cell.begin(), by_cell.end());
   for (std::size_t i = 0; i < list.size(); ++i) {
     const ParticleSpec& a = list[i];
+    const auto reach = static_cast<std::int64_t>(std::ceil(0.5 * a.diameter / h));
     const std::int64_t cx = cell_of(a.r[0]), cy = cell_of(a.r[1]), cz = z_cell(a.r[2]);
-    for (std::int64_t dx = -1; dx <= 1; ++dx)
-      for (std::int64_t dy = -1; dy <= 1; ++dy)
-        for (std::int64_t dz = -1; dz <= 1; ++dz) {
-          const auto it = cells.find(key(cx + dx, cy + dy, wrap_z(cz + dz)));
-          if (it == cells.end()) continue;
-          for (std::size_t j : it->second) {
-            if (j <= i) continue;
+    for (std::int64_t dx = -reach; dx <= reach; ++dx)
+      for (std::int64_t dy = -reach; dy <= reach; ++dy)
+        for (std::int64_t dz = -reach; dz <= reach; ++dz) {
+          const std::uint64_t k = key(cx + dx, cy + dy, wrap_z(cz + dz));
+          auto it = std::lower_bound(by_cell.begin(), by_cell.end(),
+                                     std::pair<std::uint64_t, std::size_t>{k, 0});
+          for (; it != by_cell.end() && it->first == k; ++it) {
+            const std::size_t j = it->second;
             const ParticleSpec& b = list[j];
+            // Each pair once, from its larger grain (the later index on a tie).
+            if (b.diameter > a.diameter || (b.diameter == a.diameter && j <= i)) continue;
             double ddz = a.r[2] - b.r[2];
             if (s.drum.periodic) ddz -= L * std::nearbyint(ddz / L);
             const double dist =
                 std::sqrt(std::pow(a.r[0] - b.r[0], 2) + std::pow(a.r[1] - b.r[1], 2) + ddz * ddz);
             const double contact = 0.5 * (a.diameter + b.diameter);
-            if (contact - dist >= kBlowUpOverlap * contact)
-              reject_key("particles[" + std::to_string(j) + "].r",
-                         format_vec3(b.r) + " overlaps particles[" + std::to_string(i) + "] at " +
-                             format_vec3(a.r) + " by " +
+            if (contact - dist >= kBlowUpOverlap * contact) {
+              const std::size_t first = std::min(i, j), second = std::max(i, j);
+              reject_key("particles[" + std::to_string(second) + "].r",
+                         format_vec3(list[second].r) + " overlaps particles[" +
+                             std::to_string(first) + "] at " + format_vec3(list[first].r) + " by " +
                              format_approx(100 * (contact - dist) / contact) +
                              "% of their contact diameter; allowed: less than " +
                              format_approx(100 * kBlowUpOverlap) +
                              "% (deeper is a blow-up at the first step)");
+            }
           }
         }
   }
@@ -401,6 +418,13 @@ void validate_forces(const ForceParams& f) {
   check_real("forces.mu_wall_big", f.mu_wall[kBig], kFrictionRange);
 }
 
+// A bound printed to 6 significant digits, rounded the safe way (up for a least value, down
+// for a most), so that the value printed is itself allowed.
+std::string format_bound(double v, bool up) {
+  const double unit = std::pow(10.0, std::floor(std::log10(std::abs(v))) - 5);
+  return format_approx((up ? std::ceil(v / unit) : std::floor(v / unit)) * unit);
+}
+
 // The step count 2 pi n_R / (|Omega| dt) must fit the int64 step counter with room to spare.
 // A plausible run length with a vanishing Omega is Omega's fault; otherwise the length's.
 void validate_step_count(const Scene& s) {
@@ -413,12 +437,12 @@ void validate_step_count(const Scene& s) {
     reject("drum.omega", format_number(s.drum.omega),
            "one revolution would take " + format_approx(per_revolution) + at +
                " and the run more than 4e18 in all; allowed: |omega| above " +
-               format_approx(2 * std::numbers::pi * s.revolutions / (kMaxSteps * s.dt)) +
+               format_bound(2 * std::numbers::pi * s.revolutions / (kMaxSteps * s.dt), true) +
                " for revolutions = " + format_number(s.revolutions));
   reject("revolutions", format_number(s.revolutions),
          "the run would take " + format_approx(s.revolutions * per_revolution) + at +
-             ", more than 4e18; allowed range (0, " + format_approx(kMaxSteps / per_revolution) +
-             ") at this omega and dt");
+             ", more than 4e18; allowed range (0, " +
+             format_bound(kMaxSteps / per_revolution, false) + ") at this omega and dt");
 }
 
 void validate_output(const Scene& s) {

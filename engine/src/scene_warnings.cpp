@@ -93,10 +93,12 @@ std::vector<SceneWarning> scene_warnings(const Scene& scene, const DerivedQuanti
                           k_n, scene.fill.b, 100 * q.weight_compression, 100 * kBlowUpOverlap)});
   if (q.n > 0 && (q.n_big == 0 || q.n_small == 0)) {
     // S_a (Eq. 6) and S_r (Eq. 7) compare the two species: with one alone they read 0.
-    const bool list = scene.fill.initial == InitialState::kParticleList;
-    const char* field = list                      ? "particles"
-                        : scene.fill.big_fraction ? "fill.big_fraction"
-                                                  : "fill.n";
+    const bool list = scene.fill.initial == InitialState::kParticleList ||
+                      scene.fill.initial == InitialState::kFromFile;
+    const char* field = scene.fill.initial == InitialState::kFromFile ? "fill.from_file"
+                        : list                                        ? "particles"
+                        : scene.fill.big_fraction                     ? "fill.big_fraction"
+                                                                      : "fill.n";
     out.push_back(
         {field,
          format("the fill has no %s grains (%lld of N = %lld are big%s): S_a and S_r "

@@ -447,6 +447,10 @@ TEST(RunDriver, AResumeWithOtherProfileSlicesIsRefusedNamingTheKey) {
   const auto after = io::read_timeseries(dir / "timeseries.h5");
   EXPECT_EQ(after.rows(), before.rows());
   EXPECT_EQ(after.axial_slices, before.axial_slices);
+  // The directory's scene.toml is still the run's (plot --file of older files reads it).
+  std::ifstream kept(dir / "scene.toml");
+  const std::string text((std::istreambuf_iterator<char>(kept)), {});
+  EXPECT_EQ(parse_scene(text).output.axial_bin, s.output.axial_bin);
   // With the scene's own slices it goes on.
   Scene more = s;
   more.revolutions = 0.2;
@@ -617,6 +621,61 @@ TEST(RunDriver, SnapshotCadenceGoesOnAfterTheTimeSeriesIsLost) {
   // Samples 0, 1, 2, 3 (revolutions 0, 0.1, 0.2 and the plan's end 0.25) of the first plan and
   // 4, 5, 6 (0.3, 0.4, 0.5) of the second: frames at 0, 2, 4 and 6.
   EXPECT_EQ(with_rows.size(), 4u);
+}
+
+TEST(RunDriver, ARunOfAnOlderBuildKeepsItsSnapshotSpacingWhenResumed) {
+  // Builds before 2026-12-22 took frames at the k-th, 2k-th, ... sample (0-based 1, 3, 5 for
+  // k = 2). Resumed by this build such a run goes on at that spacing, not at 0, k, 2k: frames
+  // at 6, 8, 10 after 1, 3 would shift the spacing mid-file.
+  const auto dir = fresh_dir("older-cadence");
+  Scene s = tiny();
+  s.revolutions = 0.4;  // samples 0..4
+  s.output.snapshot_every = 1;
+  {
+    RunDriver d(s, dir);
+    ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  }
+  const io::SnapshotFile all = io::read_h5md(dir / "snapshots.h5");
+  ASSERT_EQ(all.frames.size(), 5u);
+  {
+    // The file an older build would have left with snapshot_every = 2.
+    io::H5mdWriter older(dir / "snapshots.h5", s);
+    for (std::size_t k : {1u, 3u}) {
+      const io::SnapshotFrame& f = all.frames[k];
+      Frame fr;
+      fr.step = f.step;
+      fr.time = f.time;
+      fr.revolutions = f.revolutions;
+      fr.id = f.id;
+      for (std::size_t i = 0; i < f.x.size(); ++i) {
+        for (auto [to, from] : {std::pair{&fr.x, &f.x},
+                                {&fr.y, &f.y},
+                                {&fr.z, &f.z},
+                                {&fr.vx, &f.vx},
+                                {&fr.vy, &f.vy},
+                                {&fr.vz, &f.vz},
+                                {&fr.diameter, &f.diameter}})
+          to->push_back(static_cast<float>((*from)[i]));
+        fr.species.push_back(f.species[i]);
+      }
+      older.write(fr);
+    }
+  }
+  Scene more = s;
+  more.revolutions = 1.0;  // samples 5..10
+  more.output.snapshot_every = 2;
+  {
+    RunDriver d(more, dir);
+    ASSERT_EQ(d.run(), RunOutcome::kFinished);
+  }
+  const auto rows = io::read_timeseries(dir / "timeseries.h5");
+  ASSERT_EQ(rows.rows(), 11u);
+  const io::H5mdReader snaps(dir / "snapshots.h5");
+  std::vector<std::int64_t> got, want;
+  for (std::size_t k = 0; k < snaps.info().frames; ++k) got.push_back(snaps.frame(k).step);
+  for (std::size_t r : {1u, 3u, 5u, 7u, 9u}) want.push_back(rows.step[r]);
+  EXPECT_EQ(got, want);
+  fs::remove_all(dir);
 }
 
 TEST(RunDriver, UnreadableCheckpointsAreNeverStartedOverOrOutranked) {

@@ -711,11 +711,14 @@ TEST(SceneFileErrors, ARunOfMoreStepsThanTheCounterHoldsNamesItsCause) {
   // once stepped forever at revolution 0.000 with Omega = 1e-300.
   expect_rejected(with_n("drum.omega = 1e-300\nrevolutions = 0.1"), "drum.omega",
                   {"one revolution would take 1.25664e+303 steps at dt = 0.005",
-                   "allowed: |omega| above 3.14159e-17 for revolutions = 0.1"});
-  EXPECT_NO_THROW(parse_scene(with_n("drum.omega = -3.2e-17\nrevolutions = 0.1")));
+                   "allowed: |omega| above 3.1416e-17 for revolutions = 0.1"});
+  // The bounds printed are rounded the safe way: they pass themselves.
+  EXPECT_NO_THROW(parse_scene(with_n("drum.omega = -3.1416e-17\nrevolutions = 0.1")));
+  expect_rejected(with_n("drum.omega = 3.14159e-17\nrevolutions = 0.1"), "drum.omega");
   expect_rejected(with_n("revolutions = 1e17"), "revolutions",
-                  {"more than 4e18", "allowed range (0, 6.3662e+14)"});
-  EXPECT_NO_THROW(parse_scene(with_n("revolutions = 6e14")));
+                  {"more than 4e18", "allowed range (0, 6.36619e+14)"});
+  EXPECT_NO_THROW(parse_scene(with_n("revolutions = 6.36619e14")));
+  expect_rejected(with_n("revolutions = 6.3662e14"), "revolutions");
 }
 
 TEST(SceneFileErrors, ABinSoFineItGivesOneSliceTooManySaysTheNumbers) {
@@ -824,6 +827,15 @@ TEST(SceneFileErrors, OverlappingParticlesAreRefusedBeforeTheRun) {
   expect_rejected(ring + at(0, 0.2) + at(3, 60) + at(0, 119.8), "particles[2].r",
                   {"overlaps particles[0]"});
   EXPECT_NO_THROW(parse_scene(at(0, 1.0) + at(0, 119.0)));  // capped: 118 apart
+  // A big grain among small ones (cells sized by the small: the big one searches farther) and
+  // a small grain deep inside it, from either side of the list; a vanishing diameter (whose
+  // cell index once overflowed) is no overlap at all.
+  const std::string big = at(0, 60, 8.0);
+  EXPECT_NO_THROW(parse_scene(big + at(0, 64.6) + at(-4.6, 60) + at(0, 55.4)));
+  expect_rejected(big + at(0, 61.0), "particles[1].r", {"overlaps particles[0]", "77.7778%"});
+  expect_rejected(at(0, 61.0) + big, "particles[1].r", {"overlaps particles[0]"});
+  EXPECT_NO_THROW(
+      parse_scene("[[particles]]\nr = [0.0, 0.0, 5.0]\ndiameter = 1e-300\n" + at(0, 7) + at(0, 9)));
   // Neighbouring cells in every direction, negative coordinates included.
   for (const auto& [dx, dy, dz] : std::vector<std::array<double, 3>>{{0.3, 0.0, 0.0},
                                                                      {-0.3, 0.0, 0.0},

@@ -160,6 +160,17 @@ TEST(SceneWarnings, AFillOfOneSpeciesSaysTheMeasuresReadZero) {
   EXPECT_TRUE(has_warning(s, "particles", "no big grains (0 of N = 3 are big)"));
   s.fill.particles[1].species = kBig;
   EXPECT_FALSE(has_warning(s, "particles", "no big grains"));
+  // A start from a file (as `grancyl validate` and `run` derive it, from the loaded grains):
+  // named as the file, not as fill.n, which such a scene may not set.
+  s.fill.particles[1].species = kSmall;
+  Scene from_file = s;
+  from_file.fill.initial = InitialState::kFromFile;
+  from_file.fill.particles.clear();
+  bool named = false;
+  for (const auto& w : scene_warnings(from_file, derive(s)))
+    named = named || (w.field == "fill.from_file" &&
+                      w.text.find("no big grains (0 of N = 3") != std::string::npos);
+  EXPECT_TRUE(named);
 }
 
 TEST(DerivedCounts, AParticleListCountsItsOwnBigGrains) {

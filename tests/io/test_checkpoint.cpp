@@ -294,18 +294,23 @@ TEST(Checkpoint, AFlippedBitInAScalarOrTheSceneTextIsDetectedByTheDigest) {
   const Scene scene = small_scene();
   const SimulationState state = random_state(200, 10, 1);
   for (const char* name : {"/state/phase", "/state/omega", "/state/step", "/state/time",
-                           "/state/grow", "/run/samples_taken", "/scene/toml"}) {
+                           "/state/grow", "/run/samples_taken", "/scene/physics"}) {
     const auto file = dir / "a.h5";
     io::write_checkpoint(file, state, scene, "name = \"x\"\n", std::int64_t{7});
     expect_same_state(state, io::read_checkpoint(file, scene));  // intact: reads
     const haddr_t at = iotest::dataset_address(file, name);
     ASSERT_NE(at, HADDR_UNDEF) << name;
-    iotest::flip_byte(file, at + (std::string(name) == "/scene/toml" ? 2 : 6));
+    iotest::flip_byte(file, at + (std::string(name) == "/scene/physics" ? 2 : 6));
     auto e = expect_throw<FileFormatError>([&] { io::read_checkpoint(file, scene); });
     EXPECT_EQ(e.object(), "/@scalars_fnv1a") << name;
     e = expect_throw<FileFormatError>([&] { io::read_checkpoint_info(file); });
     EXPECT_EQ(e.object(), "/@scalars_fnv1a") << name;
   }
+  // Another format version is reported as such, not as a digest mismatch.
+  io::write_checkpoint(dir / "v2.h5", state, scene, "", std::int64_t{7});
+  iotest::set_int_attribute(dir / "v2.h5", "/", "format_version", 2);
+  iotest::flip_byte(dir / "v2.h5", iotest::dataset_address(dir / "v2.h5", "/state/phase") + 6);
+  expect_throw<io::CheckpointMismatch>([&] { io::read_checkpoint(dir / "v2.h5", scene); });
   // A file without the digest (written before it) reads as before.
   io::write_checkpoint(dir / "old.h5", state, scene, "", std::int64_t{7});
   iotest::delete_attribute(dir / "old.h5", "/", "scalars_fnv1a");

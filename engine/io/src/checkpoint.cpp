@@ -75,7 +75,7 @@ void check_sizes(const std::filesystem::path& file, const SimulationState& s) {
 
 // A scalar dataset cannot be chunked, so HDF5 gives the step, the time, Omega, the phase, the
 // wall angle, the growth and the sample count no Fletcher-32 checksum as it does the arrays;
-// the scene texts neither. Their digest, an attribute checked at every open, makes a flipped
+// the physics text neither. Their digest, an attribute checked at every open, makes a flipped
 // bit in them a read error too, not a restart at another phase or Omega.
 constexpr const char* kScalarDigest = "scalars_fnv1a";
 
@@ -95,12 +95,12 @@ std::string scalar_digest(const H5File& f) {
   for (const char* name : {"/state/time", "/state/omega", "/state/phase", "/state/grow"})
     value(name, 0.0, false);
   value("/state/wall_angle", 0.0, true);
-  for (const char* name : {"/scene/toml", "/scene/physics"}) {
-    const std::string text = f.read_string(name);
-    const std::uint64_t n = text.size();
-    h.mix(&n, sizeof n);
-    h.mix(text.data(), text.size());
-  }
+  // The physics text (small: a particle list enters it as its own digest), not /scene/toml,
+  // which holds a whole [[particles]] list and is not what a restart reads.
+  const std::string physics = f.read_string("/scene/physics");
+  const std::uint64_t n = physics.size();
+  h.mix(&n, sizeof n);
+  h.mix(physics.data(), physics.size());
   return h.hex();
 }
 
@@ -172,12 +172,17 @@ H5File open_checkpoint(const std::filesystem::path& file) {
   if (!f.has_attribute("/", "format") || f.read_string_attribute1("/", "format") != kFormatName) {
     f.fail_format("/", "not a grancyl checkpoint (no format = \"grancyl-checkpoint\" attribute)");
   }
-  // Files written before the digest have none: they read as before.
-  if (f.has_attribute("/", kScalarDigest) &&
+  // Files written before the digest have none: they read as before. Another format version
+  // may be laid out otherwise: its readers report the version first.
+  const auto version = f.has_attribute("/", "format_version")
+                           ? f.read_attribute<int>("/", "format_version")
+                           : std::vector<int>{};
+  if (version.size() == 1 && version[0] == kCheckpointFormatVersion &&
+      f.has_attribute("/", kScalarDigest) &&
       f.read_string_attribute1("/", kScalarDigest) != scalar_digest(f))
     f.fail_format("/@" + std::string(kScalarDigest),
-                  "the step, time, Omega, phase, wall angle, growth, sample count or scene text "
-                  "differ from their stored digest (the file is damaged)");
+                  "the step, time, Omega, phase, wall angle, growth, sample count or physics "
+                  "settings differ from their stored digest (the file is damaged)");
   return f;
 }
 
@@ -346,6 +351,16 @@ SimulationState read_checkpoint(const std::filesystem::path& file, const Scene& 
     throw CheckpointMismatch(file, diff.key, diff.left, diff.right);
   }
   return read_state(f);
+}
+
+bool is_checkpoint_file(const std::filesystem::path& file) {
+  detail::QuietErrors quiet;
+  try {
+    const H5File f = H5File::open(file, Open::kRead);
+    return f.has_attribute("/", "format") && f.read_string_attribute1("/", "format") == kFormatName;
+  } catch (const FileFormatError&) {
+    return false;
+  }
 }
 
 SimulationState read_checkpoint_unchecked(const std::filesystem::path& file) {

@@ -35,6 +35,11 @@ SimulationState read_checkpoint(const std::filesystem::path& file, const Scene& 
 // another format version.
 SimulationState read_checkpoint_unchecked(const std::filesystem::path& file);
 
+// Whether the file is an HDF5 file that says it is a grancyl checkpoint (its `format`
+// attribute); false for anything else, a file that does not open included. Reads no data, so
+// a damaged checkpoint is still one: reading it then says what is wrong.
+bool is_checkpoint_file(const std::filesystem::path& file);
+
 // What a checkpoint holds besides the arrays (cheap: reads no particle data). For another
 // format version only format_version is filled in.
 struct CheckpointInfo {
