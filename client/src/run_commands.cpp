@@ -219,12 +219,36 @@ int steer_command(Connection& c, const SteerArgs& a) {
     throw ClientError(ExitCode::kUsage,
                       "steer: omega must be a finite non-zero number (rad per "
                       "MD time unit; negative turns the drum the other way)");
+  // The event log's end before the steer: grancyld logs the warnings a new Omega brings (a
+  // Froude number past the paper's) as WARNING events right after the STEERED one.
+  v1::GetRunRequest get;
+  get.set_run_id(a.run_id);
+  v1::RunInfo before;
+  auto ctx0 = c.call_context();
+  c.check(c.stub().GetRun(ctx0.get(), get, &before), "steer run " + a.run_id);
   v1::SetOmegaRequest req;
   req.set_run_id(a.run_id);
   req.set_omega(a.omega);
   v1::RunInfo info;
   auto ctx = c.call_context();
   c.check(c.stub().SetOmega(ctx.get(), req, &info), "steer run " + a.run_id);
+  v1::GetEventsRequest events;
+  events.set_run_id(a.run_id);
+  events.set_after_seq(before.last_event_seq());
+  v1::GetEventsResponse log;
+  auto ctx2 = c.call_context();
+  if (c.stub().GetEvents(ctx2.get(), events, &log).ok()) {
+    bool steered = false;
+    for (const auto& e : log.events()) {
+      if (e.kind() == v1::EVENT_KIND_STEERED) {
+        steered = true;
+      } else if (steered && e.kind() == v1::EVENT_KIND_WARNING) {
+        std::fprintf(stderr, "warning: %s\n", e.message().c_str());
+      } else if (steered) {
+        break;  // the steer's own warnings are over
+      }
+    }
+  }
   return print_run(c, info);
 }
 

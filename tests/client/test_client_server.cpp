@@ -354,6 +354,13 @@ TEST_F(ClientServer, ControlCommands) {
   r = client({"steer", id, "-0.4"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find(id + ": "), std::string::npos) << r.out;
+  EXPECT_EQ(r.err.find("warning:"), std::string::npos) << r.err;
+  // A steer past the paper's regime says so, as a submitted scene's Omega would.
+  r = client({"steer", id, "2"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: drum.omega: Froude number"), std::string::npos) << r.err;
+  r = client({"steer", id, "-0.4"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
   r = client({"steer", id, "0"});
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("omega must be a finite non-zero number"), std::string::npos) << r.err;
