@@ -137,24 +137,17 @@ void RunDriver::Impl::open_outputs() {
                                                   radial_bin_count(scene), resume_step, geometry);
   if (!series->recovery_note().empty()) emit(EventKind::kWarning, series->recovery_note());
   if (scene.output.snapshot_every > 0) {
-    // Builds before 2026-12-22 took frames at the k-th, 2k-th, ... sample (0-based k - 1,
-    // 2k - 1), not at 0, k, 2k: a run of theirs keeps its spacing when this build resumes it,
-    // rather than leave a gap and shift mid-file. Such a file's first frame is past step 0.
-    if (resumed && fs::exists(dir / "snapshots.h5")) {
-      try {
-        const io::H5mdReader old(dir / "snapshots.h5");
-        if (old.info().frames > 0 && old.frame(0).step > 0)
-          snapshot_phase = scene.output.snapshot_every - 1;
-      } catch (const std::exception&) {
-        // Unreadable: the writer's resume sets it aside and says so.
-      }
-    }
     io::H5mdOptions opt;
     opt.deflate = 1;
     opt.author = scene.output.author;
     snapshots = std::make_unique<io::H5mdWriter>(
         io::H5mdWriter::resume(dir / "snapshots.h5", *resume_step, scene, opt, scene_toml));
     if (!snapshots->recovery_note().empty()) emit(EventKind::kWarning, snapshots->recovery_note());
+    // Builds before 2026-12-22 took frames at the k-th, 2k-th, ... sample (0-based k - 1,
+    // 2k - 1), not at 0, k, 2k: a run of theirs keeps its spacing when this build resumes it,
+    // rather than leave a gap and shift mid-file. Such a file's first frame is past step 0.
+    const auto first = snapshots->first_frame_step();
+    if (resumed && first && *first > 0) snapshot_phase = scene.output.snapshot_every - 1;
   }
 }
 

@@ -53,6 +53,7 @@ struct H5mdWriter::Impl {
   std::vector<std::uint32_t> ids;  // selected, ascending; empty until the first frame
   std::vector<double> times;       // for the sidecar
   std::int64_t last_step = 0;
+  std::int64_t first_step = 0;  // of frame 0, when there is one
   Appendable step, time, position, velocity, species, diameter, id, edges, revolutions;
   std::array<double, 9> box{};  // diag(D, D, L)
   bool periodic = false;        // the box's z boundary
@@ -276,6 +277,7 @@ void H5mdWriter::Impl::write(const Frame& f) {
   if (xdmf) add_views(times.size());
   file.flush();
   times.push_back(f.time);
+  if (times.size() == 1) first_step = f.step;
   last_step = f.step;
   update_xdmf(false);
 }
@@ -466,6 +468,7 @@ void H5mdWriter::Impl::reopen(std::int64_t resume_step, bool keep_xdmf,
   }
   times.assign(frame_times.begin(), frame_times.begin() + static_cast<std::ptrdiff_t>(keep));
   last_step = keep > 0 ? steps[keep - 1] : 0;
+  first_step = keep > 0 ? steps[0] : 0;
   file.flush();
   update_xdmf(true);
 }
@@ -503,6 +506,11 @@ void H5mdWriter::close() {
 
 std::size_t H5mdWriter::frames() const {
   return impl_ ? impl_->times.size() : 0;
+}
+
+std::optional<std::int64_t> H5mdWriter::first_frame_step() const {
+  if (frames() == 0) return std::nullopt;
+  return impl_->first_step;
 }
 
 const std::vector<std::uint32_t>& H5mdWriter::selected_ids() const {

@@ -112,6 +112,7 @@ class H5mdWriter {
   void close();  // optional; the destructor closes too (silently)
 
   std::size_t frames() const;
+  std::optional<std::int64_t> first_frame_step() const;    // none before the first frame
   const std::vector<std::uint32_t>& selected_ids() const;  // empty before the first frame
   const std::string& recovery_note() const;  // empty unless resume() set a damaged file aside
 
